@@ -1,0 +1,8 @@
+# Plugin glue only: the modules are built at the top level; this wraps them for ParaView's
+# ClientServer layer and adds the server-manager XML.
+paraview_add_plugin(VoxxPlugin
+  VERSION "${PROJECT_VERSION}"
+  MODULES Voxx::IO Voxx::Filters Voxx::Rendering
+  SERVER_MANAGER_XML
+    VoxxReaders.xml
+    VoxxSources.xml)

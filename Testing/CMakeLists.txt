@@ -1,0 +1,61 @@
+# Three tiers, all driven by ctest:
+#   Unit/     GoogleTest on the VTK-free cores
+#   Cxx/      VTK-level tests of the vtkVoxx* wrappers (C++)
+#   Python/   /usr/bin/python3 tests through `import voxx`
+#   ParaView/ pvpython tests through VoxxPlugin
+find_package(GTest REQUIRED)
+
+set(VOXX_TEST_ENV
+  "LD_LIBRARY_PATH=${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR}:$ENV{LD_LIBRARY_PATH}"
+  "PYTHONPATH=${CMAKE_BINARY_DIR}/${VOXX_PYTHON_DIR}"
+  "PV_PLUGIN_PATH=${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR}/paraview-5.11/plugins"
+  "VOXX_TEST_TMP=${CMAKE_BINARY_DIR}/Testing/Temporary"
+  "VOXX_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+file(MAKE_DIRECTORY "${CMAKE_BINARY_DIR}/Testing/Temporary")
+
+# voxx_add_gtest(<name> SOURCES <src>... LIBS <lib>...)
+# One executable per area; every TEST() becomes its own ctest entry.
+include(GoogleTest)
+function (voxx_add_gtest name)
+  cmake_parse_arguments(arg "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${arg_SOURCES})
+  target_link_libraries(${name} PRIVATE ${arg_LIBS} GTest::gtest GTest::gtest_main Threads::Threads)
+  gtest_discover_tests(${name}
+    TEST_PREFIX "${name}."
+    PROPERTIES ENVIRONMENT "${VOXX_TEST_ENV}" LABELS unit
+      # GTEST_SKIP() must show as skipped in ctest, never as passed.
+      SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]"
+    DISCOVERY_TIMEOUT 60)
+endfunction ()
+
+# voxx_add_python_test(<name> <script> [PVPYTHON] [XVFB])
+find_program(VOXX_XVFB_RUN xvfb-run)
+find_program(VOXX_PVPYTHON pvpython)
+function (voxx_add_python_test name script)
+  cmake_parse_arguments(arg "PVPYTHON;XVFB" "" "" ${ARGN})
+  if (arg_PVPYTHON)
+    set(interp "${VOXX_PVPYTHON}" --force-offscreen-rendering)
+    set(label paraview)
+  else ()
+    set(interp /usr/bin/python3)
+    set(label python)
+  endif ()
+  set(cmd ${interp} "${script}")
+  if (arg_XVFB)
+    set(cmd "${VOXX_XVFB_RUN}" -a -s "-screen 0 1024x768x24" ${cmd})
+  endif ()
+  add_test(NAME ${name} COMMAND ${cmd})
+  # Exit code 125 = a test that could not run here: reported as skipped, never as passed.
+  set_tests_properties(${name} PROPERTIES ENVIRONMENT "${VOXX_TEST_ENV}" LABELS ${label}
+    SKIP_RETURN_CODE 125 TIMEOUT 600)
+endfunction ()
+
+add_subdirectory(Unit)
+add_subdirectory(Cxx)
+add_subdirectory(Python)
+add_subdirectory(ParaView)
+
+# Layering: no file under a Core/ folder may include a VTK header.
+add_test(NAME layering.CoresAreVTKFree
+  COMMAND "${CMAKE_COMMAND}" -DROOT=${CMAKE_SOURCE_DIR} -P "${CMAKE_CURRENT_SOURCE_DIR}/CheckCoreIncludes.cmake")
+set_tests_properties(layering.CoresAreVTKFree PROPERTIES LABELS unit)

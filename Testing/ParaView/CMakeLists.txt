@@ -1,0 +1,7 @@
+if (VOXX_ENABLE_PLUGIN)
+  file(GLOB _voxx_pv_tests RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}" "${CMAKE_CURRENT_SOURCE_DIR}/test_*.py")
+  foreach (_t IN LISTS _voxx_pv_tests)
+    get_filename_component(_n "${_t}" NAME_WE)
+    voxx_add_python_test(paraview.${_n} "${CMAKE_CURRENT_SOURCE_DIR}/${_t}" PVPYTHON XVFB)
+  endforeach ()
+endif ()

@@ -1,0 +1,5 @@
+file(GLOB _voxx_py_tests RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}" "${CMAKE_CURRENT_SOURCE_DIR}/test_*.py")
+foreach (_t IN LISTS _voxx_py_tests)
+  get_filename_component(_n "${_t}" NAME_WE)
+  voxx_add_python_test(python.${_n} "${CMAKE_CURRENT_SOURCE_DIR}/${_t}")
+endforeach ()
