@@ -42,6 +42,10 @@ if (VOXX_ENABLE_CUDA)
   endif ()
   check_language(CUDA)
   if (CMAKE_CUDA_COMPILER)
+    if (NOT DEFINED CMAKE_CUDA_ARCHITECTURES)
+      # Ampere and Hopper (the H100/H200 test machines).
+      set(CMAKE_CUDA_ARCHITECTURES "80;90")
+    endif ()
     enable_language(CUDA)
     set(VOXX_HAVE_CUDA ON)
   endif ()
@@ -123,8 +127,7 @@ install(FILES
   "${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR}/cmake/voxx/VoxxConfig.cmake"
   "${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR}/cmake/voxx/VoxxConfigVersion.cmake"
   DESTINATION "${CMAKE_INSTALL_LIBDIR}/cmake/voxx")
-install(EXPORT VoxxTargets NAMESPACE Voxx:: DESTINATION "${CMAKE_INSTALL_LIBDIR}/cmake/voxx"
-  FILE VoxxTargets.cmake)
+# (vtk_module_build installs the targets as Voxx-targets.cmake and their module properties.)
 
 # build/env.sh: `source build/env.sh` makes `import voxx` and the plugin available.
 configure_file(cmake/env.sh.in "${CMAKE_BINARY_DIR}/env.sh" @ONLY)

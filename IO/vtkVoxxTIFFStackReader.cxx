@@ -304,7 +304,7 @@ int vtkVoxxTIFFStackReader::RequestInformation(
   outInfo->Set(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT(), whole, 6);
   outInfo->Set(vtkDataObject::SPACING(), spacing, 3);
   outInfo->Set(vtkDataObject::ORIGIN(), origin, 3);
-  outInfo->Set(vtkStreamingDemandDrivenPipeline::CAN_PRODUCE_SUB_EXTENT(), 1);
+  outInfo->Set(vtkAlgorithm::CAN_PRODUCE_SUB_EXTENT(), 1);
   vtkDataObject::SetPointDataActiveScalarInfo(
     outInfo, vtk_type(info.type), int(in.OutputChannels.size()));
   if (info.timeSteps > 1)
@@ -351,7 +351,7 @@ int vtkVoxxTIFFStackReader::RequestData(
   }
   request.mode = this->ResampleMode == RESAMPLE_NEAREST ? voxx::ResampleMode::Nearest
                                                         : voxx::ResampleMode::Mean;
-  request.flipY = !this->FileLowerLeft;
+  request.flipY = this->FlipY != 0;
   request.channelEnabled = in.ChannelEnabled;
   request.timeStep = 0;
   if (info.timeSteps > 1 && outInfo->Has(vtkStreamingDemandDrivenPipeline::UPDATE_TIME_STEP()))
@@ -434,7 +434,7 @@ void vtkVoxxTIFFStackReader::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "ResampleMode: " << (this->ResampleMode == RESAMPLE_MEAN ? "Mean" : "Nearest")
      << "\n";
   os << indent << "MemoryLimitMiB: " << this->MemoryLimitMiB << "\n";
-  os << indent << "FileLowerLeft: " << this->FileLowerLeft << "\n";
+  os << indent << "FlipY: " << this->FlipY << "\n";
   os << indent << "DisabledChannels:";
   for (std::size_t c = 0; c < this->Internal->ChannelEnabled.size(); ++c)
   {

@@ -119,12 +119,13 @@ public:
 
   ///@{
   /**
-   * When 0 (default) the first row of each page is the top of the image (largest y), as
-   * vtkTIFFReader and ParaView show it. When 1, file row r is y = r (numpy/tifffile order).
+   * Off (default): file row r becomes y = r, as in vtkTIFFReader and numpy/tifffile. On: rows
+   * are flipped so that the first row of a page is the top of the image (largest y), which
+   * shows the stack upright, as ImageJ does, under VTK's default camera.
    */
-  vtkSetMacro(FileLowerLeft, vtkTypeBool);
-  vtkGetMacro(FileLowerLeft, vtkTypeBool);
-  vtkBooleanMacro(FileLowerLeft, vtkTypeBool);
+  vtkSetMacro(FlipY, vtkTypeBool);
+  vtkGetMacro(FlipY, vtkTypeBool);
+  vtkBooleanMacro(FlipY, vtkTypeBool);
   ///@}
 
   /**
@@ -161,7 +162,7 @@ protected:
   int ResampleFactors[3] = { 1, 1, 1 };
   int ResampleMode = RESAMPLE_MEAN;
   vtkTypeInt64 MemoryLimitMiB = 0;
-  vtkTypeBool FileLowerLeft = 0;
+  vtkTypeBool FlipY = 0;
 
 private:
   vtkVoxxTIFFStackReader(const vtkVoxxTIFFStackReader&) = delete;

@@ -80,15 +80,15 @@
           Largest output one update may allocate, in MiB; 0 = 75% of physical memory.
         </Documentation>
       </IdTypeVectorProperty>
-      <IntVectorProperty name="FileLowerLeft"
-                         command="SetFileLowerLeft"
+      <IntVectorProperty name="FlipY"
+                         command="SetFlipY"
                          number_of_elements="1"
                          default_values="0"
                          panel_visibility="advanced">
         <BooleanDomain name="bool" />
         <Documentation>
-          Off (default): the first row of a page is the top of the image, as ImageJ shows it.
-          On: row r is y = r (numpy order).
+          Off (default): file row r is y = r, as ParaView's TIFF Reader and numpy order it.
+          On: the first row of a page is the top of the image, so that stacks look as in ImageJ.
         </Documentation>
       </IntVectorProperty>
       <DoubleVectorProperty name="TimestepValues"

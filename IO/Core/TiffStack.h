@@ -91,9 +91,10 @@ struct ReadRequest
   std::vector<bool> channelEnabled; // by channel index; missing entries count as enabled
   int resample[3] = { 1, 1, 1 };
   ResampleMode mode = ResampleMode::Mean;
-  // Rows are flipped so that the first row of a page is the top of the image (largest y),
-  // as VTK's own TIFF reader and ParaView display it. Off: row r is y = r.
-  bool flipY = true;
+  // Off (default): file row r is y = r, as vtkTIFFReader and numpy/tifffile order it.
+  // On: rows are flipped so that the first row of a page is the top of the image (largest y),
+  // which shows stacks upright, as ImageJ does, under VTK's default camera.
+  bool flipY = false;
   // Progress in [0,1]; return false to abort.
   std::function<bool(double)> progress;
 };

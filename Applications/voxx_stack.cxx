@@ -1,0 +1,294 @@
+// voxx-stack: read a microscopy TIFF stack (or generate the built-in sample), summarise it and
+// write it as VTK XML image data.
+#include "Phantom/NucleiPhantom.h"
+#include "TiffStack.h"
+#include "vtkVoxxTIFFStackReader.h"
+
+#include "vtkDataArray.h"
+#include "vtkErrorCode.h"
+#include "vtkImageData.h"
+#include "vtkNew.h"
+#include "vtkPointData.h"
+#include "vtkXMLImageDataWriter.h"
+
+#include <tiffio.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace fs = std::filesystem;
+
+namespace
+{
+void usage()
+{
+  std::cout << "usage: voxx-stack [STACK] [--out DIR] [--channels 0,2] [--resample fx,fy,fz]\n"
+               "                  [--spacing x,y,z] [--time t]\n"
+               "Reads a TIFF stack (multipage TIFF or folder of TIFFs), prints a summary and writes\n"
+               "DIR/summary.json and DIR/stack.vti (DIR defaults to ./out). Without STACK, generates\n"
+               "the built-in sample stack DIR/sample_stack.tif first.\n";
+}
+
+bool parse_list(const std::string& s, std::vector<double>& v)
+{
+  std::stringstream in(s);
+  std::string item;
+  v.clear();
+  while (std::getline(in, item, ','))
+  {
+    char* end = nullptr;
+    const double d = std::strtod(item.c_str(), &end);
+    if (item.empty() || !end || *end)
+      return false;
+    v.push_back(d);
+  }
+  return !v.empty();
+}
+
+std::string json_escape(const std::string& s)
+{
+  std::string o;
+  for (char c : s)
+  {
+    if (c == '"' || c == '\\')
+      o += '\\';
+    if (static_cast<unsigned char>(c) < 0x20)
+    {
+      char buf[8];
+      std::snprintf(buf, sizeof(buf), "\\u%04x", c);
+      o += buf;
+      continue;
+    }
+    o += c;
+  }
+  return o;
+}
+
+// The built-in sample: two channels (nuclear stain, envelope) of a noisy nuclei phantom.
+bool write_sample(const std::string& path, std::string& error)
+{
+  voxx::NucleiPhantomParams p;
+  p.dims[0] = 256;
+  p.dims[1] = 256;
+  p.dims[2] = 64;
+  p.spacing[0] = p.spacing[1] = 0.2;
+  p.spacing[2] = 0.5;
+  p.numberOfNuclei = 20;
+  p.radiusMin = 3.0;
+  p.radiusMax = 6.0;
+  p.numberOfChannels = 2;
+  p.generateLabels = false;
+  p.seed = 2016;
+  voxx::NucleiPhantom ph;
+  if (!voxx::generate_nuclei_phantom(p, ph, error))
+    return false;
+  voxx::TiffWriteOptions o;
+  o.type = voxx::SampleType::UInt16;
+  o.width = p.dims[0];
+  o.height = p.dims[1];
+  o.compression = COMPRESSION_LZW;
+  o.predictor = 2;
+  o.xResolution = 1.0 / p.spacing[0];
+  o.yResolution = 1.0 / p.spacing[1];
+  std::ostringstream d;
+  d << "ImageJ=1.54f\nimages=" << p.dims[2] * 2 << "\nchannels=2\nslices=" << p.dims[2]
+    << "\nhyperstack=true\nmode=composite\nunit=micron\nspacing=" << p.spacing[2] << "\n";
+  o.description = d.str();
+  // ImageJ order: channel fastest, so page (z, c) holds channel c of slice z.
+  const std::size_t plane = std::size_t(p.dims[0]) * p.dims[1];
+  std::vector<uint16_t> pages(plane * p.dims[2] * 2);
+  for (int z = 0; z < p.dims[2]; ++z)
+    for (int c = 0; c < 2; ++c)
+      for (std::size_t i = 0; i < plane; ++i)
+        pages[(std::size_t(z) * 2 + c) * plane + i] = ph.intensities[(std::size_t(z) * plane + i) * 2 + c];
+  return voxx::write_tiff(path, o, p.dims[2] * 2, pages.data(), error);
+}
+} // namespace
+
+int main(int argc, char* argv[])
+{
+  std::string input, outDir = "out";
+  std::vector<double> channels, resample, spacing;
+  double time = -1;
+  for (int i = 1; i < argc; ++i)
+  {
+    const std::string a = argv[i];
+    auto value = [&](const char* name) -> std::string {
+      if (i + 1 >= argc)
+      {
+        std::cerr << "voxx-stack: " << name << " needs a value\n";
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (a == "-h" || a == "--help")
+    {
+      usage();
+      return 0;
+    }
+    else if (a == "--out")
+      outDir = value("--out");
+    else if (a == "--channels" && !parse_list(value("--channels"), channels))
+    {
+      std::cerr << "voxx-stack: --channels wants a comma-separated list of channel numbers\n";
+      return 2;
+    }
+    else if (a == "--resample" && (!parse_list(value("--resample"), resample) || resample.size() != 3))
+    {
+      std::cerr << "voxx-stack: --resample wants fx,fy,fz\n";
+      return 2;
+    }
+    else if (a == "--spacing" && (!parse_list(value("--spacing"), spacing) || spacing.size() != 3))
+    {
+      std::cerr << "voxx-stack: --spacing wants x,y,z\n";
+      return 2;
+    }
+    else if (a == "--time")
+      time = std::atof(value("--time").c_str());
+    else if (a == "--channels" || a == "--resample" || a == "--spacing")
+      continue;
+    else if (!a.empty() && a[0] == '-')
+    {
+      std::cerr << "voxx-stack: unknown option " << a << "\n";
+      usage();
+      return 2;
+    }
+    else if (input.empty())
+      input = a;
+    else
+    {
+      std::cerr << "voxx-stack: more than one input given\n";
+      return 2;
+    }
+  }
+  std::error_code ec;
+  fs::create_directories(outDir, ec);
+  if (ec)
+  {
+    std::cerr << "voxx-stack: cannot create " << outDir << ": " << ec.message() << "\n";
+    return 1;
+  }
+  if (input.empty())
+  {
+    input = (fs::path(outDir) / "sample_stack.tif").string();
+    std::string err;
+    std::cout << "No input given: generating the built-in sample stack " << input << "\n";
+    if (!write_sample(input, err))
+    {
+      std::cerr << "voxx-stack: " << err << "\n";
+      return 1;
+    }
+  }
+
+  vtkNew<vtkVoxxTIFFStackReader> reader;
+  reader->SetFileName(input.c_str());
+  if (!channels.empty())
+  {
+    reader->UpdateInformation();
+    for (int c = 0; c < reader->GetNumberOfChannels(); ++c)
+    {
+      bool on = false;
+      for (double k : channels)
+        on = on || int(k) == c;
+      reader->SetChannelEnabled(c, on);
+    }
+  }
+  if (resample.size() == 3)
+    reader->SetResampleFactors(int(resample[0]), int(resample[1]), int(resample[2]));
+  if (spacing.size() == 3)
+    reader->SetDataSpacing(spacing[0], spacing[1], spacing[2]);
+  const auto t0 = std::chrono::steady_clock::now();
+  if (time >= 0)
+    reader->UpdateTimeStep(time);
+  else
+    reader->Update();
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (reader->GetErrorCode() != vtkErrorCode::NoError || reader->GetOutput()->GetNumberOfPoints() == 0)
+  {
+    std::cerr << "voxx-stack: could not read " << input << " ("
+              << vtkErrorCode::GetStringFromErrorCode(reader->GetErrorCode()) << ")\n";
+    return 1;
+  }
+  vtkImageData* img = reader->GetOutput();
+  vtkDataArray* s = img->GetPointData()->GetScalars();
+  int dims[3];
+  img->GetDimensions(dims);
+  const double* sp = img->GetSpacing();
+  const double mib = double(s->GetNumberOfValues()) * s->GetDataTypeSize() / (1 << 20);
+
+  std::ostringstream js;
+  js << "{\n  \"input\": \"" << json_escape(input) << "\",\n"
+     << "  \"layout\": \"" << json_escape(reader->GetLayoutDescription()) << "\",\n"
+     << "  \"dimensions\": [" << dims[0] << ", " << dims[1] << ", " << dims[2] << "],\n"
+     << "  \"spacing\": [" << sp[0] << ", " << sp[1] << ", " << sp[2] << "],\n"
+     << "  \"unit\": \"" << json_escape(reader->GetSpacingUnit()) << "\",\n"
+     << "  \"type\": \"" << s->GetDataTypeAsString() << "\",\n"
+     << "  \"channels_in_file\": " << reader->GetNumberOfChannels() << ",\n"
+     << "  \"time_steps\": " << reader->GetNumberOfTimeSteps() << ",\n"
+     << "  \"read_seconds\": " << seconds << ",\n"
+     << "  \"mebibytes\": " << mib << ",\n  \"components\": [\n";
+  std::cout << "Stack      " << input << " (" << reader->GetLayoutDescription() << ")\n"
+            << "Dimensions " << dims[0] << " x " << dims[1] << " x " << dims[2] << ", "
+            << s->GetNumberOfComponents() << " channel(s) of " << s->GetDataTypeAsString() << "\n"
+            << "Spacing    " << sp[0] << " x " << sp[1] << " x " << sp[2] << " "
+            << reader->GetSpacingUnit() << "\n"
+            << "Time steps " << reader->GetNumberOfTimeSteps() << "\n"
+            << "Read       " << mib << " MiB in " << seconds * 1000 << " ms\n";
+  for (int c = 0; c < s->GetNumberOfComponents(); ++c)
+  {
+    double range[2];
+    s->GetRange(range, c);
+    double sum = 0;
+    for (vtkIdType i = 0; i < s->GetNumberOfTuples(); ++i)
+      sum += s->GetComponent(i, c);
+    const double mean = sum / double(s->GetNumberOfTuples());
+    const char* name = s->GetComponentName(c);
+    std::cout << "  " << (name ? name : "component") << ": min " << range[0] << ", max " << range[1]
+              << ", mean " << mean << "\n";
+    js << "    {\"name\": \"" << json_escape(name ? name : "") << "\", \"min\": " << range[0]
+       << ", \"max\": " << range[1] << ", \"mean\": " << mean << "}"
+       << (c + 1 < s->GetNumberOfComponents() ? "," : "") << "\n";
+  }
+  js << "  ]\n}\n";
+
+  // Everything is written to a temporary name and renamed into place.
+  const fs::path summary = fs::path(outDir) / "summary.json";
+  const fs::path vti = fs::path(outDir) / "stack.vti";
+  {
+    const fs::path tmp = summary.string() + ".part";
+    std::ofstream f(tmp);
+    f << js.str();
+    f.close();
+    if (!f || (fs::rename(tmp, summary, ec), ec))
+    {
+      std::cerr << "voxx-stack: cannot write " << summary << "\n";
+      return 1;
+    }
+  }
+  vtkNew<vtkXMLImageDataWriter> writer;
+  const std::string tmpVti = vti.string() + ".part.vti";
+  writer->SetFileName(tmpVti.c_str());
+  writer->SetInputData(img);
+  writer->SetCompressorTypeToZLib();
+  if (!writer->Write() || writer->GetErrorCode() != vtkErrorCode::NoError)
+  {
+    std::cerr << "voxx-stack: cannot write " << vti << "\n";
+    fs::remove(tmpVti, ec);
+    return 1;
+  }
+  fs::rename(tmpVti, vti, ec);
+  if (ec)
+  {
+    std::cerr << "voxx-stack: cannot rename into " << vti << ": " << ec.message() << "\n";
+    return 1;
+  }
+  std::cout << "Wrote      " << summary.string() << " and " << vti.string() << "\n";
+  return 0;
+}

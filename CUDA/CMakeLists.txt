@@ -1,0 +1,113 @@
+# voxx_cuda: the CUDA backend behind a plain C++ header (VoxxCuda.h). Builds two ways:
+#   standalone  cmake -S CUDA -B build -G Ninja      (needs only CMake, nvcc, GoogleTest sources)
+#   embedded    the Voxx top level sets VOXX_CUDA_EMBEDDED, enables CUDA, add_subdirectory(CUDA)
+# It knows nothing of VTK, ParaView or the other Voxx modules.
+cmake_minimum_required(VERSION 3.18)
+
+if (CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
+  set(VOXX_CUDA_STANDALONE ON)
+  if (NOT DEFINED CMAKE_CUDA_ARCHITECTURES)
+    set(CMAKE_CUDA_ARCHITECTURES "80;90" CACHE STRING "CUDA architectures")
+  endif ()
+  if (NOT CMAKE_CUDA_COMPILER AND NOT DEFINED ENV{CUDACXX} AND EXISTS /usr/local/cuda/bin/nvcc)
+    set(CMAKE_CUDA_COMPILER /usr/local/cuda/bin/nvcc)
+  endif ()
+  project(VoxxCUDA LANGUAGES CXX CUDA)
+  set(CMAKE_CXX_STANDARD 17)
+  set(CMAKE_CXX_STANDARD_REQUIRED ON)
+  set(CMAKE_CXX_EXTENSIONS OFF)
+  if (NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+    set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+  endif ()
+  include(CTest)
+else ()
+  set(VOXX_CUDA_STANDALONE OFF)
+  if (NOT VOXX_CUDA_EMBEDDED)
+    message(FATAL_ERROR "CUDA/: set VOXX_CUDA_EMBEDDED and enable_language(CUDA) before add_subdirectory(CUDA)")
+  endif ()
+  get_property(_voxx_languages GLOBAL PROPERTY ENABLED_LANGUAGES)
+  if (NOT "CUDA" IN_LIST _voxx_languages)
+    message(FATAL_ERROR "CUDA/: enable_language(CUDA) must be called before add_subdirectory(CUDA)")
+  endif ()
+endif ()
+
+# Architectures of our targets. Standalone: CMAKE_CUDA_ARCHITECTURES, default "80;90" (90:
+# H100/H200, the GPU test machines; 80: A100, plus PTX that newer GPUs JIT-compile). Embedded:
+# enable_language(CUDA) has already set CMAKE_CUDA_ARCHITECTURES to the compiler's default (or
+# left it empty under policy CMP0104 OLD), so VOXX_CUDA_ARCHITECTURES (default "80;90") is used.
+# VOXX_CUDA_ARCHITECTURES, when set, wins in both modes. "native" (CMake >= 3.24) builds for the
+# GPUs of the build machine.
+if (VOXX_CUDA_STANDALONE)
+  set(VOXX_CUDA_ARCHITECTURES "" CACHE STRING
+    "CUDA architectures of voxx_cuda and its tests (empty: CMAKE_CUDA_ARCHITECTURES)")
+  set(_voxx_cuda_archs "${CMAKE_CUDA_ARCHITECTURES}")
+else ()
+  set(VOXX_CUDA_ARCHITECTURES "80;90" CACHE STRING "CUDA architectures of voxx_cuda and its tests")
+endif ()
+if (VOXX_CUDA_ARCHITECTURES)
+  set(_voxx_cuda_archs "${VOXX_CUDA_ARCHITECTURES}")
+endif ()
+message(STATUS "VoxxCUDA: architectures ${_voxx_cuda_archs} (${CMAKE_CUDA_COMPILER_ID} ${CMAKE_CUDA_COMPILER_VERSION})")
+
+find_package(Threads REQUIRED)
+
+add_library(voxx_cuda STATIC
+  VoxxCuda.cu
+  VoxxCuda.h)
+target_include_directories(voxx_cuda PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
+target_compile_features(voxx_cuda PUBLIC cxx_std_17)
+set_target_properties(voxx_cuda PROPERTIES
+  POSITION_INDEPENDENT_CODE ON
+  CUDA_STANDARD 17
+  CUDA_STANDARD_REQUIRED ON
+  CUDA_ARCHITECTURES "${_voxx_cuda_archs}"
+  # The static CUDA runtime: a consumer links voxx_cuda like any C++ library, no CUDA toolkit
+  # needed at run time beyond the driver.
+  CUDA_RUNTIME_LIBRARY Static)
+target_link_libraries(voxx_cuda PUBLIC Threads::Threads)
+add_library(Voxx::CUDA ALIAS voxx_cuda)
+
+# ---- tests ------------------------------------------------------------------------------------
+if (BUILD_TESTING)
+  # GoogleTest: an installed package, else sources: third_party/googletest (copied into the tree
+  # for the GPU machine, which has no network), else Debian's /usr/src/googletest.
+  option(VOXX_CUDA_GTEST_FROM_SOURCE "Build GoogleTest from VOXX_GTEST_SOURCE_DIR even if a package is installed" OFF)
+  if (EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/third_party/googletest/CMakeLists.txt")
+    set(_voxx_gtest_default "${CMAKE_CURRENT_SOURCE_DIR}/third_party/googletest")
+  else ()
+    set(_voxx_gtest_default "/usr/src/googletest")
+  endif ()
+  set(VOXX_GTEST_SOURCE_DIR "${_voxx_gtest_default}" CACHE PATH "GoogleTest sources, used when no GTest package is found")
+
+  if (NOT TARGET GTest::gtest AND NOT VOXX_CUDA_GTEST_FROM_SOURCE)
+    find_package(GTest QUIET)
+  endif ()
+  if (NOT TARGET GTest::gtest)
+    if (NOT EXISTS "${VOXX_GTEST_SOURCE_DIR}/CMakeLists.txt")
+      message(FATAL_ERROR "VoxxCUDA: no GTest package and no GoogleTest sources at "
+        "VOXX_GTEST_SOURCE_DIR='${VOXX_GTEST_SOURCE_DIR}'. Copy googletest to "
+        "${CMAKE_CURRENT_SOURCE_DIR}/third_party/googletest, pass -DVOXX_GTEST_SOURCE_DIR=..., "
+        "or -DBUILD_TESTING=OFF.")
+    endif ()
+    message(STATUS "VoxxCUDA: GoogleTest from sources ${VOXX_GTEST_SOURCE_DIR}")
+    set(CMAKE_POLICY_DEFAULT_CMP0077 NEW) # let the variables below win over googletest's options
+    set(BUILD_GMOCK OFF)
+    set(INSTALL_GTEST OFF)
+    set(gtest_force_shared_crt ON)
+    add_subdirectory("${VOXX_GTEST_SOURCE_DIR}" "${CMAKE_CURRENT_BINARY_DIR}/googletest" EXCLUDE_FROM_ALL)
+    if (NOT TARGET GTest::gtest)
+      add_library(GTest::gtest ALIAS gtest)
+      add_library(GTest::gtest_main ALIAS gtest_main)
+    endif ()
+  endif ()
+
+  include(GoogleTest)
+  add_executable(VoxxCudaTests Testing/TestVoxxCuda.cxx)
+  target_link_libraries(VoxxCudaTests PRIVATE voxx_cuda GTest::gtest GTest::gtest_main Threads::Threads)
+  gtest_discover_tests(VoxxCudaTests
+    TEST_PREFIX "VoxxCudaTests."
+    PROPERTIES LABELS unit
+      # GTEST_SKIP() (no GPU) must show as skipped in ctest, never as passed.
+      SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]"
+    DISCOVERY_TIMEOUT 60)
+endif ()

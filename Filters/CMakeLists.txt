@@ -1,0 +1,4 @@
+vtk_module_add_module(Voxx::Filters
+  CLASSES
+    vtkVoxxPhantomSource)
+vtk_module_link(Voxx::Filters PRIVATE voxx_filters_core)

@@ -1,0 +1,17 @@
+# VTK-free algorithms behind the Voxx::Filters module, one subfolder per algorithm.
+# Plain C++17 and the standard library only: Testing/CheckCoreIncludes.cmake fails on any VTK
+# include here. Static and position-independent, linked privately into the shared module and
+# directly into the unit tests.
+add_library(voxx_filters_core STATIC
+  Phantom/NucleiPhantom.h
+  Phantom/NucleiPhantom.cxx
+  Phantom/PhantomRandom.h)
+# Code includes "Phantom/NucleiPhantom.h".
+target_include_directories(voxx_filters_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)
+target_compile_features(voxx_filters_core PUBLIC cxx_std_17)
+set_target_properties(voxx_filters_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+find_package(Threads REQUIRED)
+target_link_libraries(voxx_filters_core PUBLIC Threads::Threads)
+# The shared module links this archive privately; CMake still needs it in the export set.
+install(TARGETS voxx_filters_core EXPORT VoxxTargets
+  ARCHIVE DESTINATION "${CMAKE_INSTALL_LIBDIR}")

@@ -1,0 +1,4 @@
+# GoogleTest on the VTK-free filter cores (Filters/Core).
+voxx_add_gtest(VoxxFiltersCoreTests
+  SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/Filters/TestNucleiPhantom.cxx
+  LIBS voxx_filters_core)

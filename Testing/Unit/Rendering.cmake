@@ -1,0 +1,4 @@
+# Unit tests of the VTK-free Rendering core (Rendering/Core).
+voxx_add_gtest(VoxxRenderingCoreTests
+  SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/Rendering/TestRenderingCore.cxx
+  LIBS voxx_rendering_core)
