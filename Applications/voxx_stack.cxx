@@ -277,6 +277,9 @@ int main(int argc, char* argv[])
   writer->SetFileName(tmpVti.c_str());
   writer->SetInputData(img);
   writer->SetCompressorTypeToZLib();
+  // Inline binary, not appended: Debian 12's libexpat (2.5.0+deb12u5, with reparse deferral)
+  // makes VTK 9.2 fail to read appended data of large images back.
+  writer->SetDataModeToBinary();
   if (!writer->Write() || writer->GetErrorCode() != vtkErrorCode::NoError)
   {
     std::cerr << "voxx-stack: cannot write " << vti << "\n";

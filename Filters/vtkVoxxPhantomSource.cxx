@@ -42,7 +42,7 @@ vtkVoxxPhantomSource::vtkVoxxPhantomSource()
   this->ReadNoise = defaults.readNoise;
   this->Background = defaults.background;
   this->EdgeWidth = defaults.edgeWidth;
-  this->Seed = defaults.seed;
+  this->Seed = static_cast<vtkIdType>(defaults.seed);
   this->AllowTouching = defaults.allowTouching;
   this->RandomOrientation = defaults.randomOrientation;
   this->GenerateLabels = true;
@@ -73,7 +73,7 @@ voxx::NucleiPhantomParams ParamsOf(vtkVoxxPhantomSource* self)
   p.readNoise = self->GetReadNoise();
   p.background = self->GetBackground();
   p.edgeWidth = self->GetEdgeWidth();
-  p.seed = self->GetSeed();
+  p.seed = static_cast<std::uint64_t>(self->GetSeed());
   p.allowTouching = self->GetAllowTouching();
   p.randomOrientation = self->GetRandomOrientation();
   p.generateLabels = self->GetGenerateLabels();

@@ -123,8 +123,8 @@ public:
   /**
    * Seed of the random placement and noise. Default 1.
    */
-  vtkSetMacro(Seed, vtkTypeUInt64);
-  vtkGetMacro(Seed, vtkTypeUInt64);
+  vtkSetClampMacro(Seed, vtkIdType, 0, VTK_ID_MAX);
+  vtkGetMacro(Seed, vtkIdType);
   ///@}
 
   ///@{
@@ -182,7 +182,7 @@ protected:
   double ReadNoise;
   double Background;
   double EdgeWidth;
-  vtkTypeUInt64 Seed;
+  vtkIdType Seed;
   bool AllowTouching;
   bool RandomOrientation;
   bool GenerateLabels;

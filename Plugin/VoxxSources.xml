@@ -49,9 +49,9 @@
                             default_values="10">
         <Documentation>Background grey level. Default: 10.</Documentation>
       </DoubleVectorProperty>
-      <IntVectorProperty name="Seed" command="SetSeed" number_of_elements="1" default_values="1">
+      <IdTypeVectorProperty name="Seed" command="SetSeed" number_of_elements="1" default_values="1">
         <Documentation>Random seed: the same seed gives the same stack. Default: 1.</Documentation>
-      </IntVectorProperty>
+      </IdTypeVectorProperty>
       <IntVectorProperty name="AllowTouching" command="SetAllowTouching" number_of_elements="1"
                          default_values="0">
         <BooleanDomain name="bool" />

@@ -1,0 +1,41 @@
+"""The README's main job: voxx-stack without input generates the sample stack, summarises it
+and writes a .vti equal to what the reader reads."""
+import json
+import os
+import subprocess
+
+import numpy as np
+from vtkmodules.util.numpy_support import vtk_to_numpy
+from vtkmodules.vtkIOXML import vtkXMLImageDataReader
+
+from voxx_testing import read_voxx, temp_dir
+
+d = temp_dir("mainjob")
+exe = os.path.join(os.environ["VOXX_BIN_DIR"], "voxx-stack")
+out = subprocess.run([exe, "--out", d], capture_output=True, text=True)
+print(out.stdout, out.stderr)
+assert out.returncode == 0
+summary = json.load(open(os.path.join(d, "summary.json")))
+assert summary["dimensions"] == [256, 256, 64], summary
+assert summary["layout"] == "ImageJ hyperstack"
+assert summary["unit"] == "um" and np.allclose(summary["spacing"], [0.2, 0.2, 0.5])
+assert len(summary["components"]) == 2
+assert all(c["max"] > c["mean"] > c["min"] for c in summary["components"])
+x = vtkXMLImageDataReader()
+x.SetFileName(os.path.join(d, "stack.vti"))
+x.Update()
+vti = vtk_to_numpy(x.GetOutput().GetPointData().GetScalars())
+r, a = read_voxx(os.path.join(d, "sample_stack.tif"))
+assert np.array_equal(vti.reshape(a.shape), a)
+assert not [f for f in os.listdir(d) if f.endswith(".part") or ".part." in f], os.listdir(d)
+
+# Bad input: a clear error naming the file, non-zero exit, nothing written.
+bad = os.path.join(d, "bad")
+os.makedirs(bad)
+with open(os.path.join(bad, "junk.tif"), "w") as f:
+    f.write("not a tiff")
+out = subprocess.run([exe, os.path.join(bad, "junk.tif"), "--out", bad], capture_output=True, text=True)
+print(out.stderr)
+assert out.returncode != 0
+assert "junk.tif" in out.stderr and "not a TIFF" in out.stderr, out.stderr
+assert sorted(os.listdir(bad)) == ["junk.tif"]
