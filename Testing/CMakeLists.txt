@@ -62,3 +62,11 @@ add_subdirectory(ParaView)
 add_test(NAME layering.CoresAreVTKFree
   COMMAND "${CMAKE_COMMAND}" -DROOT=${CMAKE_SOURCE_DIR} -P "${CMAKE_CURRENT_SOURCE_DIR}/CheckCoreIncludes.cmake")
 set_tests_properties(layering.CoresAreVTKFree PROPERTIES LABELS unit)
+
+# install() rules and the exported package: a separate project finds and uses Voxx::IO.
+add_test(NAME install.FindPackageVoxx
+  COMMAND "${CMAKE_COMMAND}" -DBUILD_DIR=${CMAKE_BINARY_DIR} -DSOURCE_DIR=${CMAKE_SOURCE_DIR}
+    -DWORK_DIR=${CMAKE_BINARY_DIR}/Testing/Temporary/install
+    -P "${CMAKE_CURRENT_SOURCE_DIR}/Install/TestInstall.cmake")
+set_tests_properties(install.FindPackageVoxx PROPERTIES LABELS install TIMEOUT 600
+  ENVIRONMENT "LD_LIBRARY_PATH=$ENV{LD_LIBRARY_PATH}")

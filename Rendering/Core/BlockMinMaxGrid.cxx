@@ -181,6 +181,7 @@ BlockMinMaxGrid::Status BlockMinMaxGrid::build(const VolumeView& volume, const O
   std::atomic<int> doneLayers(0);
   std::atomic<bool> abort(false);
   const int layers = bdims[2];
+  bool reportedAll = false; // written by the calling thread only
 
   auto work = [&](bool reportsProgress) {
     dispatch_scalar_type(volume.type, [&](auto sample) {
@@ -200,10 +201,13 @@ BlockMinMaxGrid::Status BlockMinMaxGrid::build(const VolumeView& volume, const O
         }
         const int done = doneLayers.fetch_add(1) + 1;
         // Only the calling thread talks to the callback: callers need not be thread-safe.
-        if (reportsProgress && options.progress &&
-          !options.progress(static_cast<double>(done) / layers))
+        if (reportsProgress && options.progress)
         {
-          abort.store(true);
+          reportedAll = done == layers;
+          if (!options.progress(static_cast<double>(done) / layers))
+          {
+            abort.store(true);
+          }
         }
       }
     });
@@ -225,9 +229,9 @@ BlockMinMaxGrid::Status BlockMinMaxGrid::build(const VolumeView& volume, const O
   {
     return this->fail(Status::Aborted, "BlockMinMaxGrid: aborted by the progress callback");
   }
-  if (options.progress && doneLayers.load() == layers)
+  if (options.progress && !reportedAll)
   {
-    // The calling thread may have finished before the last layer; report completion once more.
+    // Another thread finished the last layer: report completion from here.
     options.progress(1.0);
   }
 

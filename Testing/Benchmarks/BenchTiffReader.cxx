@@ -357,11 +357,13 @@ ReadResult read_libtiff(const std::string& file, bool doChecksum, bool map)
   const std::size_t pageBytes = std::size_t(W) * H * 2;
   const std::size_t bytes = pageBytes * pages;
   auto* out = static_cast<unsigned char*>(std::malloc(bytes));
+  // Pages in file order with TIFFReadDirectory (TIFFSetDirectory(p) walks the IFD chain from
+  // the start each time). TIFFNumberOfDirectories above left us at the last page: rewind.
   for (tdir_t p = 0; p < pages; ++p)
   {
-    if (!TIFFSetDirectory(tif, p))
+    if (!(p == 0 ? TIFFSetDirectory(tif, 0) : TIFFReadDirectory(tif)))
     {
-      r.error = "TIFFSetDirectory failed";
+      r.error = "cannot read directory";
       break;
     }
     std::size_t off = 0;

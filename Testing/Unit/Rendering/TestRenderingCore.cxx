@@ -259,6 +259,7 @@ TEST(BlockMinMaxGrid, ProgressThreadsAndAbort)
   ASSERT_FALSE(seen.empty());
   EXPECT_TRUE(std::is_sorted(seen.begin(), seen.end()));
   EXPECT_DOUBLE_EQ(seen.back(), 1.0);
+  EXPECT_EQ(std::count(seen.begin(), seen.end(), 1.0), 1); // completion reported once
 
   // More threads than layers: bounded by the layers.
   opt.maxThreads = 64;

@@ -1,0 +1,28 @@
+# Installs the build into a temporary prefix, builds a separate project against it with
+# find_package(Voxx), and runs it on a stack written by the main program.
+foreach (v BUILD_DIR SOURCE_DIR WORK_DIR)
+  if (NOT DEFINED ${v})
+    message(FATAL_ERROR "${v} not set")
+  endif ()
+endforeach ()
+file(REMOVE_RECURSE "${WORK_DIR}")
+file(MAKE_DIRECTORY "${WORK_DIR}")
+function (run)
+  execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if (NOT rc EQUAL 0)
+    message(FATAL_ERROR "failed (${rc}): ${ARGN}\n${out}\n${err}")
+  endif ()
+  set(last_output "${out}" PARENT_SCOPE)
+endfunction ()
+run("${CMAKE_COMMAND}" --install "${BUILD_DIR}" --prefix "${WORK_DIR}/prefix")
+run("${CMAKE_COMMAND}" -S "${SOURCE_DIR}/Testing/Install/consumer" -B "${WORK_DIR}/consumer"
+  -G Ninja "-DCMAKE_PREFIX_PATH=${WORK_DIR}/prefix" -DCMAKE_BUILD_TYPE=Release)
+run("${CMAKE_COMMAND}" --build "${WORK_DIR}/consumer")
+# The installed program makes a stack; the consumer reads it.
+run("${WORK_DIR}/prefix/bin/voxx-stack" --out "${WORK_DIR}/out")
+run("${WORK_DIR}/consumer/voxx_consumer" "${WORK_DIR}/out/sample_stack.tif")
+string(STRIP "${last_output}" got)
+if (NOT got STREQUAL "256 256 64 2")
+  message(FATAL_ERROR "consumer read '${got}', expected '256 256 64 2'")
+endif ()
+message(STATUS "installed Voxx found, linked and used: ${got}")
