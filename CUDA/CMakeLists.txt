@@ -104,10 +104,16 @@ if (BUILD_TESTING)
   include(GoogleTest)
   add_executable(VoxxCudaTests Testing/TestVoxxCuda.cxx)
   target_link_libraries(VoxxCudaTests PRIVATE voxx_cuda GTest::gtest GTest::gtest_main Threads::Threads)
+  # GTEST_SKIP() (no GPU) must show as skipped in ctest, never as passed. CMake >= 3.25 (checked:
+  # 3.25, 4.4) already gives every discovered test SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]";
+  # passing it again there breaks CMake 4.x, which writes the value as [[...\]]] (a syntax error
+  # in the generated test file). Older CMake gets it from us.
+  set(_voxx_skip_property "")
+  if (CMAKE_VERSION VERSION_LESS 3.25)
+    set(_voxx_skip_property SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+  endif ()
   gtest_discover_tests(VoxxCudaTests
     TEST_PREFIX "VoxxCudaTests."
-    PROPERTIES LABELS unit
-      # GTEST_SKIP() (no GPU) must show as skipped in ctest, never as passed.
-      SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]"
+    PROPERTIES LABELS unit ${_voxx_skip_property}
     DISCOVERY_TIMEOUT 60)
 endif ()

@@ -57,6 +57,8 @@ add_subdirectory(Unit)
 add_subdirectory(Cxx)
 add_subdirectory(Python)
 add_subdirectory(ParaView)
+# Benchmarks are programs, not tests: they are built here and run by Documentation/benchmarks/*.
+add_subdirectory(Benchmarks)
 
 # Layering: no file under a Core/ folder may include a VTK header.
 add_test(NAME layering.CoresAreVTKFree

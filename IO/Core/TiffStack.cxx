@@ -17,6 +17,9 @@
 #include <sstream>
 #include <system_error>
 #include <type_traits>
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 namespace voxx
@@ -156,7 +159,114 @@ struct PageRef
 {
   int file;
   uint64_t dirOffset;
+  int pageInFile;
 };
+
+struct IfdEntry
+{
+  uint64_t offset;
+  bool reduced; // NewSubfileType says reduced-resolution (thumbnail, pyramid level)
+};
+
+// Walks the directory chain of the TIFF open on `fd` reading only each directory's entry count,
+// its NewSubfileType entry and the next-directory offset. Detects loops, offsets outside the
+// file and absurd entry counts.
+bool walk_ifds(int fd, std::vector<IfdEntry>& out, std::string& error)
+{
+  struct stat st;
+  if (::fstat(fd, &st) != 0)
+  {
+    error = "cannot stat file";
+    return false;
+  }
+  const uint64_t size = uint64_t(st.st_size);
+  auto pread_all = [fd](void* buf, std::size_t n, uint64_t off) {
+    std::size_t done = 0;
+    while (done < n)
+    {
+      const ssize_t r = ::pread(fd, static_cast<char*>(buf) + done, n - done, off_t(off + done));
+      if (r < 0 && errno == EINTR)
+        continue;
+      if (r <= 0)
+        return false;
+      done += std::size_t(r);
+    }
+    return true;
+  };
+  unsigned char h[16];
+  if (size < 8 || !pread_all(h, size >= 16 ? 16 : 8, 0))
+  {
+    error = "file too short for a TIFF header";
+    return false;
+  }
+  const bool be = h[0] == 'M';
+  auto u16 = [be](const unsigned char* b) { return be ? uint16_t(b[0] << 8 | b[1]) : uint16_t(b[1] << 8 | b[0]); };
+  auto u32 = [be](const unsigned char* b) {
+    return be ? uint32_t(b[0]) << 24 | uint32_t(b[1]) << 16 | uint32_t(b[2]) << 8 | b[3]
+              : uint32_t(b[3]) << 24 | uint32_t(b[2]) << 16 | uint32_t(b[1]) << 8 | b[0];
+  };
+  auto u64 = [&](const unsigned char* b) {
+    return be ? uint64_t(u32(b)) << 32 | u32(b + 4) : uint64_t(u32(b + 4)) << 32 | u32(b);
+  };
+  const bool big = u16(h + 2) == 43;
+  uint64_t next = big ? (size >= 16 ? u64(h + 8) : 0) : u32(h + 4);
+  const std::size_t countBytes = big ? 8 : 2, entryBytes = big ? 20 : 12, nextBytes = big ? 8 : 4;
+  std::set<uint64_t> seen;
+  std::vector<unsigned char> entries;
+  while (next != 0)
+  {
+    if (next > size || size - next < countBytes)
+    {
+      error = "directory offset " + std::to_string(next) + " beyond the end of the file (" + std::to_string(size) + " bytes): truncated file?";
+      return false;
+    }
+    if (!seen.insert(next).second)
+    {
+      error = "directory chain loops back to offset " + std::to_string(next);
+      return false;
+    }
+    unsigned char cb[8];
+    if (!pread_all(cb, countBytes, next))
+    {
+      error = "cannot read directory at offset " + std::to_string(next);
+      return false;
+    }
+    const uint64_t count = big ? u64(cb) : u16(cb);
+    const uint64_t bytes = count * entryBytes + nextBytes;
+    if (count == 0 || count > 65535 || next + countBytes + bytes > size)
+    {
+      error = "directory at offset " + std::to_string(next) + " with " + std::to_string(count) + " entries does not fit in the file: truncated or corrupt";
+      return false;
+    }
+    entries.resize(std::size_t(bytes));
+    if (!pread_all(entries.data(), entries.size(), next + countBytes))
+    {
+      error = "cannot read directory at offset " + std::to_string(next);
+      return false;
+    }
+    bool reduced = false;
+    for (uint64_t e = 0; e < count; ++e)
+    {
+      const unsigned char* en = entries.data() + e * entryBytes;
+      if (u16(en) == 254) // NewSubfileType
+      {
+        const uint16_t type = u16(en + 2);
+        const unsigned char* value = en + (big ? 12 : 8);
+        const uint64_t v = type == 3 ? u16(value) : u32(value);
+        reduced = (v & 1) != 0;
+        break;
+      }
+    }
+    out.push_back({ next, reduced });
+    next = big ? u64(entries.data() + count * entryBytes) : u32(entries.data() + count * entryBytes);
+    if (out.size() > (std::size_t(1) << 24))
+    {
+      error = "more than 16 million directories";
+      return false;
+    }
+  }
+  return true;
+}
 
 } // namespace
 
@@ -182,6 +292,7 @@ struct TiffStack::Impl
   ~Impl() { close(); }
   void close()
   {
+    this->release_mapped_pages();
     if (this->Tif)
     {
       TIFFClose(this->Tif);
@@ -217,8 +328,112 @@ struct TiffStack::Impl
     return 1;
   }
 
+  // The open file's descriptor and memory map. libtiff maps the file for speed; the mapped
+  // pages that decoding touches count in the process's resident memory, so release_mapped_pages
+  // hands them back (to the page cache) after every page: reading then costs the output's memory
+  // only, at the speed of a mapped read.
+  struct FileHandle
+  {
+    int fd = -1;
+    void* base = nullptr;
+    std::size_t size = 0;
+  };
+  FileHandle File;
+
+  static tmsize_t file_read(thandle_t h, void* buf, tmsize_t n)
+  {
+    auto* f = static_cast<FileHandle*>(h);
+    tmsize_t done = 0;
+    while (done < n)
+    {
+      const ssize_t r = ::read(f->fd, static_cast<char*>(buf) + done, std::size_t(n - done));
+      if (r < 0 && errno == EINTR)
+        continue;
+      if (r <= 0)
+        break;
+      done += r;
+    }
+    return done;
+  }
+  static tmsize_t file_write(thandle_t, void*, tmsize_t) { return -1; } // never writes
+  static toff_t file_seek(thandle_t h, toff_t off, int whence)
+  {
+    const off_t r = ::lseek(static_cast<FileHandle*>(h)->fd, off_t(off), whence);
+    return r < 0 ? toff_t(-1) : toff_t(r);
+  }
+  static int file_close(thandle_t h)
+  {
+    auto* f = static_cast<FileHandle*>(h);
+    const int r = f->fd >= 0 ? ::close(f->fd) : 0;
+    f->fd = -1;
+    return r;
+  }
+  static toff_t file_size(thandle_t h)
+  {
+    struct stat st;
+    return ::fstat(static_cast<FileHandle*>(h)->fd, &st) == 0 ? toff_t(st.st_size) : 0;
+  }
+  static int file_map(thandle_t h, void** base, toff_t* size)
+  {
+    auto* f = static_cast<FileHandle*>(h);
+    const toff_t n = file_size(h);
+    if (n == 0 || n > toff_t(std::numeric_limits<std::size_t>::max()))
+      return 0;
+    void* m = ::mmap(nullptr, std::size_t(n), PROT_READ, MAP_PRIVATE, f->fd, 0);
+    if (m == MAP_FAILED)
+      return 0; // libtiff falls back to read()
+    f->base = m;
+    f->size = std::size_t(n);
+    *base = m;
+    *size = n;
+    return 1;
+  }
+  static void file_unmap(thandle_t h, void* base, toff_t size)
+  {
+    auto* f = static_cast<FileHandle*>(h);
+    ::munmap(base, std::size_t(size));
+    f->base = nullptr;
+    f->size = 0;
+  }
+  // The byte range of the current page's strips or tiles in the file (set by select_page).
+  uint64_t PageBegin = 0, PageEnd = 0;
+  void note_page_range(TIFF* tif, uint64_t dirOffset)
+  {
+    // The directory is touched too (libtiff parses it from the map).
+    this->PageBegin = dirOffset;
+    this->PageEnd = dirOffset + 1;
+    const uint32_t n = TIFFIsTiled(tif) ? TIFFNumberOfTiles(tif) : TIFFNumberOfStrips(tif);
+    for (uint32_t i = 0; i < n; ++i)
+    {
+      const uint64_t off = TIFFGetStrileOffset(tif, i), len = TIFFGetStrileByteCount(tif, i);
+      this->PageBegin = std::min(this->PageBegin, off);
+      this->PageEnd = std::max(this->PageEnd, off + len);
+    }
+  }
+  void release_mapped_pages()
+  {
+    if (getenv("NOREL") || !this->File.base || this->PageEnd <= this->PageBegin)
+      return;
+    // The kernel maps file pages around each fault ("fault-around", 64 KiB by default): widen
+    // the range to 64 KiB boundaries so that those pages go too.
+    const uint64_t window = uint64_t(1) << 16;
+    const uint64_t b = this->PageBegin / window * window;
+    const uint64_t e = std::min<uint64_t>((this->PageEnd + window - 1) / window * window, this->File.size);
+    if (e > b)
+      ::madvise(static_cast<char*>(this->File.base) + b, std::size_t(e - b), MADV_DONTNEED);
+    this->PageBegin = this->PageEnd = 0;
+  }
+
   TIFF* open_tiff(const std::string& path, uint64_t maxAlloc)
   {
+    this->File = FileHandle();
+    // O_RDONLY: never modify what the user has.
+    this->File.fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (this->File.fd < 0)
+    {
+      this->LastLibtiffError = std::string("cannot open: ") + std::strerror(errno);
+      return nullptr;
+    }
     TIFFOpenOptions* opts = TIFFOpenOptionsAlloc();
     TIFFOpenOptionsSetErrorHandlerExtR(opts, &Impl::on_error, this);
     TIFFOpenOptionsSetWarningHandlerExtR(opts, &Impl::on_warning, this);
@@ -226,9 +441,14 @@ struct TiffStack::Impl
     {
       TIFFOpenOptionsSetMaxSingleMemAlloc(opts, tmsize_t(maxAlloc));
     }
-    // 'r': read only, never modify what the user has; 'm' is not given: memory-mapping is fine.
-    TIFF* tif = TIFFOpenExt(path.c_str(), "r", opts);
+    TIFF* tif = TIFFClientOpenExt(path.c_str(), "r", static_cast<thandle_t>(&this->File),
+      &Impl::file_read, &Impl::file_write, &Impl::file_seek, &Impl::file_close, &Impl::file_size,
+      &Impl::file_map, &Impl::file_unmap, opts);
     TIFFOpenOptionsFree(opts);
+    if (!tif)
+    {
+      file_close(&this->File); // libtiff closes only handles it opened successfully
+    }
     return tif;
   }
 };
@@ -411,11 +631,6 @@ bool read_format(TIFF* tif, PageFormat& f)
   return true;
 }
 
-bool is_reduced_image(TIFF* tif)
-{
-  uint32_t subfile = 0;
-  return TIFFGetField(tif, TIFFTAG_SUBFILETYPE, &subfile) && (subfile & FILETYPE_REDUCEDIMAGE);
-}
 } // namespace
 
 bool TiffStack::open_files(const std::vector<std::string>& files)
@@ -462,69 +677,80 @@ bool TiffStack::open_files(const std::vector<std::string>& files)
       return this->fail(StackError::Corrupt,
         path + ": cannot read TIFF header" + (p.LastLibtiffError.empty() ? "" : ": " + p.LastLibtiffError));
     }
-    int pageInFile = 0;
-    do
+    // The page list comes from a light walk of the directory chain (offsets and the
+    // reduced-image flag only), so that opening a stack of thousands of pages stays cheap.
+    // libtiff parses the first page of every file fully here (format, metadata: a series is
+    // checked file by file); the other pages of a multipage file are checked against the first
+    // when they are read.
+    std::vector<IfdEntry> ifds;
+    std::string walkError;
+    if (!walk_ifds(p.File.fd, ifds, walkError))
     {
-      p.Context = path + ", page " + std::to_string(pageInFile);
-      if (is_reduced_image(tif))
-      {
-        ++pageInFile;
-        continue; // thumbnails / pyramid levels are not slices
-      }
-      PageFormat f;
-      if (!read_format(tif, f))
-      {
-        TIFFClose(tif);
-        return this->fail(StackError::Corrupt, p.Context + ": missing image width or length");
-      }
-      if (first)
-      {
-        p.Format = f;
-        char* desc = nullptr;
-        if (TIFFGetField(tif, TIFFTAG_IMAGEDESCRIPTION, &desc) && desc)
-        {
-          description = desc;
-        }
-        // libtiff hands rationals out as float.
-        float fx = 0, fy = 0;
-        if (TIFFGetField(tif, TIFFTAG_XRESOLUTION, &fx))
-          xres = fx;
-        if (TIFFGetField(tif, TIFFTAG_YRESOLUTION, &fy))
-          yres = fy;
-        TIFFGetFieldDefaulted(tif, TIFFTAG_RESOLUTIONUNIT, &resUnit);
-        if (f.photometric == PHOTOMETRIC_PALETTE)
-        {
-          uint16_t *r = nullptr, *g = nullptr, *b = nullptr;
-          if (!TIFFGetField(tif, TIFFTAG_COLORMAP, &r, &g, &b) || f.bps > 16)
-          {
-            TIFFClose(tif);
-            return this->fail(StackError::Corrupt, p.Context + ": palette image without a colour map");
-          }
-          const std::size_t n = std::size_t(1) << f.bps;
-          p.Colormap.resize(3 * n);
-          std::copy(r, r + n, p.Colormap.begin());
-          std::copy(g, g + n, p.Colormap.begin() + n);
-          std::copy(b, b + n, p.Colormap.begin() + 2 * n);
-        }
-        first = false;
-      }
-      else if (!f.same_layout(p.Format))
-      {
-        TIFFClose(tif);
-        return this->fail(StackError::Inconsistent,
-          p.Context + ": page differs from the first page (" + f.describe() + " against " +
-            p.Format.describe() + ")");
-      }
-      p.Pages.push_back({ fi, TIFFCurrentDirOffset(tif) });
-      ++pageInFile;
-    } while (TIFFReadDirectory(tif));
-    // TIFFReadDirectory returns 0 both at the end of the chain and on a broken IFD; the latter
-    // leaves an error message behind.
-    if (!p.LastLibtiffError.empty())
-    {
-      const std::string err = p.LastLibtiffError;
       TIFFClose(tif);
-      return this->fail(StackError::Corrupt, path + ", page " + std::to_string(pageInFile) + ": " + err);
+      return this->fail(StackError::Corrupt, path + ", page " + std::to_string(ifds.size()) + ": " + walkError);
+    }
+    std::size_t firstPage = 0;
+    while (firstPage < ifds.size() && ifds[firstPage].reduced)
+      ++firstPage; // thumbnails / pyramid levels are not slices
+    if (firstPage == ifds.size())
+    {
+      TIFFClose(tif);
+      return this->fail(StackError::Corrupt, path + ": no full-resolution image page");
+    }
+    p.Context = path + ", page " + std::to_string(firstPage);
+    if (TIFFCurrentDirOffset(tif) != ifds[firstPage].offset && !TIFFSetSubDirectory(tif, ifds[firstPage].offset))
+    {
+      TIFFClose(tif);
+      return this->fail(StackError::Corrupt, p.Context + ": cannot read directory: " + p.LastLibtiffError);
+    }
+    PageFormat f;
+    if (!read_format(tif, f))
+    {
+      TIFFClose(tif);
+      return this->fail(StackError::Corrupt, p.Context + ": missing image width or length");
+    }
+    if (first)
+    {
+      p.Format = f;
+      char* desc = nullptr;
+      if (TIFFGetField(tif, TIFFTAG_IMAGEDESCRIPTION, &desc) && desc)
+      {
+        description = desc;
+      }
+      // libtiff hands rationals out as float.
+      float fx = 0, fy = 0;
+      if (TIFFGetField(tif, TIFFTAG_XRESOLUTION, &fx))
+        xres = fx;
+      if (TIFFGetField(tif, TIFFTAG_YRESOLUTION, &fy))
+        yres = fy;
+      TIFFGetFieldDefaulted(tif, TIFFTAG_RESOLUTIONUNIT, &resUnit);
+      if (f.photometric == PHOTOMETRIC_PALETTE)
+      {
+        uint16_t *r = nullptr, *g = nullptr, *b = nullptr;
+        if (!TIFFGetField(tif, TIFFTAG_COLORMAP, &r, &g, &b) || f.bps > 16)
+        {
+          TIFFClose(tif);
+          return this->fail(StackError::Corrupt, p.Context + ": palette image without a colour map");
+        }
+        const std::size_t n = std::size_t(1) << f.bps;
+        p.Colormap.resize(3 * n);
+        std::copy(r, r + n, p.Colormap.begin());
+        std::copy(g, g + n, p.Colormap.begin() + n);
+        std::copy(b, b + n, p.Colormap.begin() + 2 * n);
+      }
+      first = false;
+    }
+    else if (!f.same_layout(p.Format))
+    {
+      TIFFClose(tif);
+      return this->fail(StackError::Inconsistent,
+        p.Context + ": page differs from the first page (" + f.describe() + " against " +
+          p.Format.describe() + ")");
+    }
+    for (std::size_t k = firstPage; k < ifds.size(); ++k)
+    {
+      if (!ifds[k].reduced)
+        p.Pages.push_back({ fi, ifds[k].offset, int(k) });
     }
     TIFFClose(tif);
   }
@@ -803,13 +1029,15 @@ void dispatch(SampleType t, Fn&& fn)
 
 // Decodes the region of the page at `pageIndex` for samples `want` (indices into the page's
 // samples; for palette pages 0..2 are R,G,B).
-static bool decode_region(TiffStack::Impl& p, const StackInfo& info, std::size_t pageIndex,
-  const std::vector<int>& want, RegionBuffer& rb, uint64_t memoryLimit, std::string& error,
-  StackError& code)
+// Makes page `pageIndex` the current directory (opening its file when needed); `f` gets the
+// page's own format (compression, strips/tiles and planar configuration may vary by page).
+static TIFF* select_page(TiffStack::Impl& p, const StackInfo& info, std::size_t pageIndex,
+  uint64_t memoryLimit, PageFormat& f, std::string& error, StackError& code)
 {
   const PageRef& ref = p.Pages[pageIndex];
   const std::string& path = info.files[ref.file];
-  p.Context = path + ", page " + std::to_string(pageIndex);
+  p.Context = path + ", page " + std::to_string(ref.pageInFile);
+  p.release_mapped_pages(); // the previous page's file data leaves our resident memory
   if (p.TifFile != ref.file)
   {
     p.close();
@@ -819,7 +1047,7 @@ static bool decode_region(TiffStack::Impl& p, const StackInfo& info, std::size_t
     {
       error = path + ": cannot reopen: " + p.LastLibtiffError;
       code = StackError::Corrupt;
-      return false;
+      return nullptr;
     }
     p.TifFile = ref.file;
   }
@@ -829,14 +1057,77 @@ static bool decode_region(TiffStack::Impl& p, const StackInfo& info, std::size_t
   {
     error = p.Context + ": cannot read directory: " + p.LastLibtiffError;
     code = StackError::Corrupt;
-    return false;
+    return nullptr;
   }
-  PageFormat f;
   read_format(tif, f); // re-applies JPEGCOLORMODE for this directory
   if (!f.same_layout(p.Format))
   {
     error = p.Context + ": page changed since the stack was opened";
     code = StackError::Inconsistent;
+    return nullptr;
+  }
+  p.note_page_range(tif, ref.dirOffset);
+  return tif;
+}
+
+// Fast path: rows [row0, row0 + rows) of a strip-organised, contiguous page, all samples, whole
+// width, decoded straight into `dst` (rows of width × spp samples). Strips that lie wholly
+// inside the range are decoded in place (no copy; for uncompressed data libtiff reads the file
+// into `dst`); partial strips at either end go through one strip buffer.
+static bool decode_rows_direct(TiffStack::Impl& p, TIFF* tif, const PageFormat& f, int row0,
+  int rows, unsigned char* dst, uint64_t memoryLimit, std::string& error, StackError& code)
+{
+  const int H = int(f.height);
+  const int rps = int(std::min<uint32_t>(f.rowsPerStrip == 0 ? f.height : f.rowsPerStrip, f.height));
+  const std::size_t rowBytes = std::size_t(f.width) * f.spp * (f.bps / 8);
+  std::vector<unsigned char> strip;
+  for (int sr = (row0 / rps) * rps; sr < row0 + rows; sr += rps)
+  {
+    const uint32_t index = TIFFComputeStrip(tif, uint32_t(sr), 0);
+    const int rowsHere = std::min(rps, H - sr);
+    const tmsize_t need = tmsize_t(rowBytes * rowsHere);
+    const bool inside = sr >= row0 && sr + rowsHere <= row0 + rows;
+    unsigned char* target = dst + std::size_t(sr - row0) * rowBytes;
+    if (!inside)
+    {
+      if (uint64_t(need) > memoryLimit)
+      {
+        error = p.Context + ": strip of " + std::to_string(need) + " bytes is over the memory limit";
+        code = StackError::TooLarge;
+        return false;
+      }
+      strip.resize(std::size_t(need));
+      target = strip.data();
+    }
+    const tmsize_t got = TIFFReadEncodedStrip(tif, index, target, need);
+    if (got < need)
+    {
+      error = p.Context + ", strip " + std::to_string(index) + ": " +
+        (got < 0 ? "cannot decode" : "truncated (" + std::to_string(got) + " of " + std::to_string(need) + " bytes)") +
+        (p.LastLibtiffError.empty() ? "" : ": " + p.LastLibtiffError);
+      code = StackError::Corrupt;
+      return false;
+    }
+    if (!inside)
+    {
+      const int a = std::max(sr, row0), b = std::min(sr + rowsHere, row0 + rows);
+      std::memcpy(dst + std::size_t(a - row0) * rowBytes, strip.data() + std::size_t(a - sr) * rowBytes,
+        std::size_t(b - a) * rowBytes);
+    }
+  }
+  return true;
+}
+
+// Decodes the region of the page at `pageIndex` for samples `want` (indices into the page's
+// samples; for palette pages 0..2 are R,G,B).
+static bool decode_region(TiffStack::Impl& p, const StackInfo& info, std::size_t pageIndex,
+  const std::vector<int>& want, RegionBuffer& rb, uint64_t memoryLimit, std::string& error,
+  StackError& code)
+{
+  PageFormat f;
+  TIFF* tif = select_page(p, info, pageIndex, memoryLimit, f, error, code);
+  if (!tif)
+  {
     return false;
   }
   const int spp = int(f.spp);
@@ -1100,6 +1391,18 @@ bool TiffStack::read(const ReadRequest& r, void* out)
     acc.resize(sliceVoxels * nc);
     cnt.resize(sliceVoxels);
   }
+  // Whole rows, all samples in file order, no resampling or flipping: strips can be decoded
+  // straight into the output (checked per page: layouts may differ between pages).
+  bool direct = fx == 1 && fy == 1 && fz == 1 && !r.flipY && col0 == 0 && col1 == W &&
+    groups.size() == 1 && nc == samples && !info.palette && p.Format.bps >= 8;
+  for (int k = 0; k < nc && direct; ++k)
+    direct = groups[0].samples[k] == k;
+  // The file is closed when the read ends, whatever the outcome: no handle or buffer outlives it.
+  struct CloseAtEnd
+  {
+    TiffStack::Impl& impl;
+    ~CloseAtEnd() { impl.close(); }
+  } closeAtEnd{ p };
   RegionBuffer rb;
   rb.row0 = row0;
   rb.rows = row1 - row0;
@@ -1128,11 +1431,25 @@ bool TiffStack::read(const ReadRequest& r, void* out)
         {
           return this->fail(StackError::Inconsistent, where + ": page " + std::to_string(page) + " missing");
         }
+        const int gn = int(g.samples.size());
+        if (direct)
+        {
+          PageFormat f;
+          TIFF* tif = select_page(p, info, page, this->MemoryLimit, f, error, code);
+          if (!tif)
+            return this->fail(code, error);
+          const bool planar = f.planar == PLANARCONFIG_SEPARATE && f.spp > 1;
+          if (!f.tiled && !planar)
+          {
+            if (!decode_rows_direct(p, tif, f, row0, row1 - row0, slice, this->MemoryLimit, error, code))
+              return this->fail(code, error);
+            continue;
+          }
+        }
         if (!decode_region(p, info, page, g.samples, rb, this->MemoryLimit, error, code))
         {
           return this->fail(code, error);
         }
-        const int gn = int(g.samples.size());
         if (!mean)
         {
           bool wholeRows = fx == 1 && gn == nc;

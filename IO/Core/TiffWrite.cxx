@@ -106,7 +106,13 @@ bool write_tiff(const std::string& path, const TiffWriteOptions& o, int pages, c
     if (o.predictor > 1)
       TIFFSetField(tif, TIFFTAG_PREDICTOR, o.predictor);
     if (o.compression == COMPRESSION_JPEG)
+    {
       TIFFSetField(tif, TIFFTAG_JPEGQUALITY, 95);
+      if (photometric == PHOTOMETRIC_YCBCR)
+        TIFFSetField(tif, TIFFTAG_JPEGCOLORMODE, JPEGCOLORMODE_RGB); // we hand libtiff RGB
+    }
+    if (o.compression == COMPRESSION_WEBP)
+      TIFFSetField(tif, TIFFTAG_WEBP_LOSSLESS, 1);
     if (!o.colormap.empty())
     {
       const std::size_t n = o.colormap.size() / 3;

@@ -12,6 +12,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <random>
 #include <sys/stat.h>
 
@@ -179,47 +180,60 @@ TEST(TiffStack, EveryLayoutRoundTrips)
   }
 }
 
-TEST(TiffStack, LossyCodecsDecode)
+TEST(TiffStack, JpegAndWebPDecode)
 {
   const fs::path dir = temp_dir("lossy");
   const int W = 32, H = 24, Z = 3;
-  for (uint16_t c : { uint16_t(COMPRESSION_JPEG), uint16_t(COMPRESSION_WEBP) })
+  struct Case
   {
-    if (!TIFFIsCODECConfigured(c))
+    uint16_t compression;
+    int spp;
+    uint16_t photometric;
+    int tolerance;
+  };
+  // JPEG grey, JPEG RGB stored as YCbCr (the common RGB JPEG-in-TIFF), lossless WebP RGB.
+  const Case cases[] = { { COMPRESSION_JPEG, 1, PHOTOMETRIC_MINISBLACK, 6 },
+    { COMPRESSION_JPEG, 3, PHOTOMETRIC_YCBCR, 12 }, { COMPRESSION_WEBP, 3, PHOTOMETRIC_RGB, 0 } };
+  int tested = 0;
+  for (const Case& c : cases)
+  {
+    if (!TIFFIsCODECConfigured(c.compression))
+    {
+      std::cout << "codec " << c.compression << " not built into this libtiff\n";
       continue;
-    SCOPED_TRACE(c);
+    }
+    SCOPED_TRACE(c.compression);
     // A smooth image so that lossy coding stays close.
-    std::vector<unsigned char> data(std::size_t(W) * H * Z);
+    std::vector<unsigned char> data(std::size_t(W) * H * Z * c.spp);
     for (int z = 0; z < Z; ++z)
       for (int y = 0; y < H; ++y)
         for (int x = 0; x < W; ++x)
-          data[(std::size_t(z) * H + y) * W + x] = uint8_t(40 + 4 * x + 2 * y + 10 * z);
+          for (int k = 0; k < c.spp; ++k)
+            data[((std::size_t(z) * H + y) * W + x) * c.spp + k] = uint8_t(20 + 2 * x + 2 * y + 10 * z + 30 * k); // <= 208: no wrap-around
     TiffWriteOptions o;
     o.type = SampleType::UInt8;
     o.width = W;
     o.height = H;
-    o.compression = c;
-    o.rowsPerStrip = 8;
-    const std::string path = (dir / ("c" + std::to_string(c) + ".tif")).string();
+    o.samplesPerPixel = c.spp;
+    o.photometric = c.photometric;
+    o.compression = c.compression;
+    o.rowsPerStrip = 16; // JPEG with YCbCr subsampling needs multiples of 16
+    const std::string path = (dir / ("c" + std::to_string(c.compression) + "_" + std::to_string(c.spp) + ".tif")).string();
     std::string err;
-    if (!write_tiff(path, o, Z, data.data(), err))
-    {
-      // WebP in libtiff encodes only 8-bit RGB(A); that is still a layout we must read, so try it.
-      if (c != COMPRESSION_WEBP)
-        FAIL() << err;
-      continue;
-    }
+    ASSERT_TRUE(write_tiff(path, o, Z, data.data(), err)) << err;
     TiffStack s;
     ASSERT_TRUE(s.open(path)) << s.error();
-    ReadRequest r;
-    r.flipY = false;
-    auto got = read_all(s, r);
+    EXPECT_EQ(s.info().channels, c.spp);
+    auto got = read_all(s);
     ASSERT_EQ(got.size(), data.size());
     int maxErr = 0;
     for (std::size_t i = 0; i < got.size(); ++i)
       maxErr = std::max(maxErr, std::abs(int(got[i]) - int(data[i])));
-    EXPECT_LE(maxErr, 8);
+    EXPECT_LE(maxErr, c.tolerance);
+    ++tested;
   }
+  // Debian's libtiff has JPEG and WebP; this suite must not pass without exercising them.
+  EXPECT_GE(tested, 2);
 }
 
 TEST(TiffStack, BilevelAndPalette)
@@ -580,6 +594,47 @@ TEST(TiffStack, SubExtentEqualsWholeAndResamplingMatchesBruteForce)
   }
 }
 
+// Whole-width requests of strip files decode strips straight into the output; strips cut by
+// the request's first and last rows go through a buffer. Both must give the same voxels.
+TEST(TiffStack, WholeRowRequestsAcrossPartialStrips)
+{
+  const fs::path dir = temp_dir("direct");
+  const int W = 13, H = 23, Z = 4;
+  for (int spp : { 1, 3 })
+  {
+    auto data = random_bytes(std::size_t(W) * H * Z * spp, 21 + spp, SampleType::Int16);
+    TiffWriteOptions o;
+    o.type = SampleType::Int16;
+    o.width = W;
+    o.height = H;
+    o.samplesPerPixel = spp;
+    o.rowsPerStrip = 4;
+    o.compression = COMPRESSION_ADOBE_DEFLATE;
+    std::string err;
+    const std::string p = (dir / ("d" + std::to_string(spp) + ".tif")).string();
+    ASSERT_TRUE(write_tiff(p, o, Z, data.data(), err)) << err;
+    TiffStack s;
+    ASSERT_TRUE(s.open(p)) << s.error();
+    for (int y0 : { 0, 3, 4, 9 })
+      for (int y1 : { 3, 7, 17, 22 })
+      {
+        if (y1 < y0)
+          continue;
+        ReadRequest r;
+        r.extent = { 0, W - 1, y0, y1, 1, 3 };
+        std::vector<int16_t> out(s.output_bytes(r) / 2);
+        ASSERT_TRUE(s.read(r, out.data())) << s.error();
+        const auto* a = reinterpret_cast<const int16_t*>(data.data());
+        std::size_t i = 0;
+        for (int z = 1; z <= 3; ++z)
+          for (int y = y0; y <= y1; ++y)
+            for (int x = 0; x < W; ++x)
+              for (int c = 0; c < spp; ++c)
+                ASSERT_EQ(out[i++], a[((std::size_t(z) * H + y) * W + x) * spp + c]) << y0 << ".." << y1;
+      }
+  }
+}
+
 namespace
 {
 // Overwrites the stored bytes of strip/tile `unit` of page `page` with garbage.
@@ -763,7 +818,14 @@ TEST(TiffStack, BadInputGivesClearErrors)
       }
       TIFFClose(tif);
     }
-    EXPECT_FALSE(s.open(mixed));
+    // Pages after the first of one file are checked as they are read (opening stays cheap).
+    bool ok = s.open(mixed);
+    if (ok)
+    {
+      std::vector<unsigned char> out(s.output_bytes(ReadRequest()));
+      ok = s.read(ReadRequest(), out.data());
+    }
+    EXPECT_FALSE(ok);
     EXPECT_EQ(s.error_code(), StackError::Inconsistent);
     EXPECT_NE(s.error().find("page 2"), std::string::npos) << s.error();
   }
