@@ -82,7 +82,13 @@ bool parse_imagej(const std::string& d, std::size_t pages, StackLayout& L, std::
       std::to_string(images);
     return false;
   }
-  if (std::size_t(images) != pages)
+  // ImageJ writes files over 4 GB with one directory and all images stored contiguously after
+  // the first one's data; the caller checks that the data really is there.
+  if (pages == 1 && images > 1)
+  {
+    L.contiguousImages = std::size_t(images);
+  }
+  else if (std::size_t(images) != pages)
   {
     error = "ImageJ metadata says images=" + std::to_string(images) + " but the file holds " +
       std::to_string(pages) + " pages";

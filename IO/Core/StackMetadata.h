@@ -28,6 +28,9 @@ struct StackLayout
   std::string unit = "pixel";
   double unitScale = 1.0;   // micrometres per unit of the file (ImageJ x/y come from 1/XResolution)
   double timeInterval = 0;  // seconds, when given
+  // ImageJ only: the file has one directory but `images=` says this many images, stored one
+  // after the other (ImageJ's layout for stacks over 4 GB). 0 = not the case.
+  std::size_t contiguousImages = 0;
   std::vector<std::string> warnings;
 };
 

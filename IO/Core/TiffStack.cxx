@@ -160,6 +160,9 @@ struct PageRef
   int file;
   uint64_t dirOffset;
   int pageInFile;
+  // Non-zero for the images of an ImageJ contiguous file that have no directory of their own:
+  // where their uncompressed data starts (they share the format of the directory at dirOffset).
+  uint64_t rawOffset = 0;
 };
 
 struct IfdEntry
@@ -750,7 +753,7 @@ bool TiffStack::open_files(const std::vector<std::string>& files)
     for (std::size_t k = firstPage; k < ifds.size(); ++k)
     {
       if (!ifds[k].reduced)
-        p.Pages.push_back({ fi, ifds[k].offset, int(k) });
+        p.Pages.push_back({ fi, ifds[k].offset, int(k), 0 });
     }
     TIFFClose(tif);
   }
@@ -842,6 +845,10 @@ bool TiffStack::open_files(const std::vector<std::string>& files)
   {
     return this->fail(StackError::Inconsistent, where + ": " + metaError);
   }
+  if (layout.contiguousImages > 1 && !expand_contiguous_imagej(layout.contiguousImages, where))
+  {
+    return false;
+  }
   if (this->MessageHandler)
   {
     for (const std::string& w : layout.warnings)
@@ -915,6 +922,55 @@ bool TiffStack::open_files(const std::vector<std::string>& files)
         this->MessageHandler({ false, where + ": invalid spacing in metadata, using 1" });
       info.spacing[a] = 1.0;
     }
+  }
+  return true;
+}
+
+bool TiffStack::expand_contiguous_imagej(std::size_t images, const std::string& where)
+{
+  Impl& p = *this->P;
+  const PageFormat& f = p.Format;
+  const std::string why = where + ": ImageJ metadata says images=" + std::to_string(images) +
+    " but the file holds 1 page";
+  if (f.compression != COMPRESSION_NONE || f.tiled || (f.planar == PLANARCONFIG_SEPARATE && f.spp > 1) ||
+    f.bps % 8 != 0 || f.photometric == PHOTOMETRIC_PALETTE)
+  {
+    return this->fail(StackError::Inconsistent, why + " whose data is not an uncompressed contiguous block");
+  }
+  TIFF* tif = p.open_tiff(where, this->MemoryLimit);
+  if (!tif)
+  {
+    return this->fail(StackError::Corrupt, where + ": cannot reopen: " + p.LastLibtiffError);
+  }
+  // The first image's strips must be one contiguous block; the others follow it.
+  const uint64_t pageBytes = uint64_t(f.width) * f.height * f.spp * (f.bps / 8);
+  const uint32_t strips = TIFFNumberOfStrips(tif);
+  const uint64_t start = TIFFGetStrileOffset(tif, 0);
+  uint64_t expect = start, total = 0;
+  bool contiguous = strips > 0;
+  for (uint32_t i = 0; i < strips && contiguous; ++i)
+  {
+    contiguous = TIFFGetStrileOffset(tif, i) == expect;
+    expect += TIFFGetStrileByteCount(tif, i);
+    total += TIFFGetStrileByteCount(tif, i);
+  }
+  struct stat st;
+  const bool statOk = ::fstat(p.File.fd, &st) == 0;
+  TIFFClose(tif);
+  if (!contiguous || total != pageBytes)
+  {
+    return this->fail(StackError::Inconsistent, why + " whose strips are not one contiguous block");
+  }
+  if (!statOk || uint64_t(st.st_size) < start || (uint64_t(st.st_size) - start) / pageBytes < images)
+  {
+    return this->fail(StackError::Corrupt,
+      why + "; the file ends before image " + std::to_string(statOk && uint64_t(st.st_size) > start
+        ? (uint64_t(st.st_size) - start) / pageBytes : 0) + ": truncated file?");
+  }
+  const PageRef first = p.Pages.front();
+  for (std::size_t k = 1; k < images; ++k)
+  {
+    p.Pages.push_back({ first.file, first.dirOffset, int(k), start + k * pageBytes });
   }
   return true;
 }
@@ -1150,6 +1206,7 @@ static bool decode_region(TiffStack::Impl& p, const StackInfo& info, std::size_t
     return false;
   }
   std::vector<unsigned char> unit(unitBytes);
+  const PageRef& ref = p.Pages[pageIndex];
   const std::size_t palN = std::size_t(1) << (palette ? bps : 0);
 
   auto copy_unit = [&](int unitRow0, int unitRows, int unitCol0, int unitCols, int sampleIdx,
@@ -1241,6 +1298,34 @@ static bool decode_region(TiffStack::Impl& p, const StackInfo& info, std::size_t
   }
 
   const int W = int(f.width), H = int(f.height);
+  if (ref.rawOffset)
+  {
+    // An image without a directory: read its rows straight from the file.
+    const std::size_t rowBytes = std::size_t(W) * spp * ss;
+    unit.resize(rowBytes * rb.rows);
+    const uint64_t off = ref.rawOffset + uint64_t(rb.row0) * rowBytes;
+    std::size_t done = 0;
+    while (done < unit.size())
+    {
+      const ssize_t r = ::pread(p.File.fd, unit.data() + done, unit.size() - done, off_t(off + done));
+      if (r < 0 && errno == EINTR)
+        continue;
+      if (r <= 0)
+      {
+        error = p.Context + ": cannot read image data at offset " + std::to_string(off + done) + ": truncated file?";
+        code = StackError::Corrupt;
+        return false;
+      }
+      done += std::size_t(r);
+    }
+    if (TIFFIsByteSwapped(tif) && ss > 1)
+    {
+      for (std::size_t i = 0; i < unit.size(); i += ss)
+        std::reverse(unit.begin() + i, unit.begin() + i + ss);
+    }
+    copy_unit(rb.row0, rb.rows, 0, W, -1, rowBytes);
+    return true;
+  }
   for (int plane : planes)
   {
     const uint16_t s = uint16_t(plane < 0 ? 0 : plane);
@@ -1432,7 +1517,7 @@ bool TiffStack::read(const ReadRequest& r, void* out)
           return this->fail(StackError::Inconsistent, where + ": page " + std::to_string(page) + " missing");
         }
         const int gn = int(g.samples.size());
-        if (direct)
+        if (direct && !p.Pages[page].rawOffset)
         {
           PageFormat f;
           TIFF* tif = select_page(p, info, page, this->MemoryLimit, f, error, code);

@@ -157,6 +157,7 @@ public:
 private:
   bool fail(StackError code, const std::string& text);
   bool open_files(const std::vector<std::string>& files);
+  bool expand_contiguous_imagej(std::size_t images, const std::string& where);
 
   Impl* P;
   StackInfo Info;

@@ -122,6 +122,36 @@ for dtype in ["u1", "u2"]:
     r, b = read_voxx(p)
     check(f"vtkTIFFReader {dtype}", b is not None and np.array_equal(bv, b) and np.array_equal(a, b))
 
+# 7. ImageJ's layout for stacks over 4 GB: one directory, all images contiguous after it. Made
+# from a tifffile ImageJ stack (contiguous data) by cutting the directory chain after the first.
+import struct  # noqa: E402
+
+Z, C, Y, X = 4, 2, 12, 10
+a = rand((Z, C, Y, X), "u2")
+p = os.path.join(d, "imagej_big_layout.tif")
+tifffile.imwrite(p, a, imagej=True, metadata={"axes": "ZCYX"})
+with tifffile.TiffFile(p) as t:
+    offs = [pg.dataoffsets[0] for pg in t.pages]
+    ifd0 = t.pages[0].offset
+check("tifffile wrote contiguous data", offs == [offs[0] + k * Y * X * 2 for k in range(Z * C)], str(offs))
+with open(p, "r+b") as f:
+    f.seek(ifd0)
+    (count,) = struct.unpack("<H", f.read(2))
+    f.seek(ifd0 + 2 + 12 * count)
+    f.write(struct.pack("<I", 0))
+with tifffile.TiffFile(p) as t:
+    check("one directory left", len(t.pages) == 1 or len(t.pages.pages) == 1)
+r, b = read_voxx(p)
+check("imagej contiguous", b is not None and np.array_equal(np.moveaxis(a, 1, -1), b))
+# Truncated: the data ends before the last image.
+with open(p, "rb") as f:
+    blob = f.read()
+pt = os.path.join(d, "imagej_big_layout_cut.tif")
+with open(pt, "wb") as f:
+    f.write(blob[: offs[-1] + 10])
+r, b = read_voxx(pt)
+check("imagej contiguous truncated is an error", b is None and r.GetErrorCode() != 0)
+
 print(f"{checked} checks, {len(failures)} failed")
 assert checked >= 60, "too few layouts were checked"
 assert not failures, "\n".join(failures)
