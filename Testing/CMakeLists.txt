@@ -16,19 +16,30 @@ set(VOXX_TEST_ENV
   "PYTHONDONTWRITEBYTECODE=1")
 file(MAKE_DIRECTORY "${CMAKE_BINARY_DIR}/Testing/Temporary")
 
-# voxx_add_gtest(<name> SOURCES <src>... LIBS <lib>...)
-# One executable per area; every TEST() becomes its own ctest entry.
+# GoogleTest executables: every TEST() becomes its own ctest entry (gtest_discover_tests).
+# The environment goes through `cmake -E env` as the "emulator" of the executable: a list in
+# gtest_discover_tests' PROPERTIES ENVIRONMENT is split into separate properties. CMake >= 3.25
+# marks GTEST_SKIP() tests as skipped by itself; older versions get the expression here.
 include(GoogleTest)
+set(VOXX_GTEST_SKIP_PROPERTY)
+if (CMAKE_VERSION VERSION_LESS 3.25)
+  set(VOXX_GTEST_SKIP_PROPERTY SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+endif ()
+function (voxx_discover_gtests target label)
+  set_property(TARGET ${target} PROPERTY
+    CROSSCOMPILING_EMULATOR "${CMAKE_COMMAND}" -E env ${VOXX_TEST_ENV})
+  gtest_discover_tests(${target}
+    TEST_PREFIX "${target}."
+    PROPERTIES LABELS ${label} ${VOXX_GTEST_SKIP_PROPERTY}
+    DISCOVERY_TIMEOUT 60)
+endfunction ()
+
+# voxx_add_gtest(<name> SOURCES <src>... LIBS <lib>...): a unit-test executable of a core.
 function (voxx_add_gtest name)
   cmake_parse_arguments(arg "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${arg_SOURCES})
   target_link_libraries(${name} PRIVATE ${arg_LIBS} GTest::gtest GTest::gtest_main Threads::Threads)
-  gtest_discover_tests(${name}
-    TEST_PREFIX "${name}."
-    PROPERTIES ENVIRONMENT "${VOXX_TEST_ENV}" LABELS unit
-      # GTEST_SKIP() must show as skipped in ctest, never as passed.
-      SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]"
-    DISCOVERY_TIMEOUT 60)
+  voxx_discover_gtests(${name} unit)
 endfunction ()
 
 # voxx_add_python_test(<name> <script> [PVPYTHON] [XVFB])

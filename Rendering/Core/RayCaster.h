@@ -1,0 +1,102 @@
+// RayCaster: VTK-free CPU ray casting of 1–4 channel volumes (maximum, mean and alpha blending),
+// after the Voxx 3 thesis (ch. 2). Everything is expressed in the volume's index space: voxel
+// (i, j, k) sits at the point (i, j, k); the volume occupies [0, n-1] on each axis.
+//
+// Rays: the caller (the VTK mapper, or a test) gives, for an image of W × H pixels, the points of
+// each pixel centre on the near and far planes, both affine in the pixel coordinates:
+//     near(x, y) = near0 + (x + 0.5) nearDx + (y + 0.5) nearDy      (far likewise)
+// and the ray of pixel (x, y) is near + t (far − near), t in [0, 1]. This covers perspective and
+// parallel projection, any volume matrix and anisotropic spacing alike.
+//
+// Sampling (thesis eq. 2.3–2.5): the sample distance is in world units. `indexToWorld` (the
+// linear part of the index → world map: direction, spacing, volume matrix) gives the world
+// length of a ray's index-space direction d as |indexToWorld · d|, so the step in t is
+// sampleDistance / |indexToWorld · d| whatever the spacing. Samples lie at t = tEnter + k·step,
+// k = 0, 1, ... while t <= tExit (the ray's entry and exit of the volume after cropping to the
+// box, clipping planes and the depth limit).
+#pragma once
+
+#include "BlockMinMaxGrid.h"
+#include "VolumeView.h"
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace voxx
+{
+
+enum class BlendMode
+{
+  Composite, // front-to-back alpha compositing with opacity correction for the step
+  Maximum,   // per channel, the maximum sample, then its colour and opacity
+  Average    // per channel, the arithmetic mean of the samples inside the volume
+};
+
+enum class Interpolation
+{
+  Nearest,
+  Linear // trilinear
+};
+
+// One channel's transfer function as a table over [rangeMin, rangeMax] (values outside clamp to
+// the ends): rgb in [0,1] and opacity in [0,1] per unit distance `opacityUnitDistance` (world).
+struct ChannelTransfer
+{
+  int component = 0; // which component of the volume
+  double rangeMin = 0, rangeMax = 1;
+  std::vector<float> rgb;     // 3 × N
+  std::vector<float> opacity; // N
+  double opacityUnitDistance = 1.0;
+  double weight = 1.0; // 0: the channel is skipped and never sampled
+};
+
+struct RayCastParams
+{
+  int width = 0, height = 0;
+  std::array<double, 3> near0{}, nearDx{}, nearDy{};
+  std::array<double, 3> far0{}, farDx{}, farDy{};
+  // Linear part of index → world, row-major 3 × 3.
+  std::array<double, 9> indexToWorld{ 1, 0, 0, 0, 1, 0, 0, 0, 1 };
+  double sampleDistance = 1.0; // world units, > 0
+  BlendMode blend = BlendMode::Composite;
+  Interpolation interpolation = Interpolation::Linear;
+  std::vector<ChannelTransfer> channels; // 1–4, independent components
+  // Composite: stop a ray once its opacity reaches this (1 = never stop early).
+  double earlyTerminationOpacity = 0.99;
+  // Skip empty space with the block grid (composite: blocks invisible under the transfer
+  // functions; maximum: blocks whose maxima cannot raise the running maxima).
+  bool emptySpaceSkipping = true;
+  // Cropping (VTK semantics) in index space: planes x0,x1,y0,y1,z0,z1 and the 27 region flags
+  // (bit r set: region r is visible; r = rx + 3 ry + 9 rz, rx = 0 below x0, 1 between, 2 above x1).
+  bool cropping = false;
+  std::array<double, 6> croppingPlanes{};
+  int croppingRegionFlags = 0x0002000; // VTK_CROP_SUBVOLUME: only the centre region
+  // Clipping half-spaces in index space: a·i + b·j + c·k + d >= 0 is kept.
+  std::vector<std::array<double, 4>> clipPlanes;
+  // Optional per-pixel limit of t (W × H), e.g. opaque geometry in front; null = none.
+  const float* tLimit = nullptr;
+  // Threads (the calling thread included); 0 = std::thread::hardware_concurrency().
+  int threads = 0;
+};
+
+struct RayCastStats
+{
+  std::uint64_t rays = 0;          // rays that met the volume
+  std::uint64_t samples = 0;       // samples taken (interpolated)
+  std::uint64_t samplesSkipped = 0; // sample positions passed over by empty-space skipping
+  std::uint64_t raysTerminatedEarly = 0;
+  int threads = 0;
+};
+
+// Renders into `rgba` (W × H × 4 floats, premultiplied, row y = 0 first). `grid` (may be null)
+// must have been built from `volume` when given. Returns false with `error` on bad arguments
+// (the image is then cleared).
+bool ray_cast(const VolumeView& volume, const RayCastParams& params, const BlockMinMaxGrid* grid,
+  float* rgba, RayCastStats* stats, std::string& error);
+
+// Per channel, the value intervals where its opacity table is > 0 (for the block grid queries).
+VisibleRanges visible_ranges(const std::vector<ChannelTransfer>& channels, int components);
+
+} // namespace voxx
