@@ -1,4 +1,5 @@
 vtk_module_add_module(Voxx::Rendering
   CLASSES
-    vtkVoxxChannelTransferFunctions)
+    vtkVoxxChannelTransferFunctions
+    vtkVoxxRayCastMapper)
 vtk_module_link(Voxx::Rendering PRIVATE voxx_rendering_core)

@@ -42,8 +42,28 @@ function (voxx_add_gtest name)
   voxx_discover_gtests(${name} unit)
 endfunction ()
 
+# Rendering tests share one Xvfb server, started and stopped by the ctest fixture "xvfb"
+# (per-test `xvfb-run -a` servers raced under parallel ctest).
+#   voxx_xvfb_prefix(<var>)  the command prefix that runs a test on that display
+#   voxx_xvfb_test(<test>)   makes <test> require the fixture
+find_program(VOXX_XVFB Xvfb)
+set(VOXX_XVFB_STATE "${CMAKE_BINARY_DIR}/Testing/Temporary/xvfb.state")
+if (VOXX_XVFB)
+  add_test(NAME xvfb.start COMMAND sh "${CMAKE_CURRENT_SOURCE_DIR}/xvfb-fixture.sh" start "${VOXX_XVFB_STATE}")
+  add_test(NAME xvfb.stop COMMAND sh "${CMAKE_CURRENT_SOURCE_DIR}/xvfb-fixture.sh" stop "${VOXX_XVFB_STATE}")
+  set_tests_properties(xvfb.start PROPERTIES FIXTURES_SETUP xvfb LABELS fixture)
+  set_tests_properties(xvfb.stop PROPERTIES FIXTURES_CLEANUP xvfb LABELS fixture)
+endif ()
+function (voxx_xvfb_prefix var)
+  set(${var} sh "${CMAKE_SOURCE_DIR}/Testing/with-display.sh" "${VOXX_XVFB_STATE}" PARENT_SCOPE)
+endfunction ()
+function (voxx_xvfb_test test)
+  if (VOXX_XVFB)
+    set_tests_properties(${test} PROPERTIES FIXTURES_REQUIRED xvfb)
+  endif ()
+endfunction ()
+
 # voxx_add_python_test(<name> <script> [PVPYTHON] [XVFB])
-find_program(VOXX_XVFB_RUN xvfb-run)
 find_program(VOXX_PVPYTHON pvpython)
 function (voxx_add_python_test name script)
   cmake_parse_arguments(arg "PVPYTHON;XVFB" "" "" ${ARGN})
@@ -56,12 +76,16 @@ function (voxx_add_python_test name script)
   endif ()
   set(cmd ${interp} "${script}")
   if (arg_XVFB)
-    set(cmd "${VOXX_XVFB_RUN}" -a -s "-screen 0 1024x768x24" ${cmd})
+    voxx_xvfb_prefix(xvfb)
+    set(cmd ${xvfb} ${cmd})
   endif ()
   add_test(NAME ${name} COMMAND ${cmd})
   # Exit code 125 = a test that could not run here: reported as skipped, never as passed.
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "${VOXX_TEST_ENV}" LABELS ${label}
     SKIP_RETURN_CODE 125 TIMEOUT 600)
+  if (arg_XVFB)
+    voxx_xvfb_test(${name})
+  endif ()
 endfunction ()
 
 add_subdirectory(Unit)

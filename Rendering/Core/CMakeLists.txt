@@ -4,6 +4,8 @@ add_library(voxx_rendering_core STATIC
   BlockMinMaxGrid.h
   ChannelLut.cxx
   ChannelLut.h
+  RayCaster.cxx
+  RayCaster.h
   VolumeView.cxx
   VolumeView.h)
 target_include_directories(voxx_rendering_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

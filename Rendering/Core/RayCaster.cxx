@@ -1,0 +1,520 @@
+#include "RayCaster.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <thread>
+
+namespace voxx
+{
+
+namespace
+{
+using V3 = std::array<double, 3>;
+
+inline V3 add(const V3& a, const V3& b)
+{
+  return { a[0] + b[0], a[1] + b[1], a[2] + b[2] };
+}
+inline V3 scaled(const V3& a, double s)
+{
+  return { a[0] * s, a[1] * s, a[2] * s };
+}
+inline V3 sub(const V3& a, const V3& b)
+{
+  return { a[0] - b[0], a[1] - b[1], a[2] - b[2] };
+}
+
+// A channel ready for sampling: its component, table lookup and the opacity used by the blend.
+struct PreparedChannel
+{
+  int component;
+  double lo, scale; // table index = (v - lo) * scale
+  int entries;
+  const float* rgb;
+  std::vector<float> opacity; // composite: corrected for the step; otherwise as given
+  float weight;
+};
+
+inline int table_index(const PreparedChannel& c, double v)
+{
+  double x = (v - c.lo) * c.scale + 0.5;
+  if (!(x > 0)) // also catches -inf
+    return 0;
+  if (x >= c.entries - 1)
+    return c.entries - 1;
+  return int(x);
+}
+
+template <typename T>
+struct Sampler
+{
+  const T* data;
+  int nx, ny, nz, nc;
+  std::size_t sy, sz; // strides in values
+
+  double nearest(const V3& p, int comp) const
+  {
+    const int i = std::clamp(int(std::floor(p[0] + 0.5)), 0, nx - 1);
+    const int j = std::clamp(int(std::floor(p[1] + 0.5)), 0, ny - 1);
+    const int k = std::clamp(int(std::floor(p[2] + 0.5)), 0, nz - 1);
+    return double(data[std::size_t(i) * nc + std::size_t(j) * sy + std::size_t(k) * sz + comp]);
+  }
+
+  double linear(const V3& p, int comp) const
+  {
+    // Cell corner and weights; on the last voxel of an axis the cell is degenerate.
+    double fx = std::clamp(p[0], 0.0, double(nx - 1));
+    double fy = std::clamp(p[1], 0.0, double(ny - 1));
+    double fz = std::clamp(p[2], 0.0, double(nz - 1));
+    int i = std::min(int(fx), std::max(nx - 2, 0));
+    int j = std::min(int(fy), std::max(ny - 2, 0));
+    int k = std::min(int(fz), std::max(nz - 2, 0));
+    fx -= i;
+    fy -= j;
+    fz -= k;
+    const std::size_t di = nx > 1 ? std::size_t(nc) : 0;
+    const std::size_t dj = ny > 1 ? sy : 0;
+    const std::size_t dk = nz > 1 ? sz : 0;
+    const T* b = data + std::size_t(i) * nc + std::size_t(j) * sy + std::size_t(k) * sz + comp;
+    const double c00 = double(b[0]) + fx * (double(b[di]) - double(b[0]));
+    const double c10 = double(b[dj]) + fx * (double(b[dj + di]) - double(b[dj]));
+    const double c01 = double(b[dk]) + fx * (double(b[dk + di]) - double(b[dk]));
+    const double c11 = double(b[dk + dj]) + fx * (double(b[dk + dj + di]) - double(b[dk + dj]));
+    const double c0 = c00 + fy * (c10 - c00);
+    const double c1 = c01 + fy * (c11 - c01);
+    return c0 + fz * (c1 - c0);
+  }
+};
+
+struct RayRange
+{
+  double t0, t1;
+};
+
+// Entry and exit of the ray o + t d in the box [lo, hi] (per axis), within [t0, t1].
+inline bool clip_box(const V3& o, const V3& d, const V3& lo, const V3& hi, RayRange& r)
+{
+  for (int a = 0; a < 3; ++a)
+  {
+    if (d[a] == 0.0)
+    {
+      if (o[a] < lo[a] || o[a] > hi[a])
+        return false;
+      continue;
+    }
+    double ta = (lo[a] - o[a]) / d[a];
+    double tb = (hi[a] - o[a]) / d[a];
+    if (ta > tb)
+      std::swap(ta, tb);
+    r.t0 = std::max(r.t0, ta);
+    r.t1 = std::min(r.t1, tb);
+    if (r.t0 > r.t1)
+      return false;
+  }
+  return true;
+}
+
+struct Renderer
+{
+  const VolumeView& vol;
+  const RayCastParams& P;
+  const BlockMinMaxGrid* grid;
+  std::vector<PreparedChannel> channels;
+  std::vector<std::uint8_t> visibleBlocks; // composite skipping
+  bool skipComposite = false, skipMaximum = false;
+  int B = 0, shift = 0; // block size, a power of two: 1 << shift
+  int bdx = 0, bdy = 0;
+  std::vector<double> blockMax; // maximum skipping: per block, per prepared channel
+
+  template <typename T>
+  void render_rows(const Sampler<T>& S, std::atomic<int>& nextRow, float* rgba, RayCastStats& st) const;
+};
+
+inline bool cropped_out(const RayCastParams& P, const V3& p)
+{
+  const auto& c = P.croppingPlanes;
+  const int rx = p[0] < c[0] ? 0 : (p[0] > c[1] ? 2 : 1);
+  const int ry = p[1] < c[2] ? 0 : (p[1] > c[3] ? 2 : 1);
+  const int rz = p[2] < c[4] ? 0 : (p[2] > c[5] ? 2 : 1);
+  return ((P.croppingRegionFlags >> (rx + 3 * ry + 9 * rz)) & 1) == 0;
+}
+
+template <typename T>
+void Renderer::render_rows(const Sampler<T>& S, std::atomic<int>& nextRow, float* rgba, RayCastStats& st) const
+{
+  const int W = this->P.width, H = this->P.height;
+  const int nch = int(this->channels.size());
+  // The box is widened by a hair so that rays lying exactly on a face (axis-aligned views with
+  // rays on the outer voxel columns) are not lost to rounding; samples are clamped into it.
+  const double eps = 1e-9 * std::max({ S.nx, S.ny, S.nz });
+  const V3 lo = { -eps, -eps, -eps };
+  const V3 hi = { S.nx - 1 + eps, S.ny - 1 + eps, S.nz - 1 + eps };
+  const auto& M = this->P.indexToWorld;
+  const bool linear = this->P.interpolation == Interpolation::Linear;
+  const BlendMode mode = this->P.blend;
+  const double term = this->P.earlyTerminationOpacity;
+  double runMax[4], sum[4];
+  long count[4];
+  for (int y = nextRow++; y < H; y = nextRow++)
+  {
+    for (int x = 0; x < W; ++x)
+    {
+      float* out = rgba + (std::size_t(y) * W + x) * 4;
+      out[0] = out[1] = out[2] = out[3] = 0.f;
+      const V3 o = add(add(this->P.near0, scaled(this->P.nearDx, x + 0.5)), scaled(this->P.nearDy, y + 0.5));
+      const V3 f = add(add(this->P.far0, scaled(this->P.farDx, x + 0.5)), scaled(this->P.farDy, y + 0.5));
+      const V3 d = sub(f, o);
+      RayRange r{ 0.0, 1.0 };
+      if (this->P.tLimit)
+        r.t1 = std::min(r.t1, double(this->P.tLimit[std::size_t(y) * W + x]));
+      if (!(r.t1 >= r.t0) || !clip_box(o, d, lo, hi, r))
+        continue;
+      bool visible = true;
+      for (const auto& pl : this->P.clipPlanes)
+      {
+        const double f0 = pl[0] * o[0] + pl[1] * o[1] + pl[2] * o[2] + pl[3];
+        const double f1 = pl[0] * d[0] + pl[1] * d[1] + pl[2] * d[2];
+        if (f1 == 0.0)
+        {
+          if (f0 < 0)
+            visible = false;
+        }
+        else if (f1 > 0)
+          r.t0 = std::max(r.t0, -f0 / f1);
+        else
+          r.t1 = std::min(r.t1, -f0 / f1);
+        if (!visible || r.t0 > r.t1)
+        {
+          visible = false;
+          break;
+        }
+      }
+      if (!visible)
+        continue;
+      const double worldLen = std::sqrt(std::pow(M[0] * d[0] + M[1] * d[1] + M[2] * d[2], 2) +
+        std::pow(M[3] * d[0] + M[4] * d[1] + M[5] * d[2], 2) + std::pow(M[6] * d[0] + M[7] * d[1] + M[8] * d[2], 2));
+      if (!(worldLen > 0))
+        continue;
+      const double step = this->P.sampleDistance / worldLen;
+      // Samples at t0 + k step for k = 0..kMax; the small slack keeps the exit sample that
+      // rounding would drop (axis-aligned rays ending exactly on the last voxel).
+      const double span = (r.t1 - r.t0) / step;
+      const long kMax = long(std::floor(span + 1e-6));
+      ++st.rays;
+      for (int c = 0; c < nch; ++c)
+      {
+        runMax[c] = -std::numeric_limits<double>::infinity();
+        sum[c] = 0;
+        count[c] = 0;
+      }
+      double C[3] = { 0, 0, 0 }, A = 0;
+      const bool skipping = (this->skipComposite || this->skipMaximum) && this->grid;
+      const V3 invd = { d[0] != 0.0 ? 1.0 / d[0] : 0.0, d[1] != 0.0 ? 1.0 / d[1] : 0.0, d[2] != 0.0 ? 1.0 / d[2] : 0.0 };
+      // The block grid is consulted when the ray enters a block (t reaches blockEnd), not at
+      // every sample: inside a block the decision holds until the ray leaves it.
+      double blockEnd = -std::numeric_limits<double>::infinity();
+      for (long k = 0; k <= kMax; ++k)
+      {
+        const double t = r.t0 + k * step;
+        const V3 p = add(o, scaled(d, t));
+        if (skipping && t >= blockEnd)
+        {
+          const int bi = std::clamp(int(p[0]), 0, S.nx - 1) >> this->shift;
+          const int bj = std::clamp(int(p[1]), 0, S.ny - 1) >> this->shift;
+          const int bk = std::clamp(int(p[2]), 0, S.nz - 1) >> this->shift;
+          const std::size_t block = (std::size_t(bk) * this->bdy + bj) * this->bdx + bi;
+          bool skip = false;
+          if (this->skipComposite)
+            skip = !this->visibleBlocks[block];
+          else
+          {
+            skip = true;
+            for (int c = 0; c < nch && skip; ++c)
+              skip = this->blockMax[block * nch + c] <= runMax[c];
+          }
+          // Where the ray leaves this block's cells [b B, b B + B]: the nearest far face.
+          const int bb[3] = { bi, bj, bk };
+          double exitT = r.t1;
+          for (int a = 0; a < 3; ++a)
+          {
+            if (d[a] != 0.0)
+            {
+              const double face = double((bb[a] + (d[a] > 0 ? 1 : 0)) * this->B);
+              exitT = std::min(exitT, (face - o[a]) * invd[a]);
+            }
+          }
+          const bool inBlock = exitT > t;
+          blockEnd = inBlock ? exitT : t; // on a face (rounding): look again next sample
+          if (skip && inBlock)
+          {
+            // The first sample at or beyond the block's far side (which belongs to the next
+            // block); the slack absorbs rounding when a sample sits on that side.
+            const long kNext = long(std::ceil((exitT - r.t0) / step - 1e-6));
+            if (kNext > k + 1)
+            {
+              st.samplesSkipped += std::uint64_t(std::min(kNext, kMax + 1) - k);
+              k = kNext - 1;
+              continue;
+            }
+            // Not worth a jump: sample here as usual.
+          }
+        }
+        if (this->P.cropping && cropped_out(this->P, p))
+          continue;
+        ++st.samples;
+        if (mode == BlendMode::Composite)
+        {
+          double a = 0, cr = 0, cg = 0, cb = 0;
+          for (int c = 0; c < nch; ++c)
+          {
+            const PreparedChannel& ch = this->channels[c];
+            const double v = linear ? S.linear(p, ch.component) : S.nearest(p, ch.component);
+            if (v != v)
+              continue; // NaN: no contribution
+            const int idx = table_index(ch, v);
+            const double op = ch.opacity[idx] * ch.weight;
+            a += op;
+            cr += op * ch.rgb[3 * idx];
+            cg += op * ch.rgb[3 * idx + 1];
+            cb += op * ch.rgb[3 * idx + 2];
+          }
+          if (a > 1)
+          {
+            const double s = 1 / a;
+            cr *= s;
+            cg *= s;
+            cb *= s;
+            a = 1;
+          }
+          const double wgt = 1 - A;
+          C[0] += wgt * cr;
+          C[1] += wgt * cg;
+          C[2] += wgt * cb;
+          A += wgt * a;
+          if (A >= term)
+          {
+            ++st.raysTerminatedEarly;
+            break;
+          }
+        }
+        else
+        {
+          for (int c = 0; c < nch; ++c)
+          {
+            const double v = linear ? S.linear(p, this->channels[c].component) : S.nearest(p, this->channels[c].component);
+            if (v != v)
+              continue;
+            if (mode == BlendMode::Maximum)
+              runMax[c] = std::max(runMax[c], v);
+            else
+            {
+              sum[c] += v;
+              ++count[c];
+            }
+          }
+        }
+      }
+      if (mode != BlendMode::Composite)
+      {
+        double a = 0, cr = 0, cg = 0, cb = 0;
+        for (int c = 0; c < nch; ++c)
+        {
+          const PreparedChannel& ch = this->channels[c];
+          double v;
+          if (mode == BlendMode::Maximum)
+          {
+            if (runMax[c] == -std::numeric_limits<double>::infinity())
+              continue;
+            v = runMax[c];
+          }
+          else
+          {
+            if (count[c] == 0)
+              continue;
+            v = sum[c] / double(count[c]);
+          }
+          const int idx = table_index(ch, v);
+          const double op = ch.opacity[idx] * ch.weight;
+          a += op;
+          cr += op * ch.rgb[3 * idx];
+          cg += op * ch.rgb[3 * idx + 1];
+          cb += op * ch.rgb[3 * idx + 2];
+        }
+        if (a > 1)
+        {
+          cr /= a;
+          cg /= a;
+          cb /= a;
+          a = 1;
+        }
+        C[0] = cr;
+        C[1] = cg;
+        C[2] = cb;
+        A = a;
+      }
+      out[0] = float(C[0]);
+      out[1] = float(C[1]);
+      out[2] = float(C[2]);
+      out[3] = float(A);
+    }
+  }
+}
+} // namespace
+
+VisibleRanges visible_ranges(const std::vector<ChannelTransfer>& channels, int components)
+{
+  VisibleRanges ranges(std::size_t(std::max(components, 0)));
+  for (const ChannelTransfer& ch : channels)
+  {
+    if (ch.component < 0 || ch.component >= components || ch.weight <= 0 || ch.opacity.empty())
+      continue;
+    const int n = int(ch.opacity.size());
+    const double step = n > 1 ? (ch.rangeMax - ch.rangeMin) / (n - 1) : 0;
+    // Entry i covers values within half a step of its value; the ends extend to infinity
+    // (values outside the range clamp to the end entries).
+    for (int i = 0; i < n; ++i)
+    {
+      if (!(ch.opacity[i] > 0))
+        continue;
+      int j = i;
+      while (j + 1 < n && ch.opacity[j + 1] > 0)
+        ++j;
+      ValueInterval iv;
+      iv.low = i == 0 ? -std::numeric_limits<double>::infinity() : ch.rangeMin + (i - 0.5) * step;
+      iv.high = j == n - 1 ? std::numeric_limits<double>::infinity() : ch.rangeMin + (j + 0.5) * step;
+      ranges[ch.component].push_back(iv);
+      i = j;
+    }
+  }
+  return ranges;
+}
+
+bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMaxGrid* grid,
+  float* rgba, RayCastStats* stats, std::string& error)
+{
+  RayCastStats local;
+  RayCastStats& st = stats ? *stats : local;
+  st = RayCastStats();
+  if (P.width <= 0 || P.height <= 0 || !rgba)
+  {
+    error = "ray_cast: empty image";
+    return false;
+  }
+  std::fill(rgba, rgba + std::size_t(P.width) * P.height * 4, 0.f);
+  if (!volume.data || volume.dims[0] < 1 || volume.dims[1] < 1 || volume.dims[2] < 1 ||
+    volume.components < 1 || volume.components > 4)
+  {
+    error = "ray_cast: invalid volume (null data, empty dimensions or not 1-4 components)";
+    return false;
+  }
+  if (!(P.sampleDistance > 0) || !std::isfinite(P.sampleDistance))
+  {
+    error = "ray_cast: the sample distance must be a positive finite number";
+    return false;
+  }
+  if (P.channels.empty() || P.channels.size() > 4)
+  {
+    error = "ray_cast: 1 to 4 channels are needed";
+    return false;
+  }
+  Renderer R{ volume, P, grid, {}, {}, false, false, 0, 0, 0, 0, {} };
+  for (const ChannelTransfer& ch : P.channels)
+  {
+    if (ch.component < 0 || ch.component >= volume.components)
+    {
+      error = "ray_cast: channel component " + std::to_string(ch.component) + " outside the volume's components";
+      return false;
+    }
+    const std::size_t n = ch.opacity.size();
+    if (n < 1 || ch.rgb.size() != 3 * n || !(ch.rangeMax >= ch.rangeMin))
+    {
+      error = "ray_cast: a transfer table needs N opacities, 3N colours and rangeMin <= rangeMax";
+      return false;
+    }
+    if (!(ch.weight > 0))
+      continue; // weight 0: never sampled
+    PreparedChannel pc;
+    pc.component = ch.component;
+    pc.lo = ch.rangeMin;
+    pc.entries = int(n);
+    pc.scale = ch.rangeMax > ch.rangeMin ? double(n - 1) / (ch.rangeMax - ch.rangeMin) : 0.0;
+    pc.rgb = ch.rgb.data();
+    pc.weight = float(ch.weight);
+    pc.opacity.resize(n);
+    const double unit = ch.opacityUnitDistance > 0 ? ch.opacityUnitDistance : 1.0;
+    for (std::size_t i = 0; i < n; ++i)
+    {
+      const double a = std::clamp(double(ch.opacity[i]), 0.0, 1.0);
+      // Composite: the opacity of a step of sampleDistance, as VTK corrects with
+      // ScalarOpacityUnitDistance: 1 - (1 - a)^(step / unit).
+      pc.opacity[i] = P.blend == BlendMode::Composite
+        ? float(1.0 - std::pow(1.0 - a, P.sampleDistance / unit))
+        : float(a);
+    }
+    R.channels.push_back(std::move(pc));
+  }
+  if (R.channels.empty())
+  {
+    return true; // every weight 0: nothing to see, a defined (empty) image
+  }
+  const int bs = grid ? grid->block_size() : 0;
+  if (grid && P.emptySpaceSkipping && !grid->empty() && bs > 0 && (bs & (bs - 1)) == 0 && grid->volume_dims()[0] == volume.dims[0] &&
+    grid->volume_dims()[1] == volume.dims[1] && grid->volume_dims()[2] == volume.dims[2] &&
+    grid->components() == volume.components)
+  {
+    R.B = grid->block_size();
+    while ((1 << R.shift) < R.B)
+      ++R.shift;
+    R.bdx = grid->block_dims()[0];
+    R.bdy = grid->block_dims()[1];
+    if (P.blend == BlendMode::Composite)
+    {
+      std::vector<ChannelTransfer> active;
+      for (const ChannelTransfer& ch : P.channels)
+        if (ch.weight > 0)
+          active.push_back(ch);
+      R.visibleBlocks = grid->visibility_mask(visible_ranges(active, volume.components));
+      R.skipComposite = true;
+    }
+    else if (P.blend == BlendMode::Maximum)
+    {
+      const std::size_t nb = grid->block_count();
+      const int nch = int(R.channels.size());
+      R.blockMax.resize(nb * nch);
+      for (std::size_t b = 0; b < nb; ++b)
+        for (int c = 0; c < nch; ++c)
+          R.blockMax[b * nch + c] = grid->max(b, R.channels[c].component);
+      R.skipMaximum = true;
+    }
+  }
+
+  int threads = P.threads > 0 ? P.threads : int(std::thread::hardware_concurrency());
+  threads = std::clamp(threads, 1, std::max(1, P.height));
+  std::atomic<int> nextRow{ 0 };
+  std::vector<RayCastStats> perThread(threads);
+  dispatch_scalar_type(volume.type, [&](auto tag) {
+    using T = decltype(tag);
+    Sampler<T> S{ static_cast<const T*>(volume.data), volume.dims[0], volume.dims[1], volume.dims[2],
+      volume.components, std::size_t(volume.dims[0]) * volume.components,
+      std::size_t(volume.dims[0]) * volume.dims[1] * volume.components };
+    std::vector<std::thread> pool;
+    for (int t = 1; t < threads; ++t)
+      pool.emplace_back([&, t] { R.render_rows(S, nextRow, rgba, perThread[t]); });
+    R.render_rows(S, nextRow, rgba, perThread[0]);
+    for (auto& th : pool)
+      th.join();
+  });
+  for (const RayCastStats& s : perThread)
+  {
+    st.rays += s.rays;
+    st.samples += s.samples;
+    st.samplesSkipped += s.samplesSkipped;
+    st.raysTerminatedEarly += s.raysTerminatedEarly;
+  }
+  st.threads = threads;
+  return true;
+}
+
+} // namespace voxx

@@ -1,0 +1,162 @@
+/**
+ * @class   vtkVoxxRayCastMapper
+ * @brief   CPU ray-cast volume mapper for 1–4 channel microscopy volumes (Voxx core)
+ *
+ * A thin VTK wrapper around voxx::ray_cast (Rendering/Core/RayCaster.h): it turns the camera,
+ * the volume matrix, the input's origin/spacing/direction/extent, the vtkVolumeProperty, the
+ * cropping settings, the clipping planes and the z-buffer of opaque geometry into the core's
+ * index-space parameters, casts the rays on std::threads (both cores work inside ParaView too,
+ * whatever VTK's SMP backend) and draws the premultiplied RGBA image with a
+ * vtkRayCastImageDisplayHelper, as vtkFixedPointVolumeRayCastMapper does.
+ *
+ * Input: vtkImageData with point scalars of 1 to 4 components (chosen with ScalarMode /
+ * ArrayAccessMode / ArrayId / ArrayName as in every vtkAbstractMapper); cell data is refused
+ * with an error. Components are always rendered as independent channels: each has its own
+ * colour (RGB or grey) and scalar opacity function, unit distance and component weight (weight 0:
+ * the channel is never sampled). With IndependentComponents off (VTK's dependent mode, 2 or 4
+ * components) the mapper warns and still renders the channels independently.
+ *
+ * Blend modes: COMPOSITE_BLEND, MAXIMUM_INTENSITY_BLEND and AVERAGE_INTENSITY_BLEND; any other
+ * mode warns and renders as composite.
+ *
+ * Image placement: the ray image of W × H rays is drawn by the display helper as a texture over
+ * the whole viewport, which puts ray 0 on the viewport's left edge and ray W−1 on its right edge
+ * (the helper's texture coordinates run from the first to the last texel centre). The rays are
+ * cast at exactly those positions, so the displayed image is a geometrically exact bilinear
+ * interpolation of the rays.
+ *
+ * Opaque geometry: the z-buffer is read (when the renderer has drawn props) and each ray stops at
+ * the geometry's depth; the image is drawn at the depth of the volume's nearest corner, so
+ * geometry in front of the volume hides it and the volume composites over geometry behind it.
+ */
+#ifndef vtkVoxxRayCastMapper_h
+#define vtkVoxxRayCastMapper_h
+
+#include "VoxxRenderingModule.h" // for export macro
+#include "vtkVolumeMapper.h"
+
+#include <memory> // for std::unique_ptr
+
+class VOXXRENDERING_EXPORT vtkVoxxRayCastMapper : public vtkVolumeMapper
+{
+public:
+  static vtkVoxxRayCastMapper* New();
+  vtkTypeMacro(vtkVoxxRayCastMapper, vtkVolumeMapper);
+  void PrintSelf(ostream& os, vtkIndent indent) override;
+
+  ///@{
+  /**
+   * Distance between samples along a ray, in world units. Values <= 0 warn and use the smallest
+   * spacing of the input. Default 1.0.
+   */
+  vtkSetMacro(SampleDistance, double);
+  vtkGetMacro(SampleDistance, double);
+  ///@}
+
+  ///@{
+  /**
+   * Pixels of the viewport per ray, along each axis (1 = one ray per pixel). Used as given when
+   * AutoAdjustSampleDistances is off. Clamped to [0.1, 100]. Default 1.0.
+   */
+  vtkSetClampMacro(ImageSampleDistance, double, 0.1, 100.0);
+  vtkGetMacro(ImageSampleDistance, double);
+  ///@}
+
+  ///@{
+  /**
+   * Range of the image sample distance when AutoAdjustSampleDistances is on. Defaults 1 and 4.
+   */
+  vtkSetClampMacro(MinimumImageSampleDistance, double, 0.1, 100.0);
+  vtkGetMacro(MinimumImageSampleDistance, double);
+  vtkSetClampMacro(MaximumImageSampleDistance, double, 0.1, 100.0);
+  vtkGetMacro(MaximumImageSampleDistance, double);
+  ///@}
+
+  ///@{
+  /**
+   * While the render window asks for interactive frame rates (the volume's allocated render time
+   * below one second), grow or shrink the image sample distance between the minimum and the
+   * maximum so that rendering meets the allocated time; still renders use the minimum. Default on.
+   */
+  vtkSetClampMacro(AutoAdjustSampleDistances, vtkTypeBool, 0, 1);
+  vtkGetMacro(AutoAdjustSampleDistances, vtkTypeBool);
+  vtkBooleanMacro(AutoAdjustSampleDistances, vtkTypeBool);
+  ///@}
+
+  ///@{
+  /**
+   * Composite blending stops a ray once its opacity reaches this (1 = never). Default 0.99.
+   */
+  vtkSetClampMacro(EarlyTerminationOpacity, double, 0.0, 1.0);
+  vtkGetMacro(EarlyTerminationOpacity, double);
+  ///@}
+
+  ///@{
+  /**
+   * Skip blocks that the transfer functions make invisible (per-block min/max grid, rebuilt only
+   * when the input scalars change). Default on.
+   */
+  vtkSetClampMacro(EmptySpaceSkipping, vtkTypeBool, 0, 1);
+  vtkGetMacro(EmptySpaceSkipping, vtkTypeBool);
+  vtkBooleanMacro(EmptySpaceSkipping, vtkTypeBool);
+  ///@}
+
+  ///@{
+  /**
+   * Threads that cast rays, the calling thread included; 0 = all cores. Default 0.
+   */
+  vtkSetClampMacro(NumberOfThreads, int, 0, 1024);
+  vtkGetMacro(NumberOfThreads, int);
+  ///@}
+
+  ///@{
+  /**
+   * Statistics of the last render (for benchmarks): samples taken, sample positions skipped by
+   * empty-space skipping, rays that met the volume, wall time of the ray casting and the image
+   * sample distance used. All 0 before the first render.
+   */
+  vtkGetMacro(LastSampleCount, vtkTypeUInt64);
+  vtkGetMacro(LastSkippedSampleCount, vtkTypeUInt64);
+  vtkGetMacro(LastRayCount, vtkTypeUInt64);
+  vtkGetMacro(LastRenderTimeInSeconds, double);
+  vtkGetMacro(LastImageSampleDistance, double);
+  ///@}
+
+  /**
+   * Renders the volume (called by vtkVolume during the volumetric pass).
+   */
+  void Render(vtkRenderer* ren, vtkVolume* vol) override;
+
+  /**
+   * Releases the display helper's texture and shader.
+   */
+  void ReleaseGraphicsResources(vtkWindow* win) override;
+
+protected:
+  vtkVoxxRayCastMapper();
+  ~vtkVoxxRayCastMapper() override;
+
+  double SampleDistance = 1.0;
+  double ImageSampleDistance = 1.0;
+  double MinimumImageSampleDistance = 1.0;
+  double MaximumImageSampleDistance = 4.0;
+  vtkTypeBool AutoAdjustSampleDistances = 1;
+  double EarlyTerminationOpacity = 0.99;
+  vtkTypeBool EmptySpaceSkipping = 1;
+  int NumberOfThreads = 0;
+
+  vtkTypeUInt64 LastSampleCount = 0;
+  vtkTypeUInt64 LastSkippedSampleCount = 0;
+  vtkTypeUInt64 LastRayCount = 0;
+  double LastRenderTimeInSeconds = 0.0;
+  double LastImageSampleDistance = 0.0;
+
+private:
+  vtkVoxxRayCastMapper(const vtkVoxxRayCastMapper&) = delete;
+  void operator=(const vtkVoxxRayCastMapper&) = delete;
+
+  struct Internals;
+  std::unique_ptr<Internals> Internal;
+};
+
+#endif

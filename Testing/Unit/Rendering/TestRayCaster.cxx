@@ -1,0 +1,445 @@
+// The CPU ray caster against independent references: brute-force column maximum, mean and
+// front-to-back composite of the same samples; an analytic slab under perspective; invariance
+// of the image under empty-space skipping and thread count; edge cases.
+#include "RayCaster.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <iostream>
+#include <random>
+
+using namespace voxx;
+
+namespace
+{
+// A ramp table over [lo, hi]: colour (c, 1 - c, 0.5) and opacity `opScale` * c, c = position.
+ChannelTransfer ramp(int component, double lo, double hi, double opScale, int n = 256)
+{
+  ChannelTransfer t;
+  t.component = component;
+  t.rangeMin = lo;
+  t.rangeMax = hi;
+  t.rgb.resize(3 * n);
+  t.opacity.resize(n);
+  for (int i = 0; i < n; ++i)
+  {
+    const double c = double(i) / (n - 1);
+    t.rgb[3 * i] = float(c);
+    t.rgb[3 * i + 1] = float(1 - c);
+    t.rgb[3 * i + 2] = 0.5f;
+    t.opacity[i] = float(opScale * c);
+  }
+  return t;
+}
+
+int entry(const ChannelTransfer& t, double v)
+{
+  const int n = int(t.opacity.size());
+  double x = (v - t.rangeMin) / (t.rangeMax - t.rangeMin) * (n - 1) + 0.5;
+  return std::clamp(int(std::floor(x)), 0, n - 1);
+}
+
+// Looking down +z, pixel (x, y) on voxel column (x, y).
+RayCastParams down_z(int nx, int ny, int nz)
+{
+  RayCastParams p;
+  p.width = nx;
+  p.height = ny;
+  p.near0 = { -0.5, -0.5, -1.0 };
+  p.nearDx = { 1, 0, 0 };
+  p.nearDy = { 0, 1, 0 };
+  p.far0 = { -0.5, -0.5, double(nz) };
+  p.farDx = { 1, 0, 0 };
+  p.farDy = { 0, 1, 0 };
+  p.sampleDistance = 1.0;
+  return p;
+}
+
+std::vector<uint8_t> random_volume(int nx, int ny, int nz, int nc, unsigned seed, double sparse = 0)
+{
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> d(0, 255);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<uint8_t> v(std::size_t(nx) * ny * nz * nc);
+  for (auto& x : v)
+    x = u(rng) < sparse ? 0 : uint8_t(d(rng));
+  return v;
+}
+
+float* px(std::vector<float>& img, int W, int x, int y)
+{
+  return &img[(std::size_t(y) * W + x) * 4];
+}
+} // namespace
+
+TEST(RayCaster, AxisAlignedMaximumMeanCompositeEqualBruteForce)
+{
+  const int nx = 9, ny = 7, nz = 13, nc = 2;
+  auto vol = random_volume(nx, ny, nz, nc, 1);
+  const VolumeView view = make_volume_view(vol.data(), nx, ny, nz, nc);
+  for (BlendMode mode : { BlendMode::Maximum, BlendMode::Average, BlendMode::Composite })
+    for (Interpolation interp : { Interpolation::Linear, Interpolation::Nearest })
+    {
+      SCOPED_TRACE(int(mode) * 10 + int(interp));
+      RayCastParams p = down_z(nx, ny, nz);
+      p.blend = mode;
+      p.interpolation = interp;
+      p.earlyTerminationOpacity = 1.0;
+      p.channels = { ramp(0, 0, 255, 0.6), ramp(1, 0, 255, 0.3) };
+      p.channels[1].weight = 0.5;
+      p.channels[0].opacityUnitDistance = 2.0;
+      std::vector<float> img(std::size_t(nx) * ny * 4);
+      std::string err;
+      RayCastStats st;
+      ASSERT_TRUE(ray_cast(view, p, nullptr, img.data(), &st, err)) << err;
+      EXPECT_EQ(st.rays, std::uint64_t(nx * ny));
+      EXPECT_EQ(st.samples, std::uint64_t(nx * ny * nz)) << "one sample per voxel centre";
+      for (int y = 0; y < ny; ++y)
+        for (int x = 0; x < nx; ++x)
+        {
+          double ref[4] = { 0, 0, 0, 0 };
+          auto val = [&](int z, int c) { return double(vol[((std::size_t(z) * ny + y) * nx + x) * nc + c]); };
+          if (mode == BlendMode::Composite)
+          {
+            double A = 0;
+            for (int z = 0; z < nz; ++z)
+            {
+              double a = 0, col[3] = { 0, 0, 0 };
+              for (int c = 0; c < nc; ++c)
+              {
+                const auto& t = p.channels[c];
+                const int e = entry(t, val(z, c));
+                const double op = (1 - std::pow(1 - double(t.opacity[e]), 1.0 / t.opacityUnitDistance)) * t.weight;
+                a += op;
+                for (int k = 0; k < 3; ++k)
+                  col[k] += op * t.rgb[3 * e + k];
+              }
+              if (a > 1)
+              {
+                for (double& cc : col)
+                  cc /= a;
+                a = 1;
+              }
+              for (int k = 0; k < 3; ++k)
+                ref[k] += (1 - A) * col[k];
+              A += (1 - A) * a;
+            }
+            ref[3] = A;
+          }
+          else
+          {
+            double a = 0, col[3] = { 0, 0, 0 };
+            for (int c = 0; c < nc; ++c)
+            {
+              double v = mode == BlendMode::Maximum ? -1e300 : 0;
+              for (int z = 0; z < nz; ++z)
+                v = mode == BlendMode::Maximum ? std::max(v, val(z, c)) : v + val(z, c);
+              if (mode == BlendMode::Average)
+                v /= nz;
+              const auto& t = p.channels[c];
+              const int e = entry(t, v);
+              const double op = t.opacity[e] * t.weight;
+              a += op;
+              for (int k = 0; k < 3; ++k)
+                col[k] += op * t.rgb[3 * e + k];
+            }
+            if (a > 1)
+            {
+              for (double& cc : col)
+                cc /= a;
+              a = 1;
+            }
+            ref[0] = col[0];
+            ref[1] = col[1];
+            ref[2] = col[2];
+            ref[3] = a;
+          }
+          const float* got = px(img, nx, x, y);
+          for (int k = 0; k < 4; ++k)
+            ASSERT_NEAR(got[k], ref[k], 0.5 / 255) << "pixel " << x << "," << y << " channel " << k;
+        }
+    }
+}
+
+// Anisotropic spacing: with z spacing 2.5 and a world sample distance of 2.5, samples still sit
+// on voxel centres and the opacity correction uses the world step.
+TEST(RayCaster, AnisotropicStepIsInWorldUnits)
+{
+  const int nx = 4, ny = 3, nz = 10;
+  std::vector<uint8_t> vol(std::size_t(nx) * ny * nz, 128);
+  RayCastParams p = down_z(nx, ny, nz);
+  p.indexToWorld = { 1, 0, 0, 0, 1, 0, 0, 0, 2.5 };
+  p.sampleDistance = 2.5;
+  p.channels = { ramp(0, 0, 255, 0.2) };
+  p.earlyTerminationOpacity = 1.0;
+  std::vector<float> img(std::size_t(nx) * ny * 4);
+  std::string err;
+  RayCastStats st;
+  ASSERT_TRUE(ray_cast(make_volume_view(vol.data(), nx, ny, nz), p, nullptr, img.data(), &st, err)) << err;
+  EXPECT_EQ(st.samples, std::uint64_t(nx * ny * nz));
+  const double a = p.channels[0].opacity[entry(p.channels[0], 128)];
+  const double step = 1 - std::pow(1 - a, 2.5); // unit distance 1, world step 2.5
+  const double alpha = 1 - std::pow(1 - step, nz);
+  EXPECT_NEAR(img[3], alpha, 1e-5);
+  // Half the world distance: twice the samples, the same total opacity (the correction).
+  p.sampleDistance = 1.25;
+  ASSERT_TRUE(ray_cast(make_volume_view(vol.data(), nx, ny, nz), p, nullptr, img.data(), &st, err));
+  EXPECT_EQ(st.samples, std::uint64_t(nx * ny * (2 * nz - 1)));
+  const double step2 = 1 - std::pow(1 - a, 1.25);
+  EXPECT_NEAR(img[3], 1 - std::pow(1 - step2, 2 * nz - 1), 1e-5);
+}
+
+// Perspective through a constant volume: the exact opacity is 1 - (1 - a)^(L / u) for the chord
+// length L. The discrete sum misses at most one step of the chord, so the error falls about
+// linearly with the sample distance (first order), and it must.
+TEST(RayCaster, PerspectiveErrorFallsWithSampleDistance)
+{
+  const int n = 24;
+  std::vector<uint8_t> vol(std::size_t(n) * n * n, 200);
+  RayCastParams p;
+  p.width = p.height = 32;
+  // Eye at (11.5, 11.5, -30); near plane z = -20 covering the volume's face and more.
+  const double ez = -30, nzp = -20, fzp = 60;
+  const double half = 0.45; // half-width of the near plane per unit of distance from the eye
+  auto plane = [&](double z, std::array<double, 3>& o, std::array<double, 3>& dx, std::array<double, 3>& dy) {
+    const double w = 2 * half * (z - ez);
+    o = { 11.5 - w / 2, 11.5 - w / 2, z };
+    dx = { w / p.width, 0, 0 };
+    dy = { 0, w / p.height, 0 };
+  };
+  plane(nzp, p.near0, p.nearDx, p.nearDy);
+  plane(fzp, p.far0, p.farDx, p.farDy);
+  ChannelTransfer t = ramp(0, 0, 255, 0.1);
+  p.channels = { t };
+  p.earlyTerminationOpacity = 1.0;
+  const double a = t.opacity[entry(t, 200)];
+  std::vector<double> errors;
+  for (double sd : { 1.0, 0.5, 0.25, 0.125 })
+  {
+    p.sampleDistance = sd;
+    std::vector<float> img(32 * 32 * 4);
+    std::string err;
+    ASSERT_TRUE(ray_cast(make_volume_view(vol.data(), n, n, n), p, nullptr, img.data(), nullptr, err));
+    double sum = 0;
+    int count = 0;
+    for (int y = 0; y < 32; ++y)
+      for (int x = 0; x < 32; ++x)
+      {
+        // Exact chord of this pixel's ray through the box [0, n-1]^3.
+        std::array<double, 3> o, d;
+        for (int k = 0; k < 3; ++k)
+        {
+          o[k] = p.near0[k] + (x + 0.5) * p.nearDx[k] + (y + 0.5) * p.nearDy[k];
+          d[k] = p.far0[k] + (x + 0.5) * p.farDx[k] + (y + 0.5) * p.farDy[k] - o[k];
+        }
+        double t0 = 0, t1 = 1;
+        for (int k = 0; k < 3; ++k)
+        {
+          double ta = (0 - o[k]) / d[k], tb = (n - 1 - o[k]) / d[k];
+          if (ta > tb)
+            std::swap(ta, tb);
+          t0 = std::max(t0, ta);
+          t1 = std::min(t1, tb);
+        }
+        if (t1 <= t0)
+          continue;
+        const double L = (t1 - t0) * std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        const double exact = 1 - std::pow(1 - a, L);
+        sum += std::abs(img[(std::size_t(y) * 32 + x) * 4 + 3] - exact);
+        ++count;
+      }
+    ASSERT_GT(count, 100);
+    errors.push_back(sum / count);
+  }
+  for (std::size_t i = 0; i < errors.size(); ++i)
+    std::cout << "sample distance " << (1.0 / (1 << i)) << ": mean |alpha error| " << errors[i] << "\n";
+  // Every halving lowers the error, and the least-squares order (slope of log error against
+  // log sample distance) is first order.
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  const int m = int(errors.size());
+  for (int i = 0; i < m; ++i)
+  {
+    if (i > 0)
+      EXPECT_LT(errors[i], errors[i - 1]);
+    const double lx = std::log(1.0 / (1 << i)), ly = std::log(errors[i]);
+    sx += lx;
+    sy += ly;
+    sxx += lx * lx;
+    sxy += lx * ly;
+  }
+  const double order = (m * sxy - sx * sy) / (m * sxx - sx * sx);
+  std::cout << "observed order " << order << "\n";
+  EXPECT_GT(order, 0.75);
+  EXPECT_LT(order, 1.3);
+  EXPECT_LT(errors.back(), 3e-3);
+}
+
+TEST(RayCaster, SkippingAndThreadsDoNotChangeTheImage)
+{
+  const int nx = 40, ny = 36, nz = 44;
+  // Sparse: a few bright blobs in zeros.
+  std::vector<uint16_t> vol(std::size_t(nx) * ny * nz, 0);
+  std::mt19937 rng(3);
+  for (int b = 0; b < 6; ++b)
+  {
+    const int cx = 5 + rng() % 30, cy = 5 + rng() % 26, cz = 5 + rng() % 34;
+    for (int z = cz - 3; z <= cz + 3; ++z)
+      for (int y = cy - 3; y <= cy + 3; ++y)
+        for (int x = cx - 3; x <= cx + 3; ++x)
+          vol[(std::size_t(z) * ny + y) * nx + x] = uint16_t(1000 + rng() % 3000);
+  }
+  const VolumeView view = make_volume_view(vol.data(), nx, ny, nz);
+  BlockMinMaxGrid grid;
+  ASSERT_EQ(grid.build(view), BlockMinMaxGrid::Status::Ok);
+  for (BlendMode mode : { BlendMode::Composite, BlendMode::Maximum, BlendMode::Average })
+  {
+    SCOPED_TRACE(int(mode));
+    RayCastParams p;
+    p.width = 48;
+    p.height = 40;
+    // An oblique parallel view.
+    p.near0 = { -10, -8, -20 };
+    p.nearDx = { 1.2, 0.1, 0 };
+    p.nearDy = { 0.05, 1.1, 0.1 };
+    p.far0 = { -2, 2, 70 };
+    p.farDx = p.nearDx;
+    p.farDy = p.nearDy;
+    p.blend = mode;
+    ChannelTransfer t = ramp(0, 0, 4000, 0.5);
+    for (int i = 0; i < 40; ++i)
+      t.opacity[i] = 0; // low values invisible: the zeros are empty space
+    p.channels = { t };
+    p.sampleDistance = 0.7;
+    std::vector<float> ref(std::size_t(p.width) * p.height * 4), img(ref.size());
+    std::string err;
+    RayCastStats s0, s1;
+    p.threads = 1;
+    p.emptySpaceSkipping = false;
+    ASSERT_TRUE(ray_cast(view, p, &grid, ref.data(), &s0, err)) << err;
+    p.threads = 2;
+    p.emptySpaceSkipping = true;
+    ASSERT_TRUE(ray_cast(view, p, &grid, img.data(), &s1, err)) << err;
+    EXPECT_EQ(s1.threads, 2);
+    for (std::size_t i = 0; i < img.size(); ++i)
+      ASSERT_FLOAT_EQ(img[i], ref[i]) << i;
+    if (mode != BlendMode::Average)
+    {
+      EXPECT_LT(s1.samples, s0.samples / 2) << "skipping should save most samples on sparse data";
+      EXPECT_GT(s1.samplesSkipped, 0u);
+    }
+    else
+    {
+      EXPECT_EQ(s1.samples, s0.samples) << "the mean needs every sample";
+    }
+  }
+}
+
+TEST(RayCaster, CroppingClippingDepthAndWeights)
+{
+  const int nx = 8, ny = 8, nz = 8;
+  std::vector<uint8_t> vol(std::size_t(nx) * ny * nz * 2, 255);
+  const VolumeView view = make_volume_view(vol.data(), nx, ny, nz, 2);
+  RayCastParams p = down_z(nx, ny, nz);
+  p.blend = BlendMode::Maximum;
+  p.channels = { ramp(0, 0, 255, 1.0), ramp(1, 0, 255, 1.0) };
+  std::vector<float> img(std::size_t(nx) * ny * 4);
+  std::string err;
+  RayCastStats st;
+  // Cropping: keep only the centre region x in [2, 5] (all y, z): flags of regions with rx = 1.
+  p.cropping = true;
+  p.croppingPlanes = { 2, 5, -1, 100, -1, 100 };
+  p.croppingRegionFlags = 0;
+  for (int rz = 0; rz < 3; ++rz)
+    for (int ry = 0; ry < 3; ++ry)
+      p.croppingRegionFlags |= 1 << (1 + 3 * ry + 9 * rz);
+  ASSERT_TRUE(ray_cast(view, p, nullptr, img.data(), &st, err));
+  for (int x = 0; x < nx; ++x)
+    EXPECT_EQ(px(img, nx, x, 3)[3] > 0, x >= 2 && x <= 5) << x;
+  p.cropping = false;
+  // Clipping: keep y >= 4.
+  p.clipPlanes = { { 0, 1, 0, -4 } };
+  ASSERT_TRUE(ray_cast(view, p, nullptr, img.data(), &st, err));
+  for (int y = 0; y < ny; ++y)
+    EXPECT_EQ(px(img, nx, 2, y)[3] > 0, y >= 4) << y;
+  p.clipPlanes.clear();
+  // Depth: a limit in front of the volume hides it; one inside shortens the ray.
+  std::vector<float> limit(std::size_t(nx) * ny, 1.0f);
+  limit[0] = 0.05f; // t of z = -0.55: before the volume
+  p.tLimit = limit.data();
+  p.blend = BlendMode::Average;
+  ASSERT_TRUE(ray_cast(view, p, nullptr, img.data(), &st, err));
+  EXPECT_EQ(px(img, nx, 0, 0)[3], 0.f);
+  EXPECT_GT(px(img, nx, 1, 0)[3], 0.f);
+  p.tLimit = nullptr;
+  // Weight 0: that channel is never sampled.
+  p.channels[1].weight = 0;
+  ASSERT_TRUE(ray_cast(view, p, nullptr, img.data(), &st, err));
+  EXPECT_EQ(st.samples, std::uint64_t(nx * ny * nz));
+  const float withOne = px(img, nx, 1, 1)[0];
+  p.channels[1].weight = 1;
+  p.channels[0].weight = 0;
+  for (int i = 0; i < 256; ++i) // channel 1 is blue: the colour tells which channel was drawn
+  {
+    p.channels[1].rgb[3 * i] = 0;
+    p.channels[1].rgb[3 * i + 1] = 0;
+    p.channels[1].rgb[3 * i + 2] = 1;
+  }
+  ASSERT_TRUE(ray_cast(view, p, nullptr, img.data(), &st, err));
+  EXPECT_NE(px(img, nx, 1, 1)[0], withOne);
+}
+
+TEST(RayCaster, EdgeCasesGiveDefinedImages)
+{
+  std::string err;
+  std::vector<float> img(16 * 16 * 4, -1.f);
+  // 1×1×1 volume: a zero-size box; nothing or one sample, never garbage.
+  uint8_t one = 200;
+  RayCastParams p = down_z(16, 16, 1);
+  p.channels = { ramp(0, 0, 255, 1.0) };
+  ASSERT_TRUE(ray_cast(make_volume_view(&one, 1, 1, 1), p, nullptr, img.data(), nullptr, err)) << err;
+  for (float v : img)
+    ASSERT_TRUE(v >= 0.f && v <= 1.f);
+  // NaN and infinities.
+  std::vector<float> f(4 * 4 * 4, 1.0f);
+  f[5] = std::numeric_limits<float>::quiet_NaN();
+  f[6] = std::numeric_limits<float>::infinity();
+  f[7] = -std::numeric_limits<float>::infinity();
+  for (BlendMode m : { BlendMode::Composite, BlendMode::Maximum, BlendMode::Average })
+  {
+    RayCastParams q = down_z(4, 4, 4);
+    q.blend = m;
+    q.channels = { ramp(0, 0, 2, 0.5) };
+    std::vector<float> im(4 * 4 * 4);
+    ASSERT_TRUE(ray_cast(make_volume_view(f.data(), 4, 4, 4), q, nullptr, im.data(), nullptr, err));
+    for (float v : im)
+      ASSERT_TRUE(std::isfinite(v) && v >= 0.f && v <= 1.f) << int(m);
+  }
+  // All-zero opacity: an empty image.
+  RayCastParams z = down_z(4, 4, 4);
+  z.channels = { ramp(0, 0, 2, 0.0) };
+  std::vector<float> im(4 * 4 * 4, 7.f);
+  ASSERT_TRUE(ray_cast(make_volume_view(f.data(), 4, 4, 4), z, nullptr, im.data(), nullptr, err));
+  for (float v : im)
+    ASSERT_EQ(v, 0.f);
+  // Camera inside the volume: rays start at the near plane.
+  RayCastParams in = down_z(4, 4, 4);
+  in.near0[2] = 1.5;
+  in.channels = { ramp(0, 0, 2, 0.5) };
+  RayCastStats st;
+  ASSERT_TRUE(ray_cast(make_volume_view(f.data(), 4, 4, 4), in, nullptr, im.data(), &st, err));
+  EXPECT_EQ(st.samples, 16u * 2u); // z = 1.5, 2.5 (3.5 is past the last voxel)
+  // Bad arguments are errors, not crashes.
+  RayCastParams bad = down_z(4, 4, 4);
+  bad.channels = { ramp(0, 0, 2, 0.5) };
+  bad.sampleDistance = 0;
+  EXPECT_FALSE(ray_cast(make_volume_view(f.data(), 4, 4, 4), bad, nullptr, im.data(), nullptr, err));
+  bad.sampleDistance = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(ray_cast(make_volume_view(f.data(), 4, 4, 4), bad, nullptr, im.data(), nullptr, err));
+  bad.sampleDistance = 1e9; // huge: one sample per ray
+  EXPECT_TRUE(ray_cast(make_volume_view(f.data(), 4, 4, 4), bad, nullptr, im.data(), &st, err));
+  EXPECT_EQ(st.samples, 16u);
+  bad.channels[0].component = 3;
+  EXPECT_FALSE(ray_cast(make_volume_view(f.data(), 4, 4, 4), bad, nullptr, im.data(), nullptr, err));
+}
