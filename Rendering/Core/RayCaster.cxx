@@ -56,9 +56,11 @@ struct Sampler
 
   double nearest(const V3& p, int comp) const
   {
-    const int i = std::clamp(int(std::floor(p[0] + 0.5)), 0, nx - 1);
-    const int j = std::clamp(int(std::floor(p[1] + 0.5)), 0, ny - 1);
-    const int k = std::clamp(int(std::floor(p[2] + 0.5)), 0, nz - 1);
+    // Clamped to >= 0 first, so the cast rounds down (std::floor is a libm call on x86-64's
+    // baseline instruction set).
+    const int i = std::min(int(std::max(p[0], 0.0) + 0.5), nx - 1);
+    const int j = std::min(int(std::max(p[1], 0.0) + 0.5), ny - 1);
+    const int k = std::min(int(std::max(p[2], 0.0) + 0.5), nz - 1);
     return double(data[std::size_t(i) * nc + std::size_t(j) * sy + std::size_t(k) * sz + comp]);
   }
 
@@ -142,8 +144,11 @@ inline bool cropped_out(const RayCastParams& P, const V3& p)
 }
 
 template <typename T>
-void Renderer::render_rows(const Sampler<T>& S, std::atomic<int>& nextRow, float* rgba, RayCastStats& st) const
+void Renderer::render_rows(const Sampler<T>& S, std::atomic<int>& nextRow, float* rgba, RayCastStats& total) const
 {
+  // Counted locally and added once at the end: the threads' stats sit side by side in memory,
+  // and counting into them per sample would bounce that cache line between the cores.
+  RayCastStats st;
   const int W = this->P.width, H = this->P.height;
   const int nch = int(this->channels.size());
   // The box is widened by a hair so that rays lying exactly on a face (axis-aligned views with
@@ -157,10 +162,18 @@ void Renderer::render_rows(const Sampler<T>& S, std::atomic<int>& nextRow, float
   const double term = this->P.earlyTerminationOpacity;
   double runMax[4], sum[4];
   long count[4];
-  for (int y = nextRow++; y < H; y = nextRow++)
+  // Work comes in tiles of kTile × kTile rays: neighbouring rays read the same cache lines of
+  // the volume, so a tile keeps them in cache where whole rows would evict them.
+  constexpr int kTile = 16;
+  const int tilesX = (W + kTile - 1) / kTile, tilesY = (H + kTile - 1) / kTile;
+  for (int tile = nextRow++; tile < tilesX * tilesY; tile = nextRow++)
   {
-    for (int x = 0; x < W; ++x)
+    const int tx = (tile % tilesX) * kTile, ty = (tile / tilesX) * kTile;
+    for (int pixel = 0; pixel < kTile * kTile; ++pixel)
     {
+      const int x = tx + pixel % kTile, y = ty + pixel / kTile;
+      if (x >= W || y >= H)
+        continue;
       float* out = rgba + (std::size_t(y) * W + x) * 4;
       out[0] = out[1] = out[2] = out[3] = 0.f;
       const V3 o = add(add(this->P.near0, scaled(this->P.nearDx, x + 0.5)), scaled(this->P.nearDy, y + 0.5));
@@ -201,7 +214,7 @@ void Renderer::render_rows(const Sampler<T>& S, std::atomic<int>& nextRow, float
       // Samples at t0 + k step for k = 0..kMax; the small slack keeps the exit sample that
       // rounding would drop (axis-aligned rays ending exactly on the last voxel).
       const double span = (r.t1 - r.t0) / step;
-      const long kMax = long(std::floor(span + 1e-6));
+      const long kMax = long(span + 1e-6); // span >= 0: the cast is the floor
       ++st.rays;
       for (int c = 0; c < nch; ++c)
       {
@@ -251,7 +264,8 @@ void Renderer::render_rows(const Sampler<T>& S, std::atomic<int>& nextRow, float
           {
             // The first sample at or beyond the block's far side (which belongs to the next
             // block); the slack absorbs rounding when a sample sits on that side.
-            const long kNext = long(std::ceil((exitT - r.t0) / step - 1e-6));
+            const double kExit = std::max((exitT - r.t0) / step - 1e-6, 0.0);
+            const long kNext = long(kExit) + (double(long(kExit)) < kExit ? 1 : 0); // ceil
             if (kNext > k + 1)
             {
               st.samplesSkipped += std::uint64_t(std::min(kNext, kMax + 1) - k);
@@ -360,6 +374,7 @@ void Renderer::render_rows(const Sampler<T>& S, std::atomic<int>& nextRow, float
       out[3] = float(A);
     }
   }
+  total = st;
 }
 } // namespace
 
@@ -491,7 +506,8 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
   }
 
   int threads = P.threads > 0 ? P.threads : int(std::thread::hardware_concurrency());
-  threads = std::clamp(threads, 1, std::max(1, P.height));
+  const int tiles = ((P.width + 15) / 16) * ((P.height + 15) / 16);
+  threads = std::clamp(threads, 1, std::max(1, tiles));
   std::atomic<int> nextRow{ 0 };
   std::vector<RayCastStats> perThread(threads);
   dispatch_scalar_type(volume.type, [&](auto tag) {

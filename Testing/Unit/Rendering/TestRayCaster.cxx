@@ -74,33 +74,65 @@ float* px(std::vector<float>& img, int W, int x, int y)
 }
 } // namespace
 
+// Rays along +x, +y or +z with one ray per voxel column: pixel (u, v) is the column at
+// (u, v) of the two other axes, in order (y, z), (x, z), (x, y).
+RayCastParams along_axis(int axis, const int n[3])
+{
+  const int ua = axis == 0 ? 1 : 0, va = axis == 2 ? 1 : 2;
+  RayCastParams p;
+  p.width = n[ua];
+  p.height = n[va];
+  p.near0 = { -0.5, -0.5, -0.5 };
+  p.near0[axis] = -1.0;
+  p.far0 = p.near0;
+  p.far0[axis] = double(n[axis]);
+  p.nearDx = { 0, 0, 0 };
+  p.nearDy = { 0, 0, 0 };
+  p.nearDx[ua] = 1;
+  p.nearDy[va] = 1;
+  p.farDx = p.nearDx;
+  p.farDy = p.nearDy;
+  return p;
+}
+
 TEST(RayCaster, AxisAlignedMaximumMeanCompositeEqualBruteForce)
 {
   const int nx = 9, ny = 7, nz = 13, nc = 2;
+  const int n[3] = { nx, ny, nz };
   auto vol = random_volume(nx, ny, nz, nc, 1);
   const VolumeView view = make_volume_view(vol.data(), nx, ny, nz, nc);
+  for (int axis = 0; axis < 3; ++axis)
   for (BlendMode mode : { BlendMode::Maximum, BlendMode::Average, BlendMode::Composite })
     for (Interpolation interp : { Interpolation::Linear, Interpolation::Nearest })
     {
-      SCOPED_TRACE(int(mode) * 10 + int(interp));
-      RayCastParams p = down_z(nx, ny, nz);
+      SCOPED_TRACE(100 * axis + int(mode) * 10 + int(interp));
+      RayCastParams p = along_axis(axis, n);
+      const int W = p.width, H = p.height, D = n[axis];
       p.blend = mode;
       p.interpolation = interp;
       p.earlyTerminationOpacity = 1.0;
       p.channels = { ramp(0, 0, 255, 0.6), ramp(1, 0, 255, 0.3) };
       p.channels[1].weight = 0.5;
       p.channels[0].opacityUnitDistance = 2.0;
-      std::vector<float> img(std::size_t(nx) * ny * 4);
+      std::vector<float> img(std::size_t(W) * H * 4);
       std::string err;
       RayCastStats st;
       ASSERT_TRUE(ray_cast(view, p, nullptr, img.data(), &st, err)) << err;
-      EXPECT_EQ(st.rays, std::uint64_t(nx * ny));
+      EXPECT_EQ(st.rays, std::uint64_t(W * H));
       EXPECT_EQ(st.samples, std::uint64_t(nx * ny * nz)) << "one sample per voxel centre";
-      for (int y = 0; y < ny; ++y)
-        for (int x = 0; x < nx; ++x)
+      for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x)
         {
           double ref[4] = { 0, 0, 0, 0 };
-          auto val = [&](int z, int c) { return double(vol[((std::size_t(z) * ny + y) * nx + x) * nc + c]); };
+          // Voxel s along the ray of pixel (x, y).
+          auto val = [&](int s, int c) {
+            int ijk[3];
+            ijk[axis] = s;
+            ijk[axis == 0 ? 1 : 0] = x;
+            ijk[axis == 2 ? 1 : 2] = y;
+            return double(vol[((std::size_t(ijk[2]) * ny + ijk[1]) * nx + ijk[0]) * nc + c]);
+          };
+          const int nz = D; // the column length, for the references below
           if (mode == BlendMode::Composite)
           {
             double A = 0;
@@ -156,7 +188,7 @@ TEST(RayCaster, AxisAlignedMaximumMeanCompositeEqualBruteForce)
             ref[2] = col[2];
             ref[3] = a;
           }
-          const float* got = px(img, nx, x, y);
+          const float* got = px(img, W, x, y);
           for (int k = 0; k < 4; ++k)
             ASSERT_NEAR(got[k], ref[k], 0.5 / 255) << "pixel " << x << "," << y << " channel " << k;
         }
