@@ -19,7 +19,7 @@ run("${CMAKE_COMMAND}" -S "${SOURCE_DIR}/Testing/Install/consumer" -B "${WORK_DI
   -G Ninja "-DCMAKE_PREFIX_PATH=${WORK_DIR}/prefix" -DCMAKE_BUILD_TYPE=Release)
 run("${CMAKE_COMMAND}" --build "${WORK_DIR}/consumer")
 # The installed program makes a stack; the consumer reads it.
-run("${WORK_DIR}/prefix/bin/voxx-stack" --out "${WORK_DIR}/out")
+run("${WORK_DIR}/prefix/bin/voxx-stack" --no-render --out "${WORK_DIR}/out")
 run("${WORK_DIR}/consumer/voxx_consumer" "${WORK_DIR}/out/sample_stack.tif")
 string(STRIP "${last_output}" got)
 if (NOT got STREQUAL "256 256 64 2")
