@@ -1,7 +1,9 @@
-// voxx-stack: read a microscopy TIFF stack (or generate the built-in sample), summarise it and
-// write it as VTK XML image data.
+// voxx-stack: read a microscopy TIFF stack (or generate the built-in sample), summarise it,
+// write it as VTK XML image data, and render it offscreen with vtkVoxxRayCastMapper: one PNG per
+// blend mode and an orbit movie (MP4 through the ffmpeg program when it is on PATH, else AVI).
 #include "Phantom/NucleiPhantom.h"
 #include "TiffStack.h"
+#include "voxx_render.h"
 #include "vtkVoxxTIFFStackReader.h"
 
 #include "vtkDataArray.h"
@@ -29,11 +31,21 @@ namespace
 {
 void usage()
 {
-  std::cout << "usage: voxx-stack [STACK] [--out DIR] [--channels 0,2] [--resample fx,fy,fz]\n"
-               "                  [--spacing x,y,z] [--time t]\n"
-               "Reads a TIFF stack (multipage TIFF or folder of TIFFs), prints a summary and writes\n"
-               "DIR/summary.json and DIR/stack.vti (DIR defaults to ./out). Without STACK, generates\n"
-               "the built-in sample stack DIR/sample_stack.tif first.\n";
+  std::cout
+    << "usage: voxx-stack [STACK] [--out DIR] [--channels 0,2] [--resample fx,fy,fz]\n"
+       "                  [--spacing x,y,z] [--time t]\n"
+       "                  [--no-render] [--size N] [--frames N] [--fps N]\n"
+       "                  [--blend composite|maximum|average|all] [--movie auto|mp4|avi|none]\n"
+       "Reads a TIFF stack (multipage TIFF or folder of TIFFs), prints a summary and writes\n"
+       "DIR/summary.json and DIR/stack.vti (DIR defaults to ./out). Without STACK, generates\n"
+       "the built-in sample stack DIR/sample_stack.tif first.\n"
+       "Then renders the volume offscreen (needs an X display; xvfb-run -a works) with\n"
+       "vtkVoxxRayCastMapper, one colour per channel with automatic contrast, into\n"
+       "DIR/render_<blend>.png (N x N pixels, default 768) for each blend mode (default all three)\n"
+       "and an orbit movie of N frames (default 72, a full turn; 0 = none) at --fps (default 24)\n"
+       "in the first blend mode: DIR/orbit.mp4 (H.264) when the ffmpeg program is on PATH, else\n"
+       "DIR/orbit.avi (Motion-JPEG, vtkFFMPEGWriter). --movie mp4|avi forces one, none skips it.\n"
+       "--no-render stops after reading.\n";
 }
 
 bool parse_list(const std::string& s, std::vector<double>& v)
@@ -117,6 +129,17 @@ int main(int argc, char* argv[])
   std::string input, outDir = "out";
   std::vector<double> channels, resample, spacing;
   double time = -1;
+  bool render = true;
+  voxx_app::RenderOptions ro;
+  std::string blend = "all";
+  auto int_option = [](const std::string& v, int lo, int hi, int& out) {
+    char* end = nullptr;
+    const long n = std::strtol(v.c_str(), &end, 10);
+    if (v.empty() || !end || *end || n < lo || n > hi)
+      return false;
+    out = int(n);
+    return true;
+  };
   for (int i = 1; i < argc; ++i)
   {
     const std::string a = argv[i];
@@ -152,6 +175,50 @@ int main(int argc, char* argv[])
     }
     else if (a == "--time")
       time = std::atof(value("--time").c_str());
+    else if (a == "--no-render")
+      render = false;
+    else if (a == "--size")
+    {
+      if (!int_option(value("--size"), 16, 8192, ro.size))
+      {
+        std::cerr << "voxx-stack: --size wants a whole number of pixels from 16 to 8192\n";
+        return 2;
+      }
+    }
+    else if (a == "--frames")
+    {
+      if (!int_option(value("--frames"), 0, 100000, ro.frames))
+      {
+        std::cerr << "voxx-stack: --frames wants a whole number from 0 to 100000\n";
+        return 2;
+      }
+    }
+    else if (a == "--fps")
+    {
+      if (!int_option(value("--fps"), 1, 240, ro.fps))
+      {
+        std::cerr << "voxx-stack: --fps wants a whole number from 1 to 240\n";
+        return 2;
+      }
+    }
+    else if (a == "--blend")
+    {
+      blend = value("--blend");
+      if (blend != "all" && blend != "composite" && blend != "maximum" && blend != "average")
+      {
+        std::cerr << "voxx-stack: --blend wants composite, maximum, average or all\n";
+        return 2;
+      }
+    }
+    else if (a == "--movie")
+    {
+      ro.movie = value("--movie");
+      if (ro.movie != "auto" && ro.movie != "mp4" && ro.movie != "avi" && ro.movie != "none")
+      {
+        std::cerr << "voxx-stack: --movie wants auto, mp4, avi or none\n";
+        return 2;
+      }
+    }
     else if (a == "--channels" || a == "--resample" || a == "--spacing")
       continue;
     else if (!a.empty() && a[0] == '-')
@@ -293,5 +360,14 @@ int main(int argc, char* argv[])
     return 1;
   }
   std::cout << "Wrote      " << summary.string() << " and " << vti.string() << "\n";
-  return 0;
+  if (!render)
+    return 0;
+  ro.outDir = outDir;
+  if (blend == "all")
+    ro.blends = { "composite", "maximum", "average" };
+  else
+    ro.blends = { blend };
+  ro.movieBlend = ro.blends.front();
+  std::cout.flush();
+  return voxx_app::render_outputs(img, ro) ? 0 : 1;
 }

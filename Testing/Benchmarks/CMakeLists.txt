@@ -8,3 +8,13 @@ target_link_libraries(voxx-bench-reader PRIVATE
   Voxx::IO voxx_io_core
   VTK::IOImage VTK::CommonCore VTK::CommonDataModel VTK::CommonMisc)
 # Benchmarks are built, never installed.
+
+# voxx-bench-raycast: frame time and image error of vtkVoxxRayCastMapper against
+# vtkFixedPointVolumeRayCastMapper and vtkGPUVolumeRayCastMapper (one case per process). Driven by
+# Documentation/benchmarks/raycast/run_raycast_benchmark.py; run under Xvfb.
+set(_voxx_bench_raycast_modules
+  Voxx::Rendering VTK::RenderingCore VTK::RenderingVolume VTK::RenderingOpenGL2
+  VTK::RenderingVolumeOpenGL2 VTK::CommonDataModel VTK::CommonCore)
+add_executable(voxx-bench-raycast BenchRayCast.cxx)
+target_link_libraries(voxx-bench-raycast PRIVATE ${_voxx_bench_raycast_modules})
+vtk_module_autoinit(TARGETS voxx-bench-raycast MODULES ${_voxx_bench_raycast_modules})

@@ -1,5 +1,6 @@
-"""The README's main job: voxx-stack without input generates the sample stack, summarises it
-and writes a .vti equal to what the reader reads."""
+"""The README's main job, reading part: voxx-stack without input generates the sample stack,
+summarises it and writes a .vti equal to what the reader reads. --no-render: no display needed
+(the rendering part, PNGs and the orbit movie, is test_raycast_main_job.py, run under Xvfb)."""
 import json
 import os
 import subprocess
@@ -12,7 +13,7 @@ from voxx_testing import read_voxx, temp_dir
 
 d = temp_dir("mainjob")
 exe = os.path.join(os.environ["VOXX_BIN_DIR"], "voxx-stack")
-out = subprocess.run([exe, "--out", d], capture_output=True, text=True)
+out = subprocess.run([exe, "--out", d, "--no-render"], capture_output=True, text=True)
 print(out.stdout, out.stderr)
 assert out.returncode == 0
 summary = json.load(open(os.path.join(d, "summary.json")))
@@ -28,13 +29,16 @@ vti = vtk_to_numpy(x.GetOutput().GetPointData().GetScalars())
 r, a = read_voxx(os.path.join(d, "sample_stack.tif"))
 assert np.array_equal(vti.reshape(a.shape), a)
 assert not [f for f in os.listdir(d) if f.endswith(".part") or ".part." in f], os.listdir(d)
+# --no-render: reading only, nothing rendered.
+assert sorted(os.listdir(d)) == ["sample_stack.tif", "stack.vti", "summary.json"], os.listdir(d)
 
 # Bad input: a clear error naming the file, non-zero exit, nothing written.
 bad = os.path.join(d, "bad")
 os.makedirs(bad)
 with open(os.path.join(bad, "junk.tif"), "w") as f:
     f.write("not a tiff")
-out = subprocess.run([exe, os.path.join(bad, "junk.tif"), "--out", bad], capture_output=True, text=True)
+out = subprocess.run([exe, os.path.join(bad, "junk.tif"), "--out", bad, "--no-render"],
+                     capture_output=True, text=True)
 print(out.stderr)
 assert out.returncode != 0
 assert "junk.tif" in out.stderr and "not a TIFF" in out.stderr, out.stderr
