@@ -127,11 +127,18 @@ struct Renderer
   std::vector<std::uint8_t> visibleBlocks; // composite skipping
   bool skipComposite = false, skipMaximum = false;
   int B = 0, shift = 0; // block size, a power of two: 1 << shift
-  int bdx = 0, bdy = 0;
+  int bdx = 0, bdy = 0, bdz = 0;
   std::vector<double> blockMax; // maximum skipping: per block, per prepared channel
+
+  // Macro blocks of 4³ blocks: their visibility (composite) or maxima (maximum).
+  int mdx = 0, mdy = 0, mdz = 0;
+  std::vector<std::uint8_t> macroVisible;
+  std::vector<double> macroMax;
 
   template <typename T>
   void render_rows(const Sampler<T>& S, std::atomic<int>& nextRow, float* rgba, RayCastStats& st) const;
+  template <typename T, BlendMode Mode, bool Linear>
+  void march(const Sampler<T>& S, std::atomic<int>& nextRow, float* rgba, RayCastStats& st) const;
 };
 
 inline bool cropped_out(const RayCastParams& P, const V3& p)
@@ -146,6 +153,29 @@ inline bool cropped_out(const RayCastParams& P, const V3& p)
 template <typename T>
 void Renderer::render_rows(const Sampler<T>& S, std::atomic<int>& nextRow, float* rgba, RayCastStats& total) const
 {
+  const bool linear = this->P.interpolation == Interpolation::Linear;
+  switch (this->P.blend)
+  {
+    case BlendMode::Composite:
+      linear ? this->march<T, BlendMode::Composite, true>(S, nextRow, rgba, total)
+             : this->march<T, BlendMode::Composite, false>(S, nextRow, rgba, total);
+      break;
+    case BlendMode::Maximum:
+      linear ? this->march<T, BlendMode::Maximum, true>(S, nextRow, rgba, total)
+             : this->march<T, BlendMode::Maximum, false>(S, nextRow, rgba, total);
+      break;
+    case BlendMode::Average:
+      linear ? this->march<T, BlendMode::Average, true>(S, nextRow, rgba, total)
+             : this->march<T, BlendMode::Average, false>(S, nextRow, rgba, total);
+      break;
+  }
+}
+
+// One loop per (type, blend mode, interpolation), so that each is compiled without the others'
+// branches. The cell of a sample (corner and weights) is found once for all channels.
+template <typename T, BlendMode Mode, bool Linear>
+void Renderer::march(const Sampler<T>& S, std::atomic<int>& nextRow, float* rgba, RayCastStats& total) const
+{
   // Counted locally and added once at the end: the threads' stats sit side by side in memory,
   // and counting into them per sample would bounce that cache line between the cores.
   RayCastStats st;
@@ -157,11 +187,21 @@ void Renderer::render_rows(const Sampler<T>& S, std::atomic<int>& nextRow, float
   const V3 lo = { -eps, -eps, -eps };
   const V3 hi = { S.nx - 1 + eps, S.ny - 1 + eps, S.nz - 1 + eps };
   const auto& M = this->P.indexToWorld;
-  const bool linear = this->P.interpolation == Interpolation::Linear;
-  const BlendMode mode = this->P.blend;
   const double term = this->P.earlyTerminationOpacity;
+  const bool cropping = this->P.cropping;
+  const bool skipping = (this->skipComposite || this->skipMaximum) && this->grid;
+  const double xmax = S.nx - 1, ymax = S.ny - 1, zmax = S.nz - 1;
+  const int imax = std::max(S.nx - 2, 0), jmax = std::max(S.ny - 2, 0), kmax = std::max(S.nz - 2, 0);
+  const std::size_t di = S.nx > 1 ? std::size_t(S.nc) : 0;
+  const std::size_t dj = S.ny > 1 ? S.sy : 0;
+  const std::size_t dk = S.nz > 1 ? S.sz : 0;
+  int comp[4] = { 0, 0, 0, 0 };
+  for (int c = 0; c < nch; ++c)
+    comp[c] = this->channels[c].component;
   double runMax[4], sum[4];
   long count[4];
+  double v[4];
+
   // Work comes in tiles of kTile × kTile rays: neighbouring rays read the same cache lines of
   // the volume, so a tile keeps them in cache where whole rows would evict them.
   constexpr int kTile = 16;
@@ -206,15 +246,16 @@ void Renderer::render_rows(const Sampler<T>& S, std::atomic<int>& nextRow, float
       }
       if (!visible)
         continue;
-      const double worldLen = std::sqrt(std::pow(M[0] * d[0] + M[1] * d[1] + M[2] * d[2], 2) +
-        std::pow(M[3] * d[0] + M[4] * d[1] + M[5] * d[2], 2) + std::pow(M[6] * d[0] + M[7] * d[1] + M[8] * d[2], 2));
+      const double wx = M[0] * d[0] + M[1] * d[1] + M[2] * d[2];
+      const double wy = M[3] * d[0] + M[4] * d[1] + M[5] * d[2];
+      const double wz = M[6] * d[0] + M[7] * d[1] + M[8] * d[2];
+      const double worldLen = std::sqrt(wx * wx + wy * wy + wz * wz);
       if (!(worldLen > 0))
         continue;
       const double step = this->P.sampleDistance / worldLen;
       // Samples at t0 + k step for k = 0..kMax; the small slack keeps the exit sample that
       // rounding would drop (axis-aligned rays ending exactly on the last voxel).
-      const double span = (r.t1 - r.t0) / step;
-      const long kMax = long(span + 1e-6); // span >= 0: the cast is the floor
+      const long kLast = long((r.t1 - r.t0) / step + 1e-6); // >= 0: the cast is the floor
       ++st.rays;
       for (int c = 0; c < nch; ++c)
       {
@@ -222,72 +263,124 @@ void Renderer::render_rows(const Sampler<T>& S, std::atomic<int>& nextRow, float
         sum[c] = 0;
         count[c] = 0;
       }
-      double C[3] = { 0, 0, 0 }, A = 0;
-      const bool skipping = (this->skipComposite || this->skipMaximum) && this->grid;
+      const V3 base = add(o, scaled(d, r.t0));
+      const V3 dp = scaled(d, step);
       const V3 invd = { d[0] != 0.0 ? 1.0 / d[0] : 0.0, d[1] != 0.0 ? 1.0 / d[1] : 0.0, d[2] != 0.0 ? 1.0 / d[2] : 0.0 };
+      double C[3] = { 0, 0, 0 }, A = 0;
       // The block grid is consulted when the ray enters a block (t reaches blockEnd), not at
       // every sample: inside a block the decision holds until the ray leaves it.
       double blockEnd = -std::numeric_limits<double>::infinity();
-      for (long k = 0; k <= kMax; ++k)
+      for (long k = 0; k <= kLast; ++k)
       {
-        const double t = r.t0 + k * step;
-        const V3 p = add(o, scaled(d, t));
-        if (skipping && t >= blockEnd)
+        const V3 p = { base[0] + k * dp[0], base[1] + k * dp[1], base[2] + k * dp[2] };
+        if (skipping)
         {
-          const int bi = std::clamp(int(p[0]), 0, S.nx - 1) >> this->shift;
-          const int bj = std::clamp(int(p[1]), 0, S.ny - 1) >> this->shift;
-          const int bk = std::clamp(int(p[2]), 0, S.nz - 1) >> this->shift;
-          const std::size_t block = (std::size_t(bk) * this->bdy + bj) * this->bdx + bi;
-          bool skip = false;
-          if (this->skipComposite)
-            skip = !this->visibleBlocks[block];
-          else
+          const double t = r.t0 + k * step;
+          if (t >= blockEnd)
           {
-            skip = true;
-            for (int c = 0; c < nch && skip; ++c)
-              skip = this->blockMax[block * nch + c] <= runMax[c];
-          }
-          // Where the ray leaves this block's cells [b B, b B + B]: the nearest far face.
-          const int bb[3] = { bi, bj, bk };
-          double exitT = r.t1;
-          for (int a = 0; a < 3; ++a)
-          {
-            if (d[a] != 0.0)
+            const int vi = std::min(int(std::max(p[0], 0.0)), S.nx - 1);
+            const int vj = std::min(int(std::max(p[1], 0.0)), S.ny - 1);
+            const int vk = std::min(int(std::max(p[2], 0.0)), S.nz - 1);
+            // Macro blocks (4³ blocks) first: most of an empty region is passed over in one go.
+            int level = 0;
+            bool skip = false;
             {
-              const double face = double((bb[a] + (d[a] > 0 ? 1 : 0)) * this->B);
-              exitT = std::min(exitT, (face - o[a]) * invd[a]);
+              const int ms = this->shift + 2;
+              const int mi = vi >> ms, mj = vj >> ms, mk = vk >> ms;
+              const std::size_t macro = (std::size_t(mk) * this->mdy + mj) * this->mdx + mi;
+              if (this->skipComposite)
+                skip = !this->macroVisible[macro];
+              else
+              {
+                skip = true;
+                for (int c = 0; c < nch && skip; ++c)
+                  skip = this->macroMax[macro * nch + c] <= runMax[c];
+              }
+              level = skip ? ms : this->shift;
             }
-          }
-          const bool inBlock = exitT > t;
-          blockEnd = inBlock ? exitT : t; // on a face (rounding): look again next sample
-          if (skip && inBlock)
-          {
-            // The first sample at or beyond the block's far side (which belongs to the next
-            // block); the slack absorbs rounding when a sample sits on that side.
-            const double kExit = std::max((exitT - r.t0) / step - 1e-6, 0.0);
-            const long kNext = long(kExit) + (double(long(kExit)) < kExit ? 1 : 0); // ceil
-            if (kNext > k + 1)
+            if (!skip)
             {
-              st.samplesSkipped += std::uint64_t(std::min(kNext, kMax + 1) - k);
-              k = kNext - 1;
-              continue;
+              const std::size_t block = (std::size_t(vk >> this->shift) * this->bdy + (vj >> this->shift)) * this->bdx +
+                (vi >> this->shift);
+              if (this->skipComposite)
+                skip = !this->visibleBlocks[block];
+              else
+              {
+                skip = true;
+                for (int c = 0; c < nch && skip; ++c)
+                  skip = this->blockMax[block * nch + c] <= runMax[c];
+              }
             }
-            // Not worth a jump: sample here as usual.
+            // Where the ray leaves this (macro) block's cells: the nearest far face.
+            const int bb[3] = { vi >> level, vj >> level, vk >> level };
+            double exitT = r.t1;
+            for (int a = 0; a < 3; ++a)
+            {
+              if (d[a] != 0.0)
+              {
+                const double face = double((bb[a] + (d[a] > 0 ? 1 : 0)) << level);
+                exitT = std::min(exitT, (face - o[a]) * invd[a]);
+              }
+            }
+            const bool inBlock = exitT > t;
+            blockEnd = inBlock ? exitT : t; // on a face (rounding): look again next sample
+            if (skip && inBlock)
+            {
+              // The first sample at or beyond the far side (which belongs to the next block);
+              // the slack absorbs rounding when a sample sits on that side.
+              const double kExit = std::max((exitT - r.t0) / step - 1e-6, 0.0);
+              const long kNext = long(kExit) + (double(long(kExit)) < kExit ? 1 : 0); // ceil
+              if (kNext > k + 1)
+              {
+                st.samplesSkipped += std::uint64_t(std::min(kNext, kLast + 1) - k);
+                k = kNext - 1;
+                blockEnd = -std::numeric_limits<double>::infinity();
+                continue;
+              }
+              // Not worth a jump: sample here as usual.
+            }
           }
         }
-        if (this->P.cropping && cropped_out(this->P, p))
+        if (cropping && cropped_out(this->P, p))
           continue;
         ++st.samples;
-        if (mode == BlendMode::Composite)
+        // The sample of every channel.
+        if (Linear)
+        {
+          double fx = std::min(std::max(p[0], 0.0), xmax);
+          double fy = std::min(std::max(p[1], 0.0), ymax);
+          double fz = std::min(std::max(p[2], 0.0), zmax);
+          const int i = std::min(int(fx), imax), j = std::min(int(fy), jmax), kk = std::min(int(fz), kmax);
+          fx -= i;
+          fy -= j;
+          fz -= kk;
+          const T* cell = S.data + std::size_t(i) * S.nc + std::size_t(j) * S.sy + std::size_t(kk) * S.sz;
+          for (int c = 0; c < nch; ++c)
+          {
+            const T* b = cell + comp[c];
+            const double c00 = double(b[0]) + fx * (double(b[di]) - double(b[0]));
+            const double c10 = double(b[dj]) + fx * (double(b[dj + di]) - double(b[dj]));
+            const double c01 = double(b[dk]) + fx * (double(b[dk + di]) - double(b[dk]));
+            const double c11 = double(b[dk + dj]) + fx * (double(b[dk + dj + di]) - double(b[dk + dj]));
+            const double c0 = c00 + fy * (c10 - c00);
+            const double c1 = c01 + fy * (c11 - c01);
+            v[c] = c0 + fz * (c1 - c0);
+          }
+        }
+        else
+        {
+          for (int c = 0; c < nch; ++c)
+            v[c] = S.nearest(p, comp[c]);
+        }
+        if (Mode == BlendMode::Composite)
         {
           double a = 0, cr = 0, cg = 0, cb = 0;
           for (int c = 0; c < nch; ++c)
           {
-            const PreparedChannel& ch = this->channels[c];
-            const double v = linear ? S.linear(p, ch.component) : S.nearest(p, ch.component);
-            if (v != v)
+            if (v[c] != v[c])
               continue; // NaN: no contribution
-            const int idx = table_index(ch, v);
+            const PreparedChannel& ch = this->channels[c];
+            const int idx = table_index(ch, v[c]);
             const double op = ch.opacity[idx] * ch.weight;
             a += op;
             cr += op * ch.rgb[3 * idx];
@@ -296,10 +389,10 @@ void Renderer::render_rows(const Sampler<T>& S, std::atomic<int>& nextRow, float
           }
           if (a > 1)
           {
-            const double s = 1 / a;
-            cr *= s;
-            cg *= s;
-            cb *= s;
+            const double sc = 1 / a;
+            cr *= sc;
+            cg *= sc;
+            cb *= sc;
             a = 1;
           }
           const double wgt = 1 - A;
@@ -313,43 +406,43 @@ void Renderer::render_rows(const Sampler<T>& S, std::atomic<int>& nextRow, float
             break;
           }
         }
+        else if (Mode == BlendMode::Maximum)
+        {
+          for (int c = 0; c < nch; ++c)
+            runMax[c] = v[c] > runMax[c] ? v[c] : runMax[c]; // NaN compares false: ignored
+        }
         else
         {
           for (int c = 0; c < nch; ++c)
           {
-            const double v = linear ? S.linear(p, this->channels[c].component) : S.nearest(p, this->channels[c].component);
-            if (v != v)
-              continue;
-            if (mode == BlendMode::Maximum)
-              runMax[c] = std::max(runMax[c], v);
-            else
+            if (v[c] == v[c])
             {
-              sum[c] += v;
+              sum[c] += v[c];
               ++count[c];
             }
           }
         }
       }
-      if (mode != BlendMode::Composite)
+      if (Mode != BlendMode::Composite)
       {
         double a = 0, cr = 0, cg = 0, cb = 0;
         for (int c = 0; c < nch; ++c)
         {
           const PreparedChannel& ch = this->channels[c];
-          double v;
-          if (mode == BlendMode::Maximum)
+          double value;
+          if (Mode == BlendMode::Maximum)
           {
             if (runMax[c] == -std::numeric_limits<double>::infinity())
               continue;
-            v = runMax[c];
+            value = runMax[c];
           }
           else
           {
             if (count[c] == 0)
               continue;
-            v = sum[c] / double(count[c]);
+            value = sum[c] / double(count[c]);
           }
-          const int idx = table_index(ch, v);
+          const int idx = table_index(ch, value);
           const double op = ch.opacity[idx] * ch.weight;
           a += op;
           cr += op * ch.rgb[3 * idx];
@@ -434,7 +527,7 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
     error = "ray_cast: 1 to 4 channels are needed";
     return false;
   }
-  Renderer R{ volume, P, grid, {}, {}, false, false, 0, 0, 0, 0, {} };
+  Renderer R{ volume, P, grid };
   for (const ChannelTransfer& ch : P.channels)
   {
     if (ch.component < 0 || ch.component >= volume.components)
@@ -484,6 +577,10 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
       ++R.shift;
     R.bdx = grid->block_dims()[0];
     R.bdy = grid->block_dims()[1];
+    R.bdz = grid->block_dims()[2];
+    R.mdx = (R.bdx + 3) / 4;
+    R.mdy = (R.bdy + 3) / 4;
+    R.mdz = (R.bdz + 3) / 4;
     if (P.blend == BlendMode::Composite)
     {
       std::vector<ChannelTransfer> active;
@@ -492,6 +589,12 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
           active.push_back(ch);
       R.visibleBlocks = grid->visibility_mask(visible_ranges(active, volume.components));
       R.skipComposite = true;
+      R.macroVisible.assign(std::size_t(R.mdx) * R.mdy * R.mdz, 0);
+      for (int bk = 0; bk < R.bdz; ++bk)
+        for (int bj = 0; bj < R.bdy; ++bj)
+          for (int bi = 0; bi < R.bdx; ++bi)
+            if (R.visibleBlocks[(std::size_t(bk) * R.bdy + bj) * R.bdx + bi])
+              R.macroVisible[(std::size_t(bk >> 2) * R.mdy + (bj >> 2)) * R.mdx + (bi >> 2)] = 1;
     }
     else if (P.blend == BlendMode::Maximum)
     {
@@ -502,6 +605,17 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
         for (int c = 0; c < nch; ++c)
           R.blockMax[b * nch + c] = grid->max(b, R.channels[c].component);
       R.skipMaximum = true;
+      // NaN maxima (all-NaN blocks) stay NaN: never <= anything, so never skipped.
+      R.macroMax.assign(std::size_t(R.mdx) * R.mdy * R.mdz * nch, -std::numeric_limits<double>::infinity());
+      for (int bk = 0; bk < R.bdz; ++bk)
+        for (int bj = 0; bj < R.bdy; ++bj)
+          for (int bi = 0; bi < R.bdx; ++bi)
+            for (int c = 0; c < nch; ++c)
+            {
+              const double m = R.blockMax[((std::size_t(bk) * R.bdy + bj) * R.bdx + bi) * nch + c];
+              double& mm = R.macroMax[((std::size_t(bk >> 2) * R.mdy + (bj >> 2)) * R.mdx + (bi >> 2)) * nch + c];
+              mm = (m != m || mm != mm) ? std::numeric_limits<double>::quiet_NaN() : std::max(mm, m);
+            }
     }
   }
 
