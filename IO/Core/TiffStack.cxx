@@ -1136,12 +1136,29 @@ static bool decode_rows_direct(TiffStack::Impl& p, TIFF* tif, const PageFormat& 
   const int H = int(f.height);
   const int rps = int(std::min<uint32_t>(f.rowsPerStrip == 0 ? f.height : f.rowsPerStrip, f.height));
   const std::size_t rowBytes = std::size_t(f.width) * f.spp * (f.bps / 8);
+  // Uncompressed strips of a mapped file in native byte order are copied from the map row by
+  // row (what libtiff's scanline path does): on the machines measured, one large memcpy per
+  // strip that page-faults as it goes was ~15% slower than row-sized ones.
+  const bool fromMap = f.compression == COMPRESSION_NONE && p.File.base && !TIFFIsByteSwapped(tif);
   std::vector<unsigned char> strip;
   for (int sr = (row0 / rps) * rps; sr < row0 + rows; sr += rps)
   {
     const uint32_t index = TIFFComputeStrip(tif, uint32_t(sr), 0);
     const int rowsHere = std::min(rps, H - sr);
     const tmsize_t need = tmsize_t(rowBytes * rowsHere);
+    if (fromMap)
+    {
+      const uint64_t off = TIFFGetStrileOffset(tif, index), len = TIFFGetStrileByteCount(tif, index);
+      if (len >= uint64_t(need) && off <= p.File.size && p.File.size - off >= uint64_t(need))
+      {
+        const int a = std::max(sr, row0), b = std::min(sr + rowsHere, row0 + rows);
+        const unsigned char* src = static_cast<const unsigned char*>(p.File.base) + off;
+        for (int row = a; row < b; ++row)
+          std::memcpy(dst + std::size_t(row - row0) * rowBytes, src + std::size_t(row - sr) * rowBytes, rowBytes);
+        continue;
+      }
+      // A short or out-of-file strip: libtiff reads it below and says what is wrong.
+    }
     const bool inside = sr >= row0 && sr + rowsHere <= row0 + rows;
     unsigned char* target = dst + std::size_t(sr - row0) * rowBytes;
     if (!inside)

@@ -247,7 +247,7 @@ def write_markdown(results, path):
              "so vtkGPUVolumeRayCastMapper runs on the same 2 CPU cores), under Xvfb.\n"
              % (m["cpu"], m["cores"], m["ram_gib"], m["os"], m["date"], results["versions"]["vtk"],
                 results["versions"]["opengl_renderer"].strip(), results["versions"]["opengl_version"].strip()))
-    L.append("Command (from the repository root, after `ninja -C build-bench2 voxx-bench-raycast`):\n")
+    L.append("Command (from the repository root, after `ninja -C build voxx-bench-raycast`):\n")
     L.append("```\n%s\n```\n" % results["command"])
     L.append("Total run time: %.1f minutes.\n" % (results["total_seconds"] / 60))
     L.append("Method: each case is a fresh process (`voxx-bench-raycast render`); offscreen window of the image "

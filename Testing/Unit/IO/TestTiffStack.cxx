@@ -600,8 +600,12 @@ TEST(TiffStack, WholeRowRequestsAcrossPartialStrips)
 {
   const fs::path dir = temp_dir("direct");
   const int W = 13, H = 23, Z = 4;
+  // Uncompressed strips are copied from the file's memory map by the reader itself; deflated
+  // ones are decoded by libtiff. Both paths must agree with what was written.
+  for (uint16_t compression : { uint16_t(COMPRESSION_NONE), uint16_t(COMPRESSION_ADOBE_DEFLATE) })
   for (int spp : { 1, 3 })
   {
+    SCOPED_TRACE(compression);
     auto data = random_bytes(std::size_t(W) * H * Z * spp, 21 + spp, SampleType::Int16);
     TiffWriteOptions o;
     o.type = SampleType::Int16;
@@ -609,9 +613,9 @@ TEST(TiffStack, WholeRowRequestsAcrossPartialStrips)
     o.height = H;
     o.samplesPerPixel = spp;
     o.rowsPerStrip = 4;
-    o.compression = COMPRESSION_ADOBE_DEFLATE;
+    o.compression = compression;
     std::string err;
-    const std::string p = (dir / ("d" + std::to_string(spp) + ".tif")).string();
+    const std::string p = (dir / ("d" + std::to_string(spp) + "_" + std::to_string(compression) + ".tif")).string();
     ASSERT_TRUE(write_tiff(p, o, Z, data.data(), err)) << err;
     TiffStack s;
     ASSERT_TRUE(s.open(p)) << s.error();
