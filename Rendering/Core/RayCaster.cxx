@@ -282,34 +282,25 @@ void Renderer::march(const Sampler<T>& S, std::atomic<int>& nextRow, float* rgba
             const int vj = std::min(int(std::max(p[1], 0.0)), S.ny - 1);
             const int vk = std::min(int(std::max(p[2], 0.0)), S.nz - 1);
             // Macro blocks (4³ blocks) first: most of an empty region is passed over in one go.
-            int level = 0;
-            bool skip = false;
-            {
-              const int ms = this->shift + 2;
-              const int mi = vi >> ms, mj = vj >> ms, mk = vk >> ms;
-              const std::size_t macro = (std::size_t(mk) * this->mdy + mj) * this->mdx + mi;
+            // Empty: invisible under the transfer functions (composite), or unable to raise any
+            // running maximum (maximum).
+            auto empty = [&](const std::vector<std::uint8_t>& visible, const std::vector<double>& maxima,
+                           std::size_t index) {
               if (this->skipComposite)
-                skip = !this->macroVisible[macro];
-              else
-              {
-                skip = true;
-                for (int c = 0; c < nch && skip; ++c)
-                  skip = this->macroMax[macro * nch + c] <= runMax[c];
-              }
-              level = skip ? ms : this->shift;
-            }
+                return !visible[index];
+              for (int c = 0; c < nch; ++c)
+                if (!(maxima[index * nch + c] <= runMax[c]))
+                  return false;
+              return true;
+            };
+            const int ms = this->shift + 2;
+            bool skip = empty(this->macroVisible, this->macroMax,
+              (std::size_t(vk >> ms) * this->mdy + (vj >> ms)) * this->mdx + (vi >> ms));
+            const int level = skip ? ms : this->shift;
             if (!skip)
             {
-              const std::size_t block = (std::size_t(vk >> this->shift) * this->bdy + (vj >> this->shift)) * this->bdx +
-                (vi >> this->shift);
-              if (this->skipComposite)
-                skip = !this->visibleBlocks[block];
-              else
-              {
-                skip = true;
-                for (int c = 0; c < nch && skip; ++c)
-                  skip = this->blockMax[block * nch + c] <= runMax[c];
-              }
+              skip = empty(this->visibleBlocks, this->blockMax,
+                (std::size_t(vk >> this->shift) * this->bdy + (vj >> this->shift)) * this->bdx + (vi >> this->shift));
             }
             // Where the ray leaves this (macro) block's cells: the nearest far face.
             const int bb[3] = { vi >> level, vj >> level, vk >> level };
