@@ -415,7 +415,7 @@ struct TiffStack::Impl
   }
   void release_mapped_pages()
   {
-    if (getenv("NOREL") || !this->File.base || this->PageEnd <= this->PageBegin)
+    if (!this->File.base || this->PageEnd <= this->PageBegin)
       return;
     // The kernel maps file pages around each fault ("fault-around", 64 KiB by default): widen
     // the range to 64 KiB boundaries so that those pages go too.
