@@ -24,16 +24,16 @@ Usage:
       [--ct-dir build/data/invesalius/Cranium] [--out-dir DIR] [--quick]
 """
 import argparse
-import datetime
 import json
 import os
-import platform
 import plistlib
-import statistics
 import subprocess
 import sys
 import tempfile
 import time
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from benchinfo import machine_info  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.normpath(os.path.join(HERE, "..", "..", ".."))
@@ -84,29 +84,6 @@ SKIPPED = [
     "measured on the sparse scene, composite and maximum, sample distance 1",
     "vtkFixedPointVolumeRayCastMapper with average blend: not supported by that mapper in VTK 9.2",
 ]
-
-
-def machine_info():
-    cpu = "unknown"
-    with open("/proc/cpuinfo") as f:
-        for line in f:
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    mem_kib = 0
-    with open("/proc/meminfo") as f:
-        for line in f:
-            if line.startswith("MemTotal:"):
-                mem_kib = int(line.split()[1])
-    os_name = platform.platform()
-    try:
-        with open("/etc/os-release") as f:
-            kv = dict(l.rstrip("\n").split("=", 1) for l in f if "=" in l)
-        os_name = kv.get("PRETTY_NAME", os_name).strip('"') + " (kernel " + platform.release() + ")"
-    except OSError:
-        pass
-    return {"cpu": cpu, "cores": os.cpu_count(), "ram_gib": round(mem_kib / 1024 / 1024, 1),
-            "os": os_name, "date": datetime.datetime.now().astimezone().isoformat(timespec="seconds")}
 
 
 def run_case(binary, args, timeout):

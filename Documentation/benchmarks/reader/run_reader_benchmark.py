@@ -16,15 +16,16 @@ Usage:
       [--tmp DIR] [--out-dir DIR] [--dims 512 512 500]
 """
 import argparse
-import datetime
 import json
 import os
-import platform
 import shutil
 import statistics
 import subprocess
 import sys
 import tempfile
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from benchinfo import machine_info  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 DEFAULT_BIN = os.path.normpath(os.path.join(HERE, "..", "..", "..", "build", "bin", "voxx-bench-reader"))
@@ -46,34 +47,6 @@ READER_LABEL = {
     "libtiff-nomap": "libtiff strips straight into the output (no mmap, mode \"rm\")",
 }
 MEMORY_TARGET = 1.1
-
-
-def machine_info():
-    cpu = "unknown"
-    with open("/proc/cpuinfo") as f:
-        for line in f:
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    mem_kib = 0
-    with open("/proc/meminfo") as f:
-        for line in f:
-            if line.startswith("MemTotal:"):
-                mem_kib = int(line.split()[1])
-    os_name = platform.platform()
-    try:
-        with open("/etc/os-release") as f:
-            kv = dict(l.rstrip("\n").split("=", 1) for l in f if "=" in l)
-        os_name = kv.get("PRETTY_NAME", os_name).strip('"') + " (kernel " + platform.release() + ")"
-    except OSError:
-        pass
-    return {
-        "cpu": cpu,
-        "cores": os.cpu_count(),
-        "ram_gib": round(mem_kib / 1024 / 1024, 1),
-        "os": os_name,
-        "date": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
-    }
 
 
 def run_json(cmd):
