@@ -3,10 +3,13 @@
 # include here. Static and position-independent, linked privately into the shared module and
 # directly into the unit tests.
 add_library(voxx_filters_core STATIC
+  Convolution/Convolution.h
+  Convolution/Convolution.cxx
+  Convolution/Kernel.cxx
   Phantom/NucleiPhantom.h
   Phantom/NucleiPhantom.cxx
   Phantom/PhantomRandom.h)
-# Code includes "Phantom/NucleiPhantom.h".
+# Code includes "Phantom/NucleiPhantom.h", "Convolution/Convolution.h".
 target_include_directories(voxx_filters_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)
 target_compile_features(voxx_filters_core PUBLIC cxx_std_17)
 set_target_properties(voxx_filters_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
