@@ -1,4 +1,5 @@
 vtk_module_add_module(Voxx::Filters
   CLASSES
+    vtkVoxxConvolution
     vtkVoxxPhantomSource)
 vtk_module_link(Voxx::Filters PRIVATE voxx_filters_core)

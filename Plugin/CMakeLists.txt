@@ -5,4 +5,5 @@ paraview_add_plugin(VoxxPlugin
   MODULES Voxx::IO Voxx::Filters Voxx::Rendering
   SERVER_MANAGER_XML
     VoxxReaders.xml
+    VoxxFilters.xml
     VoxxSources.xml)

@@ -1,13 +1,15 @@
-# VTK-level tests of the Voxx::Filters wrappers.
-add_executable(VoxxFiltersVTKTests ${CMAKE_CURRENT_SOURCE_DIR}/Filters/TestVoxxPhantomSource.cxx)
+# VTK-level tests of the Voxx::Filters wrappers (one ctest entry per test case).
+set(_voxx_filters_test_modules
+  Voxx::Filters VTK::CommonCore VTK::CommonDataModel VTK::CommonExecutionModel
+  VTK::ImagingCore VTK::ImagingGeneral)
+add_executable(VoxxFiltersVTKTests
+  ${CMAKE_CURRENT_SOURCE_DIR}/Filters/TestVoxxPhantomSource.cxx
+  ${CMAKE_CURRENT_SOURCE_DIR}/Filters/TestVoxxConvolution.cxx)
+target_include_directories(VoxxFiltersVTKTests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(VoxxFiltersVTKTests PRIVATE
-  Voxx::Filters
-  voxx_filters_core # the test compares the wrapper's output with the core's
-  VTK::CommonCore
-  VTK::CommonDataModel
-  VTK::CommonExecutionModel
+  ${_voxx_filters_test_modules}
+  voxx_filters_core # the phantom test compares the wrapper's output with the core's
   GTest::gtest
   GTest::gtest_main)
-add_test(NAME VoxxFilters.vtkVoxxPhantomSource COMMAND VoxxFiltersVTKTests)
-set_tests_properties(VoxxFilters.vtkVoxxPhantomSource PROPERTIES
-  ENVIRONMENT "${VOXX_TEST_ENV}" LABELS cxx TIMEOUT 300)
+vtk_module_autoinit(TARGETS VoxxFiltersVTKTests MODULES ${_voxx_filters_test_modules})
+voxx_discover_gtests(VoxxFiltersVTKTests cxx)

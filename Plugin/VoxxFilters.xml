@@ -1,0 +1,164 @@
+<ServerManagerConfiguration>
+  <ProxyGroup name="filters">
+    <SourceProxy name="VoxxConvolution"
+                 class="vtkVoxxConvolution"
+                 label="Voxx Convolution">
+      <Documentation
+        short_help="2D/3D convolution of an image: Gaussian, box, Laplacian, sharpen, Sobel, median or a custom kernel."
+        long_help="Filters one point array of an image, every channel on its own, with a Gaussian (sigma in world units), box mean, Laplacian, unsharp-mask sharpen, Sobel gradient magnitude, median or custom kernel, in 3D or slice by slice, with a choice of what lies outside the image.">
+        Filters the selected point array of an image (every component on its own). Gaussian:
+        sigma per axis in world units (e.g. micrometres), cut at RadiusFactor sigmas. Box and
+        Median: KernelSize voxels. Laplacian and Sobel: derivatives in world units (output float
+        by default). Sharpen: input + SharpenAmount (input - Gaussian). Custom: KernelSize
+        coefficients, x fastest, applied as a true convolution. Kernels that factor into 1D
+        kernels run separably. Pieces and threads give the same result as a single run.
+      </Documentation>
+      <InputProperty name="Input" command="SetInputConnection">
+        <ProxyGroupDomain name="groups">
+          <Group name="sources" />
+          <Group name="filters" />
+        </ProxyGroupDomain>
+        <DataTypeDomain name="input_type">
+          <DataType value="vtkImageData" />
+        </DataTypeDomain>
+        <InputArrayDomain name="input_array" attribute_type="point" />
+        <Documentation>The image to filter.</Documentation>
+      </InputProperty>
+      <InputProperty name="KernelImage" port_index="1" command="SetInputConnection">
+        <ProxyGroupDomain name="groups">
+          <Group name="sources" />
+          <Group name="filters" />
+        </ProxyGroupDomain>
+        <DataTypeDomain name="input_type">
+          <DataType value="vtkImageData" />
+        </DataTypeDomain>
+        <Documentation>
+          Optional, for Custom: an image whose first component is the kernel (its dimensions
+          are the kernel size, odd). Takes precedence over KernelCoefficients.
+        </Documentation>
+        <Hints>
+          <Optional />
+        </Hints>
+      </InputProperty>
+      <StringVectorProperty name="SelectInputScalars" label="Input Array"
+                            command="SetInputArrayToProcess" number_of_elements="5"
+                            element_types="0 0 0 0 2" animateable="0">
+        <ArrayListDomain name="array_list" attribute_type="Scalars" input_domain_name="input_array">
+          <RequiredProperties>
+            <Property name="Input" function="Input" />
+          </RequiredProperties>
+        </ArrayListDomain>
+        <Documentation>The point array to filter. Default: the active scalars.</Documentation>
+      </StringVectorProperty>
+      <IntVectorProperty name="KernelType" command="SetKernelType" number_of_elements="1"
+                         default_values="0">
+        <EnumerationDomain name="enum">
+          <Entry value="0" text="Gaussian" />
+          <Entry value="1" text="Box" />
+          <Entry value="2" text="Laplacian" />
+          <Entry value="3" text="Sharpen" />
+          <Entry value="4" text="Sobel" />
+          <Entry value="5" text="Median" />
+          <Entry value="6" text="Custom" />
+        </EnumerationDomain>
+        <Documentation>The kernel. Default: Gaussian.</Documentation>
+      </IntVectorProperty>
+      <IntVectorProperty name="Dimensionality" command="SetDimensionality" number_of_elements="1"
+                         default_values="3">
+        <EnumerationDomain name="enum">
+          <Entry value="2" text="2D (each slice)" />
+          <Entry value="3" text="3D" />
+        </EnumerationDomain>
+        <Documentation>3D, or each z slice on its own. Default: 3D.</Documentation>
+      </IntVectorProperty>
+      <DoubleVectorProperty name="StandardDeviation" command="SetStandardDeviation"
+                            number_of_elements="3" default_values="1 1 1">
+        <DoubleRangeDomain name="range" min="0 0 0" />
+        <Documentation>
+          Gaussian and Sharpen: standard deviation along x, y, z in world units (the image's
+          spacing units); each must be > 0. Default: 1 1 1.
+        </Documentation>
+        <Hints>
+          <PropertyWidgetDecorator type="GenericDecorator" mode="visibility"
+                                   property="KernelType" values="0 3" />
+        </Hints>
+      </DoubleVectorProperty>
+      <DoubleVectorProperty name="RadiusFactor" command="SetRadiusFactor" number_of_elements="1"
+                            default_values="3">
+        <DoubleRangeDomain name="range" min="0.5" max="6" />
+        <Documentation>
+          Gaussian and Sharpen: the kernel reaches this many standard deviations. Default: 3.
+        </Documentation>
+        <Hints>
+          <PropertyWidgetDecorator type="GenericDecorator" mode="visibility"
+                                   property="KernelType" values="0 3" />
+        </Hints>
+      </DoubleVectorProperty>
+      <DoubleVectorProperty name="SharpenAmount" command="SetSharpenAmount" number_of_elements="1"
+                            default_values="1">
+        <DoubleRangeDomain name="range" min="0" max="10" />
+        <Documentation>Sharpen: weight of the detail added back. Default: 1.</Documentation>
+        <Hints>
+          <PropertyWidgetDecorator type="GenericDecorator" mode="visibility"
+                                   property="KernelType" value="3" />
+        </Hints>
+      </DoubleVectorProperty>
+      <IntVectorProperty name="KernelSize" command="SetKernelSize" number_of_elements="3"
+                         default_values="3 3 3">
+        <IntRangeDomain name="range" min="1 1 1" max="31 31 31" />
+        <Documentation>
+          Box, Median and Custom: kernel size in voxels along x, y, z; odd. Default: 3 3 3.
+        </Documentation>
+        <Hints>
+          <PropertyWidgetDecorator type="GenericDecorator" mode="visibility"
+                                   property="KernelType" values="1 5 6" />
+        </Hints>
+      </IntVectorProperty>
+      <DoubleVectorProperty name="KernelCoefficients" command="AddKernelCoefficient"
+                            clean_command="RemoveAllKernelCoefficients" repeat_command="1"
+                            number_of_elements_per_command="1" use_index="0"
+                            number_of_elements="0">
+        <Documentation>
+          Custom: the KernelSize product of coefficients, x fastest (then y, then z).
+        </Documentation>
+        <Hints>
+          <PropertyWidgetDecorator type="GenericDecorator" mode="visibility"
+                                   property="KernelType" value="6" />
+        </Hints>
+      </DoubleVectorProperty>
+      <IntVectorProperty name="BoundaryMode" command="SetBoundaryMode" number_of_elements="1"
+                         default_values="1">
+        <EnumerationDomain name="enum">
+          <Entry value="0" text="Zero" />
+          <Entry value="1" text="Clamp" />
+          <Entry value="2" text="Mirror" />
+          <Entry value="3" text="Wrap" />
+        </EnumerationDomain>
+        <Documentation>
+          What lies outside the image: Zero; Clamp (the edge voxel); Mirror (reflection about
+          the edge voxel, not repeated); Wrap (periodic). Default: Clamp.
+        </Documentation>
+      </IntVectorProperty>
+      <IntVectorProperty name="OutputScalarType" command="SetOutputScalarType"
+                         number_of_elements="1" default_values="0">
+        <EnumerationDomain name="enum">
+          <Entry value="0" text="Auto" />
+          <Entry value="1" text="Input type" />
+          <Entry value="2" text="Float" />
+        </EnumerationDomain>
+        <Documentation>
+          Auto: the input type, but float for Laplacian and Sobel. Input type: always the input
+          type (rounded, clamped). Float: 32-bit float. Default: Auto.
+        </Documentation>
+      </IntVectorProperty>
+      <IntVectorProperty name="NumberOfThreads" command="SetNumberOfThreads"
+                         number_of_elements="1" default_values="0" panel_visibility="advanced">
+        <IntRangeDomain name="range" min="0" max="256" />
+        <Documentation>Threads; 0 uses every core. Default: 0.</Documentation>
+      </IntVectorProperty>
+      <Hints>
+        <ShowInMenu category="Voxx" />
+      </Hints>
+    </SourceProxy>
+  </ProxyGroup>
+</ServerManagerConfiguration>
