@@ -18,3 +18,10 @@ set(_voxx_bench_raycast_modules
 add_executable(voxx-bench-raycast BenchRayCast.cxx)
 target_link_libraries(voxx-bench-raycast PRIVATE ${_voxx_bench_raycast_modules})
 vtk_module_autoinit(TARGETS voxx-bench-raycast MODULES ${_voxx_bench_raycast_modules})
+
+# voxx-bench-convolution: time, peak memory and error of vtkVoxxConvolution against
+# vtkImageGaussianSmooth and vtkImageConvolve (one case per process). Driven by
+# Documentation/benchmarks/convolution/run_convolution_benchmark.py.
+add_executable(voxx-bench-convolution BenchConvolution.cxx)
+target_link_libraries(voxx-bench-convolution PRIVATE
+  Voxx::Filters VTK::ImagingGeneral VTK::ImagingCore VTK::CommonDataModel VTK::CommonCore)

@@ -31,7 +31,7 @@ namespace
 {
 
 template <class In>
-using AccOf = std::conditional_t<(sizeof(In) >= 4 && !std::is_same<In, float>::value), double, float>;
+using AccOf = std::conditional_t<(sizeof(In) <= 2), float, double>; // see Convolution.h
 
 template <class Out, class Acc>
 inline Out store_value(Acc v)
@@ -39,6 +39,21 @@ inline Out store_value(Acc v)
   if constexpr (std::is_floating_point<Out>::value)
   {
     return static_cast<Out>(v);
+  }
+  else if constexpr (sizeof(Out) <= 4)
+  {
+    // The type's range is exact in Acc (float holds every 16-bit value, double every 32-bit
+    // one): clamp first, then floor(v + 0.5) through an integer conversion (no libm call).
+    constexpr Acc lo = static_cast<Acc>(std::numeric_limits<Out>::lowest());
+    constexpr Acc hi = static_cast<Acc>(std::numeric_limits<Out>::max());
+    if (!(v == v))
+    {
+      return Out(0);
+    }
+    const Acc t = std::min(hi, std::max(lo, v)) + Acc(0.5);
+    std::int64_t i = static_cast<std::int64_t>(t); // truncates toward zero
+    i -= static_cast<Acc>(i) > t;                  // floor for negative t
+    return static_cast<Out>(std::min<std::int64_t>(i, static_cast<std::int64_t>(hi)));
   }
   else
   {

@@ -20,8 +20,10 @@
 //              scipy's "mirror", OpenCV's BORDER_REFLECT_101
 //     Wrap   : periodic (i mod n)
 // - Dimensionality 2 filters each z slice on its own (the kernel has no z extent).
-// - Arithmetic: float for 8/16-bit integers and float32, double for 32/64-bit integers and
-//   float64. Integer outputs are rounded to nearest and clamped to the type's range (NaN -> 0).
+// - Arithmetic: float for 8/16-bit integers (its rounding error stays far below the final
+//   rounding to an integer), double for everything else (float32 included, so that a float
+//   result carries only its own final rounding). Integer outputs are rounded to nearest and
+//   clamped to the type's range (NaN -> 0).
 // - Median: the median of the window's values (NaN values ignored; NaN if all are NaN); with
 //   the Zero policy, outside voxels count as 0.
 #pragma once

@@ -354,10 +354,10 @@ void expect_matches(const ConvolutionSettings& s, const std::vector<In>& in, Dim
   {
     scale = std::max(scale, std::abs(v));
   }
-  // Rounding error of the core's arithmetic (float for <= 16-bit and float32 input, double
+  // Rounding error of the core's arithmetic (float for <= 16-bit integer input, double
   // otherwise; a float output rounds once more): a few dozen operations of eps each, times the
   // kernel's gain, the data scale and the sharpen amount.
-  const bool floatAcc = sizeof(In) <= 2 || std::is_same<In, float>::value;
+  const bool floatAcc = sizeof(In) <= 2;
   const double eps = (floatAcc || std::is_same<Out, float>::value) ? 6e-8 : 1.2e-16;
   const double tol = 64 * eps * gain * scale * (1 + std::abs(s.sharpenAmount));
   int bad = 0;
