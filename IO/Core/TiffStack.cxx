@@ -1160,7 +1160,9 @@ static bool decode_rows_direct(TiffStack::Impl& p, TIFF* tif, const PageFormat& 
       // A short or out-of-file strip: libtiff reads it below and says what is wrong.
     }
     const bool inside = sr >= row0 && sr + rowsHere <= row0 + rows;
-    unsigned char* target = dst + std::size_t(sr - row0) * rowBytes;
+    // (Only formed when inside: a strip starting above row0 would point before dst, which is
+    // undefined even unused; UBSan found it.)
+    unsigned char* target = inside ? dst + std::size_t(sr - row0) * rowBytes : nullptr;
     if (!inside)
     {
       if (uint64_t(need) > memoryLimit)

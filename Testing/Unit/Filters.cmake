@@ -1,5 +1,5 @@
 # GoogleTest on the VTK-free filter cores (Filters/Core).
 voxx_add_gtest(VoxxFiltersCoreTests
-  SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/Filters/TestNucleiPhantom.cxx
-    ${CMAKE_CURRENT_SOURCE_DIR}/Filters/TestConvolution.cxx
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/Filters/TestNucleiPhantom.cxx
+    ${CMAKE_CURRENT_LIST_DIR}/Filters/TestConvolution.cxx
   LIBS voxx_filters_core)
