@@ -1118,7 +1118,9 @@ static TIFF* select_page(TiffStack::Impl& p, const StackInfo& info, std::size_t 
   read_format(tif, f); // re-applies JPEGCOLORMODE for this directory
   if (!f.same_layout(p.Format))
   {
-    error = p.Context + ": page changed since the stack was opened";
+    // Pages after a file's first are checked here, as they are read (opening stays cheap).
+    error = p.Context + " is " + f.describe() + ", unlike the stack's first page (" +
+      p.Format.describe() + "): every page must have the same size and sample format";
     code = StackError::Inconsistent;
     return nullptr;
   }

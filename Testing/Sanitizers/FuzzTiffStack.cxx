@@ -1,9 +1,9 @@
 // libFuzzer target for the TIFF stack reader core (voxx::TiffStack): each input is one TIFF
 // file's bytes. It is opened (header, IFD walk, ImageJ/OME metadata), then read with options
 // taken from a hash of the input (time step, channel mask, resampling factors and mode, a
-// sub-extent, flip), all under a 64 MiB memory limit. Anything but a clean success or a clean
-// error (a sanitizer report, a crash, a leak, a hang, an allocation over libFuzzer's limit) is a
-// finding. Build and run: see Documentation/Reliability.md.
+// sub-extent, flip), all under a 16 MiB memory limit (small, so that each run stays fast).
+// Anything but a clean success or a clean error (a sanitizer report, a crash, a leak, a hang,
+// an allocation over libFuzzer's limit) is a finding. How to run: Documentation/Reliability.md.
 #include "TiffStack.h"
 
 #include <cstdint>
@@ -50,7 +50,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string path = "/proc/self/fd/" + std::to_string(fd);
 
   voxx::TiffStack stack;
-  stack.set_memory_limit(64u << 20);
+  stack.set_memory_limit(16u << 20);
   stack.set_message_handler([](const voxx::StackMessage&) {});
   if (!stack.open(path))
   {
@@ -95,7 +95,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
   }
   const std::uint64_t bytes = stack.output_bytes(request);
-  if (bytes == 0 || bytes > (64u << 20))
+  if (bytes == 0 || bytes > (16u << 20))
   {
     return 0; // read() would refuse it with a clear error; nothing to exercise
   }
