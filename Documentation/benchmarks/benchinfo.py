@@ -1,5 +1,6 @@
 """Shared by the benchmark drivers: a description of the machine a run was measured on."""
 import datetime
+import json
 import os
 import platform
 
@@ -25,3 +26,32 @@ def machine_info():
         pass
     return {"cpu": cpu, "cores": os.cpu_count(), "ram_gib": round(mem_kib / 1024 / 1024, 1),
             "os": os_name, "date": datetime.datetime.now().astimezone().isoformat(timespec="seconds")}
+
+
+def replace_write(path, write):
+    """Calls write(tmp) for a temporary name beside `path`, then renames it into place, so that a
+    failure never leaves a half-written result (the old one stays)."""
+    tmp = "%s.tmp%d" % (path, os.getpid())
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
+def _write_with(text_fn):
+    def write(tmp):
+        with open(tmp, "w") as f:
+            text_fn(f)
+    return write
+
+
+def write_text(path, text):
+    """A text file, written to a temporary name and renamed into place."""
+    replace_write(path, _write_with(lambda f: f.write(text)))
+
+
+def write_json(path, obj):
+    """A JSON file (indent 1), written to a temporary name and renamed into place."""
+    replace_write(path, _write_with(lambda f: json.dump(obj, f, indent=1)))

@@ -24,7 +24,7 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from benchinfo import machine_info  # noqa: E402
+from benchinfo import machine_info, replace_write, write_json, write_text  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 DEFAULT_BIN = os.path.normpath(os.path.join(HERE, "..", "..", "..", "build", "bin",
@@ -41,12 +41,6 @@ def run_json(cmd):
     if p.returncode != 0:
         sys.exit("failed (%d): %s\n%s%s" % (p.returncode, " ".join(cmd), p.stdout, p.stderr))
     return json.loads(p.stdout)
-
-
-def replace_write(path, write):
-    tmp = path + ".tmp"
-    write(tmp)
-    os.replace(tmp, path)
 
 
 def cases(big, small):
@@ -186,7 +180,8 @@ def write_markdown(doc, path):
                                                        r["error_mean"]))
     lines += ["", "Charts: `convolution_time.png`, `convolution_memory.png`, "
               "`convolution_speed_vs_error.png`.", ""]
-    replace_write(path, lambda p: open(p, "w").write("\n".join(lines)))
+    text = "\n".join(lines)
+    write_text(path, text)
 
 
 def main():
@@ -235,8 +230,7 @@ def main():
             doc["loadavg_end"] = f.read().split()[:3]
     except OSError:
         pass
-    replace_write(os.path.join(a.out_dir, "convolution_benchmark.json"),
-                  lambda p: json.dump(doc, open(p, "w"), indent=1))
+    write_json(os.path.join(a.out_dir, "convolution_benchmark.json"), doc)
     write_markdown(doc, os.path.join(a.out_dir, "convolution_benchmark.md"))
     plot(results, sweep, a.out_dir)
     print("wrote", a.out_dir)

@@ -25,7 +25,7 @@ import sys
 import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from benchinfo import machine_info  # noqa: E402
+from benchinfo import machine_info, replace_write, write_json, write_text  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 DEFAULT_BIN = os.path.normpath(os.path.join(HERE, "..", "..", "..", "build", "bin", "voxx-bench-reader"))
@@ -126,7 +126,7 @@ def plot(results, path):
                  % (d[0], d[1], d[2], results["output_bytes"] / 1e6, results["machine"]["cpu"],
                     results["machine"]["cores"]), fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    replace_write(path, lambda p: fig.savefig(p, dpi=110, format="png"))
 
 
 def write_markdown(results, path):
@@ -178,8 +178,8 @@ def write_markdown(results, path):
                     "; vtkTIFFReader: %.2f x" % t["peak_minus_baseline_over_output_max"]))
     L.append("")
     L.extend(results.get("notes", []))
-    with open(path, "w") as f:
-        f.write("\n".join(L) + "\n")
+    text = "\n".join(L) + "\n"
+    write_text(path, text)
 
 
 def main():
@@ -251,8 +251,7 @@ def main():
         with open(notes_path) as f:
             results["notes"] = [f.read()]
     os.makedirs(args.out_dir, exist_ok=True)
-    with open(os.path.join(args.out_dir, "reader_benchmark.json"), "w") as f:
-        json.dump(results, f, indent=1)
+    write_json(os.path.join(args.out_dir, "reader_benchmark.json"), results)
     plot(results, os.path.join(args.out_dir, "reader_benchmark.png"))
     write_markdown(results, os.path.join(args.out_dir, "reader_benchmark.md"))
     print("wrote", ", ".join(os.path.join(args.out_dir, n) for n in
