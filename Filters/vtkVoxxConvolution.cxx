@@ -95,6 +95,25 @@ voxx::Extent6 ToExtent(const int e[6])
   return voxx::Extent6{ e[0], e[1], e[2], e[3], e[4], e[5] };
 }
 
+// The core's settings from the filter's properties, for an image of this spacing.
+voxx::ConvolutionSettings SettingsOf(vtkVoxxConvolution* self, const double spacing[3])
+{
+  voxx::ConvolutionSettings s;
+  s.kernel = CoreKernel(self->GetKernelType());
+  s.dimensionality = self->GetDimensionality();
+  for (int a = 0; a < 3; ++a)
+  {
+    s.standardDeviation[a] = self->GetStandardDeviation()[a];
+    s.kernelSize[a] = self->GetKernelSize()[a];
+    s.spacing[a] = std::abs(spacing[a]);
+  }
+  s.radiusFactor = self->GetRadiusFactor();
+  s.sharpenAmount = self->GetSharpenAmount();
+  s.boundary = CoreBoundary(self->GetBoundaryMode());
+  s.coefficients = self->GetKernel();
+  return s;
+}
+
 template <class In, class Out>
 voxx::ConvolutionStatus Run(const voxx::ConvolutionSettings& s, vtkDataArray* in, const int inExt[6],
   const int whole[6], vtkDataArray* out, const int outExt[6], const voxx::ConvolutionRun& run)
@@ -263,25 +282,12 @@ int vtkVoxxConvolution::RequestUpdateExtent(
   inInfo->Get(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT(), whole);
   outInfo->Get(vtkStreamingDemandDrivenPipeline::UPDATE_EXTENT(), outExt);
 
-  voxx::ConvolutionSettings s;
-  s.kernel = CoreKernel(this->KernelType);
-  s.dimensionality = this->Dimensionality;
-  for (int a = 0; a < 3; ++a)
-  {
-    s.standardDeviation[a] = this->StandardDeviation[a];
-    s.kernelSize[a] = this->KernelSize[a];
-  }
-  s.radiusFactor = this->RadiusFactor;
-  s.boundary = CoreBoundary(this->BoundaryMode);
   double spacing[3] = { 1, 1, 1 };
   if (inInfo->Has(vtkDataObject::SPACING()))
   {
     inInfo->Get(vtkDataObject::SPACING(), spacing);
   }
-  for (int a = 0; a < 3; ++a)
-  {
-    s.spacing[a] = std::abs(spacing[a]);
-  }
+  voxx::ConvolutionSettings s = SettingsOf(this, spacing);
   if (vtkInformation* kInfo = inputVector[1]->GetInformationObject(0))
   {
     int kWhole[6];
@@ -346,19 +352,7 @@ int vtkVoxxConvolution::RequestData(
     return 0;
   }
 
-  voxx::ConvolutionSettings s;
-  s.kernel = CoreKernel(this->KernelType);
-  s.dimensionality = this->Dimensionality;
-  for (int a = 0; a < 3; ++a)
-  {
-    s.standardDeviation[a] = this->StandardDeviation[a];
-    s.kernelSize[a] = this->KernelSize[a];
-    s.spacing[a] = std::abs(input->GetSpacing()[a]);
-  }
-  s.radiusFactor = this->RadiusFactor;
-  s.sharpenAmount = this->SharpenAmount;
-  s.boundary = CoreBoundary(this->BoundaryMode);
-  s.coefficients = this->Coefficients;
+  voxx::ConvolutionSettings s = SettingsOf(this, input->GetSpacing());
   if (s.kernel == voxx::KernelType::Custom && this->GetNumberOfInputConnections(1) > 0)
   {
     vtkImageData* kernel = vtkImageData::GetData(inputVector[1]);

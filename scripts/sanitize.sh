@@ -8,18 +8,7 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 
 packages=(clang-14 libclang-rt-14-dev llvm-14 cmake ninja-build libtiff-dev libgtest-dev)
-missing=()
-for p in "${packages[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if [ ${#missing[@]} -gt 0 ]; then
-  echo "voxx sanitize: installing ${missing[*]}"
-  sudo=""
-  [ "$(id -u)" -ne 0 ] && sudo="sudo"
-  export DEBIAN_FRONTEND=noninteractive
-  $sudo apt-get update -q
-  $sudo apt-get install -y -q --no-install-recommends "${missing[@]}"
-fi
+"$root/scripts/apt-install.sh" "voxx sanitize" "${packages[@]}"
 
 export ASAN_SYMBOLIZER_PATH=/usr/bin/llvm-symbolizer-14
 CC=clang-14 CXX=clang++-14 cmake -S "$root/Testing/Sanitizers" -B "$root/build-asan" -G Ninja \

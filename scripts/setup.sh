@@ -17,20 +17,7 @@ packages=(
   libfreetype-dev libjpeg-dev liblzma-dev libxml2-dev libpng-dev python3-dev libx11-dev zlib1g-dev
   libgtest-dev googletest python3-numpy python3-scipy python3-tifffile python3-matplotlib ffmpeg
 )
-missing=()
-for p in "${packages[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if [ ${#missing[@]} -gt 0 ]; then
-  echo "voxx setup: installing ${#missing[@]} Debian package(s): ${missing[*]}"
-  sudo=""
-  [ "$(id -u)" -ne 0 ] && sudo="sudo"
-  export DEBIAN_FRONTEND=noninteractive
-  $sudo apt-get update -q
-  $sudo apt-get install -y -q --no-install-recommends "${missing[@]}"
-else
-  echo "voxx setup: all Debian packages present"
-fi
+"$root/scripts/apt-install.sh" "voxx setup" "${packages[@]}"
 
 # /usr/bin/python3 is ParaView's Python; a pyenv `python3` earlier on PATH must not be picked.
 # shellcheck disable=SC2086
