@@ -556,14 +556,22 @@ void vtkVoxxRayCastMapper::Render(vtkRenderer* ren, vtkVolume* vol)
 
   // ---- Sampling, blending, interpolation ---------------------------------------------------------
   double sampleDistance = this->SampleDistance;
+  const double smallest = std::min({ std::abs(spacing[0]), std::abs(spacing[1]),
+    std::abs(spacing[2]) });
   if (!(sampleDistance > 0.0) || !std::isfinite(sampleDistance))
   {
-    const double smallest = std::min({ std::abs(spacing[0]), std::abs(spacing[1]),
-      std::abs(spacing[2]) });
     vtkWarningMacro("SampleDistance " << sampleDistance << " is not positive: using the smallest "
                                                             "spacing, "
                                       << smallest << ".");
     sampleDistance = smallest > 0.0 ? smallest : 1.0;
+  }
+  // More than 64 samples per voxel changes nothing visible but the time; a tiny positive value
+  // (1e-12) would otherwise hang the render.
+  if (smallest > 0.0 && sampleDistance < smallest / 64)
+  {
+    vtkWarningMacro("SampleDistance " << sampleDistance << " is below 1/64 of the smallest spacing: using "
+                                      << smallest / 64 << ".");
+    sampleDistance = smallest / 64;
   }
   params.sampleDistance = sampleDistance;
   switch (this->BlendMode)

@@ -704,6 +704,12 @@ TEST(RayCastMapper, BadSampleDistancesAndCellData)
   scene.render();
   scene.mapper->SetSampleDistance(1e30);
   scene.render();
+  // A tiny positive distance is raised to 1/64 of the spacing (without that, ~10^12 samples a
+  // ray: the render would hang until the test's timeout).
+  const int warned = q.warnings->Count;
+  scene.mapper->SetSampleDistance(1e-12);
+  scene.render();
+  EXPECT_GT(q.warnings->Count, warned);
   EXPECT_EQ(q.errors->Count, 0) << q.errors->Last;
 
   // Cell scalars: an error, nothing drawn.
