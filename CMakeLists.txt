@@ -62,12 +62,20 @@ add_subdirectory(Filters/Core)
 add_subdirectory(Rendering/Core)
 
 # ---- VTK modules ------------------------------------------------------------------------------
+# Voxx::RenderingParaView (the ParaView representation) only with the plugin: it needs
+# ParaView's RemotingViews, which plain VTK users of the other modules do not.
+set(_voxx_module_files
+  "${CMAKE_CURRENT_SOURCE_DIR}/IO/vtk.module"
+  "${CMAKE_CURRENT_SOURCE_DIR}/Filters/vtk.module"
+  "${CMAKE_CURRENT_SOURCE_DIR}/Rendering/vtk.module")
+set(_voxx_requested Voxx::IO Voxx::Filters Voxx::Rendering)
+if (VOXX_ENABLE_PLUGIN)
+  list(APPEND _voxx_module_files "${CMAKE_CURRENT_SOURCE_DIR}/Rendering/ParaView/vtk.module")
+  list(APPEND _voxx_requested Voxx::RenderingParaView)
+endif ()
 vtk_module_scan(
-  MODULE_FILES
-    "${CMAKE_CURRENT_SOURCE_DIR}/IO/vtk.module"
-    "${CMAKE_CURRENT_SOURCE_DIR}/Filters/vtk.module"
-    "${CMAKE_CURRENT_SOURCE_DIR}/Rendering/vtk.module"
-  REQUEST_MODULES Voxx::IO Voxx::Filters Voxx::Rendering
+  MODULE_FILES ${_voxx_module_files}
+  REQUEST_MODULES ${_voxx_requested}
   PROVIDES_MODULES voxx_modules
   ENABLE_TESTS OFF)
 vtk_module_build(
@@ -85,7 +93,7 @@ if (VOXX_ENABLE_PYTHON)
   find_package(Python3 REQUIRED COMPONENTS Interpreter Development)
   set(VOXX_PYTHON_DIR "${CMAKE_INSTALL_LIBDIR}/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/site-packages")
   vtk_module_wrap_python(
-    MODULES ${voxx_modules}
+    MODULES Voxx::IO Voxx::Filters Voxx::Rendering
     TARGET Voxx::Python
     INSTALL_EXPORT VoxxPython
     PYTHON_PACKAGE voxx

@@ -2,8 +2,9 @@
 # ClientServer layer and adds the server-manager XML.
 paraview_add_plugin(VoxxPlugin
   VERSION "${PROJECT_VERSION}"
-  MODULES Voxx::IO Voxx::Filters Voxx::Rendering
+  MODULES Voxx::IO Voxx::Filters Voxx::Rendering Voxx::RenderingParaView
   SERVER_MANAGER_XML
     VoxxReaders.xml
     VoxxFilters.xml
+    VoxxRepresentations.xml
     VoxxSources.xml)

@@ -1,0 +1,96 @@
+<ServerManagerConfiguration>
+  <ProxyGroup name="representations">
+    <RepresentationProxy name="VoxxRayCastRepresentation"
+                         class="vtkVoxxVolumeRepresentation"
+                         processes="client|renderserver|dataserver"
+                         base_proxygroup="representations"
+                         base_proxyname="UniformGridVolumeRepresentation">
+      <Documentation>
+        ParaView's volume representation of image data, rendered by the Voxx CPU ray caster
+        (vtkVoxxRayCastMapper): alpha compositing, maximum or true per-channel mean along the
+        rays, and one dye colour per channel for multichannel stacks.
+      </Documentation>
+      <IntVectorProperty name="VoxxBlendMode" command="SetVoxxBlendMode" number_of_elements="1"
+                         default_values="0">
+        <EnumerationDomain name="enum">
+          <Entry value="0" text="Alpha" />
+          <Entry value="1" text="Maximum" />
+          <Entry value="2" text="Mean" />
+        </EnumerationDomain>
+        <Documentation>
+          Alpha: front-to-back compositing through the colour and opacity maps. Maximum: the
+          largest value along each ray (per channel). Mean: the arithmetic mean of the samples
+          inside the volume (per channel). Default: Alpha.
+        </Documentation>
+      </IntVectorProperty>
+      <DoubleVectorProperty name="VoxxSampleDistance" command="SetVoxxSampleDistance"
+                            number_of_elements="1" default_values="0">
+        <DoubleRangeDomain name="range" min="0" />
+        <Documentation>
+          Distance between samples along a ray in world units; 0 uses half the smallest
+          spacing. Default: 0.
+        </Documentation>
+      </DoubleVectorProperty>
+      <DoubleVectorProperty name="VoxxEarlyTermination" command="SetEarlyTerminationOpacity"
+                            number_of_elements="1" default_values="0.99">
+        <DoubleRangeDomain name="range" min="0" max="1" />
+        <Documentation>
+          Alpha: a ray stops once its opacity reaches this value (1 = never). Default: 0.99.
+        </Documentation>
+      </DoubleVectorProperty>
+      <IntVectorProperty name="VoxxEmptySpaceSkipping" command="SetEmptySpaceSkipping"
+                         number_of_elements="1" default_values="1">
+        <BooleanDomain name="bool" />
+        <Documentation>
+          Skip blocks that cannot change the image (the image is identical either way).
+          Default: on.
+        </Documentation>
+      </IntVectorProperty>
+      <IntVectorProperty name="VoxxThreads" command="SetNumberOfThreads" number_of_elements="1"
+                         default_values="0" panel_visibility="advanced">
+        <IntRangeDomain name="range" min="0" max="1024" />
+        <Documentation>Ray-casting threads; 0 uses every core. Default: 0.</Documentation>
+      </IntVectorProperty>
+      <IntVectorProperty name="VoxxChannelColoring" command="SetChannelColoring"
+                         number_of_elements="1" default_values="0">
+        <EnumerationDomain name="enum">
+          <Entry value="0" text="Auto" />
+          <Entry value="1" text="Color map" />
+          <Entry value="2" text="Channel dyes" />
+        </EnumerationDomain>
+        <Documentation>
+          Color map: ParaView's colour and opacity maps. Channel dyes: each component (up to 4)
+          gets its own dye colour (blue, green, red, magenta) and automatic contrast from its
+          0.1 and 99.9 percentiles. Auto: dyes for 2 to 4 components, the colour map for one.
+          Default: Auto.
+        </Documentation>
+      </IntVectorProperty>
+    </RepresentationProxy>
+
+    <Extension name="UniformGridRepresentation">
+      <Documentation>
+        Adds "Voxx Ray Cast" to the representation types of image data.
+      </Documentation>
+      <RepresentationType subproxy="VoxxRayCastRepresentation" text="Voxx Ray Cast" />
+      <SubProxy>
+        <Proxy name="VoxxRayCastRepresentation" proxygroup="representations"
+               proxyname="VoxxRayCastRepresentation" />
+        <ShareProperties subproxy="VolumeRepresentation">
+          <Exception name="Input" />
+          <Exception name="Visibility" />
+          <Exception name="Representation" />
+        </ShareProperties>
+        <ExposedProperties>
+          <PropertyGroup label="Voxx Ray Cast">
+            <Property name="VoxxBlendMode" />
+            <Property name="VoxxSampleDistance" />
+            <Property name="VoxxEarlyTermination" />
+            <Property name="VoxxEmptySpaceSkipping" />
+            <Property name="VoxxThreads" />
+            <Property name="VoxxChannelColoring" />
+          </PropertyGroup>
+        </ExposedProperties>
+      </SubProxy>
+    </Extension>
+  </ProxyGroup>
+</ServerManagerConfiguration>

@@ -1,0 +1,152 @@
+#include "vtkVoxxVolumeRepresentation.h"
+
+#include "vtkDataArray.h"
+#include "vtkImageData.h"
+#include "vtkObjectFactory.h"
+#include "vtkPVLODVolume.h"
+#include "vtkPointData.h"
+#include "vtkVolumeProperty.h"
+#include "vtkVoxxChannelTransferFunctions.h"
+#include "vtkVoxxRayCastMapper.h"
+
+#include <algorithm>
+#include <cmath>
+
+vtkStandardNewMacro(vtkVoxxVolumeRepresentation);
+
+//------------------------------------------------------------------------------
+vtkVoxxVolumeRepresentation::vtkVoxxVolumeRepresentation()
+{
+  // The route ParaView's own plugins take (pvNVIDIAIndeX): swap the protected mapper; the
+  // superclass connects its input, scalar selection and cropping in RequestData /
+  // UpdateMapperParameters.
+  this->VolumeMapper = vtkSmartPointer<vtkVoxxRayCastMapper>::New();
+}
+
+vtkVoxxVolumeRepresentation::~vtkVoxxVolumeRepresentation() = default;
+
+vtkVoxxRayCastMapper* vtkVoxxVolumeRepresentation::GetVoxxMapper()
+{
+  return vtkVoxxRayCastMapper::SafeDownCast(this->VolumeMapper);
+}
+
+//------------------------------------------------------------------------------
+void vtkVoxxVolumeRepresentation::SetVoxxBlendMode(int mode)
+{
+  mode = std::max(static_cast<int>(ALPHA), std::min(static_cast<int>(MEAN), mode));
+  if (mode != this->VoxxBlendMode)
+  {
+    this->VoxxBlendMode = mode;
+    this->Modified();
+  }
+}
+
+void vtkVoxxVolumeRepresentation::SetVoxxSampleDistance(double d)
+{
+  if (d != this->VoxxSampleDistance)
+  {
+    this->VoxxSampleDistance = d;
+    this->Modified();
+  }
+}
+
+void vtkVoxxVolumeRepresentation::SetEarlyTerminationOpacity(double v)
+{
+  this->GetVoxxMapper()->SetEarlyTerminationOpacity(v);
+  this->Modified();
+}
+
+void vtkVoxxVolumeRepresentation::SetEmptySpaceSkipping(int on)
+{
+  this->GetVoxxMapper()->SetEmptySpaceSkipping(on);
+  this->Modified();
+}
+
+void vtkVoxxVolumeRepresentation::SetNumberOfThreads(int n)
+{
+  this->GetVoxxMapper()->SetNumberOfThreads(n);
+  this->Modified();
+}
+
+void vtkVoxxVolumeRepresentation::SetChannelColoring(int mode)
+{
+  mode = std::max(static_cast<int>(CHANNELS_AUTO), std::min(static_cast<int>(CHANNELS_DYES), mode));
+  if (mode != this->ChannelColoring)
+  {
+    this->ChannelColoring = mode;
+    this->DyeTime = 0;
+    this->Modified();
+  }
+}
+
+//------------------------------------------------------------------------------
+void vtkVoxxVolumeRepresentation::UpdateMapperParameters()
+{
+  this->Superclass::UpdateMapperParameters();
+  vtkVoxxRayCastMapper* mapper = this->GetVoxxMapper();
+  switch (this->VoxxBlendMode)
+  {
+    case MAXIMUM:
+      mapper->SetBlendMode(vtkVolumeMapper::MAXIMUM_INTENSITY_BLEND);
+      break;
+    case MEAN:
+      mapper->SetBlendMode(vtkVolumeMapper::AVERAGE_INTENSITY_BLEND);
+      break;
+    default:
+      mapper->SetBlendMode(vtkVolumeMapper::COMPOSITE_BLEND);
+  }
+
+  vtkImageData* image = vtkImageData::SafeDownCast(mapper->GetInput());
+  double distance = this->VoxxSampleDistance;
+  if (!(distance > 0) && image)
+  {
+    const double* s = image->GetSpacing();
+    const double smallest = std::min({ std::abs(s[0]), std::abs(s[1]), std::abs(s[2]) });
+    distance = smallest > 0 ? smallest / 2 : 1.0;
+  }
+  if (distance > 0)
+  {
+    mapper->SetSampleDistance(distance);
+  }
+
+  // Channel colouring: our own property with one dye per component, or ParaView's.
+  vtkDataArray* scalars = nullptr;
+  if (image)
+  {
+    const char* name = mapper->GetArrayName();
+    scalars = (name && name[0]) ? image->GetPointData()->GetArray(name)
+                                : image->GetPointData()->GetScalars();
+  }
+  const int comps = scalars ? scalars->GetNumberOfComponents() : 0;
+  const bool dyes = scalars && comps >= 1 && comps <= 4 &&
+    (this->ChannelColoring == CHANNELS_DYES || (this->ChannelColoring == CHANNELS_AUTO && comps > 1));
+  if (dyes)
+  {
+    if (this->DyeTime != scalars->GetMTime())
+    {
+      if (this->Dyes->FillFromArray(scalars, this->DyeProperty))
+      {
+        this->DyeTime = scalars->GetMTime();
+      }
+    }
+    this->DyeProperty->SetInterpolationType(this->Property->GetInterpolationType());
+    this->DyeProperty->SetIndependentComponents(true);
+    if (this->Actor->GetProperty() != this->DyeProperty.GetPointer())
+    {
+      this->Actor->SetProperty(this->DyeProperty);
+    }
+  }
+  else if (this->Actor->GetProperty() != this->Property.GetPointer())
+  {
+    this->Actor->SetProperty(this->Property);
+  }
+}
+
+//------------------------------------------------------------------------------
+void vtkVoxxVolumeRepresentation::PrintSelf(ostream& os, vtkIndent indent)
+{
+  this->Superclass::PrintSelf(os, indent);
+  os << indent << "VoxxBlendMode: " << this->VoxxBlendMode << "\n";
+  os << indent << "VoxxSampleDistance: " << this->VoxxSampleDistance << "\n";
+  os << indent << "ChannelColoring: " << this->ChannelColoring << "\n";
+}

@@ -1,0 +1,114 @@
+/**
+ * @class   vtkVoxxVolumeRepresentation
+ * @brief   ParaView volume representation that renders with vtkVoxxRayCastMapper
+ *
+ * The "Voxx Ray Cast" representation of image data in ParaView's render view: ParaView's own
+ * vtkImageVolumeRepresentation (colour map, opacity, cropping, LOD, picking, parallel
+ * compositing) with our ray caster as the volume mapper, plus the properties ParaView's shared
+ * volume properties lack: the blend mode (Alpha, Maximum, Mean), the sample distance, the
+ * early-termination threshold, empty-space skipping, the thread count, and channel colouring:
+ * multichannel data (2–4 components, e.g. a microscopy stack) can be drawn with one dye colour
+ * and automatic contrast per channel (vtkVoxxChannelTransferFunctions) instead of ParaView's
+ * single colour map.
+ *
+ * ParaView's shared "BlendMode" (Composite / Isosurface / Slice) is ignored here: VoxxBlendMode
+ * rules.
+ */
+#ifndef vtkVoxxVolumeRepresentation_h
+#define vtkVoxxVolumeRepresentation_h
+
+#include "VoxxRenderingParaViewModule.h" // for export macro
+#include "vtkImageVolumeRepresentation.h"
+#include "vtkNew.h" // for members
+
+class vtkVoxxChannelTransferFunctions;
+class vtkVoxxRayCastMapper;
+
+class VOXXRENDERINGPARAVIEW_EXPORT vtkVoxxVolumeRepresentation : public vtkImageVolumeRepresentation
+{
+public:
+  static vtkVoxxVolumeRepresentation* New();
+  vtkTypeMacro(vtkVoxxVolumeRepresentation, vtkImageVolumeRepresentation);
+  void PrintSelf(ostream& os, vtkIndent indent) override;
+
+  enum VoxxBlendModes
+  {
+    ALPHA = 0,
+    MAXIMUM = 1,
+    MEAN = 2
+  };
+
+  ///@{
+  /**
+   * Alpha (front-to-back compositing), Maximum (intensity projection) or Mean (the arithmetic
+   * mean along each ray, per channel). Default ALPHA.
+   */
+  void SetVoxxBlendMode(int mode);
+  vtkGetMacro(VoxxBlendMode, int);
+  ///@}
+
+  /**
+   * ParaView's shared blend mode (Composite/Isosurface/Slice): recorded, not used.
+   */
+  void SetBlendMode(int mode) { this->ParaViewBlendMode = mode; }
+
+  ///@{
+  /**
+   * Distance between samples along a ray, world units; <= 0 (default) means half the smallest
+   * spacing of the data.
+   */
+  void SetVoxxSampleDistance(double d);
+  vtkGetMacro(VoxxSampleDistance, double);
+  ///@}
+
+  ///@{
+  /**
+   * Forwarded to vtkVoxxRayCastMapper (see there): early-termination opacity (default 0.99),
+   * empty-space skipping (default on), threads (0 = every core).
+   */
+  void SetEarlyTerminationOpacity(double v);
+  void SetEmptySpaceSkipping(int on);
+  void SetNumberOfThreads(int n);
+  ///@}
+
+  enum ChannelColorings
+  {
+    CHANNELS_AUTO = 0,      // dyes for 2–4 components, ParaView's colour map for one
+    CHANNELS_COLOR_MAP = 1, // always ParaView's colour map and opacity
+    CHANNELS_DYES = 2       // always one dye colour and automatic contrast per component
+  };
+
+  ///@{
+  /**
+   * How components are coloured. Default CHANNELS_AUTO.
+   */
+  void SetChannelColoring(int mode);
+  vtkGetMacro(ChannelColoring, int);
+  ///@}
+
+  /**
+   * The mapper (for tests and scripts that read its statistics).
+   */
+  vtkVoxxRayCastMapper* GetVoxxMapper();
+
+protected:
+  vtkVoxxVolumeRepresentation();
+  ~vtkVoxxVolumeRepresentation() override;
+
+  void UpdateMapperParameters() override;
+
+  int VoxxBlendMode = ALPHA;
+  int ParaViewBlendMode = 0;
+  double VoxxSampleDistance = 0.0;
+  int ChannelColoring = CHANNELS_AUTO;
+
+  vtkNew<vtkVolumeProperty> DyeProperty;
+  vtkNew<vtkVoxxChannelTransferFunctions> Dyes;
+  vtkMTimeType DyeTime = 0; // MTime of the scalars the dye property was filled from
+
+private:
+  vtkVoxxVolumeRepresentation(const vtkVoxxVolumeRepresentation&) = delete;
+  void operator=(const vtkVoxxVolumeRepresentation&) = delete;
+};
+
+#endif

@@ -1,0 +1,236 @@
+"""pvpython (under Xvfb): the "Voxx Ray Cast" representation.
+
+- It is offered for image data, its properties exist with their documented defaults, and the
+  render view really uses vtkVoxxRayCastMapper (its ray statistics move).
+- Alpha blending agrees with ParaView's own "Volume" representation (vtkSmartVolumeMapper, on
+  Mesa here) on the same scene, colour map and opacity: a different renderer as the reference.
+- Maximum agrees with numpy's column maximum: parallel projection down z of a volume whose
+  columns are constant across 4x4 pixel blocks, grey colour map; centre pixels of each block
+  compared.
+- The three blend modes give different images; channel dyes colour a two-channel stack by
+  channel; cropping hides the cropped half.
+- SaveAnimation of a camera orbit writes its frames (PNG series), each different.
+"""
+import glob
+import os
+
+import numpy as np
+from paraview import servermanager
+from paraview.simple import (CameraKeyFrame, ColorBy, CreateRenderView, GetAnimationScene,
+                             GetCameraTrack, GetColorTransferFunction,
+                             GetOpacityTransferFunction, LoadDistributedPlugin, Render,
+                             SaveAnimation, SaveScreenshot, Show, TrivialProducer)
+from vtkmodules.util.numpy_support import numpy_to_vtk
+from vtkmodules.vtkCommonDataModel import vtkImageData
+from vtkmodules.vtkIOImage import vtkPNGReader
+from vtkmodules.util.numpy_support import vtk_to_numpy
+
+LoadDistributedPlugin("VoxxPlugin", remote=False, ns=globals())
+
+OUT = os.path.join(os.environ.get("VOXX_TEST_TMP", "/tmp"), "pv_raycast_rep")
+os.makedirs(OUT, exist_ok=True)
+W = 256
+
+
+def read_png(path):
+    r = vtkPNGReader()
+    r.SetFileName(path)
+    r.Update()
+    img = r.GetOutput()
+    nx, ny, _ = img.GetDimensions()
+    a = vtk_to_numpy(img.GetPointData().GetScalars()).reshape(ny, nx, -1)
+    return a[::-1, :, :3].astype(np.float64)  # top row first
+
+
+def producer(a, spacing=(1, 1, 1), name="values"):
+    """numpy (z, y, x[, c]) -> a pipeline source holding it."""
+    img = vtkImageData()
+    img.SetDimensions(a.shape[2], a.shape[1], a.shape[0])
+    img.SetSpacing(*spacing)
+    comps = a.shape[3] if a.ndim == 4 else 1
+    arr = numpy_to_vtk(np.ascontiguousarray(a).reshape(-1, comps), deep=True)
+    arr.SetName(name)
+    img.GetPointData().SetScalars(arr)
+    src = TrivialProducer()
+    src.GetClientSideObject().SetOutput(img)
+    src.UpdatePipeline()
+    return src
+
+
+def view():
+    v = CreateRenderView()
+    v.ViewSize = [W, W]
+    v.OrientationAxesVisibility = 0
+    v.Background = [0, 0, 0]
+    try:
+        v.UseColorPaletteForBackground = 0
+    except AttributeError:
+        pass
+    return v
+
+
+def shot(v, name):
+    p = os.path.join(OUT, name + ".png")
+    Render(v)
+    SaveScreenshot(p, v, ImageResolution=[W, W])
+    return read_png(p)
+
+
+def grey_maps(name, lo, hi, opacity=1.0, flat=False):
+    """A black-to-white colour map; opacity a ramp to `opacity`, or constant when flat."""
+    lut = GetColorTransferFunction(name)
+    lut.RGBPoints = [lo, 0, 0, 0, hi, 1, 1, 1]
+    lut.ColorSpace = "RGB"
+    pwf = GetOpacityTransferFunction(name)
+    pwf.Points = [lo, opacity if flat else 0, 0.5, 0, hi, opacity, 0.5, 0]
+    return lut, pwf
+
+
+rng = np.random.default_rng(3)
+
+# ---- 1. Offered, defaults, and our mapper really renders -------------------------------------
+blob = np.zeros((24, 32, 32), np.float32)
+z, y, x = np.mgrid[0:24, 0:32, 0:32]
+blob += 1000 * np.exp(-((x - 16) ** 2 + (y - 16) ** 2 + (z - 12) ** 2) / 60.0)
+src = producer(blob)
+v = view()
+rep = Show(src, v)
+types = rep.GetProperty("Representation").Available
+assert "Voxx Ray Cast" in types, types
+rep.Representation = "Voxx Ray Cast"
+ColorBy(rep, ("POINTS", "values"))
+grey_maps("values", 0, 1000, 0.3)
+assert rep.VoxxBlendMode == "Alpha" and rep.VoxxSampleDistance == 0
+assert rep.VoxxEarlyTermination == 0.99 and rep.VoxxEmptySpaceSkipping == 1
+assert rep.VoxxChannelColoring == "Auto" and rep.VoxxThreads == 0
+v.ResetCamera()
+alpha = shot(v, "alpha")
+import voxx  # noqa: E402,F401  (so that the mapper comes back as its own class)
+mapper = rep.GetClientSideObject().GetActiveRepresentation().GetActor().GetMapper()
+assert mapper.GetClassName() == "vtkVoxxRayCastMapper"
+assert mapper.GetLastRayCount() > 0 and mapper.GetLastSampleCount() > 0
+assert alpha.max() > 50, alpha.max()
+
+# ---- 2. Alpha against ParaView's own Volume representation ------------------------------------
+rep.Representation = "Volume"
+ref = shot(v, "alpha_paraview_volume")
+rep.Representation = "Voxx Ray Cast"
+diff = np.abs(alpha - ref)
+inside = (ref.sum(axis=2) > 15) | (alpha.sum(axis=2) > 15)
+mean_diff = diff[inside].mean()
+print("alpha vs ParaView Volume: mean |diff| %.2f / 255 over %d pixels, max %d" %
+      (mean_diff, inside.sum(), diff.max()))
+assert inside.sum() > 2000
+assert mean_diff < 6, mean_diff
+
+# ---- 3. Maximum against numpy's column maximum -----------------------------------------------
+# (VTK's maximum-intensity blending shows colour(max) x opacity(max); opacity is 1 here.)
+# 64 x 64 columns, 4 x 4 blocks of equal columns; parallel camera down -z with the 64 voxels
+# filling the 256-pixel view, so each block covers 16 x 16 pixels.
+cols = rng.uniform(0, 1000, (16, 16))
+vol = np.zeros((9, 64, 64), np.float32)
+depth = rng.integers(0, 9, (16, 16))
+for by in range(16):
+    for bx in range(16):
+        vol[depth[by, bx], 4 * by:4 * by + 4, 4 * bx:4 * bx + 4] = cols[by, bx]
+src2 = producer(vol, name="mip")
+v2 = view()
+r2 = Show(src2, v2)
+r2.Representation = "Voxx Ray Cast"
+ColorBy(r2, ("POINTS", "mip"))
+grey_maps("mip", 0, 1000, flat=True)  # opaque: a pixel shows the colour of its maximum
+r2.VoxxBlendMode = "Maximum"
+v2.CameraParallelProjection = 1
+v2.CameraPosition = [31.5, 31.5, 100]
+v2.CameraFocalPoint = [31.5, 31.5, 4]
+v2.CameraViewUp = [0, 1, 0]
+v2.CameraParallelScale = 32
+mip = shot(v2, "maximum_columns")
+worst = 0.0
+for by in range(16):
+    for bx in range(16):
+        py = W - 1 - (16 * by + 8)  # image rows run down, y up
+        px = 16 * bx + 8
+        got = mip[py - 2:py + 2, px - 2:px + 2, 0].mean()
+        want = 255 * cols[by, bx] / 1000
+        worst = max(worst, abs(got - want))
+print("maximum vs numpy column max: worst block centre %.2f / 255" % worst)
+assert worst <= 3, worst
+
+# ---- 4. Blend modes differ; dyes; cropping ----------------------------------------------------
+rep.VoxxBlendMode = "Maximum"
+mx = shot(v, "maximum")
+rep.VoxxBlendMode = "Mean"
+mean = shot(v, "mean")
+rep.VoxxBlendMode = "Alpha"
+for a, b, what in ((alpha, mx, "alpha/maximum"), (mx, mean, "maximum/mean"),
+                   (alpha, mean, "alpha/mean")):
+    assert np.abs(a - b).mean() > 0.5, what
+
+two = np.zeros((24, 32, 32, 2), np.float32)
+two[..., 0] = blob
+two[:, :, 16:, 0] = 0  # channel 0 only on the left half, channel 1 only on the right
+two[:, :, 16:, 1] = blob[:, :, 16:]
+src3 = producer(two, name="channels")
+v3 = view()
+r3 = Show(src3, v3)
+r3.Representation = "Voxx Ray Cast"
+ColorBy(r3, ("POINTS", "channels", "Magnitude"))
+r3.VoxxBlendMode = "Maximum"
+v3.ResetCamera()
+dyes = shot(v3, "dyes")
+left, right = dyes[:, : W // 2].reshape(-1, 3), dyes[:, W // 2:].reshape(-1, 3)
+left, right = left[left.sum(1) > 60].mean(0), right[right.sum(1) > 60].mean(0)
+print("dye colours: left (channel 0) %s, right (channel 1) %s" % (left.round(), right.round()))
+assert np.abs(left / left.sum() - right / right.sum()).sum() > 0.3, (left, right)
+r3.VoxxChannelColoring = "Color map"
+cmap = shot(v3, "dyes_off")
+assert np.abs(cmap - dyes).mean() > 1
+
+# Cropping planes = CroppingOrigin + data bounds x CroppingScale: x from 0 to 15.5 (the left
+# half), y and z whole; the default region is the one between the planes.
+rep.UseCropping = 1
+rep.CroppingOrigin = [0, 0, 0]
+rep.CroppingScale = [0.5, 1, 1]
+cropped = shot(v, "cropped")
+rep.UseCropping = 0
+right_before = alpha[:, W // 2 + 10:].sum()
+right_after = cropped[:, W // 2 + 10:].sum()
+left_after = cropped[:, : W // 2 - 10].sum()
+print("cropping: right half %.0f -> %.0f, left half %.0f of %.0f" % (
+    right_before, right_after, left_after, alpha[:, : W // 2 - 10].sum()))
+assert right_after < 0.2 * right_before and left_after > 0.3 * alpha[:, : W // 2 - 10].sum()
+
+# ---- 5. A camera orbit saved with SaveAnimation -----------------------------------------------
+scene = GetAnimationScene()
+scene.NumberOfFrames = 6
+cue = GetCameraTrack(view=v)
+c = np.array(v.CameraFocalPoint)
+radius = np.linalg.norm(np.array(v.CameraPosition) - c)
+ring = []
+for t in np.linspace(0, 2 * np.pi, 12, endpoint=False):
+    ring += list(c + radius * np.array([np.sin(t), 0, np.cos(t)]))
+k0 = CameraKeyFrame()
+k0.Position = ring[:3]
+k0.FocalPoint = list(c)
+k0.ViewUp = [0, 1, 0]
+k0.PositionPathPoints = ring
+k0.FocalPathPoints = list(c)
+k0.ClosedPositionPath = 1
+k1 = CameraKeyFrame()
+k1.KeyTime = 1.0
+k1.Position = ring[:3]
+k1.FocalPoint = list(c)
+k1.ViewUp = [0, 1, 0]
+cue.Mode = "Path-based"
+cue.KeyFrames = [k0, k1]
+for f in glob.glob(os.path.join(OUT, "orbit.*.png")):
+    os.remove(f)
+SaveAnimation(os.path.join(OUT, "orbit.png"), v, ImageResolution=[W, W], FrameWindow=[0, 5])
+frames = sorted(glob.glob(os.path.join(OUT, "orbit.*.png")))
+assert len(frames) == 6, frames
+imgs = [read_png(f) for f in frames]
+for i in range(1, 6):
+    assert imgs[i].max() > 50, frames[i]
+    assert np.abs(imgs[i] - imgs[i - 1]).mean() > 0.2, (frames[i - 1], frames[i])
+print("ok")
