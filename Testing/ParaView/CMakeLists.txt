@@ -5,3 +5,8 @@ if (VOXX_ENABLE_PLUGIN)
     voxx_add_python_test(paraview.${_n} "${CMAKE_CURRENT_SOURCE_DIR}/${_t}" PVPYTHON XVFB)
   endforeach ()
 endif ()
+# The GUI test: paraview --script under Xvfb, driven by /usr/bin/python3.
+if (VOXX_ENABLE_PLUGIN)
+  voxx_add_python_test(paraview.gui.raycast "${CMAKE_CURRENT_SOURCE_DIR}/GUI/test_gui_raycast.py" XVFB)
+  set_tests_properties(paraview.gui.raycast PROPERTIES LABELS "paraview;gui")
+endif ()
