@@ -340,6 +340,19 @@ int vtkVoxxConvolution::RequestData(
   vtkDataArray* array = this->GetInputArrayToProcess(0, inputVector);
   if (!array)
   {
+    // No name selected (e.g. ParaView's array list was empty when the proxy was made): the
+    // active point scalars, as the default selection promises.
+    vtkInformation* selected = this->GetInputArrayInformation(0);
+    const char* name = selected && selected->Has(vtkDataObject::FIELD_NAME())
+      ? selected->Get(vtkDataObject::FIELD_NAME())
+      : nullptr;
+    if (!name || !name[0])
+    {
+      array = input->GetPointData()->GetScalars();
+    }
+  }
+  if (!array)
+  {
     vtkErrorMacro(<< "the input has no point-data array to filter (no active scalars, or the "
                      "selected array does not exist)");
     return 0;
