@@ -625,7 +625,6 @@ struct Engine
   }
 };
 
-template <class T>
 bool inside(const Extent6& a, const Extent6& b) // a inside b
 {
   for (int i = 0; i < 3; ++i)
@@ -689,14 +688,14 @@ ConvolutionStatus convolve(const ConvolutionSettings& settings, const ImageSpan<
   {
     return status;
   }
-  if (!inside<In>(out.extent, whole))
+  if (!inside(out.extent, whole))
   {
     status.error = "the output extent " + extent_text(out.extent) + " is not inside the whole extent " +
       extent_text(whole);
     return status;
   }
   const Extent6 need = required_input_extent(kernel.radius, settings.boundary, whole, out.extent);
-  if (!inside<In>(need, in.extent) || !inside<In>(in.extent, whole))
+  if (!inside(need, in.extent) || !inside(in.extent, whole))
   {
     status.error = "the input extent " + extent_text(in.extent) + " does not cover " + extent_text(need) +
       " (the output extent grown by the kernel radius) inside the whole extent " + extent_text(whole);
