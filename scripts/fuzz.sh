@@ -29,7 +29,11 @@ launch=(${VOXX_FUZZ_LAUNCH:-})
 echo "voxx fuzz: $jobs job(s) for $seconds s"
 for i in $(seq 1 "$jobs"); do
   mkdir -p "$corpus/$i"
-  "${launch[@]}" "$bin" -max_total_time="$seconds" -seed="$i" -rss_limit_mb=1024 \
+  # -malloc_limit_mb catches any single allocation over 512 MiB (an unbounded allocation);
+  # -rss_limit_mb bounds the process, whose resident size also grows with the corpus and with
+  # ASan's quarantine over a long run (kept small here).
+  ASAN_OPTIONS="${ASAN_OPTIONS:-quarantine_size_mb=64}" \
+  "${launch[@]}" "$bin" -max_total_time="$seconds" -seed="$i" -rss_limit_mb=2048 \
     -malloc_limit_mb=512 -timeout=10 -print_final_stats=1 -artifact_prefix="$work/artifacts/" \
     "$corpus/$i" "$seeds" "$root/Testing/Data/Fuzz/tiff" >"$work/logs/job$i.log" 2>&1 &
 done

@@ -109,17 +109,31 @@ void vtkVoxxVolumeRepresentation::UpdateMapperParameters()
     mapper->SetSampleDistance(distance);
   }
 
+  // No colour array chosen yet (ParaView picks one by itself only for its own Volume type): the
+  // superclass hides the volume; we show the active point scalars with channel dyes instead, so
+  // that switching to this representation shows the data at once.
+  bool noArray = false;
+  if (!this->Actor->GetVisibility() && this->GetVisibility() && image &&
+    image->GetPointData()->GetScalars())
+  {
+    noArray = true;
+    mapper->SetScalarModeToUsePointData();
+    mapper->SelectScalarArray(static_cast<const char*>(nullptr));
+    this->Actor->SetVisibility(1);
+  }
+
   // Channel colouring: our own property with one dye per component, or ParaView's.
   vtkDataArray* scalars = nullptr;
   if (image)
   {
-    const char* name = mapper->GetArrayName();
+    const char* name = noArray ? nullptr : mapper->GetArrayName();
     scalars = (name && name[0]) ? image->GetPointData()->GetArray(name)
                                 : image->GetPointData()->GetScalars();
   }
   const int comps = scalars ? scalars->GetNumberOfComponents() : 0;
   const bool dyes = scalars && comps >= 1 && comps <= 4 &&
-    (this->ChannelColoring == CHANNELS_DYES || (this->ChannelColoring == CHANNELS_AUTO && comps > 1));
+    (noArray || this->ChannelColoring == CHANNELS_DYES ||
+      (this->ChannelColoring == CHANNELS_AUTO && comps > 1));
   if (dyes)
   {
     if (this->DyeTime != scalars->GetMTime())

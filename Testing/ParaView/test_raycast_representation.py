@@ -98,6 +98,10 @@ rep = Show(src, v)
 types = rep.GetProperty("Representation").Available
 assert "Voxx Ray Cast" in types, types
 rep.Representation = "Voxx Ray Cast"
+v.ResetCamera()
+# Before any colour array is chosen: the active scalars, drawn with a dye (not an empty view).
+uncoloured = shot(v, "no_color_array")
+assert (uncoloured.sum(axis=2) > 30).mean() > 0.02, (uncoloured.sum(axis=2) > 30).mean()
 ColorBy(rep, ("POINTS", "values"))
 grey_maps("values", 0, 1000, 0.3)
 assert rep.VoxxBlendMode == "Alpha" and rep.VoxxSampleDistance == 0
