@@ -1,5 +1,8 @@
 #include "RayCaster.h"
 
+#define VOXX_RAYCAST_KERNEL_IMPL
+#include "RayCasterKernel.h"
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -118,6 +121,61 @@ inline bool clip_box(const V3& o, const V3& d, const V3& lo, const V3& hi, RayRa
   return true;
 }
 
+// A ray's geometry: o + t d, t in [r.t0, r.t1], samples at r.t0 + k step for k = 0..kLast.
+struct RayGeom
+{
+  V3 o, d;
+  RayRange r;
+  double step;
+  long kLast;
+};
+
+// The ray of pixel (x, y) clipped to the box [lo, hi], the clipping planes and the depth limit;
+// false when it misses.
+inline bool setup_ray(const RayCastParams& P, const V3& lo, const V3& hi, int x, int y, RayGeom& g)
+{
+  const int W = P.width;
+  const V3 o = add(add(P.near0, scaled(P.nearDx, x + 0.5)), scaled(P.nearDy, y + 0.5));
+  const V3 f = add(add(P.far0, scaled(P.farDx, x + 0.5)), scaled(P.farDy, y + 0.5));
+  const V3 d = sub(f, o);
+  RayRange r{ 0.0, 1.0 };
+  if (P.tLimit)
+    r.t1 = std::min(r.t1, double(P.tLimit[std::size_t(y) * W + x]));
+  if (!(r.t1 >= r.t0) || !clip_box(o, d, lo, hi, r))
+    return false;
+  for (const auto& pl : P.clipPlanes)
+  {
+    const double f0 = pl[0] * o[0] + pl[1] * o[1] + pl[2] * o[2] + pl[3];
+    const double f1 = pl[0] * d[0] + pl[1] * d[1] + pl[2] * d[2];
+    if (f1 == 0.0)
+    {
+      if (f0 < 0)
+        return false;
+    }
+    else if (f1 > 0)
+      r.t0 = std::max(r.t0, -f0 / f1);
+    else
+      r.t1 = std::min(r.t1, -f0 / f1);
+    if (r.t0 > r.t1)
+      return false;
+  }
+  const auto& M = P.indexToWorld;
+  const double wx = M[0] * d[0] + M[1] * d[1] + M[2] * d[2];
+  const double wy = M[3] * d[0] + M[4] * d[1] + M[5] * d[2];
+  const double wz = M[6] * d[0] + M[7] * d[1] + M[8] * d[2];
+  const double worldLen = std::sqrt(wx * wx + wy * wy + wz * wz);
+  if (!(worldLen > 0))
+    return false;
+  g.o = o;
+  g.d = d;
+  g.r = r;
+  g.step = P.sampleDistance / worldLen;
+  // Samples at t0 + k step for k = 0..kMax; the small slack keeps the exit sample that
+  // rounding would drop (axis-aligned rays ending exactly on the last voxel).
+  g.kLast = long((r.t1 - r.t0) / g.step + 1e-6); // >= 0: the cast is the floor
+  return true;
+}
+
 struct Renderer
 {
   const VolumeView& vol;
@@ -137,6 +195,9 @@ struct Renderer
 
   template <typename T>
   void render_rows(const Sampler<T>& S, std::atomic<int>& nextRow, float* rgba, RayCastStats& st) const;
+  // The fast kernel (RayCasterKernel.h): one component, one channel, trilinear, no cropping.
+  void march_fast(detail::FastRayFn fn, const detail::FastContext& ctx, std::atomic<int>& nextTile,
+    float* rgba, RayCastStats& st) const;
   template <typename T, BlendMode Mode, bool Linear>
   void march(const Sampler<T>& S, std::atomic<int>& nextRow, float* rgba, RayCastStats& st) const;
 };
@@ -186,7 +247,6 @@ void Renderer::march(const Sampler<T>& S, std::atomic<int>& nextRow, float* rgba
   const double eps = 1e-9 * std::max({ S.nx, S.ny, S.nz });
   const V3 lo = { -eps, -eps, -eps };
   const V3 hi = { S.nx - 1 + eps, S.ny - 1 + eps, S.nz - 1 + eps };
-  const auto& M = this->P.indexToWorld;
   const double term = this->P.earlyTerminationOpacity;
   const bool cropping = this->P.cropping;
   const bool skipping = (this->skipComposite || this->skipMaximum) && this->grid;
@@ -216,46 +276,14 @@ void Renderer::march(const Sampler<T>& S, std::atomic<int>& nextRow, float* rgba
         continue;
       float* out = rgba + (std::size_t(y) * W + x) * 4;
       out[0] = out[1] = out[2] = out[3] = 0.f;
-      const V3 o = add(add(this->P.near0, scaled(this->P.nearDx, x + 0.5)), scaled(this->P.nearDy, y + 0.5));
-      const V3 f = add(add(this->P.far0, scaled(this->P.farDx, x + 0.5)), scaled(this->P.farDy, y + 0.5));
-      const V3 d = sub(f, o);
-      RayRange r{ 0.0, 1.0 };
-      if (this->P.tLimit)
-        r.t1 = std::min(r.t1, double(this->P.tLimit[std::size_t(y) * W + x]));
-      if (!(r.t1 >= r.t0) || !clip_box(o, d, lo, hi, r))
+      RayGeom g;
+      if (!setup_ray(this->P, lo, hi, x, y, g))
         continue;
-      bool visible = true;
-      for (const auto& pl : this->P.clipPlanes)
-      {
-        const double f0 = pl[0] * o[0] + pl[1] * o[1] + pl[2] * o[2] + pl[3];
-        const double f1 = pl[0] * d[0] + pl[1] * d[1] + pl[2] * d[2];
-        if (f1 == 0.0)
-        {
-          if (f0 < 0)
-            visible = false;
-        }
-        else if (f1 > 0)
-          r.t0 = std::max(r.t0, -f0 / f1);
-        else
-          r.t1 = std::min(r.t1, -f0 / f1);
-        if (!visible || r.t0 > r.t1)
-        {
-          visible = false;
-          break;
-        }
-      }
-      if (!visible)
-        continue;
-      const double wx = M[0] * d[0] + M[1] * d[1] + M[2] * d[2];
-      const double wy = M[3] * d[0] + M[4] * d[1] + M[5] * d[2];
-      const double wz = M[6] * d[0] + M[7] * d[1] + M[8] * d[2];
-      const double worldLen = std::sqrt(wx * wx + wy * wy + wz * wz);
-      if (!(worldLen > 0))
-        continue;
-      const double step = this->P.sampleDistance / worldLen;
-      // Samples at t0 + k step for k = 0..kMax; the small slack keeps the exit sample that
-      // rounding would drop (axis-aligned rays ending exactly on the last voxel).
-      const long kLast = long((r.t1 - r.t0) / step + 1e-6); // >= 0: the cast is the floor
+      const V3& o = g.o;
+      const V3& d = g.d;
+      const RayRange r = g.r;
+      const double step = g.step;
+      const long kLast = g.kLast;
       ++st.rays;
       for (int c = 0; c < nch; ++c)
       {
@@ -460,7 +488,152 @@ void Renderer::march(const Sampler<T>& S, std::atomic<int>& nextRow, float* rgba
   }
   total = st;
 }
+void Renderer::march_fast(detail::FastRayFn fn, const detail::FastContext& ctx, std::atomic<int>& nextTile,
+  float* rgba, RayCastStats& total) const
+{
+  RayCastStats st;
+  detail::FastCounters counters;
+  const int W = this->P.width, H = this->P.height;
+  const int nx = this->vol.dims[0], ny = this->vol.dims[1], nz = this->vol.dims[2];
+  const double eps = 1e-9 * std::max({ nx, ny, nz });
+  const V3 lo = { -eps, -eps, -eps };
+  const V3 hi = { nx - 1 + eps, ny - 1 + eps, nz - 1 + eps };
+  const PreparedChannel& ch = this->channels[0];
+  const BlendMode mode = this->P.blend;
+  constexpr int kTile = 16;
+  const int tilesX = (W + kTile - 1) / kTile, tilesY = (H + kTile - 1) / kTile;
+  for (int tile = nextTile++; tile < tilesX * tilesY; tile = nextTile++)
+  {
+    const int tx = (tile % tilesX) * kTile, ty = (tile / tilesX) * kTile;
+    // Maximum: where the previous ray of the tile found its maximum (see FastRay::hint).
+    long hint = -1;
+    for (int pixel = 0; pixel < kTile * kTile; ++pixel)
+    {
+      // Rows of the tile in alternate directions, so that consecutive rays are neighbours.
+      const int row = pixel / kTile, col = row % 2 ? kTile - 1 - pixel % kTile : pixel % kTile;
+      const int x = tx + col, y = ty + row;
+      if (x >= W || y >= H)
+        continue;
+      float* out = rgba + (std::size_t(y) * W + x) * 4;
+      out[0] = out[1] = out[2] = out[3] = 0.f;
+      RayGeom g;
+      if (!setup_ray(this->P, lo, hi, x, y, g))
+        continue;
+      ++st.rays;
+      detail::FastRay ray;
+      ray.hint = hint;
+      for (int a = 0; a < 3; ++a)
+      {
+        ray.o[a] = g.o[a];
+        ray.d[a] = g.d[a];
+        ray.invd[a] = g.d[a] != 0.0 ? 1.0 / g.d[a] : 0.0;
+        ray.base[a] = float(g.o[a] + g.d[a] * g.r.t0);
+        ray.dp[a] = float(g.d[a] * g.step);
+      }
+      ray.t0 = g.r.t0;
+      ray.t1 = g.r.t1;
+      ray.step = g.step;
+      ray.invStep = 1.0 / g.step;
+      ray.kLast = g.kLast;
+      detail::FastResult res;
+      fn(ctx, ray, res, counters);
+      if (mode == BlendMode::Composite)
+      {
+        out[0] = res.rgba[0];
+        out[1] = res.rgba[1];
+        out[2] = res.rgba[2];
+        out[3] = res.rgba[3];
+        continue;
+      }
+      double value;
+      if (mode == BlendMode::Maximum)
+      {
+        hint = res.argChunk;
+        if (res.maximum == -std::numeric_limits<float>::infinity())
+          continue;
+        value = double(res.maximum);
+      }
+      else
+      {
+        if (res.count == 0)
+          continue;
+        value = res.sum / double(res.count);
+      }
+      const int idx = table_index(ch, value);
+      double a = ch.opacity[idx] * ch.weight;
+      double cr = a * ch.rgb[3 * idx], cg = a * ch.rgb[3 * idx + 1], cb = a * ch.rgb[3 * idx + 2];
+      if (a > 1)
+      {
+        cr /= a;
+        cg /= a;
+        cb /= a;
+        a = 1;
+      }
+      out[0] = float(cr);
+      out[1] = float(cg);
+      out[2] = float(cb);
+      out[3] = float(a);
+    }
+  }
+  st.samples = counters.samples;
+  st.samplesSkipped = counters.skipped;
+  st.raysTerminatedEarly = counters.terminated;
+  total = st;
+}
+// Per block, the chessboard (L∞) distance in blocks to the nearest non-empty block, capped at
+// `cap` (0: the block is not empty). Blocks outside the grid count as empty. Exact, by three
+// 1D passes: min over q of max(|dx|, |dy|, |dz|) is separable.
+std::vector<std::uint8_t> chessboard_distance(const std::vector<std::uint8_t>& empty, int X, int Y, int Z, int cap)
+{
+  const std::size_t n = std::size_t(X) * Y * Z;
+  std::vector<std::uint8_t> d(n);
+  bool any = false;
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    d[i] = empty[i] ? std::uint8_t(cap) : 0;
+    any = any || empty[i];
+  }
+  if (!any)
+    return d;
+  std::vector<std::uint8_t> line(std::size_t(std::max({ X, Y, Z })));
+  const int dims[3] = { X, Y, Z };
+  const std::size_t strides[3] = { 1, std::size_t(X), std::size_t(X) * Y };
+  for (int axis = 0; axis < 3; ++axis)
+  {
+    const int L = dims[axis];
+    const std::size_t st = strides[axis];
+    const int u = axis == 0 ? 1 : 0, v = axis == 2 ? 1 : 2;
+    for (int b = 0; b < dims[v]; ++b)
+      for (int a = 0; a < dims[u]; ++a)
+      {
+        const std::size_t base = a * strides[u] + b * strides[v];
+        for (int x = 0; x < L; ++x)
+          line[x] = d[base + x * st];
+        for (int x = 0; x < L; ++x)
+        {
+          int best = line[x];
+          for (int s = 1; s < best; ++s)
+          {
+            if (x - s >= 0)
+              best = std::min(best, std::max(s, int(line[x - s])));
+            if (x + s < L)
+              best = std::min(best, std::max(s, int(line[x + s])));
+          }
+          d[base + x * st] = std::uint8_t(best);
+        }
+      }
+  }
+  return d;
+}
 } // namespace
+
+namespace detail
+{
+FastRayFn fast_ray_scalar(ScalarType type, BlendMode mode)
+{
+  return select_kernel<ScalarLanes>(type, mode);
+}
+} // namespace detail
 
 VisibleRanges visible_ranges(const std::vector<ChannelTransfer>& channels, int components)
 {
@@ -578,7 +751,25 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
       for (const ChannelTransfer& ch : P.channels)
         if (ch.weight > 0)
           active.push_back(ch);
-      R.visibleBlocks = grid->visibility_mask(visible_ranges(active, volume.components));
+      // Widened by a hair: the fast kernel computes values and table entries in single
+      // precision, and a block must only be skipped when no rounding can make it visible.
+      VisibleRanges ranges = visible_ranges(active, volume.components);
+      double tableStep = std::numeric_limits<double>::infinity();
+      for (const ChannelTransfer& ch : active)
+        if (ch.opacity.size() > 1 && ch.rangeMax > ch.rangeMin)
+          tableStep = std::min(tableStep, (ch.rangeMax - ch.rangeMin) / double(ch.opacity.size() - 1));
+      if (!std::isfinite(tableStep))
+        tableStep = 0;
+      for (auto& list : ranges)
+        for (ValueInterval& iv : list)
+        {
+          const double mag = std::max({ std::isfinite(iv.low) ? std::abs(iv.low) : 0.0,
+            std::isfinite(iv.high) ? std::abs(iv.high) : 0.0, 1.0 });
+          const double margin = 1e-3 * tableStep + 1e-5 * mag;
+          iv.low -= margin;
+          iv.high += margin;
+        }
+      R.visibleBlocks = grid->visibility_mask(ranges);
       R.skipComposite = true;
       R.macroVisible.assign(std::size_t(R.mdx) * R.mdy * R.mdz, 0);
       for (int bk = 0; bk < R.bdz; ++bk)
@@ -615,6 +806,153 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
   threads = std::clamp(threads, 1, std::max(1, tiles));
   std::atomic<int> nextRow{ 0 };
   std::vector<RayCastStats> perThread(threads);
+
+  // The fast kernel where it applies (the choice depends on neither skipping nor threads).
+  detail::FastRayFn fast = nullptr;
+  const bool fastApplies = P.interpolation == Interpolation::Linear && volume.components == 1 &&
+    R.channels.size() == 1 && !P.cropping && volume.dims[0] >= 2 && volume.dims[1] >= 2 && volume.dims[2] >= 2 &&
+    volume.voxel_count() < (std::size_t(1) << 31) - 16 && [&] {
+      // Sample indices must stay exact in single precision (and in 32 bits): at most 2^23
+      // samples per ray, bounded by the world diagonal of the box over the sample distance.
+      double m2 = 0;
+      for (double m : P.indexToWorld)
+        m2 += m * m;
+      const double diag = std::sqrt(m2) * std::sqrt(double(volume.dims[0]) * volume.dims[0] +
+        double(volume.dims[1]) * volume.dims[1] + double(volume.dims[2]) * volume.dims[2]);
+      return diag / P.sampleDistance < double(1 << 23);
+    }();
+  if (fastApplies)
+  {
+#if defined(VOXX_HAVE_AVX2_KERNEL)
+    if (P.simd && __builtin_cpu_supports("avx2"))
+      fast = detail::fast_ray_avx2(volume.type, P.blend);
+#endif
+    if (!fast)
+      fast = detail::fast_ray_scalar(volume.type, P.blend);
+  }
+  if (fast)
+  {
+    const PreparedChannel& ch = R.channels[0];
+    std::vector<float> lut(std::size_t(4) * ch.entries);
+    for (int i = 0; i < ch.entries; ++i)
+    {
+      const float op = ch.opacity[i] * ch.weight;
+      float* e = &lut[std::size_t(4) * i];
+      if (op > 1)
+      {
+        e[0] = 1.f;
+        e[1] = ch.rgb[3 * i];
+        e[2] = ch.rgb[3 * i + 1];
+        e[3] = ch.rgb[3 * i + 2];
+      }
+      else
+      {
+        e[0] = op;
+        e[1] = float(double(op) * ch.rgb[3 * i]);
+        e[2] = float(double(op) * ch.rgb[3 * i + 1]);
+        e[3] = float(double(op) * ch.rgb[3 * i + 2]);
+      }
+    }
+    detail::FastContext ctx;
+    ctx.data = volume.data;
+    ctx.nx = volume.dims[0];
+    ctx.ny = volume.dims[1];
+    ctx.nz = volume.dims[2];
+    ctx.sy = volume.dims[0];
+    ctx.sz = volume.dims[0] * volume.dims[1];
+    ctx.xmax = float(ctx.nx - 1);
+    ctx.ymax = float(ctx.ny - 1);
+    ctx.zmax = float(ctx.nz - 1);
+    ctx.imax = ctx.nx - 2;
+    ctx.jmax = ctx.ny - 2;
+    ctx.kmax = ctx.nz - 2;
+    ctx.lut = lut.data();
+    ctx.lo = float(ch.lo);
+    ctx.scale = float(ch.scale);
+    ctx.last = float(ch.entries - 1);
+    ctx.tStop = float(1.0 - P.earlyTerminationOpacity);
+    {
+      // A float sample point base + float(k)·dp differs from the exact point by a few roundings
+      // of numbers no larger than the box's coordinates and diagonal: 2^-24 relative each. Take
+      // ten times a generous sum (samples stay within eps of the box).
+      const double maxDim = double(std::max({ volume.dims[0], volume.dims[1], volume.dims[2] }));
+      const double diag = std::sqrt(double(volume.dims[0]) * volume.dims[0] +
+        double(volume.dims[1]) * volume.dims[1] + double(volume.dims[2]) * volume.dims[2]);
+      ctx.faceSlack = 10.0 * 6.0 * (maxDim + diag + 2.0) * std::ldexp(1.0, -24) + 1e-9;
+    }
+    std::vector<std::uint8_t> dist;
+    std::vector<float> blockMaxF;
+    if (grid && (R.skipComposite || R.skipMaximum))
+    {
+      ctx.skip = R.skipComposite ? 1 : 2;
+      ctx.shift = R.shift;
+      ctx.bdx = R.bdx;
+      ctx.bdy = R.bdy;
+      ctx.mdx = R.mdx;
+      ctx.mdy = R.mdy;
+      ctx.blockMax = R.blockMax.data();
+      ctx.macroMax = R.macroMax.data();
+      // Blocks that need no samples whatever the ray: composite, those invisible under the
+      // transfer function; maximum, those whose values all lie below the lowest value of
+      // nonzero opacity (widened by a hair, as for composite): a ray whose maximum stays there
+      // is black whatever that maximum is.
+      const std::size_t nb = std::size_t(R.bdx) * R.bdy * R.bdz;
+      std::vector<std::uint8_t> empty(nb, 0);
+      if (R.skipComposite)
+      {
+        for (std::size_t b = 0; b < nb; ++b)
+          empty[b] = R.visibleBlocks[b] ? 0 : 1;
+      }
+      else
+      {
+        double floor = -std::numeric_limits<double>::infinity();
+        const ChannelTransfer* t = nullptr;
+        for (const ChannelTransfer& c : P.channels)
+          if (c.weight > 0)
+            t = &c;
+        const VisibleRanges vr = visible_ranges({ *t }, volume.components);
+        const auto& list = vr[std::size_t(t->component)];
+        if (list.empty())
+          floor = std::numeric_limits<double>::infinity();
+        else if (std::isfinite(list.front().low))
+        {
+          const double step = t->opacity.size() > 1 && t->rangeMax > t->rangeMin
+            ? (t->rangeMax - t->rangeMin) / double(t->opacity.size() - 1) : 0.0;
+          const double low = list.front().low;
+          floor = low - (1e-3 * step + 1e-5 * std::max(std::abs(low), 1.0));
+        }
+        for (std::size_t b = 0; b < nb; ++b)
+          empty[b] = R.blockMax[b] < floor ? 1 : 0; // NaN: not empty
+      }
+      // Composite with no empty block at all (dense data): nothing to skip, and the test per
+      // chunk would only cost time. (The maximum still skips blocks below the running maximum.)
+      if (R.skipComposite && std::find(empty.begin(), empty.end(), std::uint8_t(1)) == empty.end())
+        ctx.skip = 0;
+      dist = chessboard_distance(empty, R.bdx, R.bdy, R.bdz, 16);
+      dist.resize(dist.size() + 4, 0); // the kernel reads 4 bytes at a block's byte
+      ctx.dist = dist.data();
+      if (R.skipMaximum)
+      {
+        blockMaxF.resize(nb);
+        for (std::size_t b = 0; b < nb; ++b)
+        {
+          const double m = R.blockMax[b];
+          float f = float(m);
+          if (double(f) < m)
+            f = std::nextafter(f, std::numeric_limits<float>::infinity());
+          blockMaxF[b] = f;
+        }
+        ctx.blockMaxF = blockMaxF.data();
+      }
+    }
+    std::vector<std::thread> pool;
+    for (int t = 1; t < threads; ++t)
+      pool.emplace_back([&, t] { R.march_fast(fast, ctx, nextRow, rgba, perThread[t]); });
+    R.march_fast(fast, ctx, nextRow, rgba, perThread[0]);
+    for (auto& th : pool)
+      th.join();
+  }
+  else
   dispatch_scalar_type(volume.type, [&](auto tag) {
     using T = decltype(tag);
     Sampler<T> S{ static_cast<const T*>(volume.data), volume.dims[0], volume.dims[1], volume.dims[2],

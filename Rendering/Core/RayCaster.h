@@ -79,6 +79,10 @@ struct RayCastParams
   const float* tLimit = nullptr;
   // Threads (the calling thread included); 0 = std::thread::hardware_concurrency().
   int threads = 0;
+  // Use the AVX2 kernel where the CPU has it (one component, one channel, trilinear, no
+  // cropping). It gives the same image as the portable kernel, bit for bit; false forces the
+  // portable one (for tests and comparisons).
+  bool simd = true;
 };
 
 struct RayCastStats

@@ -5,10 +5,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <iostream>
 #include <random>
+#include <type_traits>
 
 using namespace voxx;
 
@@ -474,4 +478,267 @@ TEST(RayCaster, EdgeCasesGiveDefinedImages)
   EXPECT_EQ(st.samples, 16u);
   bad.channels[0].component = 3;
   EXPECT_FALSE(ray_cast(make_volume_view(f.data(), 4, 4, 4), bad, nullptr, im.data(), nullptr, err));
+}
+
+// ---- the fast kernel (one component, one channel, trilinear, no cropping) ----------------------
+
+namespace
+{
+// An oblique perspective view of an n³-ish volume, every pixel's ray crossing it at its own
+// angle (so that samples fall everywhere inside the cells).
+RayCastParams oblique_perspective(int nx, int ny, int nz, int W, int H)
+{
+  RayCastParams p;
+  p.width = W;
+  p.height = H;
+  // Near plane just in front of the volume, far plane behind it, larger and sheared: diverging
+  // rays, none parallel to an axis or to another.
+  p.near0 = { -0.1 * nx, -0.1 * ny, -10.0 };
+  p.nearDx = { 1.2 * nx / W, 0.05 * ny / W, 0 };
+  p.nearDy = { 0.03 * nx / H, 1.2 * ny / H, 0.1 * nz / H };
+  p.far0 = { -0.5 * nx, -0.3 * ny, nz + 10.0 };
+  p.farDx = { 1.6 * nx / W, 0.1 * ny / W, 0.05 * nz / W };
+  p.farDy = { 0.1 * nx / H, 1.5 * ny / H, 0 };
+  return p;
+}
+
+// Blobs (values well inside the visible range) over a background below the first visible value,
+// in the type T; float volumes also get NaN and infinities.
+template <typename T>
+std::vector<T> blob_volume(int nx, int ny, int nz, double lo, double hi, unsigned seed)
+{
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<T> v(std::size_t(nx) * ny * nz);
+  for (auto& x : v)
+    x = T(lo + 0.1 * (hi - lo) * u(rng)); // background: below the threshold of `ramp_above`
+  for (int b = 0; b < 3; ++b)
+  {
+    const int cx = int(u(rng) * nx), cy = int(u(rng) * ny), cz = int(u(rng) * nz);
+    for (int z = std::max(0, cz - 4); z <= std::min(nz - 1, cz + 4); ++z)
+      for (int y = std::max(0, cy - 4); y <= std::min(ny - 1, cy + 4); ++y)
+        for (int x = std::max(0, cx - 4); x <= std::min(nx - 1, cx + 4); ++x)
+          v[(std::size_t(z) * ny + y) * nx + x] = T(lo + (0.3 + 0.7 * u(rng)) * (hi - lo));
+  }
+  if (std::is_floating_point<T>::value)
+  {
+    v[v.size() / 3] = T(std::numeric_limits<float>::quiet_NaN());
+    v[v.size() / 2] = T(std::numeric_limits<float>::infinity());
+    v[v.size() / 2 + 7] = T(-std::numeric_limits<float>::infinity());
+  }
+  return v;
+}
+
+// A ramp over [lo, hi] transparent over its first 20 %.
+ChannelTransfer ramp_above(double lo, double hi, double opScale)
+{
+  ChannelTransfer t = ramp(0, lo, hi, opScale);
+  for (std::size_t i = 0; i < t.opacity.size() / 5; ++i)
+    t.opacity[i] = 0;
+  return t;
+}
+
+template <typename T>
+void check_fast_kernel_invariance(double lo, double hi)
+{
+  const int nx = 69, ny = 45, nz = 77; // not multiples of the block size; wide empty regions
+  const auto vol = blob_volume<T>(nx, ny, nz, lo, hi, 11);
+  const VolumeView view = make_volume_view(vol.data(), nx, ny, nz);
+  BlockMinMaxGrid grid;
+  ASSERT_EQ(grid.build(view), BlockMinMaxGrid::Status::Ok);
+  for (BlendMode mode : { BlendMode::Composite, BlendMode::Maximum, BlendMode::Average })
+    for (double sd : { 1.0, 0.37 })
+      for (double term : { 0.99, 1.0 })
+      {
+        SCOPED_TRACE(std::to_string(int(mode)) + " sd " + std::to_string(sd) + " term " + std::to_string(term));
+        RayCastParams p = oblique_perspective(nx, ny, nz, 53, 47);
+        p.blend = mode;
+        p.sampleDistance = sd;
+        p.earlyTerminationOpacity = term;
+        p.channels = { ramp_above(lo, hi, mode == BlendMode::Composite ? 0.6 : 1.0) };
+        const std::size_t n = std::size_t(p.width) * p.height * 4;
+        std::vector<float> ref(n), img(n);
+        std::string err;
+        RayCastStats s0, s1;
+        // Reference: portable kernel, one thread, no skipping.
+        p.simd = false;
+        p.threads = 1;
+        p.emptySpaceSkipping = false;
+        ASSERT_TRUE(ray_cast(view, p, &grid, ref.data(), &s0, err)) << err;
+        EXPECT_GT(s0.rays, std::uint64_t(p.width * p.height / 2));
+        for (bool simd : { false, true })
+          for (bool skip : { false, true })
+          {
+            p.simd = simd;
+            p.emptySpaceSkipping = skip;
+            p.threads = 3;
+            ASSERT_TRUE(ray_cast(view, p, &grid, img.data(), &s1, err)) << err;
+            EXPECT_EQ(std::memcmp(img.data(), ref.data(), n * sizeof(float)), 0)
+              << "simd " << simd << " skip " << skip << ": the image must be bit for bit the same";
+            if (skip && mode != BlendMode::Average)
+              EXPECT_GT(s1.samplesSkipped, 0u);
+            if (!skip)
+              EXPECT_EQ(s1.samples, s0.samples);
+          }
+      }
+}
+} // namespace
+
+// The AVX2 kernel (where the CPU has it) and the portable one, with and without empty-space
+// skipping and with 1 or 3 threads, give the same image bit for bit, for every sample type the
+// fast kernel reads, every blend mode, with and without early termination.
+TEST(RayCaster, FastKernelSimdSkippingAndThreadsBitExact)
+{
+  check_fast_kernel_invariance<std::uint8_t>(0, 255);
+  check_fast_kernel_invariance<std::int8_t>(-128, 127);
+  check_fast_kernel_invariance<std::uint16_t>(0, 60000);
+  check_fast_kernel_invariance<std::int16_t>(-1000, 3000);
+  check_fast_kernel_invariance<float>(-2, 5);
+}
+
+// One component, one channel: the fast kernel against brute force along each axis (voxel
+// centres, so the samples are the voxels themselves), within 0.5/255, every blend mode.
+TEST(RayCaster, FastKernelAxisAlignedEqualsBruteForce)
+{
+  const int nx = 11, ny = 9, nz = 14;
+  const int n[3] = { nx, ny, nz };
+  auto vol = random_volume(nx, ny, nz, 1, 5, 0.3);
+  const VolumeView view = make_volume_view(vol.data(), nx, ny, nz);
+  BlockMinMaxGrid grid;
+  ASSERT_EQ(grid.build(view), BlockMinMaxGrid::Status::Ok);
+  for (int axis = 0; axis < 3; ++axis)
+    for (BlendMode mode : { BlendMode::Maximum, BlendMode::Average, BlendMode::Composite })
+      for (bool simd : { false, true })
+      {
+        SCOPED_TRACE(100 * axis + int(mode) * 10 + int(simd));
+        RayCastParams p = along_axis(axis, n);
+        const int W = p.width, H = p.height, D = n[axis];
+        p.blend = mode;
+        p.simd = simd;
+        p.earlyTerminationOpacity = 1.0;
+        p.channels = { ramp(0, 0, 255, 0.6) };
+        p.channels[0].opacityUnitDistance = 2.0;
+        p.channels[0].weight = 0.8;
+        std::vector<float> img(std::size_t(W) * H * 4);
+        std::string err;
+        RayCastStats st;
+        ASSERT_TRUE(ray_cast(view, p, &grid, img.data(), &st, err)) << err;
+        if (mode != BlendMode::Maximum)
+          EXPECT_EQ(st.samples, std::uint64_t(nx * ny * nz));
+        const auto& t = p.channels[0];
+        for (int y = 0; y < H; ++y)
+          for (int x = 0; x < W; ++x)
+          {
+            auto val = [&](int s) {
+              int ijk[3];
+              ijk[axis] = s;
+              ijk[axis == 0 ? 1 : 0] = x;
+              ijk[axis == 2 ? 1 : 2] = y;
+              return double(vol[(std::size_t(ijk[2]) * ny + ijk[1]) * nx + ijk[0]]);
+            };
+            double ref[4] = { 0, 0, 0, 0 };
+            if (mode == BlendMode::Composite)
+            {
+              double A = 0;
+              for (int s = 0; s < D; ++s)
+              {
+                const int e = entry(t, val(s));
+                const double op = (1 - std::pow(1 - double(t.opacity[e]), 1.0 / t.opacityUnitDistance)) * t.weight;
+                for (int k = 0; k < 3; ++k)
+                  ref[k] += (1 - A) * op * t.rgb[3 * e + k];
+                A += (1 - A) * op;
+              }
+              ref[3] = A;
+            }
+            else
+            {
+              double v = mode == BlendMode::Maximum ? -1e300 : 0;
+              for (int s = 0; s < D; ++s)
+                v = mode == BlendMode::Maximum ? std::max(v, val(s)) : v + val(s);
+              if (mode == BlendMode::Average)
+                v /= D;
+              const int e = entry(t, v);
+              const double op = t.opacity[e] * t.weight;
+              for (int k = 0; k < 3; ++k)
+                ref[k] = op * t.rgb[3 * e + k];
+              ref[3] = op;
+            }
+            const float* got = px(img, W, x, y);
+            for (int k = 0; k < 4; ++k)
+              ASSERT_NEAR(got[k], ref[k], 0.5 / 255) << "pixel " << x << "," << y << " channel " << k;
+          }
+      }
+}
+
+// Early termination in the fast kernel: the ray stops at the sample that takes its opacity to
+// the threshold, whichever lane of an eight-sample chunk that is.
+TEST(RayCaster, FastKernelEarlyTerminationStopsAtTheThreshold)
+{
+  const int nx = 3, ny = 3, nz = 40;
+  std::vector<uint8_t> vol(std::size_t(nx) * ny * nz, 255);
+  for (double term : { 0.5, 0.9, 0.99 })
+    for (bool simd : { false, true })
+    {
+      RayCastParams p = down_z(nx, ny, nz);
+      p.simd = simd;
+      p.earlyTerminationOpacity = term;
+      p.channels = { ramp(0, 0, 255, 0.2) }; // 20 % per sample at 255
+      std::vector<float> img(std::size_t(nx) * ny * 4);
+      std::string err;
+      RayCastStats st;
+      ASSERT_TRUE(ray_cast(make_volume_view(vol.data(), nx, ny, nz), p, nullptr, img.data(), &st, err)) << err;
+      // Samples needed: the first m with 1 - 0.8^m >= term.
+      const int m = int(std::ceil(std::log(1 - term) / std::log(0.8) - 1e-9));
+      EXPECT_EQ(st.samples, std::uint64_t(nx * ny * m)) << term;
+      EXPECT_EQ(st.raysTerminatedEarly, std::uint64_t(nx * ny));
+      EXPECT_NEAR(img[3], 1 - std::pow(0.8, m), 1e-5);
+      EXPECT_GE(img[3], term - 1e-6);
+    }
+}
+
+namespace
+{
+template <typename T>
+void check_tiny(int nx, int ny, int nz)
+{
+  std::vector<T> vol(std::size_t(nx) * ny * nz);
+  for (std::size_t i = 0; i < vol.size(); ++i)
+    vol[i] = T(std::is_signed<T>::value ? int(i * 37 % 200) - 100 : int(i * 37 % 250));
+  const VolumeView view = make_volume_view(vol.data(), nx, ny, nz);
+  BlockMinMaxGrid grid;
+  ASSERT_EQ(grid.build(view), BlockMinMaxGrid::Status::Ok);
+  for (BlendMode mode : { BlendMode::Composite, BlendMode::Maximum, BlendMode::Average })
+  {
+    RayCastParams p = oblique_perspective(nx, ny, nz, 19, 17);
+    p.blend = mode;
+    p.sampleDistance = 0.3;
+    p.channels = { ramp_above(-100, 250, 0.5) };
+    const std::size_t n = std::size_t(p.width) * p.height * 4;
+    std::vector<float> a(n), b(n);
+    std::string err;
+    p.simd = false;
+    ASSERT_TRUE(ray_cast(view, p, &grid, a.data(), nullptr, err)) << err;
+    p.simd = true;
+    ASSERT_TRUE(ray_cast(view, p, &grid, b.data(), nullptr, err)) << err;
+    EXPECT_EQ(std::memcmp(a.data(), b.data(), n * sizeof(float)), 0) << nx << "x" << ny << "x" << nz;
+    for (float v : a)
+      ASSERT_TRUE(v >= 0.f && v <= 1.f);
+  }
+}
+} // namespace
+
+// The smallest volumes the fast kernel takes (2 voxels on an axis): every load stays inside the
+// volume (the 8-bit kernel reads 4 bytes at a time; run under AddressSanitizer to see it), and
+// both kernels agree.
+TEST(RayCaster, FastKernelTinyVolumes)
+{
+  for (const auto& d : { std::array<int, 3>{ 2, 2, 2 }, std::array<int, 3>{ 2, 3, 5 }, std::array<int, 3>{ 3, 2, 2 },
+         std::array<int, 3>{ 5, 2, 3 } })
+  {
+    check_tiny<std::uint8_t>(d[0], d[1], d[2]);
+    check_tiny<std::int8_t>(d[0], d[1], d[2]);
+    check_tiny<std::uint16_t>(d[0], d[1], d[2]);
+    check_tiny<std::int16_t>(d[0], d[1], d[2]);
+    check_tiny<float>(d[0], d[1], d[2]);
+  }
 }
