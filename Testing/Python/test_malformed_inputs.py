@@ -181,6 +181,19 @@ for p, h in before.items():
     if sha(p) != h:
         failures.append("%s was modified by reading it" % p)
 
+# Inputs that declare far more pixels than they hold (kept from fuzzing, Testing/Data/Fuzz/slow):
+# the work grows with the declared size, not with the file, so they must finish well inside the
+# time limit and under the memory limit, with a clean exit (an image or an error).
+root = os.environ.get("VOXX_SOURCE_DIR") or os.path.join(os.path.dirname(__file__), "..", "..")
+for p in sorted(os.listdir(os.path.join(root, "Testing", "Data", "Fuzz", "slow"))):
+    path = os.path.join(root, "Testing", "Data", "Fuzz", "slow", p)
+    h = sha(path)
+    rc, out, err = run_child("read", path)
+    if rc != 0 or "POINTS" not in out or sha(path) != h:
+        failures.append("%s: rc=%s out=%r err=%s" % (p, rc, out.strip(), err.strip()[-400:]))
+    else:
+        print("%-40s ok: %s" % (p, out.strip()))
+
 for setting in ("KernelSize=4,3,3", "KernelSize=0,3,3", "KernelSize=1000001,3,3", "Custom=",
                 "Custom=1,nan,1", "Sigma=0,1,1", "Sigma=nan,1,1", "Sigma=1e300,1,1",
                 "RadiusFactor=-1"):
