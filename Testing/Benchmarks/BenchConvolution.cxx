@@ -40,29 +40,13 @@
 #include <thread>
 #include <vector>
 
+#include "BenchUtil.h"
+
+using namespace voxx_bench;
+
 namespace
 {
-long status_kib(const char* key)
-{
-  std::ifstream f("/proc/self/status");
-  std::string line;
-  const std::string k = std::string(key) + ":";
-  while (std::getline(f, line))
-  {
-    if (line.compare(0, k.size(), k) == 0)
-    {
-      return std::atol(line.c_str() + k.size());
-    }
-  }
-  return -1;
-}
 
-bool reset_peak()
-{
-  std::ofstream f("/proc/self/clear_refs");
-  f << "5";
-  return static_cast<bool>(f);
-}
 
 std::uint64_t mix(std::uint64_t x)
 {
@@ -247,7 +231,7 @@ int main(int argc, char** argv)
   filter->SetInputData(input);
 
   const long rssBefore = status_kib("VmRSS");
-  const bool peakOk = reset_peak();
+  const bool peakOk = reset_peak_rss();
   std::vector<double> times;
   double t0 = now();
   filter->Update();

@@ -68,6 +68,10 @@
 #include <utility>
 #include <vector>
 
+#include "BenchUtil.h"
+
+using namespace voxx_bench;
+
 namespace
 {
 
@@ -78,41 +82,8 @@ double seconds_since(Clock::time_point t0)
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-long maxrss_kib()
-{
-  rusage ru{};
-  getrusage(RUSAGE_SELF, &ru);
-  return ru.ru_maxrss;
-}
 
-std::string json_escape(const std::string& s)
-{
-  std::string o;
-  for (char ch : s)
-  {
-    if (ch == '\n')
-    {
-      o += "\\n";
-      continue;
-    }
-    if (ch == '"' || ch == '\\')
-      o += '\\';
-    if (static_cast<unsigned char>(ch) < 0x20)
-      continue;
-    o += ch;
-  }
-  return o;
-}
 
-std::uint32_t hash32(std::uint32_t x)
-{
-  x ^= x >> 16;
-  x *= 0x7feb352dU;
-  x ^= x >> 15;
-  x *= 0x846ca68bU;
-  x ^= x >> 16;
-  return x;
-}
 
 // ---- scenes -----------------------------------------------------------------------------------
 vtkSmartPointer<vtkImageData> make_sparse()

@@ -43,30 +43,15 @@
 #include <string>
 #include <vector>
 
+#include "BenchUtil.h"
+
+using namespace voxx_bench;
+
 namespace
 {
 
 // ---- memory ---------------------------------------------------------------------------------
-// Fields of /proc/self/status in KiB (VmRSS, VmHWM, RssAnon, RssFile, ...); -1 when absent.
-long status_kib(const char* field)
-{
-  std::ifstream in("/proc/self/status");
-  std::string line;
-  const std::size_t n = std::strlen(field);
-  while (std::getline(in, line))
-  {
-    if (line.compare(0, n, field) == 0 && line.size() > n && line[n] == ':')
-      return std::strtol(line.c_str() + n + 1, nullptr, 10);
-  }
-  return -1;
-}
 
-long maxrss_kib()
-{
-  rusage ru{};
-  getrusage(RUSAGE_SELF, &ru);
-  return ru.ru_maxrss; // KiB on Linux
-}
 
 // ---- checksum -------------------------------------------------------------------------------
 struct Checksum
@@ -100,34 +85,9 @@ std::string hex(std::uint64_t v)
   return buf;
 }
 
-std::string json_escape(const std::string& s)
-{
-  std::string o;
-  for (char ch : s)
-  {
-    if (ch == '\n')
-    {
-      o += "\\n";
-      continue;
-    }
-    if (ch == '"' || ch == '\\')
-      o += '\\';
-    o += ch;
-  }
-  return o;
-}
 
 // ---- synthetic stack --------------------------------------------------------------------------
 // Deterministic: the same bytes on every machine (integer hash noise, fixed blob list).
-std::uint32_t hash32(std::uint32_t x)
-{
-  x ^= x >> 16;
-  x *= 0x7feb352dU;
-  x ^= x >> 15;
-  x *= 0x846ca68bU;
-  x ^= x >> 16;
-  return x;
-}
 
 std::vector<std::uint16_t> make_stack(int W, int H, int Z)
 {
