@@ -139,10 +139,29 @@ void load_row(const Geometry& g, const In* in, std::int64_t ly, std::int64_t lz,
   }
 }
 
+// A 1D kernel in the arithmetic type, and whether it is symmetric (worked out once, not per row).
+template <class Acc>
+struct Taps
+{
+  std::vector<Acc> w;
+  bool symmetric = false;
+
+  explicit Taps(const std::vector<double>& weights)
+    : w(weights.begin(), weights.end())
+  {
+    symmetric = true;
+    for (std::size_t c = 0; c < w.size() / 2; ++c)
+    {
+      symmetric = symmetric && w[c] == w[w.size() - 1 - c];
+    }
+  }
+};
+
 // dst[i] = sum_c w[c] src[i + 2r - c], i < n (src holds n + 2r values).
 template <class Acc>
-inline void convolve_line(const Acc* src, const std::vector<Acc>& w, std::int64_t n, Acc* dst)
+inline void convolve_line(const Acc* src, const Taps<Acc>& taps1d, std::int64_t n, Acc* dst)
 {
+  const std::vector<Acc>& w = taps1d.w;
   const int taps = static_cast<int>(w.size());
   const int r2 = taps - 1;
   if (taps == 1)
@@ -155,13 +174,8 @@ inline void convolve_line(const Acc* src, const std::vector<Acc>& w, std::int64_
     return;
   }
   // Symmetric kernels (Gaussian, box): pair the taps.
-  bool symmetric = true;
-  for (int c = 0; c < taps / 2; ++c)
-  {
-    symmetric = symmetric && w[c] == w[r2 - c];
-  }
   const int r = r2 / 2;
-  if (symmetric)
+  if (taps1d.symmetric)
   {
     const Acc wc = w[r];
     for (std::int64_t i = 0; i < n; ++i)
@@ -327,7 +341,7 @@ struct Engine
   // ---- separable ---------------------------------------------------------------------------
   // Output rows [ya, yb] of slices [za, zb] (local output indices), every component.
   void separable_chunk(std::int64_t za, std::int64_t zb, std::int64_t ya, std::int64_t yb,
-    const std::array<std::vector<Acc>, 3>& w)
+    const Taps<Acc>& wx, const std::vector<Acc>& wy, const std::vector<Acc>& wz)
   {
     const int rx = k.radius[0], ry = k.radius[1], rz = k.radius[2];
     const std::int64_t nx = g.outDims[0];
@@ -364,7 +378,7 @@ struct Engine
             if (ly >= 0)
             {
               load_row(g, in, ly, lz, c, rx, P.data());
-              convolve_line(P.data(), w[0], nx, T.data() + j * nx);
+              convolve_line(P.data(), wx, nx, T.data() + j * nx);
             }
           }
           Acc* S = ring.data() + slot * slice;
@@ -379,7 +393,7 @@ struct Engine
               {
                 continue;
               }
-              const Acc wv = w[1][cc];
+              const Acc wv = wy[cc];
               const Acc* src = T.data() + j * nx;
               for (std::int64_t i = 0; i < nx; ++i)
               {
@@ -397,7 +411,7 @@ struct Engine
         for (std::int64_t y = 0; y < ny; ++y)
         {
           const Acc* v = acc.data();
-          if (rz == 0 && w[2][0] == Acc(1))
+          if (rz == 0 && wz[0] == Acc(1))
           {
             v = ring.data() + slotOf(oz) * slice + y * nx;
             if (sliceZero[slotOf(oz)])
@@ -416,7 +430,7 @@ struct Engine
               {
                 continue;
               }
-              const Acc wv = w[2][cc];
+              const Acc wv = wz[cc];
               const Acc* src = ring.data() + sl * slice + y * nx;
               for (std::int64_t i = 0; i < nx; ++i)
               {
@@ -436,18 +450,16 @@ struct Engine
     const std::int64_t nz = g.outDims[2], ny = g.outDims[1];
     const int zParts = static_cast<int>(std::min<std::int64_t>(threads, nz));
     const int yParts = static_cast<int>(std::max<std::int64_t>(1, std::min<std::int64_t>(ny, threads / zParts)));
-    std::array<std::vector<Acc>, 3> w;
-    for (int a = 0; a < 3; ++a)
-    {
-      w[a].assign(k.factors[a].begin(), k.factors[a].end());
-    }
+    const Taps<Acc> wx(k.factors[0]);
+    const std::vector<Acc> wy(k.factors[1].begin(), k.factors[1].end());
+    const std::vector<Acc> wz(k.factors[2].begin(), k.factors[2].end());
     return par.run(zParts * yParts, nz * ny * g.comps, run, [&](int t) {
       const int zp = t / yParts, yp = t % yParts;
       const std::int64_t za = nz * zp / zParts, zb = nz * (zp + 1) / zParts - 1;
       const std::int64_t ya = ny * yp / yParts, yb = ny * (yp + 1) / yParts - 1;
       if (za <= zb && ya <= yb)
       {
-        separable_chunk(za, zb, ya, yb, w);
+        separable_chunk(za, zb, ya, yb, wx, wy, wz);
       }
     });
   }
