@@ -6,6 +6,10 @@ add_library(voxx_filters_core STATIC
   Convolution/Convolution.h
   Convolution/Convolution.cxx
   Convolution/Kernel.cxx
+  CMap/CombinatorialMap.h
+  CMap/CombinatorialMap.cxx
+  CMap/MinimalMap.h
+  CMap/MinimalMap.cxx
   Phantom/NucleiPhantom.h
   Phantom/NucleiPhantom.cxx
   Phantom/PhantomRandom.h)

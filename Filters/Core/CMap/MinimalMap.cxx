@@ -1,0 +1,1234 @@
+#include "CMap/MinimalMap.h"
+
+#include <algorithm>
+#include <atomic>
+#include <numeric>
+#include <thread>
+#include <unordered_map>
+
+namespace voxx
+{
+namespace
+{
+
+int thread_count(int requested)
+{
+  if (requested > 0)
+    return requested;
+  const unsigned h = std::thread::hardware_concurrency();
+  return h == 0 ? 1 : int(h);
+}
+
+// Union-find over int32 indices whose root is always the smallest index of its set, so a scan
+// in index order meets each root before the rest of its set.
+struct MinRootUnionFind
+{
+  std::int32_t* parent;
+  std::int32_t find(std::int32_t i) const
+  {
+    while (parent[i] != i)
+    {
+      parent[i] = parent[parent[i]];
+      i = parent[i];
+    }
+    return i;
+  }
+  void unite(std::int32_t a, std::int32_t b) const
+  {
+    a = find(a);
+    b = find(b);
+    if (a < b)
+      parent[b] = a;
+    else if (b < a)
+      parent[a] = b;
+  }
+};
+
+// 6-connected components where joined(i, j, axis) says whether voxel i and its lower neighbour
+// j along that axis belong together. Numbers them 1..N by first appearance.
+template <class Joined>
+MapStatus components(const int dims[3], std::vector<std::int32_t>& out, std::int32_t& count,
+  const MapOptions& options, Joined joined)
+{
+  const std::int64_t nx = dims[0], ny = dims[1], nz = dims[2];
+  const std::int64_t n = nx * ny * nz;
+  if (dims[0] <= 0 || dims[1] <= 0 || dims[2] <= 0)
+    return MapStatus::failure("the image is empty (dimensions " + std::to_string(dims[0]) + " x " +
+      std::to_string(dims[1]) + " x " + std::to_string(dims[2]) + ")");
+  if (std::uint64_t(n) > options.maximumVoxels || n >= (std::int64_t(1) << 31) - 1)
+    return MapStatus::failure("the image has " + std::to_string(n) +
+      " voxels, more than the segmenter's limit of " + std::to_string(options.maximumVoxels));
+  out.assign(std::size_t(n), 0);
+  std::iota(out.begin(), out.end(), 0);
+  MinRootUnionFind uf{ out.data() };
+  for (std::int64_t z = 0; z < nz; ++z)
+  {
+    if (options.progress && !options.progress(0.5 * double(z) / double(nz)))
+      return MapStatus{ false, true, "aborted" };
+    for (std::int64_t y = 0; y < ny; ++y)
+    {
+      const std::int64_t row = nx * (y + ny * z);
+      for (std::int64_t x = 0; x < nx; ++x)
+      {
+        const std::int64_t i = row + x;
+        if (x > 0 && joined(i, i - 1, 0))
+          uf.unite(std::int32_t(i), std::int32_t(i - 1));
+        if (y > 0 && joined(i, i - nx, 1))
+          uf.unite(std::int32_t(i), std::int32_t(i - nx));
+        if (z > 0 && joined(i, i - nx * ny, 2))
+          uf.unite(std::int32_t(i), std::int32_t(i - nx * ny));
+      }
+    }
+  }
+  // Roots come first in their set; relabel in scan order, storing -(label) once done.
+  std::int32_t next = 0;
+  for (std::int64_t i = 0; i < n; ++i)
+  {
+    const std::int32_t p = out[std::size_t(i)];
+    if (p == i)
+      out[std::size_t(i)] = -(++next);
+    else
+    {
+      std::int32_t r = p;
+      while (out[std::size_t(r)] >= 0)
+        r = out[std::size_t(r)];
+      out[std::size_t(i)] = out[std::size_t(r)];
+    }
+  }
+  for (auto& v : out)
+    v = -v;
+  count = next;
+  return {};
+}
+
+// ---------------------------------------------------------------------------------------------
+// Intervoxel geometry shared by the matrix pass and the builder.
+struct Geo
+{
+  int n[3];
+  int P[3];
+  const std::int32_t* R;
+  const std::uint8_t* M; // matrix
+  const std::uint8_t* A; // aux (fictive bits), may be null
+
+  std::int32_t region(int x, int y, int z) const
+  {
+    if (x < 0 || y < 0 || z < 0 || x >= n[0] || y >= n[1] || z >= n[2])
+      return 0;
+    return R[std::size_t(x) + std::size_t(n[0]) * (std::size_t(y) + std::size_t(n[1]) * std::size_t(z))];
+  }
+  std::int32_t region(const int v[3]) const { return region(v[0], v[1], v[2]); }
+  bool pointel_ok(const int p[3]) const
+  {
+    return p[0] >= 0 && p[1] >= 0 && p[2] >= 0 && p[0] < P[0] && p[1] < P[1] && p[2] < P[2];
+  }
+  std::size_t pidx(const int p[3]) const
+  {
+    return std::size_t(p[0]) + std::size_t(P[0]) * (std::size_t(p[1]) + std::size_t(P[1]) * std::size_t(p[2]));
+  }
+  bool linel_ok(const int p[3], int a) const { return pointel_ok(p) && p[a] < n[a]; }
+  bool kept(const int p[3], int a) const { return linel_ok(p, a) && (M[pidx(p)] & (kEdgeX << a)); }
+  bool fictive(const int p[3], int a) const
+  {
+    return A && linel_ok(p, a) && (A[pidx(p)] & (1u << a));
+  }
+  bool remaining(const int p[3], int a) const
+  {
+    if (!linel_ok(p, a))
+      return false;
+    const std::size_t i = pidx(p);
+    return (M[i] & (kEdgeX << a)) || (A && (A[i] & (1u << a)));
+  }
+  bool surfel_present(const int q[3], int nrm) const
+  {
+    return pointel_ok(q) && (M[pidx(q)] & (kFaceX << nrm));
+  }
+};
+
+// A dart "slot": the linel (p, a), the surfel k around it (k = 0..3 counter-clockwise about +a)
+// and the side (1: the quadrant after the surfel, traversed along +a; 0: the one before, -a).
+struct Slot
+{
+  int p[3];
+  int a, k, side;
+};
+
+inline std::uint64_t slot_key(const Geo& g, const Slot& s)
+{
+  return ((std::uint64_t(g.pidx(s.p)) * 3u + std::uint64_t(s.a)) << 3) | (std::uint64_t(s.k) << 1) |
+    std::uint64_t(s.side);
+}
+
+inline void quadrant(const int p[3], int a, int k, int out[3])
+{
+  const int b = (a + 1) % 3, c = (a + 2) % 3;
+  out[0] = p[0];
+  out[1] = p[1];
+  out[2] = p[2];
+  if (k == 1 || k == 2)
+    out[b] -= 1;
+  if (k == 2 || k == 3)
+    out[c] -= 1;
+}
+
+// Surfel k around linel (p, a): its corner pointel q and normal axis.
+inline void surfel_of(const int p[3], int a, int k, int q[3], int& nrm)
+{
+  const int b = (a + 1) % 3, c = (a + 2) % 3;
+  q[0] = p[0];
+  q[1] = p[1];
+  q[2] = p[2];
+  switch (k)
+  {
+    case 0: nrm = b; break;
+    case 1: q[b] -= 1; nrm = c; break;
+    case 2: q[c] -= 1; nrm = b; break;
+    default: nrm = c; break;
+  }
+}
+
+// Direction from the linel into surfel k: axis and sign.
+inline void surfel_direction(int a, int k, int& axis, int& sign)
+{
+  const int b = (a + 1) % 3, c = (a + 2) % 3;
+  switch (k)
+  {
+    case 0: axis = c; sign = +1; break;
+    case 1: axis = b; sign = -1; break;
+    case 2: axis = c; sign = -1; break;
+    default: axis = b; sign = +1; break;
+  }
+}
+
+inline bool present(const Geo& g, const int p[3], int a, int k)
+{
+  int q[3], nrm;
+  surfel_of(p, a, k, q, nrm);
+  return g.surfel_present(q, nrm);
+}
+
+inline void slot_start(const Slot& s, int v[3])
+{
+  v[0] = s.p[0];
+  v[1] = s.p[1];
+  v[2] = s.p[2];
+  if (s.side == 0)
+    v[s.a] += 1;
+}
+inline void slot_end(const Slot& s, int v[3])
+{
+  v[0] = s.p[0];
+  v[1] = s.p[1];
+  v[2] = s.p[2];
+  if (s.side == 1)
+    v[s.a] += 1;
+}
+
+// The next slot of the same region around the linel (the beta2 partner of a dart on it).
+inline Slot wedge_partner(const Geo& g, const Slot& s)
+{
+  Slot t = s;
+  for (int j = 1; j < 4; ++j)
+  {
+    const int kk = s.side == 1 ? (s.k + j) & 3 : (s.k - j + 4) & 3;
+    if (present(g, s.p, s.a, kk))
+    {
+      t.k = kk;
+      t.side = 1 - s.side;
+      return t;
+    }
+  }
+  t.k = -1; // cannot happen around a linel with a present surfel (degree >= 2)
+  return t;
+}
+
+// From a slot arriving at its end pointel v, turn around v inside the face (crossing linels
+// that are not map edges) to the slot that leaves v along the face's boundary. ok = false on
+// an inconsistent configuration (a bug; reported, never looped on).
+Slot rotate(const Geo& g, Slot s, bool& ok)
+{
+  ok = true;
+  for (int guard = 0; guard < 64; ++guard)
+  {
+    int v[3], W[3], q[3], nrm, axis, sign;
+    slot_end(s, v);
+    quadrant(s.p, s.a, (s.k + s.side) & 3, W);
+    surfel_of(s.p, s.a, s.k, q, nrm);
+    surfel_direction(s.a, s.k, axis, sign);
+    Slot t;
+    t.p[0] = v[0];
+    t.p[1] = v[1];
+    t.p[2] = v[2];
+    if (sign < 0)
+      t.p[axis] -= 1;
+    t.a = axis;
+    t.k = -1;
+    for (int k = 0; k < 4; ++k)
+    {
+      int q2[3], n2;
+      surfel_of(t.p, t.a, k, q2, n2);
+      if (n2 == nrm && q2[0] == q[0] && q2[1] == q[1] && q2[2] == q[2])
+      {
+        t.k = k;
+        break;
+      }
+    }
+    if (t.k < 0)
+      break;
+    int Q[3];
+    quadrant(t.p, t.a, t.k, Q);
+    t.side = (Q[0] == W[0] && Q[1] == W[1] && Q[2] == W[2]) ? 0 : 1;
+    if (g.remaining(t.p, t.a))
+      return t;
+    s = wedge_partner(g, t);
+    if (s.k < 0)
+      break;
+  }
+  ok = false;
+  return s;
+}
+
+// Linels at pointel v that pass `test`: up to 6, as (linel corner, axis).
+struct LinelRef
+{
+  int p[3];
+  int a;
+};
+template <class Test>
+int linels_at(const Geo& g, const int v[3], Test test, LinelRef out[6])
+{
+  int m = 0;
+  for (int a = 0; a < 3; ++a)
+  {
+    if (test(v, a))
+    {
+      out[m] = LinelRef{ { v[0], v[1], v[2] }, a };
+      ++m;
+    }
+    int w[3] = { v[0], v[1], v[2] };
+    w[a] -= 1;
+    if (w[a] >= 0 && test(w, a))
+    {
+      out[m] = LinelRef{ { w[0], w[1], w[2] }, a };
+      ++m;
+    }
+  }
+  (void)g;
+  return m;
+}
+
+// Whether pointel v must be a vertex given the current map edges (kept, plus fictive when aux is
+// set): any number of edge linels but 2, or 2 linels not joined by every face passing through.
+bool needs_vertex(const Geo& g, const int v[3])
+{
+  LinelRef l[6];
+  const int m = linels_at(g, v, [&](const int* p, int a) { return g.remaining(p, a); }, l);
+  if (m == 0)
+    return false;
+  if (m != 2)
+    return true;
+  for (int i = 0; i < 2; ++i)
+    for (int k = 0; k < 4; ++k)
+    {
+      if (!present(g, l[i].p, l[i].a, k))
+        continue;
+      for (int side = 0; side < 2; ++side)
+      {
+        Slot s{ { l[i].p[0], l[i].p[1], l[i].p[2] }, l[i].a, k, side };
+        int e[3];
+        slot_end(s, e);
+        if (e[0] != v[0] || e[1] != v[1] || e[2] != v[2])
+          continue;
+        bool ok = true;
+        const Slot t = rotate(g, s, ok);
+        if (!ok || (t.a == l[i].a && t.p[0] == l[i].p[0] && t.p[1] == l[i].p[1] && t.p[2] == l[i].p[2]))
+          return true;
+      }
+    }
+  return false;
+}
+
+// The other endpoint of linel (p, a) seen from v.
+inline void other_end(const LinelRef& l, const int v[3], int w[3])
+{
+  w[0] = l.p[0];
+  w[1] = l.p[1];
+  w[2] = l.p[2];
+  if (v[0] == l.p[0] && v[1] == l.p[1] && v[2] == l.p[2])
+    w[l.a] += 1;
+}
+
+// Marks every edge linel as visited by walking chains from vertices (bit `vertexBit` of vflags);
+// any edge linel left is on a closed chain without a vertex: its corner pointel becomes one.
+// visited uses bits 3-5 of `scratch`, cleared at the end.
+void close_vertexless_loops(const Geo& g, std::uint8_t* vflags, std::uint8_t vertexBit,
+  std::uint8_t* scratch)
+{
+  auto is_vertex = [&](const int v[3]) { return (vflags[g.pidx(v)] & vertexBit) != 0; };
+  auto visited = [&](const int p[3], int a) { return (scratch[g.pidx(p)] >> (3 + a)) & 1u; };
+  auto visit = [&](const int p[3], int a) {
+    scratch[g.pidx(p)] = std::uint8_t(scratch[g.pidx(p)] | (1u << (3 + a)));
+  };
+  auto walk = [&](const int v0[3], LinelRef l) {
+    int v[3] = { v0[0], v0[1], v0[2] };
+    for (;;)
+    {
+      if (visited(l.p, l.a))
+        return;
+      visit(l.p, l.a);
+      int w[3];
+      other_end(l, v, w);
+      if (is_vertex(w))
+        return;
+      LinelRef ls[6];
+      const int m = linels_at(g, w, [&](const int* p, int a) { return g.remaining(p, a); }, ls);
+      bool moved = false;
+      for (int i = 0; i < m; ++i)
+        if (!(ls[i].a == l.a && ls[i].p[0] == l.p[0] && ls[i].p[1] == l.p[1] && ls[i].p[2] == l.p[2]))
+        {
+          l = ls[i];
+          moved = true;
+          break;
+        }
+      if (!moved)
+        return;
+      v[0] = w[0];
+      v[1] = w[1];
+      v[2] = w[2];
+    }
+  };
+  const int P0 = g.P[0], P1 = g.P[1], P2 = g.P[2];
+  for (int pass = 0; pass < 2; ++pass)
+    for (int z = 0; z < P2; ++z)
+      for (int y = 0; y < P1; ++y)
+        for (int x = 0; x < P0; ++x)
+        {
+          const int v[3] = { x, y, z };
+          const std::size_t i = g.pidx(v);
+          const bool hasEdges = (g.M[i] & (kEdgeX | kEdgeY | kEdgeZ)) || (g.A && (g.A[i] & 7u));
+          if (pass == 0)
+          {
+            if (!(vflags[i] & vertexBit))
+              continue;
+            LinelRef ls[6];
+            const int m = linels_at(g, v, [&](const int* p, int a) { return g.remaining(p, a); }, ls);
+            for (int j = 0; j < m; ++j)
+              walk(v, ls[j]);
+          }
+          else if (hasEdges)
+          {
+            for (int a = 0; a < 3; ++a)
+              if (g.remaining(v, a) && !visited(v, a))
+              {
+                vflags[i] = std::uint8_t(vflags[i] | vertexBit);
+                // Walk the loop from v along each of its edge linels (the first walk closes
+                // it; the others stop at once on visited linels).
+                LinelRef ls[6];
+                const int m = linels_at(g, v, [&](const int* p, int b) { return g.remaining(p, b); }, ls);
+                for (int j = 0; j < m; ++j)
+                  walk(v, ls[j]);
+              }
+          }
+        }
+  const std::size_t P = std::size_t(P0) * std::size_t(P1) * std::size_t(P2);
+  for (std::size_t i = 0; i < P; ++i)
+    scratch[i] = std::uint8_t(scratch[i] & ~0x38u);
+}
+
+} // namespace
+
+// ---------------------------------------------------------------------------------------------
+template <class Label>
+MapStatus label_regions(const Label* labels, const int dims[3], std::vector<std::int32_t>& regions,
+  std::int32_t& numberOfRegions, const MapOptions& options)
+{
+  return components(dims, regions, numberOfRegions, options,
+    [labels](std::int64_t i, std::int64_t j, int) { return labels[i] == labels[j]; });
+}
+
+#define VOXX_INSTANTIATE(T)                                                                        \
+  template MapStatus label_regions<T>(const T*, const int[3], std::vector<std::int32_t>&,          \
+    std::int32_t&, const MapOptions&);
+VOXX_INSTANTIATE(std::int8_t)
+VOXX_INSTANTIATE(std::uint8_t)
+VOXX_INSTANTIATE(std::int16_t)
+VOXX_INSTANTIATE(std::uint16_t)
+VOXX_INSTANTIATE(std::int32_t)
+VOXX_INSTANTIATE(std::uint32_t)
+VOXX_INSTANTIATE(std::int64_t)
+VOXX_INSTANTIATE(std::uint64_t)
+VOXX_INSTANTIATE(char)
+VOXX_INSTANTIATE(long long)
+VOXX_INSTANTIATE(unsigned long long)
+#undef VOXX_INSTANTIATE
+
+MapStatus compute_intervoxel_matrix(const std::int32_t* regions, const int dims[3],
+  std::vector<std::uint8_t>& matrix, const MapOptions& options)
+{
+  if (dims[0] <= 0 || dims[1] <= 0 || dims[2] <= 0)
+    return MapStatus::failure("the image is empty");
+  const int nx = dims[0], ny = dims[1], nz = dims[2];
+  const int PX = nx + 1, PY = ny + 1, PZ = nz + 1;
+  const std::size_t P = std::size_t(PX) * PY * PZ;
+  if (P >= (std::size_t(1) << 32))
+    return MapStatus::failure("the image is too large for 32-bit pointel indices");
+  matrix.assign(P, 0);
+  std::uint8_t* M = matrix.data();
+  // Pass 1 (threads over pointel planes): face and edge bits, and the vertex bit wherever the
+  // local edge degree decides it (!= 2); degree-2 pointels are listed for the exact test.
+  const int threads = std::max(1, std::min(thread_count(options.numberOfThreads), PZ));
+  std::vector<std::vector<std::uint32_t>> degreeTwo(static_cast<std::size_t>(threads));
+  std::atomic<int> nextPlane{ 0 };
+  std::atomic<int> planesDone{ 0 };
+  std::atomic<bool> abort{ false };
+  auto worker = [&](int t) {
+    std::vector<std::uint32_t>& two = degreeTwo[std::size_t(t)];
+    for (;;)
+    {
+      const int z = nextPlane.fetch_add(1);
+      if (z >= PZ || abort.load(std::memory_order_relaxed))
+        return;
+      for (int y = 0; y < PY; ++y)
+      {
+        // The four voxel rows around this pointel row: [dz][dy], null = outside.
+        const std::int32_t* row[2][2];
+        for (int dz = 0; dz < 2; ++dz)
+          for (int dy = 0; dy < 2; ++dy)
+          {
+            const int vz = z - 1 + dz, vy = y - 1 + dy;
+            row[dz][dy] = (vz >= 0 && vz < nz && vy >= 0 && vy < ny)
+              ? regions + std::size_t(nx) * (std::size_t(vy) + std::size_t(ny) * std::size_t(vz))
+              : nullptr;
+          }
+        std::uint8_t* out = M + std::size_t(PX) * (std::size_t(y) + std::size_t(PY) * std::size_t(z));
+        // V[dz][dy][dx]: voxel (x - 1 + dx, y - 1 + dy, z - 1 + dz).
+        std::int32_t V[2][2][2];
+        for (int dz = 0; dz < 2; ++dz)
+          for (int dy = 0; dy < 2; ++dy)
+            V[dz][dy][1] = 0;
+        for (int x = 0; x < PX; ++x)
+        {
+          for (int dz = 0; dz < 2; ++dz)
+            for (int dy = 0; dy < 2; ++dy)
+            {
+              V[dz][dy][0] = V[dz][dy][1];
+              V[dz][dy][1] = (row[dz][dy] && x < nx) ? row[dz][dy][x] : 0;
+            }
+          std::uint8_t bits = 0;
+          const std::int32_t c = V[1][1][1];
+          if (V[1][1][0] != c)
+            bits |= kFaceX;
+          if (V[1][0][1] != c)
+            bits |= kFaceY;
+          if (V[0][1][1] != c)
+            bits |= kFaceZ;
+          auto degree = [](std::int32_t q0, std::int32_t q1, std::int32_t q2, std::int32_t q3) {
+            return int(q0 != q1) + int(q1 != q2) + int(q2 != q3) + int(q3 != q0);
+          };
+          // Linels leaving p along +x, +y, +z and arriving from -x, -y, -z.
+          const bool ex = degree(c, V[1][0][1], V[0][0][1], V[0][1][1]) >= 3;
+          const bool ey = degree(c, V[0][1][1], V[0][1][0], V[1][1][0]) >= 3;
+          const bool ez = degree(c, V[1][1][0], V[1][0][0], V[1][0][1]) >= 3;
+          const bool mx = degree(V[1][1][0], V[1][0][0], V[0][0][0], V[0][1][0]) >= 3;
+          const bool my = degree(V[1][0][1], V[0][0][1], V[0][0][0], V[1][0][0]) >= 3;
+          const bool mz = degree(V[0][1][1], V[0][1][0], V[0][0][0], V[0][0][1]) >= 3;
+          if (ex)
+            bits |= kEdgeX;
+          if (ey)
+            bits |= kEdgeY;
+          if (ez)
+            bits |= kEdgeZ;
+          const int deg = int(ex) + int(ey) + int(ez) + int(mx) + int(my) + int(mz);
+          if (deg == 2)
+            two.push_back(std::uint32_t(std::size_t(x) + std::size_t(PX) * (std::size_t(y) + std::size_t(PY) * std::size_t(z))));
+          else if (deg != 0)
+            bits |= kVertex;
+          out[x] = bits;
+        }
+      }
+      const int done = ++planesDone;
+      if (t == 0 && options.progress && !options.progress(0.8 * double(done) / double(PZ)))
+        abort = true;
+    }
+  };
+  {
+    std::vector<std::thread> pool;
+    for (int t = 1; t < threads; ++t)
+      pool.emplace_back(worker, t);
+    worker(0);
+    for (auto& th : pool)
+      th.join();
+  }
+  if (abort)
+    return MapStatus{ false, true, "aborted" };
+  // Pass 2: degree-2 pointels need the face-by-face test (rare, local), then closed chains
+  // without a vertex get one at their first pointel in scan order.
+  Geo g{ { nx, ny, nz }, { PX, PY, PZ }, regions, M, nullptr };
+  for (const auto& list : degreeTwo)
+    for (std::uint32_t i : list)
+    {
+      const int v[3] = { int(i % std::uint32_t(PX)), int((i / std::uint32_t(PX)) % std::uint32_t(PY)),
+        int(i / (std::uint32_t(PX) * std::uint32_t(PY))) };
+      if (needs_vertex(g, v))
+        M[i] |= kVertex;
+    }
+  // Loops: use a scratch byte array (bits 3-5) for "visited".
+  std::vector<std::uint8_t> scratch(P, 0);
+  close_vertexless_loops(g, M, kVertex, scratch.data());
+  if (options.progress)
+    options.progress(1.0);
+  return {};
+}
+
+MapStatus regions_from_matrix(const std::vector<std::uint8_t>& matrix, const int dims[3],
+  std::vector<std::int32_t>& regions, std::int32_t& numberOfRegions)
+{
+  const std::size_t PX = std::size_t(dims[0]) + 1, PY = std::size_t(dims[1]) + 1;
+  if (matrix.size() != PX * PY * (std::size_t(dims[2]) + 1))
+    return MapStatus::failure("the matrix does not match the dimensions");
+  const std::int64_t nx = dims[0], ny = dims[1];
+  return components(dims, regions, numberOfRegions, MapOptions{},
+    [&](std::int64_t i, std::int64_t, int axis) {
+      const std::int64_t x = i % nx, y = (i / nx) % ny, z = i / (nx * ny);
+      const std::size_t p = std::size_t(x) + PX * (std::size_t(y) + PY * std::size_t(z));
+      return !(matrix[p] & (kFaceX << axis));
+    });
+}
+
+std::array<int, 3> MinimalMap::pointel_coords(std::uint32_t p) const
+{
+  const std::uint32_t PX = std::uint32_t(dims_[0] + 1), PY = std::uint32_t(dims_[1] + 1);
+  return { int(p % PX), int((p / PX) % PY), int(p / (PX * PY)) };
+}
+
+// ---------------------------------------------------------------------------------------------
+struct MapBuilder
+{
+  MinimalMap& m;
+  Geo g;
+  std::size_t P = 0;
+
+  std::uint64_t surfel_id(const int q[3], int nrm) const
+  {
+    const std::size_t i = g.pidx(q);
+    const std::size_t row = std::size_t(q[1]) + std::size_t(g.P[1]) * std::size_t(q[2]);
+    return m.rowBase_[row] + m.rowOffset_[i] +
+      std::uint64_t(__builtin_popcount(unsigned(m.matrix_[i] & ((1u << nrm) - 1u) & 7u)));
+  }
+};
+
+MapStatus MinimalMap::build(const std::int32_t* regions, std::int32_t numberOfRegions,
+  const int dims[3], std::vector<std::uint8_t> matrix, const MapOptions& options)
+{
+  map_.clear();
+  faces_.clear();
+  counts_ = LevelCounts{};
+  for (int i = 0; i < 3; ++i)
+    dims_[i] = dims[i];
+  numberOfRegions_ = numberOfRegions;
+  const int nx = dims[0], ny = dims[1], nz = dims[2];
+  const int PX = nx + 1, PY = ny + 1, PZ = nz + 1;
+  const std::size_t n = std::size_t(nx) * ny * nz;
+  const std::size_t P = std::size_t(PX) * PY * PZ;
+  if (matrix.size() != P)
+    return MapStatus::failure("the intervoxel matrix does not match the image dimensions");
+  if (PX > 21000)
+    return MapStatus::failure("rows longer than 21000 voxels are not supported");
+  regions_.assign(regions, regions + n);
+  matrix_ = std::move(matrix);
+  aux_.assign(P, 0);
+  auto progress = [&](double f) { return !options.progress || options.progress(f); };
+
+  MapBuilder B{ *this, Geo{ { nx, ny, nz }, { PX, PY, PZ }, regions_.data(), matrix_.data(), aux_.data() }, P };
+  Geo& g = B.g;
+
+  // ---- surfel numbering: a base per pointel row and a 16-bit offset per pointel ----
+  rowBase_.assign(std::size_t(PY) * PZ + 1, 0);
+  rowOffset_.assign(P, 0);
+  std::uint64_t surfels = 0;
+  for (std::size_t row = 0; row < std::size_t(PY) * PZ; ++row)
+  {
+    rowBase_[row] = surfels;
+    std::uint32_t off = 0;
+    for (int x = 0; x < PX; ++x)
+    {
+      const std::size_t i = row * std::size_t(PX) + std::size_t(x);
+      rowOffset_[i] = std::uint16_t(off);
+      off += std::uint32_t(__builtin_popcount(unsigned(matrix_[i] & 7u)));
+    }
+    surfels += off;
+  }
+  rowBase_.back() = surfels;
+  counts_.surfels = surfels;
+  counts_.level0 = 24ull * n;
+  counts_.level1 = 8ull * surfels;
+  if (surfels >= 0xFFFFFFFFull)
+    return MapStatus::failure("too many boundary surfels for this build");
+  if (!progress(0.05))
+    return MapStatus{ false, true, "aborted" };
+
+  // ---- faces: union-find over surfels across linels of degree 2; a union that finds both
+  // surfels already joined marks the linel as a candidate fictive edge ----
+  std::vector<std::uint32_t> parent(surfels);
+  std::iota(parent.begin(), parent.end(), 0u);
+  auto find = [&](std::uint32_t i) {
+    while (parent[i] != i)
+    {
+      parent[i] = parent[parent[i]];
+      i = parent[i];
+    }
+    return i;
+  };
+  for (int z = 0; z < PZ; ++z)
+  {
+    if ((z & 15) == 0 && !progress(0.05 + 0.25 * double(z) / double(PZ)))
+      return MapStatus{ false, true, "aborted" };
+    for (int y = 0; y < PY; ++y)
+      for (int x = 0; x < PX; ++x)
+      {
+        const int p[3] = { x, y, z };
+        const std::size_t pi = g.pidx(p);
+        for (int a = 0; a < 3; ++a)
+        {
+          if (p[a] >= dims[a] || (matrix_[pi] & (kEdgeX << a)))
+            continue;
+          std::uint32_t s[2];
+          int c = 0;
+          for (int k = 0; k < 4 && c < 2; ++k)
+          {
+            int q[3], nrm;
+            surfel_of(p, a, k, q, nrm);
+            if (g.surfel_present(q, nrm))
+              s[c++] = std::uint32_t(B.surfel_id(q, nrm));
+          }
+          if (c < 2)
+            continue;
+          const std::uint32_t r0 = find(s[0]), r1 = find(s[1]);
+          if (r0 == r1)
+            aux_[pi] = std::uint8_t(aux_[pi] | (1u << a));
+          else if (r0 < r1)
+            parent[r1] = r0;
+          else
+            parent[r0] = r1;
+        }
+      }
+  }
+  // Compact face ids (in surfel order) and the faces' region pairs.
+  surfelFace_.assign(surfels, -1);
+  for (std::uint64_t s = 0; s < surfels; ++s)
+  {
+    const std::uint32_t r = find(std::uint32_t(s));
+    if (r == s)
+    {
+      surfelFace_[s] = std::int32_t(faces_.size());
+      faces_.emplace_back();
+    }
+    else
+      surfelFace_[s] = surfelFace_[r]; // r < s: already numbered
+    faces_[std::size_t(surfelFace_[s])].surfels++;
+  }
+  parent.clear();
+  parent.shrink_to_fit();
+  for (int z = 0; z < PZ; ++z)
+    for (int y = 0; y < PY; ++y)
+      for (int x = 0; x < PX; ++x)
+      {
+        const int q[3] = { x, y, z };
+        const std::size_t i = g.pidx(q);
+        for (int nrm = 0; nrm < 3; ++nrm)
+          if (matrix_[i] & (kFaceX << nrm))
+          {
+            MapFace& f = faces_[std::size_t(surfelFace_[B.surfel_id(q, nrm)])];
+            if (f.regionA == 0 && f.regionB == 0)
+            {
+              int lo[3] = { x, y, z };
+              lo[nrm] -= 1;
+              f.regionA = g.region(lo);
+              f.regionB = g.region(q);
+            }
+          }
+      }
+  if (!progress(0.35))
+    return MapStatus{ false, true, "aborted" };
+
+  // ---- fictive edges: prune dangling candidates (keeping one edge on a face without any) ----
+  auto face_of_linel = [&](const int p[3], int a) -> std::int32_t {
+    for (int k = 0; k < 4; ++k)
+    {
+      int q[3], nrm;
+      surfel_of(p, a, k, q, nrm);
+      if (g.surfel_present(q, nrm))
+        return surfelFace_[B.surfel_id(q, nrm)];
+    }
+    return -1;
+  };
+  std::vector<std::uint32_t> candidates(faces_.size(), 0);
+  std::vector<std::uint8_t> bounded(faces_.size(), 0);
+  for (int z = 0; z < PZ; ++z)
+    for (int y = 0; y < PY; ++y)
+      for (int x = 0; x < PX; ++x)
+      {
+        const int p[3] = { x, y, z };
+        const std::size_t i = g.pidx(p);
+        for (int a = 0; a < 3; ++a)
+        {
+          if (aux_[i] & (1u << a))
+            candidates[std::size_t(face_of_linel(p, a))]++;
+          else if (matrix_[i] & (kEdgeX << a))
+            for (int k = 0; k < 4; ++k)
+            {
+              int q[3], nrm;
+              surfel_of(p, a, k, q, nrm);
+              if (g.surfel_present(q, nrm))
+                bounded[std::size_t(surfelFace_[B.surfel_id(q, nrm)])] = 1;
+            }
+        }
+      }
+  {
+    std::vector<std::array<int, 3>> stack;
+    auto remaining_at = [&](const int v[3], LinelRef out[6]) {
+      return linels_at(g, v, [&](const int* p, int a) { return g.remaining(p, a); }, out);
+    };
+    for (int z = 0; z < PZ; ++z)
+      for (int y = 0; y < PY; ++y)
+        for (int x = 0; x < PX; ++x)
+        {
+          const int v[3] = { x, y, z };
+          LinelRef l[6];
+          if (remaining_at(v, l) == 1 && g.fictive(l[0].p, l[0].a))
+            stack.push_back({ x, y, z });
+        }
+    while (!stack.empty())
+    {
+      const std::array<int, 3> va = stack.back();
+      stack.pop_back();
+      const int v[3] = { va[0], va[1], va[2] };
+      LinelRef l[6];
+      if (remaining_at(v, l) != 1 || !g.fictive(l[0].p, l[0].a))
+        continue;
+      const std::int32_t f = face_of_linel(l[0].p, l[0].a);
+      if (!bounded[std::size_t(f)] && candidates[std::size_t(f)] <= 1)
+        continue; // the last edge of a face without a boundary (a closed surface) stays
+      aux_[g.pidx(l[0].p)] = std::uint8_t(aux_[g.pidx(l[0].p)] & ~(1u << l[0].a));
+      candidates[std::size_t(f)]--;
+      int w[3];
+      other_end(l[0], v, w);
+      stack.push_back({ w[0], w[1], w[2] });
+    }
+  }
+  if (!progress(0.45))
+    return MapStatus{ false, true, "aborted" };
+
+  // ---- final vertices (bit 6 of aux): the matrix's, plus those fictive edges need ----
+  std::uint64_t level2 = 0;
+  for (int z = 0; z < PZ; ++z)
+    for (int y = 0; y < PY; ++y)
+      for (int x = 0; x < PX; ++x)
+      {
+        const int v[3] = { x, y, z };
+        const std::size_t i = g.pidx(v);
+        if (matrix_[i] & kVertex)
+          aux_[i] = std::uint8_t(aux_[i] | 0x40u);
+        for (int a = 0; a < 3; ++a)
+          if (g.remaining(v, a))
+          {
+            if (aux_[i] & (1u << a))
+              counts_.fictiveLinels++;
+            else
+              counts_.keptLinels++;
+            for (int k = 0; k < 4; ++k)
+              level2 += present(g, v, a, k) ? 2 : 0;
+          }
+      }
+  counts_.level2 = level2;
+  for (int z = 0; z < PZ; ++z)
+    for (int y = 0; y < PY; ++y)
+      for (int x = 0; x < PX; ++x)
+      {
+        const int v[3] = { x, y, z };
+        LinelRef l[6];
+        const int m = linels_at(g, v, [&](const int* p, int a) { return g.fictive(p, a); }, l);
+        if (m > 0 && needs_vertex(g, v))
+          aux_[g.pidx(v)] = std::uint8_t(aux_[g.pidx(v)] | 0x40u);
+        else if ((aux_[g.pidx(v)] & 0x40u) && !needs_vertex(g, v))
+          // A loop's representative vertex that a fictive edge made unnecessary (or that
+          // another vertex on the loop replaces); close_vertexless_loops restores it if not.
+          aux_[g.pidx(v)] = std::uint8_t(aux_[g.pidx(v)] & ~0x40u);
+      }
+  close_vertexless_loops(g, aux_.data(), 0x40u, aux_.data());
+  if (!progress(0.55))
+    return MapStatus{ false, true, "aborted" };
+
+  // ---- darts: one per slot leaving a vertex ----
+  std::vector<Slot> departing;
+  std::uint64_t dartCount = 0;
+  for (int pass = 0; pass < 2; ++pass)
+  {
+    for (int z = 0; z < PZ; ++z)
+      for (int y = 0; y < PY; ++y)
+        for (int x = 0; x < PX; ++x)
+        {
+          const int v[3] = { x, y, z };
+          const std::size_t i = g.pidx(v);
+          if (!(aux_[i] & 0x40u))
+            continue;
+          counts_.vertices += pass == 0 ? 1 : 0;
+          LinelRef l[6];
+          const int mm = linels_at(g, v, [&](const int* p, int a) { return g.remaining(p, a); }, l);
+          for (int j = 0; j < mm; ++j)
+            for (int k = 0; k < 4; ++k)
+            {
+              if (!present(g, l[j].p, l[j].a, k))
+                continue;
+              // The side whose traversal starts at v: side 1 runs +a from the corner p.
+              const bool atCorner = l[j].p[0] == x && l[j].p[1] == y && l[j].p[2] == z;
+              const int side = atCorner ? 1 : 0;
+              if (pass == 0)
+                ++dartCount;
+              else
+                departing.push_back(Slot{ { l[j].p[0], l[j].p[1], l[j].p[2] }, l[j].a, k, side });
+            }
+        }
+    if (pass == 0)
+    {
+      if (dartCount > options.maximumDarts || dartCount >= 0xFFFFFFF0ull)
+        return MapStatus::failure("the minimal map would have " + std::to_string(dartCount) +
+          " darts, more than the limit of " + std::to_string(options.maximumDarts) +
+          " (raise MaximumDarts, or segment a smaller or smoother image)");
+      departing.reserve(dartCount);
+    }
+  }
+  const std::size_t D = departing.size();
+  counts_.level3 = D;
+  std::vector<std::pair<std::uint64_t, Dart>> depKeys(D), arrKeys(D);
+  std::vector<Slot> arriving(D);
+  for (std::size_t d = 0; d < D; ++d)
+  {
+    if ((d & 0xFFFF) == 0 && !progress(0.55 + 0.3 * double(d) / double(D)))
+      return MapStatus{ false, true, "aborted" };
+    depKeys[d] = { slot_key(g, departing[d]), Dart(d) };
+    Slot s = departing[d];
+    for (std::size_t guard = 0;; ++guard)
+    {
+      int e[3];
+      slot_end(s, e);
+      if (aux_[g.pidx(e)] & 0x40u)
+        break;
+      bool ok = true;
+      s = rotate(g, s, ok);
+      if (!ok || guard > 4 * P)
+        return MapStatus::failure("internal error: inconsistent boundary while tracing a dart");
+    }
+    arriving[d] = s;
+    arrKeys[d] = { slot_key(g, s), Dart(d) };
+  }
+  std::sort(depKeys.begin(), depKeys.end());
+  std::sort(arrKeys.begin(), arrKeys.end());
+  auto lookup = [](const std::vector<std::pair<std::uint64_t, Dart>>& keys, std::uint64_t k) {
+    auto it = std::lower_bound(keys.begin(), keys.end(), std::make_pair(k, Dart(0)));
+    return (it != keys.end() && it->first == k) ? it->second : kNullDart;
+  };
+  map_.reserve(D);
+  for (std::size_t d = 0; d < D; ++d)
+    map_.create_dart();
+  for (std::size_t d = 0; d < D; ++d)
+  {
+    const Slot& s = departing[d];
+    bool ok = true;
+    const Slot next = rotate(g, arriving[d], ok);
+    Slot flip = s;
+    flip.side = 1 - s.side;
+    const Slot partner = wedge_partner(g, s);
+    const Dart d1 = ok ? lookup(depKeys, slot_key(g, next)) : kNullDart;
+    const Dart d3 = lookup(arrKeys, slot_key(g, flip));
+    const Dart d2 = partner.k >= 0 ? lookup(arrKeys, slot_key(g, partner)) : kNullDart;
+    if (d1 == kNullDart || d2 == kNullDart || d3 == kNullDart)
+      return MapStatus::failure("internal error: a dart has no beta1/beta2/beta3 partner");
+    map_.link_beta1(Dart(d), d1);
+    map_.link_beta(2, Dart(d), d2);
+    map_.link_beta(3, Dart(d), d3);
+    int v[3], W[3], q[3], nrm;
+    slot_start(s, v);
+    quadrant(s.p, s.a, (s.k + s.side) & 3, W);
+    surfel_of(s.p, s.a, s.k, q, nrm);
+    map_.set_vertex(Dart(d), std::uint32_t(g.pidx(v)));
+    map_.set_region(Dart(d), g.region(W));
+    const std::int32_t f = surfelFace_[B.surfel_id(q, nrm)];
+    map_.set_face(Dart(d), f);
+    MapFace& face = faces_[std::size_t(f)];
+    if (map_.region(Dart(d)) == face.regionA && face.dartA == kNullDart)
+      face.dartA = Dart(d);
+    else if (map_.region(Dart(d)) == face.regionB && face.dartB == kNullDart)
+      face.dartB = Dart(d);
+  }
+  if (!progress(1.0))
+    return MapStatus{ false, true, "aborted" };
+  return {};
+}
+
+// ---------------------------------------------------------------------------------------------
+std::vector<RegionTopology> MinimalMap::region_topology()
+{
+  const std::int32_t N = numberOfRegions_;
+  std::vector<RegionTopology> t(std::size_t(N) + 1);
+  const int nx = dims_[0], ny = dims_[1], nz = dims_[2];
+  const std::size_t sx = 1, sy = std::size_t(nx), sz = std::size_t(nx) * std::size_t(ny);
+  std::vector<std::size_t> first(std::size_t(N) + 1, ~std::size_t(0));
+  // Local cell counts of the (6,26) cubical complex (voxels as vertices).
+  for (int z = 0; z < nz; ++z)
+    for (int y = 0; y < ny; ++y)
+      for (int x = 0; x < nx; ++x)
+      {
+        const std::size_t i = std::size_t(x) + sy * std::size_t(y) + sz * std::size_t(z);
+        const std::int32_t r = regions_[i];
+        RegionTopology& T = t[std::size_t(r)];
+        if (first[std::size_t(r)] == ~std::size_t(0))
+          first[std::size_t(r)] = i;
+        T.voxels++;
+        const bool X = x + 1 < nx, Y = y + 1 < ny, Z = z + 1 < nz;
+        const bool ex = X && regions_[i + sx] == r, ey = Y && regions_[i + sy] == r,
+                   ez = Z && regions_[i + sz] == r;
+        T.faceAdjacentPairs += int(ex) + int(ey) + int(ez);
+        const bool exy = ex && ey && regions_[i + sx + sy] == r;
+        const bool exz = ex && ez && regions_[i + sx + sz] == r;
+        const bool eyz = ey && ez && regions_[i + sy + sz] == r;
+        T.squares += int(exy) + int(exz) + int(eyz);
+        if (exy && exz && eyz && regions_[i + sx + sy + sz] == r)
+          T.cubes++;
+      }
+  // Volumes (3-cells) of the map, their regions, and groups of volumes of one region sharing a
+  // vertex (they bound one 26-connected component of the region's complement).
+  const std::size_t D = map_.capacity();
+  std::vector<std::uint32_t> volume(D, 0xFFFFFFFFu);
+  std::vector<std::int32_t> volumeRegion;
+  std::vector<Dart> st;
+  for (Dart d = 0; d < D; ++d)
+  {
+    if (!map_.is_alive(d) || volume[d] != 0xFFFFFFFFu)
+      continue;
+    const std::uint32_t id = std::uint32_t(volumeRegion.size());
+    volumeRegion.push_back(map_.region(d));
+    volume[d] = id;
+    st.push_back(d);
+    while (!st.empty())
+    {
+      const Dart e = st.back();
+      st.pop_back();
+      for (Dart f : { map_.beta0(e), map_.beta1(e), map_.beta2(e) })
+        if (volume[f] == 0xFFFFFFFFu)
+        {
+          volume[f] = id;
+          st.push_back(f);
+        }
+    }
+  }
+  const std::size_t V = volumeRegion.size();
+  std::vector<std::uint32_t> group(V);
+  std::iota(group.begin(), group.end(), 0u);
+  auto gfind = [&](std::uint32_t i) {
+    while (group[i] != i)
+    {
+      group[i] = group[group[i]];
+      i = group[i];
+    }
+    return i;
+  };
+  {
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed;
+    keyed.reserve(map_.number_of_darts());
+    for (Dart d = 0; d < D; ++d)
+      if (map_.is_alive(d))
+        keyed.push_back({ (std::uint64_t(std::uint32_t(map_.region(d))) << 32) | map_.vertex(d), volume[d] });
+    std::sort(keyed.begin(), keyed.end());
+    for (std::size_t i = 1; i < keyed.size(); ++i)
+      if (keyed[i].first == keyed[i - 1].first)
+      {
+        const std::uint32_t a = gfind(keyed[i].second), b = gfind(keyed[i - 1].second);
+        if (a != b)
+          group[std::max(a, b)] = std::min(a, b);
+      }
+  }
+  std::vector<std::int32_t> groupsOf(std::size_t(N) + 1, 0);
+  for (std::uint32_t v = 0; v < V; ++v)
+  {
+    t[std::size_t(volumeRegion[v])].volumes++;
+    if (gfind(v) == v)
+      groupsOf[std::size_t(volumeRegion[v])]++;
+  }
+  // Faces: boundary face counts and adjacency.
+  for (const MapFace& f : faces_)
+  {
+    t[std::size_t(f.regionA)].boundaryFaces++;
+    t[std::size_t(f.regionB)].boundaryFaces++;
+    t[std::size_t(f.regionA)].adjacent.push_back(f.regionB);
+    t[std::size_t(f.regionB)].adjacent.push_back(f.regionA);
+  }
+  for (auto& T : t)
+  {
+    std::sort(T.adjacent.begin(), T.adjacent.end());
+    T.adjacent.erase(std::unique(T.adjacent.begin(), T.adjacent.end()), T.adjacent.end());
+  }
+  // The outer boundary of region r is the surface through the -z surfel of its first voxel in
+  // scan order (a ray from it along -z meets no voxel of r). The region below that surfel is
+  // either r's enclosing region (surfel on a cavity of it) or a sibling (on its outer surface).
+  std::vector<std::uint32_t> outerGroup(std::size_t(N) + 1, 0xFFFFFFFFu);
+  MapBuilder B{ *this, Geo{ { nx, ny, nz }, { nx + 1, ny + 1, nz + 1 }, regions_.data(), matrix_.data(), aux_.data() }, 0 };
+  for (std::int32_t r = 1; r <= N; ++r)
+  {
+    RegionTopology& T = t[std::size_t(r)];
+    const std::size_t i = first[std::size_t(r)];
+    if (i == ~std::size_t(0))
+      continue;
+    const int q[3] = { int(i % std::size_t(nx)), int((i / std::size_t(nx)) % std::size_t(ny)),
+      int(i / (std::size_t(nx) * std::size_t(ny))) };
+    const MapFace& f = faces_[std::size_t(surfelFace_[B.surfel_id(q, 2)])];
+    const Dart mine = f.regionB == r ? f.dartB : f.dartA;
+    const Dart below = f.regionB == r ? f.dartA : f.dartB;
+    const std::int32_t s = f.regionB == r ? f.regionA : f.regionB;
+    outerGroup[std::size_t(r)] = mine == kNullDart ? 0xFFFFFFFFu : gfind(volume[mine]);
+    if (s == 0 || below == kNullDart)
+      T.parent = 0;
+    else if (gfind(volume[below]) == outerGroup[std::size_t(s)])
+      T.parent = t[std::size_t(s)].parent;
+    else
+      T.parent = s;
+    T.euler = T.voxels - T.faceAdjacentPairs + T.squares - T.cubes;
+    T.betti0 = 1;
+    T.betti2 = std::max(0, groupsOf[std::size_t(r)] - 1);
+    T.betti1 = T.betti0 + T.betti2 - T.euler;
+  }
+  return t;
+}
+
+void MinimalMap::for_each_surfel(const std::function<void(std::int32_t, std::uint32_t, int)>& f) const
+{
+  const std::size_t P = matrix_.size();
+  std::uint64_t s = 0;
+  for (std::size_t i = 0; i < P; ++i)
+    for (int nrm = 0; nrm < 3; ++nrm)
+      if (matrix_[i] & (kFaceX << nrm))
+        f(surfelFace_[s++], std::uint32_t(i), nrm);
+}
+
+std::vector<MinimalMap::EdgeChain> MinimalMap::edge_chains() const
+{
+  std::vector<EdgeChain> out;
+  const int PX = dims_[0] + 1, PY = dims_[1] + 1, PZ = dims_[2] + 1;
+  Geo g{ { dims_[0], dims_[1], dims_[2] }, { PX, PY, PZ }, regions_.data(), matrix_.data(), aux_.data() };
+  std::vector<std::uint8_t> seen(matrix_.size(), 0);
+  for (int z = 0; z < PZ; ++z)
+    for (int y = 0; y < PY; ++y)
+      for (int x = 0; x < PX; ++x)
+      {
+        const int v0[3] = { x, y, z };
+        if (!(aux_[g.pidx(v0)] & 0x40u))
+          continue;
+        LinelRef ls[6];
+        const int m = linels_at(g, v0, [&](const int* p, int a) { return g.remaining(p, a); }, ls);
+        for (int j = 0; j < m; ++j)
+        {
+          LinelRef l = ls[j];
+          if (seen[g.pidx(l.p)] & (1u << l.a))
+            continue;
+          EdgeChain chain;
+          chain.fictive = g.fictive(l.p, l.a);
+          int v[3] = { x, y, z };
+          chain.pointels.push_back(std::uint32_t(g.pidx(v)));
+          for (;;)
+          {
+            seen[g.pidx(l.p)] = std::uint8_t(seen[g.pidx(l.p)] | (1u << l.a));
+            int w[3];
+            other_end(l, v, w);
+            chain.pointels.push_back(std::uint32_t(g.pidx(w)));
+            if (aux_[g.pidx(w)] & 0x40u)
+              break;
+            LinelRef nx6[6];
+            const int mm = linels_at(g, w, [&](const int* p, int a) { return g.remaining(p, a); }, nx6);
+            bool moved = false;
+            for (int i = 0; i < mm; ++i)
+              if (!(seen[g.pidx(nx6[i].p)] & (1u << nx6[i].a)))
+              {
+                l = nx6[i];
+                moved = true;
+                break;
+              }
+            if (!moved)
+              break;
+            v[0] = w[0];
+            v[1] = w[1];
+            v[2] = w[2];
+          }
+          out.push_back(std::move(chain));
+        }
+      }
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+std::string map_isomorphism(const CombinatorialMap3& a, const CombinatorialMap3& b)
+{
+  if (a.number_of_darts() != b.number_of_darts())
+    return "different numbers of darts (" + std::to_string(a.number_of_darts()) + " and " +
+      std::to_string(b.number_of_darts()) + ")";
+  const std::size_t DA = a.capacity(), DB = b.capacity();
+  std::vector<Dart> toB(DA, kNullDart), toA(DB, kNullDart);
+  // Tries to extend a mapping from da -> db over the connected component; undoes on failure.
+  auto attempt = [&](Dart da, Dart db) {
+    std::vector<std::pair<Dart, Dart>> st{ { da, db } }, done;
+    toB[da] = db;
+    toA[db] = da;
+    done.push_back({ da, db });
+    bool ok = a.region(da) == b.region(db);
+    while (ok && !st.empty())
+    {
+      const auto [x, y] = st.back();
+      st.pop_back();
+      for (int i = 0; i < 4 && ok; ++i)
+      {
+        const Dart xa = a.beta(i, x), yb = b.beta(i, y);
+        if ((xa == kNullDart) != (yb == kNullDart))
+        {
+          ok = false;
+          break;
+        }
+        if (xa == kNullDart)
+          continue;
+        if (toB[xa] == kNullDart && toA[yb] == kNullDart)
+        {
+          if (a.region(xa) != b.region(yb))
+          {
+            ok = false;
+            break;
+          }
+          toB[xa] = yb;
+          toA[yb] = xa;
+          done.push_back({ xa, yb });
+          st.push_back({ xa, yb });
+        }
+        else if (toB[xa] != yb || toA[yb] != xa)
+          ok = false;
+      }
+    }
+    if (!ok)
+      for (const auto& [x, y] : done)
+      {
+        toB[x] = kNullDart;
+        toA[y] = kNullDart;
+      }
+    return ok;
+  };
+  for (Dart da = 0; da < DA; ++da)
+  {
+    if (!a.is_alive(da) || toB[da] != kNullDart)
+      continue;
+    bool found = false;
+    for (Dart db = 0; db < DB && !found; ++db)
+      if (b.is_alive(db) && toA[db] == kNullDart)
+        found = attempt(da, db);
+    if (!found)
+      return "no image in the second map for the connected component of dart " + std::to_string(da);
+  }
+  return "";
+}
+
+} // namespace voxx

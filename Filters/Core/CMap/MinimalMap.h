@@ -1,0 +1,164 @@
+// The minimal combinatorial map of a 3D partition (Damiand, CVIU 2008; the Voxx 3 thesis,
+// chapter 3), its intervoxel matrix (thesis section 3.2.6), and the per-region topology
+// (Euler characteristic, Betti numbers, inclusion tree). Plain C++17, no VTK.
+//
+// Geometry. An nx x ny x nz image has (nx+1)(ny+1)(nz+1) pointels (corners), index
+// p = x + (nx+1)(y + (ny+1) z). The surfel (p, a) is the unit square with corner p normal to
+// axis a, between the voxels p - e_a and p (a voxel is named by its minimum corner); the linel
+// (p, a) is the unit segment from p to p + e_a. Voxels outside the image belong to region 0,
+// the infinite region; image regions are numbered 1..N.
+//
+// Levels (darts counted at each, as the thesis reports them): level 0 is the map of all voxel
+// cubes (24 darts a voxel); level 1 removes the faces between voxels of one region (8 darts per
+// remaining surfel); level 2 removes the edges of degree 2 (faces merge), keeping "fictive"
+// edges where removal would disconnect a face's boundary (the kept ones, each linel an edge);
+// level 3 removes the vertices of degree 2 = the minimal map. Levels 0-2 are never built: their
+// dart counts follow from the intervoxel matrix; level 3 is built directly from it, face by face
+// (a union-find over surfels gives faces and the fictive edges in one scan), so no map larger
+// than the minimal one exists in memory.
+#ifndef voxx_MinimalMap_h
+#define voxx_MinimalMap_h
+
+#include "CMap/CombinatorialMap.h"
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace voxx
+{
+
+// Bits of one intervoxel-matrix entry (one per pointel).
+enum MatrixBits : std::uint8_t
+{
+  kFaceX = 1u << 0, // surfel (p, x) separates two regions
+  kFaceY = 1u << 1,
+  kFaceZ = 1u << 2,
+  kEdgeX = 1u << 3, // linel (p, x) is an edge of the minimal map (degree >= 3; fictive excluded)
+  kEdgeY = 1u << 4,
+  kEdgeZ = 1u << 5,
+  kVertex = 1u << 6 // pointel p is a vertex of the minimal map (fictive edges excluded)
+};
+
+struct MapStatus
+{
+  bool ok = true;
+  bool aborted = false;
+  std::string message;
+  static MapStatus failure(std::string m) { return MapStatus{ false, false, std::move(m) }; }
+};
+
+struct MapOptions
+{
+  // Progress in [0, 1] on the calling thread; returning false aborts.
+  std::function<bool(double)> progress;
+  int numberOfThreads = 0; // 0: hardware concurrency
+  // Refuse (clear error, nothing allocated beyond the check) when the minimal map would exceed
+  // this many darts (20 bytes each) or the image this many voxels.
+  std::uint64_t maximumDarts = std::uint64_t(1) << 28;
+  std::uint64_t maximumVoxels = std::uint64_t(1) << 31;
+};
+
+// 6-connected components of equal labels, numbered 1..N in order of first appearance in an
+// x-fastest scan. `regions` is resized to the voxel count. Works for any integer label type.
+template <class Label>
+MapStatus label_regions(const Label* labels, const int dims[3], std::vector<std::int32_t>& regions,
+  std::int32_t& numberOfRegions, const MapOptions& options = {});
+
+// The intervoxel matrix of a region image (as label_regions makes it).
+MapStatus compute_intervoxel_matrix(const std::int32_t* regions, const int dims[3],
+  std::vector<std::uint8_t>& matrix, const MapOptions& options = {});
+
+// Back from the matrix to the partition: 6-connected voxel components not separated by a face
+// bit, numbered like label_regions (so a round trip gives back the same region image).
+MapStatus regions_from_matrix(const std::vector<std::uint8_t>& matrix, const int dims[3],
+  std::vector<std::int32_t>& regions, std::int32_t& numberOfRegions);
+
+struct LevelCounts
+{
+  std::uint64_t level0 = 0, level1 = 0, level2 = 0, level3 = 0; // darts
+  std::uint64_t surfels = 0, keptLinels = 0, fictiveLinels = 0, vertices = 0;
+};
+
+struct RegionTopology
+{
+  std::int64_t voxels = 0, faceAdjacentPairs = 0, squares = 0, cubes = 0;
+  std::int64_t euler = 0, betti0 = 0, betti1 = 0, betti2 = 0;
+  std::int32_t parent = 0; // enclosing region in the inclusion tree (0: the infinite region)
+  std::int32_t boundaryFaces = 0; // faces of the minimal map around the region
+  std::int32_t volumes = 0;       // 3-cells (boundary surfaces) of the region in the map
+  std::vector<std::int32_t> adjacent; // sorted adjacent region ids (0 = outside the image)
+};
+
+struct MapFace
+{
+  std::int32_t regionA = 0, regionB = 0; // regionA: the lower voxel of its first surfel
+  std::uint32_t surfels = 0;
+  Dart dartA = kNullDart, dartB = kNullDart; // one dart on each side
+};
+
+class MinimalMap
+{
+public:
+  // Builds the minimal map of `regions` (from label_regions) whose intervoxel matrix is
+  // `matrix` (from compute_intervoxel_matrix). Keeps copies of both.
+  MapStatus build(const std::int32_t* regions, std::int32_t numberOfRegions, const int dims[3],
+    std::vector<std::uint8_t> matrix, const MapOptions& options = {});
+
+  const CombinatorialMap3& map() const { return map_; }
+  CombinatorialMap3& map() { return map_; }
+  const std::vector<std::uint8_t>& matrix() const { return matrix_; }
+  const std::vector<std::int32_t>& regions() const { return regions_; }
+  std::int32_t number_of_regions() const { return numberOfRegions_; }
+  const std::vector<MapFace>& faces() const { return faces_; }
+  const LevelCounts& counts() const { return counts_; }
+  const int* dims() const { return dims_; }
+
+  // Per-region topology for regions 1..N (index 0 describes the infinite region and is left
+  // mostly empty). Euler characteristic by the (6,26) convention (voxels - face-adjacent pairs
+  // + 2x2 squares - 2x2x2 blocks, counted in one scan); b0 = 1; b2 = enclosed cavities = the
+  // region's boundary surfaces (3-cells of the map) that do not reach its outer one through a
+  // shared vertex, minus one; b1 = b0 + b2 - chi; parent from the map's volumes (inclusion tree).
+  std::vector<RegionTopology> region_topology();
+
+  // Geometry for display: the surfels of every face (callback(face id, pointel, normal axis)),
+  // and the map edges as pointel chains (fictive: inside one face).
+  void for_each_surfel(const std::function<void(std::int32_t, std::uint32_t, int)>& f) const;
+  struct EdgeChain
+  {
+    std::vector<std::uint32_t> pointels;
+    bool fictive = false;
+  };
+  std::vector<EdgeChain> edge_chains() const;
+  std::uint32_t pointel_index(int x, int y, int z) const
+  {
+    return std::uint32_t(x) + std::uint32_t(dims_[0] + 1) * (std::uint32_t(y) + std::uint32_t(dims_[1] + 1) * std::uint32_t(z));
+  }
+  std::array<int, 3> pointel_coords(std::uint32_t p) const;
+
+private:
+  CombinatorialMap3 map_;
+  std::vector<std::uint8_t> matrix_;
+  std::vector<std::uint8_t> aux_; // per pointel: bits 0-2 fictive linel, bit 6 final vertex
+  std::vector<std::int32_t> regions_;
+  std::vector<MapFace> faces_;
+  std::vector<std::int32_t> surfelFace_; // face id per present surfel (index via the row tables)
+  std::vector<std::uint64_t> rowBase_;   // first surfel index of each pointel row
+  std::vector<std::uint16_t> rowOffset_; // surfel index offset of each pointel inside its row
+  std::int32_t numberOfRegions_ = 0;
+  int dims_[3] = { 0, 0, 0 };
+  LevelCounts counts_;
+
+  friend struct MapBuilder;
+};
+
+// Tests whether two maps are isomorphic as combinatorial maps with their region partition
+// (a bijection of darts commuting with beta1, beta2, beta3; region ids may be renamed
+// consistently). Returns "" when isomorphic, else why not.
+std::string map_isomorphism(const CombinatorialMap3& a, const CombinatorialMap3& b);
+
+} // namespace voxx
+
+#endif

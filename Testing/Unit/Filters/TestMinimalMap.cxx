@@ -1,0 +1,317 @@
+// The combinatorial-map core (Filters/Core/CMap) against independent references: the brute-force
+// topology oracle (TopologyOracle.h, written separately: BFS components, direct cell counts,
+// GF(2) homology), dart counts worked out by hand, and the map's own invariants after every
+// build on thousands of random volumes.
+#include "CMap/MinimalMap.h"
+#include "TopologyOracle.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+using namespace voxx;
+
+namespace
+{
+
+struct Built
+{
+  std::vector<std::int32_t> regions;
+  std::int32_t count = 0;
+  std::vector<std::uint8_t> matrix;
+  MinimalMap map;
+  MapStatus status;
+};
+
+template <class T>
+void build(const std::vector<T>& labels, int nx, int ny, int nz, Built& b, MapOptions o = {})
+{
+  const int dims[3] = { nx, ny, nz };
+  b.status = label_regions(labels.data(), dims, b.regions, b.count, o);
+  if (!b.status.ok)
+    return;
+  b.status = compute_intervoxel_matrix(b.regions.data(), dims, b.matrix, o);
+  if (!b.status.ok)
+    return;
+  b.status = b.map.build(b.regions.data(), b.count, dims, b.matrix, o);
+}
+
+std::vector<int> random_labels(std::mt19937& rng, int n, int labels)
+{
+  std::vector<int> v(static_cast<std::size_t>(n));
+  for (auto& x : v)
+    x = int(rng() % unsigned(labels));
+  return v;
+}
+
+} // namespace
+
+// Dart and cell counts of small scenes, worked out by hand.
+TEST(MinimalMap, HandCountedScenes)
+{
+  {
+    // One voxel: one face (a sphere) against the infinite region, which needs one fictive edge
+    // (two vertices); two sides x two darts.
+    Built b;
+    build(std::vector<int>{ 7 }, 1, 1, 1, b);
+    ASSERT_TRUE(b.status.ok) << b.status.message;
+    EXPECT_EQ(b.map.map().is_valid(), "");
+    EXPECT_EQ(b.map.map().number_of_darts(), 4u);
+    EXPECT_EQ(b.map.map().count_cells(0), 2u);
+    EXPECT_EQ(b.map.map().count_cells(1), 1u);
+    EXPECT_EQ(b.map.map().count_cells(2), 1u);
+    EXPECT_EQ(b.map.map().count_cells(3), 2u);
+    EXPECT_EQ(b.map.counts().level0, 24u);
+    EXPECT_EQ(b.map.counts().level1, 48u); // 6 surfels
+  }
+  {
+    // Two voxels of different labels: three faces (1|out, 2|out, 1|2), one loop edge of degree
+    // 3 around the shared square with one vertex: 6 darts.
+    Built b;
+    build(std::vector<int>{ 1, 2 }, 2, 1, 1, b);
+    ASSERT_TRUE(b.status.ok);
+    EXPECT_EQ(b.map.map().is_valid(), "");
+    EXPECT_EQ(b.map.map().number_of_darts(), 6u);
+    EXPECT_EQ(b.map.map().count_cells(0), 1u);
+    EXPECT_EQ(b.map.map().count_cells(1), 1u);
+    EXPECT_EQ(b.map.map().count_cells(2), 3u);
+    EXPECT_EQ(b.map.counts().fictiveLinels, 0u);
+  }
+  {
+    // Two voxels of one label: the same as one region of any shape without handles: 4 darts.
+    Built b;
+    build(std::vector<int>{ 3, 3 }, 2, 1, 1, b);
+    ASSERT_TRUE(b.status.ok);
+    EXPECT_EQ(b.map.map().number_of_darts(), 4u);
+    EXPECT_EQ(b.map.counts().level1, 80u); // 10 surfels
+  }
+  {
+    // A 3x3x3 block with a different centre voxel: two spheres (outer, cavity), each a face
+    // with one fictive edge: 8 darts; the centre's parent is the block.
+    std::vector<int> l(27, 1);
+    l[13] = 2;
+    Built b;
+    build(l, 3, 3, 3, b);
+    ASSERT_TRUE(b.status.ok);
+    EXPECT_EQ(b.map.map().number_of_darts(), 8u);
+    const auto t = b.map.region_topology();
+    EXPECT_EQ(t[1].betti2, 1);
+    EXPECT_EQ(t[2].parent, 1);
+    EXPECT_EQ(t[1].parent, 0);
+    EXPECT_EQ(t[1].volumes, 2);
+  }
+}
+
+// Thousands of random volumes: invariants, partition, matrix round trip, topology vs oracle.
+TEST(MinimalMap, RandomVolumesAgainstOracle)
+{
+  std::mt19937 rng(20261214);
+  int cavities = 0, tunnels = 0;
+  for (int trial = 0; trial < 3000; ++trial)
+  {
+    const int nx = 1 + int(rng() % 6), ny = 1 + int(rng() % 6), nz = 1 + int(rng() % 6);
+    const int L = 1 + int(rng() % 4);
+    auto labels = random_labels(rng, nx * ny * nz, L);
+    if (trial % 2)
+      // Dense scenes (mostly label 1) make cavities, which uniform noise almost never does.
+      for (auto& v : labels)
+        v = (rng() % 100) < 85 ? 1 : int(rng() % 3);
+    Built b;
+    build(labels, nx, ny, nz, b);
+    ASSERT_TRUE(b.status.ok) << b.status.message;
+    SCOPED_TRACE("trial " + std::to_string(trial));
+    // Partition = the oracle's BFS components, numbered the same way.
+    std::int32_t oracleCount = 0;
+    ASSERT_EQ(b.regions, voxx_test::oracle_regions(labels, nx, ny, nz, &oracleCount));
+    ASSERT_EQ(b.count, oracleCount);
+    ASSERT_EQ(b.map.map().is_valid(), "");
+    // Every face of the map is one face of the partition seen from two sides (a disc each).
+    ASSERT_EQ(b.map.map().count_cells(2), b.map.faces().size());
+    // Matrix -> labels gives the partition back.
+    std::vector<std::int32_t> back;
+    std::int32_t backCount = 0;
+    const int dims[3] = { nx, ny, nz };
+    ASSERT_TRUE(regions_from_matrix(b.matrix, dims, back, backCount).ok);
+    ASSERT_EQ(back, b.regions);
+    // Per-region topology.
+    const auto topo = b.map.region_topology();
+    const auto oracle = voxx_test::oracle_all_region_topology(b.regions, nx, ny, nz);
+    for (const auto& [r, o] : oracle)
+    {
+      const RegionTopology& t = topo[std::size_t(r)];
+      ASSERT_EQ(t.voxels, o.voxels) << "region " << r;
+      ASSERT_EQ(t.euler, o.chi) << "region " << r;
+      ASSERT_EQ(t.betti0, o.b0) << "region " << r;
+      ASSERT_EQ(t.betti1, o.b1) << "region " << r;
+      ASSERT_EQ(t.betti2, o.b2) << "region " << r;
+      cavities += int(o.b2 > 0);
+      tunnels += int(o.b1 > 0);
+    }
+  }
+  // The random set must actually exercise cavities and tunnels.
+  EXPECT_GT(cavities, 20);
+  EXPECT_GT(tunnels, 100);
+}
+
+// The map rebuilt from the matrix alone (partition recovered from the face bits) is isomorphic
+// to the map built from the labels.
+TEST(MinimalMap, MatrixRoundTripIsIsomorphic)
+{
+  std::mt19937 rng(7);
+  for (int trial = 0; trial < 300; ++trial)
+  {
+    const int nx = 2 + int(rng() % 5), ny = 2 + int(rng() % 5), nz = 2 + int(rng() % 5);
+    const auto labels = random_labels(rng, nx * ny * nz, 2 + int(rng() % 3));
+    Built a;
+    build(labels, nx, ny, nz, a);
+    ASSERT_TRUE(a.status.ok);
+    const int dims[3] = { nx, ny, nz };
+    std::vector<std::int32_t> regions;
+    std::int32_t count = 0;
+    ASSERT_TRUE(regions_from_matrix(a.matrix, dims, regions, count).ok);
+    MinimalMap b;
+    ASSERT_TRUE(b.build(regions.data(), count, dims, a.matrix).ok);
+    ASSERT_EQ(map_isomorphism(a.map.map(), b.map()), "") << "trial " << trial;
+  }
+  // And the check can fail: maps of different partitions are not isomorphic.
+  Built x, y;
+  build(std::vector<int>{ 1, 2, 1 }, 3, 1, 1, x);
+  build(std::vector<int>{ 1, 1, 2 }, 3, 1, 1, y);
+  EXPECT_NE(map_isomorphism(x.map.map(), y.map.map()), "");
+}
+
+// Named shapes with analytic Betti numbers (object label 1 in background 0; a shape of b0
+// components is b0 regions whose numbers add up).
+TEST(MinimalMap, NamedShapes)
+{
+  auto shapes = voxx_test::named_shapes();
+  for (auto& s : voxx_test::named_shapes_large(32))
+    shapes.push_back(std::move(s));
+  for (const auto& s : shapes)
+  {
+    SCOPED_TRACE(s.name);
+    Built b;
+    build(s.mask, s.nx, s.ny, s.nz, b);
+    ASSERT_TRUE(b.status.ok) << b.status.message;
+    ASSERT_EQ(b.map.map().is_valid(), "");
+    const auto topo = b.map.region_topology();
+    long long chi = 0, b0 = 0, b1 = 0, b2 = 0;
+    for (std::int32_t r = 1; r <= b.count; ++r)
+    {
+      // The region's label: any voxel of it.
+      std::size_t i = 0;
+      while (b.regions[i] != r)
+        ++i;
+      if (!s.mask[i])
+        continue;
+      chi += topo[std::size_t(r)].euler;
+      b0 += topo[std::size_t(r)].betti0;
+      b1 += topo[std::size_t(r)].betti1;
+      b2 += topo[std::size_t(r)].betti2;
+    }
+    EXPECT_EQ(chi, s.chi);
+    EXPECT_EQ(b0, s.b0);
+    EXPECT_EQ(b1, s.b1);
+    EXPECT_EQ(b2, s.b2);
+  }
+}
+
+// The map does not depend on how the scene is turned: cell counts and each region's topology
+// survive a 90-degree rotation.
+TEST(MinimalMap, InvariantUnderRotation)
+{
+  std::mt19937 rng(99);
+  for (int trial = 0; trial < 200; ++trial)
+  {
+    const int n = 2 + int(rng() % 4);
+    const auto labels = random_labels(rng, n * n * n, 3);
+    // Rotate 90 degrees about z: (x, y, z) -> (n-1-y, x, z).
+    std::vector<int> rot(labels.size());
+    for (int z = 0; z < n; ++z)
+      for (int y = 0; y < n; ++y)
+        for (int x = 0; x < n; ++x)
+          rot[std::size_t((n - 1 - y) + n * (x + n * z))] = labels[std::size_t(x + n * (y + n * z))];
+    Built a, r;
+    build(labels, n, n, n, a);
+    build(rot, n, n, n, r);
+    ASSERT_TRUE(a.status.ok && r.status.ok);
+    // Faces, volumes and the non-fictive edges are unique; where fictive edges attach (and so
+    // the dart count) depends on the scan order, as in Damiand's extraction.
+    for (int i = 2; i < 4; ++i)
+      EXPECT_EQ(a.map.map().count_cells(i), r.map.map().count_cells(i));
+    EXPECT_EQ(a.map.counts().keptLinels, r.map.counts().keptLinels);
+    EXPECT_EQ(a.map.counts().surfels, r.map.counts().surfels);
+    EXPECT_EQ(a.map.counts().fictiveLinels > 0, r.map.counts().fictiveLinels > 0);
+    EXPECT_EQ(a.count, r.count);
+    auto summary = [](MinimalMap& m) {
+      std::vector<std::array<long long, 5>> v;
+      for (const auto& t : m.region_topology())
+        v.push_back({ t.voxels, t.euler, t.betti1, t.betti2, t.boundaryFaces });
+      std::sort(v.begin(), v.end());
+      return v;
+    };
+    EXPECT_EQ(summary(a.map), summary(r.map));
+  }
+}
+
+TEST(MinimalMap, BadInputAndLimits)
+{
+  Built b;
+  build(std::vector<int>{}, 0, 1, 1, b);
+  EXPECT_FALSE(b.status.ok);
+  EXPECT_NE(b.status.message.find("empty"), std::string::npos);
+
+  // A dart limit: noise labels make a large map; the build refuses it before allocating darts.
+  std::mt19937 rng(3);
+  const auto noise = random_labels(rng, 16 * 16 * 16, 1000);
+  MapOptions o;
+  o.maximumDarts = 1000;
+  Built c;
+  build(noise, 16, 16, 16, c, o);
+  EXPECT_FALSE(c.status.ok);
+  EXPECT_NE(c.status.message.find("darts"), std::string::npos) << c.status.message;
+
+  // Abort through the progress callback; progress is monotone and ends at 1.
+  MapOptions stop;
+  int calls = 0;
+  stop.progress = [&](double) { return ++calls < 3; };
+  Built d;
+  build(noise, 16, 16, 16, d, stop);
+  EXPECT_FALSE(d.status.ok);
+  EXPECT_TRUE(d.status.aborted);
+  std::vector<double> seen;
+  MapOptions watch;
+  watch.progress = [&](double f) {
+    seen.push_back(f);
+    return true;
+  };
+  const int dims[3] = { 16, 16, 16 };
+  std::vector<std::int32_t> regions;
+  std::int32_t count = 0;
+  ASSERT_TRUE(label_regions(noise.data(), dims, regions, count).ok);
+  std::vector<std::uint8_t> matrix;
+  ASSERT_TRUE(compute_intervoxel_matrix(regions.data(), dims, matrix).ok);
+  MinimalMap m;
+  ASSERT_TRUE(m.build(regions.data(), count, dims, matrix, watch).ok);
+  ASSERT_FALSE(seen.empty());
+  EXPECT_TRUE(std::is_sorted(seen.begin(), seen.end()));
+  EXPECT_DOUBLE_EQ(seen.back(), 1.0);
+}
+
+// Thread count does not change the matrix.
+TEST(MinimalMap, MatrixIndependentOfThreads)
+{
+  std::mt19937 rng(5);
+  const int dims[3] = { 23, 17, 19 };
+  const auto labels = random_labels(rng, 23 * 17 * 19, 3);
+  std::vector<std::int32_t> regions;
+  std::int32_t count = 0;
+  ASSERT_TRUE(label_regions(labels.data(), dims, regions, count).ok);
+  std::vector<std::uint8_t> one, many;
+  MapOptions o1, o4;
+  o1.numberOfThreads = 1;
+  o4.numberOfThreads = 4;
+  ASSERT_TRUE(compute_intervoxel_matrix(regions.data(), dims, one, o1).ok);
+  ASSERT_TRUE(compute_intervoxel_matrix(regions.data(), dims, many, o4).ok);
+  EXPECT_EQ(one, many);
+}
