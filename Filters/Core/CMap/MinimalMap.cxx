@@ -262,19 +262,17 @@ Slot rotate(const Geo& g, Slot s, bool& ok)
     if (sign < 0)
       t.p[axis] -= 1;
     t.a = axis;
-    t.k = -1;
-    for (int k = 0; k < 4; ++k)
     {
-      int q2[3], n2;
-      surfel_of(t.p, t.a, k, q2, n2);
-      if (n2 == nrm && q2[0] == q[0] && q2[1] == q[1] && q2[2] == q[2])
-      {
-        t.k = k;
+      // The surfel spans axis s.a and this linel's axis; its normal is one of the linel's
+      // two other axes b', c' (see surfel_of).
+      const int b2 = (axis + 1) % 3, c2 = (axis + 2) % 3;
+      if (nrm == b2)
+        t.k = q[c2] == t.p[c2] ? 0 : 2;
+      else if (nrm == c2)
+        t.k = q[b2] == t.p[b2] ? 3 : 1;
+      else
         break;
-      }
     }
-    if (t.k < 0)
-      break;
     int Q[3];
     quadrant(t.p, t.a, t.k, Q);
     t.side = (Q[0] == W[0] && Q[1] == W[1] && Q[2] == W[2]) ? 0 : 1;
@@ -483,6 +481,11 @@ MapStatus compute_intervoxel_matrix(const std::int32_t* regions, const int dims[
   std::atomic<bool> abort{ false };
   auto worker = [&](int t) {
     std::vector<std::uint32_t>& two = degreeTwo[std::size_t(t)];
+    const std::vector<std::int32_t> zeros(std::size_t(nx) + 1, 0);
+    std::vector<std::int32_t> padded[2][2];
+    for (auto& r2 : padded)
+      for (auto& r : r2)
+        r.assign(std::size_t(nx) + 1, 0);
     for (;;)
     {
       const int z = nextPlane.fetch_add(1);
@@ -490,7 +493,8 @@ MapStatus compute_intervoxel_matrix(const std::int32_t* regions, const int dims[
         return;
       for (int y = 0; y < PY; ++y)
       {
-        // The four voxel rows around this pointel row: [dz][dy], null = outside.
+        // The four voxel rows around this pointel row: [dz][dy] (zeros outside the image).
+        // Rows are read up to index nx: real rows are copied into a buffer with a zero there.
         const std::int32_t* row[2][2];
         for (int dz = 0; dz < 2; ++dz)
           for (int dy = 0; dy < 2; ++dy)
@@ -498,8 +502,15 @@ MapStatus compute_intervoxel_matrix(const std::int32_t* regions, const int dims[
             const int vz = z - 1 + dz, vy = y - 1 + dy;
             row[dz][dy] = (vz >= 0 && vz < nz && vy >= 0 && vy < ny)
               ? regions + std::size_t(nx) * (std::size_t(vy) + std::size_t(ny) * std::size_t(vz))
-              : nullptr;
+              : zeros.data();
           }
+        for (int dz = 0; dz < 2; ++dz)
+          for (int dy = 0; dy < 2; ++dy)
+            if (row[dz][dy] != zeros.data())
+            {
+              std::copy(row[dz][dy], row[dz][dy] + nx, padded[dz][dy].begin());
+              row[dz][dy] = padded[dz][dy].data();
+            }
         std::uint8_t* out = M + std::size_t(PX) * (std::size_t(y) + std::size_t(PY) * std::size_t(z));
         // V[dz][dy][dx]: voxel (x - 1 + dx, y - 1 + dy, z - 1 + dz).
         std::int32_t V[2][2][2];
@@ -512,7 +523,7 @@ MapStatus compute_intervoxel_matrix(const std::int32_t* regions, const int dims[
             for (int dy = 0; dy < 2; ++dy)
             {
               V[dz][dy][0] = V[dz][dy][1];
-              V[dz][dy][1] = (row[dz][dy] && x < nx) ? row[dz][dy][x] : 0;
+              V[dz][dy][1] = row[dz][dy][x]; // rows carry one padding zero at nx
             }
           std::uint8_t bits = 0;
           const std::int32_t c = V[1][1][1];
@@ -602,6 +613,57 @@ std::array<int, 3> MinimalMap::pointel_coords(std::uint32_t p) const
 }
 
 // ---------------------------------------------------------------------------------------------
+// Open-addressing hash map from slot keys to darts (linear probing, power-of-two capacity at
+// least twice the size): one or two cache misses a lookup where a binary search over millions
+// of sorted keys takes twenty.
+class SlotTable
+{
+public:
+  explicit SlotTable(std::size_t n)
+  {
+    std::size_t cap = 16;
+    while (cap < 2 * n)
+      cap <<= 1;
+    keys_.assign(cap, kEmpty);
+    values_.assign(cap, kNullDart);
+    mask_ = cap - 1;
+  }
+  void insert(std::uint64_t key, Dart d)
+  {
+    std::size_t i = hash(key) & mask_;
+    while (keys_[i] != kEmpty)
+      i = (i + 1) & mask_;
+    keys_[i] = key;
+    values_[i] = d;
+  }
+  Dart find(std::uint64_t key) const
+  {
+    std::size_t i = hash(key) & mask_;
+    while (keys_[i] != kEmpty)
+    {
+      if (keys_[i] == key)
+        return values_[i];
+      i = (i + 1) & mask_;
+    }
+    return kNullDart;
+  }
+
+private:
+  static constexpr std::uint64_t kEmpty = ~std::uint64_t(0);
+  static std::size_t hash(std::uint64_t k)
+  {
+    k ^= k >> 33;
+    k *= 0xff51afd7ed558ccdull;
+    k ^= k >> 33;
+    return std::size_t(k);
+  }
+  std::vector<std::uint64_t> keys_;
+  std::vector<Dart> values_;
+  std::size_t mask_ = 0;
+};
+
+constexpr std::uint8_t kPopcount3[8] = { 0, 1, 1, 2, 1, 2, 2, 3 };
+
 struct MapBuilder
 {
   MinimalMap& m;
@@ -613,7 +675,7 @@ struct MapBuilder
     const std::size_t i = g.pidx(q);
     const std::size_t row = std::size_t(q[1]) + std::size_t(g.P[1]) * std::size_t(q[2]);
     return m.rowBase_[row] + m.rowOffset_[i] +
-      std::uint64_t(__builtin_popcount(unsigned(m.matrix_[i] & ((1u << nrm) - 1u) & 7u)));
+      std::uint64_t(kPopcount3[m.matrix_[i] & ((1u << nrm) - 1u) & 7u]);
   }
 };
 
@@ -654,7 +716,7 @@ MapStatus MinimalMap::build(const std::int32_t* regions, std::int32_t numberOfRe
     {
       const std::size_t i = row * std::size_t(PX) + std::size_t(x);
       rowOffset_[i] = std::uint16_t(off);
-      off += std::uint32_t(__builtin_popcount(unsigned(matrix_[i] & 7u)));
+      off += kPopcount3[matrix_[i] & 7u];
     }
     surfels += off;
   }
@@ -669,6 +731,7 @@ MapStatus MinimalMap::build(const std::int32_t* regions, std::int32_t numberOfRe
 
   // ---- faces: union-find over surfels across linels of degree 2; a union that finds both
   // surfels already joined marks the linel as a candidate fictive edge ----
+  const std::size_t stride[3] = { 1, std::size_t(PX), std::size_t(PX) * std::size_t(PY) };
   std::vector<std::uint32_t> parent(surfels);
   std::iota(parent.begin(), parent.end(), 0u);
   auto find = [&](std::uint32_t i) {
@@ -692,6 +755,16 @@ MapStatus MinimalMap::build(const std::int32_t* regions, std::int32_t numberOfRe
         {
           if (p[a] >= dims[a] || (matrix_[pi] & (kEdgeX << a)))
             continue;
+          {
+            // Quick test of the four surfels around the linel before naming them.
+            const int b = (a + 1) % 3, c = (a + 2) % 3;
+            const std::uint8_t mp = matrix_[pi];
+            const int around = int((mp >> b) & 1u) + int((mp >> c) & 1u) +
+              int(p[b] > 0 && ((matrix_[pi - stride[b]] >> c) & 1u)) +
+              int(p[c] > 0 && ((matrix_[pi - stride[c]] >> b) & 1u));
+            if (around < 2)
+              continue;
+          }
           std::uint32_t s[2];
           int c = 0;
           for (int k = 0; k < 4 && c < 2; ++k)
@@ -770,6 +843,8 @@ MapStatus MinimalMap::build(const std::int32_t* regions, std::int32_t numberOfRe
       {
         const int p[3] = { x, y, z };
         const std::size_t i = g.pidx(p);
+        if (!(matrix_[i] & (kEdgeX | kEdgeY | kEdgeZ)) && !(aux_[i] & 7u))
+          continue;
         for (int a = 0; a < 3; ++a)
         {
           if (aux_[i] & (1u << a))
@@ -793,10 +868,20 @@ MapStatus MinimalMap::build(const std::int32_t* regions, std::int32_t numberOfRe
       for (int y = 0; y < PY; ++y)
         for (int x = 0; x < PX; ++x)
         {
-          const int v[3] = { x, y, z };
-          LinelRef l[6];
-          if (remaining_at(v, l) == 1 && g.fictive(l[0].p, l[0].a))
-            stack.push_back({ x, y, z });
+          const int p[3] = { x, y, z };
+          const std::uint8_t cand = aux_[g.pidx(p)] & 7u;
+          if (!cand)
+            continue;
+          for (int a = 0; a < 3; ++a)
+            if (cand & (1u << a))
+              for (int end = 0; end < 2; ++end)
+              {
+                int v[3] = { x, y, z };
+                v[a] += end;
+                LinelRef l[6];
+                if (remaining_at(v, l) == 1)
+                  stack.push_back({ v[0], v[1], v[2] });
+              }
         }
     while (!stack.empty())
     {
@@ -827,6 +912,8 @@ MapStatus MinimalMap::build(const std::int32_t* regions, std::int32_t numberOfRe
       {
         const int v[3] = { x, y, z };
         const std::size_t i = g.pidx(v);
+        if (!(matrix_[i] & (kEdgeX | kEdgeY | kEdgeZ | kVertex)) && !(aux_[i] & 7u))
+          continue;
         if (matrix_[i] & kVertex)
           aux_[i] = std::uint8_t(aux_[i] | 0x40u);
         for (int a = 0; a < 3; ++a)
@@ -845,15 +932,29 @@ MapStatus MinimalMap::build(const std::int32_t* regions, std::int32_t numberOfRe
     for (int y = 0; y < PY; ++y)
       for (int x = 0; x < PX; ++x)
       {
-        const int v[3] = { x, y, z };
-        LinelRef l[6];
-        const int m = linels_at(g, v, [&](const int* p, int a) { return g.fictive(p, a); }, l);
-        if (m > 0 && needs_vertex(g, v))
-          aux_[g.pidx(v)] = std::uint8_t(aux_[g.pidx(v)] | 0x40u);
-        else if ((aux_[g.pidx(v)] & 0x40u) && !needs_vertex(g, v))
-          // A loop's representative vertex that a fictive edge made unnecessary (or that
-          // another vertex on the loop replaces); close_vertexless_loops restores it if not.
-          aux_[g.pidx(v)] = std::uint8_t(aux_[g.pidx(v)] & ~0x40u);
+        const int p[3] = { x, y, z };
+        const std::size_t i = g.pidx(p);
+        const std::uint8_t fict = aux_[i] & 7u;
+        if (!fict && !(matrix_[i] & kVertex))
+          continue;
+        // Endpoints of fictive linels may need a vertex; a matrix vertex may have become
+        // unnecessary (a loop's representative that a fictive edge replaces;
+        // close_vertexless_loops restores one where a loop is left without any).
+        auto decide = [&](const int v[3]) {
+          const std::size_t j = g.pidx(v);
+          if (needs_vertex(g, v))
+            aux_[j] = std::uint8_t(aux_[j] | 0x40u);
+          else
+            aux_[j] = std::uint8_t(aux_[j] & ~0x40u);
+        };
+        decide(p);
+        for (int a = 0; a < 3; ++a)
+          if (fict & (1u << a))
+          {
+            int w[3] = { x, y, z };
+            w[a] += 1;
+            decide(w);
+          }
       }
   close_vertexless_loops(g, aux_.data(), 0x40u, aux_.data());
   if (!progress(0.55))
@@ -900,13 +1001,20 @@ MapStatus MinimalMap::build(const std::int32_t* regions, std::int32_t numberOfRe
   }
   const std::size_t D = departing.size();
   counts_.level3 = D;
-  std::vector<std::pair<std::uint64_t, Dart>> depKeys(D), arrKeys(D);
+  SlotTable depKeys(D), arrKeys(D);
+  for (std::size_t d = 0; d < D; ++d)
+    depKeys.insert(slot_key(g, departing[d]), Dart(d));
+  auto lookup = [](const SlotTable& keys, std::uint64_t k) { return keys.find(k); };
+  // Trace each dart along its edge to the next vertex. The dart of the same edge and face in
+  // the other volume runs the same path backwards, so it is filled in without tracing.
   std::vector<Slot> arriving(D);
+  std::vector<std::uint8_t> traced(D, 0);
   for (std::size_t d = 0; d < D; ++d)
   {
     if ((d & 0xFFFF) == 0 && !progress(0.55 + 0.3 * double(d) / double(D)))
       return MapStatus{ false, true, "aborted" };
-    depKeys[d] = { slot_key(g, departing[d]), Dart(d) };
+    if (traced[d])
+      continue;
     Slot s = departing[d];
     for (std::size_t guard = 0;; ++guard)
     {
@@ -920,14 +1028,18 @@ MapStatus MinimalMap::build(const std::int32_t* regions, std::int32_t numberOfRe
         return MapStatus::failure("internal error: inconsistent boundary while tracing a dart");
     }
     arriving[d] = s;
-    arrKeys[d] = { slot_key(g, s), Dart(d) };
+    traced[d] = 1;
+    Slot back = s;
+    back.side = 1 - s.side;
+    const Dart twin = lookup(depKeys, slot_key(g, back));
+    if (twin == kNullDart)
+      return MapStatus::failure("internal error: a dart has no twin in the other volume");
+    arriving[twin] = departing[d];
+    arriving[twin].side = 1 - departing[d].side;
+    traced[twin] = 1;
   }
-  std::sort(depKeys.begin(), depKeys.end());
-  std::sort(arrKeys.begin(), arrKeys.end());
-  auto lookup = [](const std::vector<std::pair<std::uint64_t, Dart>>& keys, std::uint64_t k) {
-    auto it = std::lower_bound(keys.begin(), keys.end(), std::make_pair(k, Dart(0)));
-    return (it != keys.end() && it->first == k) ? it->second : kNullDart;
-  };
+  for (std::size_t d = 0; d < D; ++d)
+    arrKeys.insert(slot_key(g, arriving[d]), Dart(d));
   map_.reserve(D);
   for (std::size_t d = 0; d < D; ++d)
     map_.create_dart();
