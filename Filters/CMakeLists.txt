@@ -1,5 +1,7 @@
 vtk_module_add_module(Voxx::Filters
   CLASSES
+    vtkVoxxCMapSegmenter
     vtkVoxxConvolution
-    vtkVoxxPhantomSource)
+    vtkVoxxPhantomSource
+    vtkVoxxRegionSelector)
 vtk_module_link(Voxx::Filters PRIVATE voxx_filters_core)

@@ -10,6 +10,9 @@ add_library(voxx_filters_core STATIC
   CMap/CombinatorialMap.cxx
   CMap/MinimalMap.h
   CMap/MinimalMap.cxx
+  CMap/RegionMerging.h
+  CMap/RegionMerging.cxx
+  CMap/RegionStatistics.h
   Phantom/NucleiPhantom.h
   Phantom/NucleiPhantom.cxx
   Phantom/PhantomRandom.h)

@@ -4,7 +4,8 @@ set(_voxx_filters_test_modules
   VTK::ImagingCore VTK::ImagingGeneral)
 add_executable(VoxxFiltersVTKTests
   ${CMAKE_CURRENT_SOURCE_DIR}/Filters/TestVoxxPhantomSource.cxx
-  ${CMAKE_CURRENT_SOURCE_DIR}/Filters/TestVoxxConvolution.cxx)
+  ${CMAKE_CURRENT_SOURCE_DIR}/Filters/TestVoxxConvolution.cxx
+  ${CMAKE_CURRENT_SOURCE_DIR}/Filters/TestVoxxCMapSegmenter.cxx)
 target_include_directories(VoxxFiltersVTKTests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(VoxxFiltersVTKTests PRIVATE
   ${_voxx_filters_test_modules}

@@ -1,0 +1,127 @@
+/**
+ * @class   vtkVoxxCMapSegmenter
+ * @brief   3D segmentation on the minimal combinatorial map: region image, region table with
+ *          Euler characteristics and Betti numbers, and the map's faces as geometry
+ *
+ * The input is a vtkImageData; the array processed is the active point scalars unless
+ * SetInputArrayToProcess(0, ...) picks another (first component).
+ *
+ * Merge criteria:
+ * - LabelEquality (default): the input is a label image. Regions are the 6-connected
+ *   (face-adjacent) sets of voxels of equal label, so two blobs of one label are two regions.
+ *   Integer arrays of any type are accepted; floating-point arrays only when every value is an
+ *   integer (a non-integer or NaN value is an error naming the voxel).
+ * - IntensityDifference: the input is a grey image. Initial partition: 6-connected voxels in
+ *   the same value bin of width Threshold; then adjacent regions of the map merge, most similar
+ *   first, while their means differ by at most Threshold; then regions smaller than
+ *   MinimumRegionSize voxels merge into the neighbour of closest mean. (The map of the merged
+ *   partition is built once after merging.)
+ *
+ * Outputs:
+ * - port 0: the input image (arrays passed through) with an int32 point array "RegionId"
+ *   (1..N, numbered in order of first appearance, x fastest) as the active scalars;
+ * - port 1: a vtkTable, one row per region: RegionId, Label (label mode: the voxels' label),
+ *   VoxelCount, Volume (world units), XMin..ZMax (structured index bounds of the whole extent),
+ *   CentroidX/Y/Z (world), MeanIntensity, MinIntensity, MaxIntensity, StdIntensity (of the
+ *   intensity array: SetInputArrayToProcess(1, ...), default the processed array),
+ *   SurfaceArea (world units squared), BoundaryFaceCount (faces of the minimal map around the
+ *   region), NumberOfAdjacentRegions, AdjacentRegions (space-separated ids; 0 = outside the
+ *   image), TouchesBorder, ParentRegionId (inclusion tree; 0 = not enclosed),
+ *   EulerCharacteristic, Betti0, Betti1, Betti2;
+ * - port 2: a vtkPolyData of the minimal map: every boundary surfel as a quad with cell data
+ *   FaceId, RegionIdA and RegionIdB (the regions on either side), plus the map's edges as lines
+ *   and its vertices as points (CellKind: 0 vertex, 1 edge, 2 fictive edge, 3 face surfel;
+ *   FaceId/RegionIdA/RegionIdB are -1 on edges and vertices). Skipped when GenerateMapGeometry
+ *   is off.
+ * Field data on the table: darts at levels 0-3 of the map (level 0: 24 a voxel; levels 0-2
+ * counted from the intervoxel matrix, never built), cell counts and stage timings in seconds.
+ *
+ * Topology convention ((6,26) digital topology): regions are 6-connected, the complement 26-
+ * connected. EulerCharacteristic = voxels - face-adjacent voxel pairs + 2x2 squares - 2x2x2
+ * blocks of the region; Betti0 = 1; Betti2 = enclosed cavities (from the map's volumes);
+ * Betti1 = Betti0 + Betti2 - EulerCharacteristic (tunnels/handles).
+ *
+ * Limits: MaximumDarts (default 2^28, ~5 GiB) bounds the map; a larger one is refused with an
+ * error before it is built. The whole extent is processed (the filter asks for it). Progress
+ * and abort are honoured. The algorithms are the VTK-free voxx::MinimalMap and
+ * voxx::segment_by_intensity (Filters/Core/CMap).
+ */
+#ifndef vtkVoxxCMapSegmenter_h
+#define vtkVoxxCMapSegmenter_h
+
+#include "VoxxFiltersModule.h" // for export macro
+#include "vtkImageAlgorithm.h"
+
+class vtkPolyData;
+class vtkTable;
+
+class VOXXFILTERS_EXPORT vtkVoxxCMapSegmenter : public vtkImageAlgorithm
+{
+public:
+  static vtkVoxxCMapSegmenter* New();
+  vtkTypeMacro(vtkVoxxCMapSegmenter, vtkImageAlgorithm);
+  void PrintSelf(ostream& os, vtkIndent indent) override;
+
+  enum MergeCriteria
+  {
+    LABEL_EQUALITY = 0,
+    INTENSITY_DIFFERENCE = 1
+  };
+  vtkSetClampMacro(MergeCriterion, int, LABEL_EQUALITY, INTENSITY_DIFFERENCE);
+  vtkGetMacro(MergeCriterion, int);
+  void SetMergeCriterionToLabelEquality() { this->SetMergeCriterion(LABEL_EQUALITY); }
+  void SetMergeCriterionToIntensityDifference() { this->SetMergeCriterion(INTENSITY_DIFFERENCE); }
+
+  /// IntensityDifference: bin width of the initial partition and the largest difference of
+  /// region means that still merges (value units). Default 1.
+  vtkSetMacro(Threshold, double);
+  vtkGetMacro(Threshold, double);
+
+  /// IntensityDifference: regions with fewer voxels merge into their most similar neighbour.
+  /// Default 1 (none).
+  vtkSetClampMacro(MinimumRegionSize, int, 1, VTK_INT_MAX);
+  vtkGetMacro(MinimumRegionSize, int);
+
+  /// Output 2 (the map's faces, edges and vertices). Default on.
+  vtkSetMacro(GenerateMapGeometry, bool);
+  vtkGetMacro(GenerateMapGeometry, bool);
+  vtkBooleanMacro(GenerateMapGeometry, bool);
+
+  /// Largest map built (darts). Default 2^28.
+  vtkSetClampMacro(MaximumDarts, vtkIdType, 1, VTK_ID_MAX);
+  vtkGetMacro(MaximumDarts, vtkIdType);
+
+  /// Threads of the intervoxel-matrix pass; 0 = all cores.
+  vtkSetClampMacro(NumberOfThreads, int, 0, 1024);
+  vtkGetMacro(NumberOfThreads, int);
+
+  /// Outputs 1 and 2 (GetOutput() is the region image).
+  vtkTable* GetRegionTable();
+  vtkPolyData* GetMapGeometry();
+
+  /// Number of regions found by the last run.
+  vtkGetMacro(NumberOfRegions, int);
+
+protected:
+  vtkVoxxCMapSegmenter();
+  ~vtkVoxxCMapSegmenter() override = default;
+
+  int FillOutputPortInformation(int port, vtkInformation* info) override;
+  int RequestInformation(vtkInformation*, vtkInformationVector**, vtkInformationVector*) override;
+  int RequestUpdateExtent(vtkInformation*, vtkInformationVector**, vtkInformationVector*) override;
+  int RequestData(vtkInformation*, vtkInformationVector**, vtkInformationVector*) override;
+
+  int MergeCriterion = LABEL_EQUALITY;
+  double Threshold = 1.0;
+  int MinimumRegionSize = 1;
+  bool GenerateMapGeometry = true;
+  vtkIdType MaximumDarts = vtkIdType(1) << 28;
+  int NumberOfThreads = 0;
+  int NumberOfRegions = 0;
+
+private:
+  vtkVoxxCMapSegmenter(const vtkVoxxCMapSegmenter&) = delete;
+  void operator=(const vtkVoxxCMapSegmenter&) = delete;
+};
+
+#endif
