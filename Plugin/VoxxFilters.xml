@@ -160,5 +160,172 @@
         <ShowInMenu category="Voxx" />
       </Hints>
     </SourceProxy>
+    <SourceProxy name="VoxxCMapSegmenter"
+                 class="vtkVoxxCMapSegmenter"
+                 label="Voxx Topological Map Segmenter">
+      <Documentation
+        short_help="3D segmentation on the minimal combinatorial map: region image, region table (volume, intensity, Euler characteristic, Betti numbers, inclusion tree) and the map's faces."
+        long_help="Builds the minimal 3D combinatorial (topological) map of a label image, or of a grey image segmented by region merging, and reports every region's size, intensity, neighbours and topology.">
+        Label equality: regions are the 6-connected sets of voxels of one label (integer
+        labels; floating-point arrays only when every value is an integer). Intensity
+        difference: voxels in one value bin of width Threshold start a region; adjacent regions
+        merge while their means differ by at most Threshold; regions smaller than
+        MinimumRegionSize merge into the most similar neighbour. Outputs: the image with
+        RegionId, the region table (RegionId, Label, VoxelCount, Volume, bounds, centroid,
+        intensity statistics, SurfaceArea, BoundaryFaceCount, AdjacentRegions, TouchesBorder,
+        ParentRegionId, EulerCharacteristic, Betti0-2) and the map's faces (one quad per
+        boundary surfel with RegionIdA/RegionIdB and FaceId), edges and vertices. Topology by the
+        (6,26) convention: chi = voxels - face pairs + 2x2 squares - 2x2x2 blocks; Betti2 =
+        enclosed cavities; Betti1 = Betti0 + Betti2 - chi.
+      </Documentation>
+      <InputProperty name="Input" command="SetInputConnection">
+        <ProxyGroupDomain name="groups">
+          <Group name="sources" />
+          <Group name="filters" />
+        </ProxyGroupDomain>
+        <DataTypeDomain name="input_type">
+          <DataType value="vtkImageData" />
+        </DataTypeDomain>
+        <InputArrayDomain name="input_array" attribute_type="point" />
+        <Documentation>The label image or grey image.</Documentation>
+      </InputProperty>
+      <StringVectorProperty name="SelectInputScalars" label="Input Array"
+                            command="SetInputArrayToProcess" number_of_elements="5"
+                            element_types="0 0 0 0 2" animateable="0">
+        <ArrayListDomain name="array_list" attribute_type="Scalars" input_domain_name="input_array">
+          <RequiredProperties>
+            <Property name="Input" function="Input" />
+          </RequiredProperties>
+        </ArrayListDomain>
+        <Documentation>The labels (or grey values) to segment, first component. Default: the active scalars.</Documentation>
+      </StringVectorProperty>
+      <StringVectorProperty name="SelectIntensityArray" label="Intensity Array"
+                            command="SetInputArrayToProcess" number_of_elements="5"
+                            element_types="0 0 0 0 2" default_values="1" animateable="0">
+        <ArrayListDomain name="array_list" attribute_type="Scalars" input_domain_name="input_array">
+          <RequiredProperties>
+            <Property name="Input" function="Input" />
+          </RequiredProperties>
+        </ArrayListDomain>
+        <Documentation>The array whose first component gives the table's intensity statistics.</Documentation>
+      </StringVectorProperty>
+      <IntVectorProperty name="MergeCriterion" command="SetMergeCriterion" number_of_elements="1"
+                         default_values="0">
+        <EnumerationDomain name="enum">
+          <Entry value="0" text="Label equality" />
+          <Entry value="1" text="Intensity difference" />
+        </EnumerationDomain>
+        <Documentation>Label equality for label images; intensity difference for grey images. Default: Label equality.</Documentation>
+      </IntVectorProperty>
+      <DoubleVectorProperty name="Threshold" command="SetThreshold" number_of_elements="1"
+                            default_values="1">
+        <DoubleRangeDomain name="range" min="0" />
+        <Documentation>Intensity difference: bin width and largest mean difference that merges (value units, &gt; 0). Default: 1.</Documentation>
+        <Hints>
+          <PropertyWidgetDecorator type="GenericDecorator" mode="visibility" property="MergeCriterion" value="1" />
+        </Hints>
+      </DoubleVectorProperty>
+      <IntVectorProperty name="MinimumRegionSize" command="SetMinimumRegionSize"
+                         number_of_elements="1" default_values="1">
+        <IntRangeDomain name="range" min="1" />
+        <Documentation>Intensity difference: smaller regions merge into their most similar neighbour. Default: 1 (none).</Documentation>
+        <Hints>
+          <PropertyWidgetDecorator type="GenericDecorator" mode="visibility" property="MergeCriterion" value="1" />
+        </Hints>
+      </IntVectorProperty>
+      <IntVectorProperty name="GenerateMapGeometry" command="SetGenerateMapGeometry"
+                         number_of_elements="1" default_values="1">
+        <BooleanDomain name="bool" />
+        <Documentation>Make the third output (the map's faces, edges, vertices). Default: on.</Documentation>
+      </IntVectorProperty>
+      <IdTypeVectorProperty name="MaximumDarts" command="SetMaximumDarts" number_of_elements="1"
+                            default_values="268435456" panel_visibility="advanced">
+        <Documentation>Largest map built, in darts (about 20 bytes each); a larger one is refused with an error. Default: 2^28.</Documentation>
+      </IdTypeVectorProperty>
+      <IntVectorProperty name="NumberOfThreads" command="SetNumberOfThreads"
+                         number_of_elements="1" default_values="0" panel_visibility="advanced">
+        <IntRangeDomain name="range" min="0" max="256" />
+        <Documentation>Threads of the matrix pass; 0 uses every core. Default: 0.</Documentation>
+      </IntVectorProperty>
+      <OutputPort name="Regions" index="0" />
+      <OutputPort name="Region Table" index="1" />
+      <OutputPort name="Topological Map" index="2" />
+      <Hints>
+        <ShowInMenu category="Voxx" />
+      </Hints>
+    </SourceProxy>
+
+    <SourceProxy name="VoxxRegionSelector"
+                 class="vtkVoxxRegionSelector"
+                 label="Voxx Region Selector">
+      <Documentation
+        short_help="Keeps chosen regions of a region image (by id or seed point), as a mask or a cropped sub-volume."
+        long_help="Keeps the regions chosen by id or by a seed point; outputs a Mask array and every point array zeroed outside them, over the whole image or cropped to their bounding box.">
+        Chooses regions of a RegionId image (from Voxx Topological Map Segmenter) by id, or the
+        region under a seed point (world coordinates). Output: Mask (1 inside) and every other
+        point array set to 0 outside the chosen regions, over the whole extent (Mask) or cropped
+        to the regions' bounding box plus Margin voxels (Crop).
+      </Documentation>
+      <InputProperty name="Input" command="SetInputConnection">
+        <ProxyGroupDomain name="groups">
+          <Group name="sources" />
+          <Group name="filters" />
+        </ProxyGroupDomain>
+        <DataTypeDomain name="input_type">
+          <DataType value="vtkImageData" />
+        </DataTypeDomain>
+        <InputArrayDomain name="input_array" attribute_type="point" />
+        <Documentation>An image with a region-id point array.</Documentation>
+      </InputProperty>
+      <StringVectorProperty name="SelectRegionIdArray" label="Region Id Array"
+                            command="SetInputArrayToProcess" number_of_elements="5"
+                            element_types="0 0 0 0 2" default_values="0 0 0 0 RegionId" animateable="0">
+        <ArrayListDomain name="array_list" attribute_type="Scalars" input_domain_name="input_array">
+          <RequiredProperties>
+            <Property name="Input" function="Input" />
+          </RequiredProperties>
+        </ArrayListDomain>
+        <Documentation>The integer region-id array. Default: RegionId.</Documentation>
+      </StringVectorProperty>
+      <IntVectorProperty name="SelectionMode" command="SetSelectionMode" number_of_elements="1"
+                         default_values="0">
+        <EnumerationDomain name="enum">
+          <Entry value="0" text="Region ids" />
+          <Entry value="1" text="Seed point" />
+        </EnumerationDomain>
+        <Documentation>Choose by ids, or the region under SeedPoint. Default: Region ids.</Documentation>
+      </IntVectorProperty>
+      <IdTypeVectorProperty name="RegionIds" command="AddRegionId" clean_command="RemoveAllRegionIds"
+                            repeat_command="1" number_of_elements_per_command="1"
+                            use_index="0" number_of_elements="0">
+        <Documentation>The region ids to keep.</Documentation>
+        <Hints>
+          <PropertyWidgetDecorator type="GenericDecorator" mode="visibility" property="SelectionMode" value="0" />
+        </Hints>
+      </IdTypeVectorProperty>
+      <DoubleVectorProperty name="SeedPoint" command="SetSeedPoint" number_of_elements="3"
+                            default_values="0 0 0">
+        <Documentation>World point whose region is kept (Seed point mode).</Documentation>
+        <Hints>
+          <PropertyWidgetDecorator type="GenericDecorator" mode="visibility" property="SelectionMode" value="1" />
+        </Hints>
+      </DoubleVectorProperty>
+      <IntVectorProperty name="OutputMode" command="SetOutputMode" number_of_elements="1"
+                         default_values="0">
+        <EnumerationDomain name="enum">
+          <Entry value="0" text="Mask" />
+          <Entry value="1" text="Crop" />
+        </EnumerationDomain>
+        <Documentation>Mask: the whole extent. Crop: the chosen regions' bounding box plus Margin. Default: Mask.</Documentation>
+      </IntVectorProperty>
+      <IntVectorProperty name="Margin" command="SetMargin" number_of_elements="1"
+                         default_values="0">
+        <IntRangeDomain name="range" min="0" />
+        <Documentation>Crop: voxels added on every side of the box. Default: 0.</Documentation>
+      </IntVectorProperty>
+      <Hints>
+        <ShowInMenu category="Voxx" />
+      </Hints>
+    </SourceProxy>
   </ProxyGroup>
 </ServerManagerConfiguration>

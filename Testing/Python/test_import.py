@@ -2,9 +2,11 @@
 import sys
 
 import voxx
-from voxx import vtkVoxxChannelTransferFunctions, vtkVoxxPhantomSource, vtkVoxxTIFFStackReader
+from voxx import (vtkVoxxChannelTransferFunctions, vtkVoxxCMapSegmenter, vtkVoxxPhantomSource,
+                  vtkVoxxRegionSelector, vtkVoxxTIFFStackReader)
 
-for cls in (vtkVoxxTIFFStackReader, vtkVoxxPhantomSource, vtkVoxxChannelTransferFunctions):
+for cls in (vtkVoxxTIFFStackReader, vtkVoxxPhantomSource, vtkVoxxChannelTransferFunctions,
+            vtkVoxxCMapSegmenter, vtkVoxxRegionSelector):
     obj = cls()
     assert obj.GetClassName() == cls.__name__, obj.GetClassName()
     assert hasattr(voxx, cls.__name__)

@@ -1,0 +1,98 @@
+"""pvpython: the "Voxx Topological Map Segmenter" and "Voxx Region Selector" proxies through
+paraview.simple on a nuclei phantom: the region image equals scipy.ndimage.label's components
+of the ground-truth labels, the region table's topology is what the scene implies (each nucleus
+a ball enclosed by the background, whose cavities they are), the three output ports arrive, the
+intensity criterion finds the nuclei, and the selector keeps exactly one nucleus."""
+import numpy as np
+from paraview import servermanager
+from paraview.simple import LoadDistributedPlugin
+from scipy import ndimage
+from vtkmodules.util.numpy_support import vtk_to_numpy
+
+LoadDistributedPlugin("VoxxPlugin", remote=False, ns=globals())
+from paraview.simple import (VoxxTopologicalMapSegmenter, VoxxConvolution,  # noqa: E402
+                             VoxxNucleiPhantom, VoxxRegionSelector)
+
+ph = VoxxNucleiPhantom(Dimensions=[48, 40, 16], NumberOfChannels=1, NumberOfNuclei=5,
+                       RadiusRange=[1.2, 1.8])
+ph.UpdatePipeline()
+img = servermanager.Fetch(ph)
+nx, ny, nz = img.GetDimensions()
+truth = vtk_to_numpy(img.GetPointData().GetArray("Labels")).reshape(nz, ny, nx)
+nuclei = int(truth.max())
+assert nuclei >= 3, nuclei
+
+seg = VoxxTopologicalMapSegmenter(Input=ph)
+assert seg.MergeCriterion == "Label equality", seg.MergeCriterion
+assert seg.GenerateMapGeometry == 1
+seg.InputArray = ["POINTS", "Labels"]
+seg.UpdatePipeline()
+out = servermanager.Fetch(seg, None, None, 0)
+rid = vtk_to_numpy(out.GetPointData().GetArray("RegionId")).reshape(nz, ny, nx)
+# The same partition as scipy's 6-connected components of each label.
+expected_regions = 0
+for value in np.unique(truth):
+    lab, n = ndimage.label(truth == value)
+    expected_regions += n
+    for c in range(1, n + 1):
+        ids = np.unique(rid[lab == c])
+        assert len(ids) == 1, (value, c, ids)
+assert len(np.unique(rid)) == expected_regions, (len(np.unique(rid)), expected_regions)
+
+table = servermanager.Fetch(seg, None, None, 1)
+assert table.IsA("vtkTable"), table.GetClassName()
+assert table.GetNumberOfRows() == expected_regions
+col = {table.GetColumnName(i): i for i in range(table.GetNumberOfColumns())}
+for name in ("RegionId", "Label", "VoxelCount", "EulerCharacteristic", "Betti0", "Betti1",
+             "Betti2", "ParentRegionId", "MeanIntensity", "SurfaceArea"):
+    assert name in col, (name, list(col))
+rows = {int(table.GetValue(r, col["RegionId"]).ToInt()): r for r in range(table.GetNumberOfRows())}
+background = int(rid[0, 0, 0])
+assert int(table.GetValue(rows[background], col["Label"]).ToInt()) == 0
+for r, row in rows.items():
+    if r == background:
+        continue
+    # A nucleus: a ball (chi 1, no tunnels or cavities), inside the background.
+    assert int(table.GetValue(row, col["EulerCharacteristic"]).ToInt()) == 1
+    assert int(table.GetValue(row, col["Betti1"]).ToInt()) == 0
+    assert int(table.GetValue(row, col["Betti2"]).ToInt()) == 0
+    assert int(table.GetValue(row, col["ParentRegionId"]).ToInt()) == background
+    assert int(table.GetValue(row, col["VoxelCount"]).ToInt()) == int((rid == r).sum())
+# The background's cavities, counted by scipy: 26-connected components of everything else
+# that do not reach the image border.
+others, n_others = ndimage.label(rid != background, structure=np.ones((3, 3, 3)))
+border = set(np.unique(np.concatenate([others[0].ravel(), others[-1].ravel(), others[:, 0].ravel(),
+                                       others[:, -1].ravel(), others[:, :, 0].ravel(),
+                                       others[:, :, -1].ravel()])))
+cavities = len([c for c in range(1, n_others + 1) if c not in border])
+assert int(table.GetValue(rows[background], col["Betti2"]).ToInt()) == cavities
+interior = [r for r in rows if r != background
+            and int(table.GetValue(rows[r], col["TouchesBorder"]).ToInt()) == 0]
+
+geometry = servermanager.Fetch(seg, None, None, 2)
+assert geometry.IsA("vtkPolyData") and geometry.GetNumberOfPolys() > 0
+assert geometry.GetCellData().GetArray("RegionIdA") is not None
+
+# Intensity criterion on the smoothed intensities: nuclei + background, a few small regions
+# merged away.
+smooth = VoxxConvolution(Input=ph, StandardDeviation=[0.3, 0.3, 0.3])
+smooth.InputArray = ["POINTS", "Intensity"]
+seg2 = VoxxTopologicalMapSegmenter(Input=smooth, MergeCriterion="Intensity difference", Threshold=450,
+                         MinimumRegionSize=8)
+seg2.InputArray = ["POINTS", "Intensity"]
+seg2.UpdatePipeline()
+out2 = servermanager.Fetch(seg2, None, None, 0)
+found = vtk_to_numpy(out2.GetPointData().GetArray("RegionId")).reshape(nz, ny, nx)
+n_found = len(np.unique(found))
+assert abs(n_found - expected_regions) <= 2, (n_found, expected_regions)
+
+# The selector keeps one nucleus (by id) and crops to it.
+target = interior[0] if interior else [r for r in rows if r != background][0]
+sel = VoxxRegionSelector(Input=seg, RegionIds=[target], OutputMode="Crop", Margin=1)
+sel.UpdatePipeline()
+m = servermanager.Fetch(sel)
+mask = vtk_to_numpy(m.GetPointData().GetArray("Mask"))
+assert int(mask.sum()) == int((rid == target).sum())
+assert m.GetNumberOfPoints() < nx * ny * nz
+print("cmap segmenter proxy: %d regions, %d nuclei, background cavities %d" % (
+    expected_regions, nuclei, cavities))
