@@ -323,21 +323,22 @@ int vtkVoxxCMapSegmenter::RequestData(
   const double tMatrix = seconds_since(t1);
   const auto t2 = std::chrono::steady_clock::now();
   voxx::MinimalMap map;
-  st = map.build(regions.data(), N, dims, matrix, stage(0.4, 0.85));
+  st = map.build(std::move(regions), N, dims, std::move(matrix), stage(0.4, 0.85));
   if (!st.ok)
     return fail(st, "minimal map");
   const double tMap = seconds_since(t2);
 
+  const std::vector<std::int32_t>& regionImage = map.regions();
   const auto t3 = std::chrono::steady_clock::now();
   const std::vector<voxx::RegionTopology> topo = map.region_topology();
   std::vector<voxx::RegionStats> stats;
   switch (intensity->GetDataType())
   {
-    vtkTemplateMacro(Statistics<VTK_TT>(intensity, regions.data(), N, dims, stats));
+    vtkTemplateMacro(Statistics<VTK_TT>(intensity, regionImage.data(), N, dims, stats));
     default:
-      voxx::region_statistics<float>(regions.data(), N, dims, nullptr, 1, 0, stats);
+      voxx::region_statistics<float>(regionImage.data(), N, dims, nullptr, 1, 0, stats);
   }
-  voxx::region_surface_areas(map.matrix(), regions.data(), dims, input->GetSpacing(), stats);
+  voxx::region_surface_areas(map.matrix(), regionImage.data(), dims, input->GetSpacing(), stats);
   const double tTopology = seconds_since(t3);
   if (this->GetAbortExecute())
     return fail(voxx::MapStatus{ false, true, "aborted" }, "segmentation");
@@ -347,8 +348,8 @@ int vtkVoxxCMapSegmenter::RequestData(
   output->ShallowCopy(input);
   auto ids = vtkSmartPointer<vtkIntArray>::New();
   ids->SetName("RegionId");
-  ids->SetNumberOfTuples(vtkIdType(regions.size()));
-  std::copy(regions.begin(), regions.end(), ids->GetPointer(0));
+  ids->SetNumberOfTuples(vtkIdType(regionImage.size()));
+  std::copy(regionImage.begin(), regionImage.end(), ids->GetPointer(0));
   output->GetPointData()->AddArray(ids);
   output->GetPointData()->SetActiveScalars("RegionId");
 
@@ -359,8 +360,8 @@ int vtkVoxxCMapSegmenter::RequestData(
   const double* spacing = input->GetSpacing();
   const double voxelVolume = std::fabs(spacing[0] * spacing[1] * spacing[2]);
   std::vector<std::size_t> first(std::size_t(N) + 1, ~std::size_t(0));
-  for (std::size_t i = regions.size(); i-- > 0;)
-    first[std::size_t(regions[i])] = i;
+  for (std::size_t i = regionImage.size(); i-- > 0;)
+    first[std::size_t(regionImage[i])] = i;
   auto cId = Column<vtkIntArray>(table, "RegionId", rows);
   vtkSmartPointer<vtkLongLongArray> cLabel;
   if (this->MergeCriterion == LABEL_EQUALITY)
@@ -460,9 +461,12 @@ int vtkVoxxCMapSegmenter::RequestData(
     if (this->MergeCriterion == INTENSITY_DIFFERENCE)
     {
       auto m = vtkSmartPointer<vtkIdTypeArray>::New();
-      m->SetName("Merges"); // initial regions, threshold merges, size merges, final regions
+      // initial regions, threshold merges, size merges, final regions, darts of the initial
+      // map, darts of that map after the in-place merges
+      m->SetName("Merges");
       for (std::int64_t v : { std::int64_t(merge.initialRegions), merge.thresholdMerges,
-             merge.sizeMerges, std::int64_t(merge.finalRegions) })
+             merge.sizeMerges, std::int64_t(merge.finalRegions), std::int64_t(merge.initialDarts),
+             std::int64_t(merge.finalDarts) })
         m->InsertNextValue(vtkIdType(v));
       table->GetFieldData()->AddArray(m);
     }

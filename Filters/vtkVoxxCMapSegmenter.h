@@ -14,8 +14,11 @@
  * - IntensityDifference: the input is a grey image. Initial partition: 6-connected voxels in
  *   the same value bin of width Threshold; then adjacent regions of the map merge, most similar
  *   first, while their means differ by at most Threshold; then regions smaller than
- *   MinimumRegionSize voxels merge into the neighbour of closest mean. (The map of the merged
- *   partition is built once after merging.)
+ *   MinimumRegionSize voxels merge into the neighbour of closest mean. Each merge updates the
+ *   initial partition's minimal map in place (faces between the two regions removed, then the
+ *   edges and vertices left of degree 2), and the adjacency of later merges is read from it.
+ *   The outputs describe the final partition (its map is rebuilt for the geometry; field data
+ *   "Merges" gives the merge counts and the darts of the initial map before and after merging).
  *
  * Outputs:
  * - port 0: the input image (arrays passed through) with an int32 point array "RegionId"
@@ -41,8 +44,9 @@
  * blocks of the region; Betti0 = 1; Betti2 = enclosed cavities (from the map's volumes);
  * Betti1 = Betti0 + Betti2 - EulerCharacteristic (tunnels/handles).
  *
- * Limits: MaximumDarts (default 2^28, ~5 GiB) bounds the map; a larger one is refused with an
- * error before it is built. The whole extent is processed (the filter asks for it). Progress
+ * Limits: MaximumDarts (default 2^25) bounds the map (building peaks near 130 bytes a dart,
+ * about 4.5 GB at the default); a larger one is refused with an error before it is built (a
+ * lower bound from the intervoxel matrix is checked first). The whole extent is processed (the filter asks for it). Progress
  * and abort are honoured. The algorithms are the VTK-free voxx::MinimalMap and
  * voxx::segment_by_intensity (Filters/Core/CMap).
  */
@@ -87,7 +91,7 @@ public:
   vtkGetMacro(GenerateMapGeometry, bool);
   vtkBooleanMacro(GenerateMapGeometry, bool);
 
-  /// Largest map built (darts). Default 2^28.
+  /// Largest map built (darts). Default 2^25.
   vtkSetClampMacro(MaximumDarts, vtkIdType, 1, VTK_ID_MAX);
   vtkGetMacro(MaximumDarts, vtkIdType);
 
@@ -115,7 +119,7 @@ protected:
   double Threshold = 1.0;
   int MinimumRegionSize = 1;
   bool GenerateMapGeometry = true;
-  vtkIdType MaximumDarts = vtkIdType(1) << 28;
+  vtkIdType MaximumDarts = vtkIdType(1) << 25;
   int NumberOfThreads = 0;
   int NumberOfRegions = 0;
 

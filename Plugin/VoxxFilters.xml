@@ -239,8 +239,8 @@
         <Documentation>Make the third output (the map's faces, edges, vertices). Default: on.</Documentation>
       </IntVectorProperty>
       <IdTypeVectorProperty name="MaximumDarts" command="SetMaximumDarts" number_of_elements="1"
-                            default_values="268435456" panel_visibility="advanced">
-        <Documentation>Largest map built, in darts (about 20 bytes each); a larger one is refused with an error. Default: 2^28.</Documentation>
+                            default_values="33554432" panel_visibility="advanced">
+        <Documentation>Largest map built, in darts (building peaks near 130 bytes a dart); a larger one is refused with an error. Default: 2^25.</Documentation>
       </IdTypeVectorProperty>
       <IntVectorProperty name="NumberOfThreads" command="SetNumberOfThreads"
                          number_of_elements="1" default_values="0" panel_visibility="advanced">

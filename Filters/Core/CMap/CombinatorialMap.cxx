@@ -196,8 +196,11 @@ std::size_t CombinatorialMap3::count_cells(int i)
   return cells;
 }
 
-std::string CombinatorialMap3::is_valid() const
+std::string CombinatorialMap3::is_valid(const std::function<std::int32_t(std::int32_t)>& regionOf,
+  const std::function<std::int32_t(std::int32_t)>& faceOf) const
 {
+  auto R = [&](Dart e) { return regionOf ? regionOf(darts_[e].region) : darts_[e].region; };
+  auto F = [&](Dart e) { return faceOf ? faceOf(darts_[e].face) : darts_[e].face; };
   std::ostringstream err;
   auto alive = [&](Dart e) { return e != kNullDart && is_alive(e); };
   for (Dart d = 0; d < darts_.size(); ++d)
@@ -228,11 +231,11 @@ std::string CombinatorialMap3::is_valid() const
     const std::uint32_t end = darts_[x.beta[1]].vertex;
     if (darts_[x.beta[2]].vertex != end || darts_[x.beta[3]].vertex != end)
       return "dart " + std::to_string(d) + ": its beta2/beta3 partners do not start where it ends";
-    if (darts_[x.beta[1]].region != x.region || darts_[x.beta[2]].region != x.region)
+    if (R(x.beta[1]) != R(d) || R(x.beta[2]) != R(d))
       return "dart " + std::to_string(d) + ": region not constant on its volume";
-    if (darts_[x.beta[3]].region == x.region)
+    if (R(x.beta[3]) == R(d))
       return "dart " + std::to_string(d) + ": beta3 joins two volumes of one region";
-    if (darts_[x.beta[1]].face != x.face || darts_[x.beta[3]].face != x.face)
+    if (F(x.beta[1]) != F(d) || F(x.beta[3]) != F(d))
       return "dart " + std::to_string(d) + ": face not constant on its face";
   }
   return "";

@@ -16,6 +16,7 @@
 #define voxx_CombinatorialMap_h
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -99,7 +100,10 @@ public:
   // region and face attributes consistent with its cells (vertex(beta2(d)) ==
   // vertex(beta3(d)) == vertex(beta1(d)), region constant on volumes and different across
   // beta3, face constant on faces), all links to live darts.
-  std::string is_valid() const;
+  // Region and face ids are compared through `region` and `face` when given (maps whose
+  // regions/faces were merged keep the original ids in the darts and resolve them so).
+  std::string is_valid(const std::function<std::int32_t(std::int32_t)>& region = {},
+    const std::function<std::int32_t(std::int32_t)>& face = {}) const;
 
 private:
   struct DartData

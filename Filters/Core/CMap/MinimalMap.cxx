@@ -682,6 +682,16 @@ struct MapBuilder
 MapStatus MinimalMap::build(const std::int32_t* regions, std::int32_t numberOfRegions,
   const int dims[3], std::vector<std::uint8_t> matrix, const MapOptions& options)
 {
+  if (dims[0] <= 0 || dims[1] <= 0 || dims[2] <= 0)
+    return MapStatus::failure("the image is empty");
+  const std::size_t n = std::size_t(dims[0]) * std::size_t(dims[1]) * std::size_t(dims[2]);
+  return build(std::vector<std::int32_t>(regions, regions + n), numberOfRegions, dims,
+    std::move(matrix), options);
+}
+
+MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t numberOfRegions,
+  const int dims[3], std::vector<std::uint8_t> matrix, const MapOptions& options)
+{
   map_.clear();
   faces_.clear();
   counts_ = LevelCounts{};
@@ -696,8 +706,32 @@ MapStatus MinimalMap::build(const std::int32_t* regions, std::int32_t numberOfRe
     return MapStatus::failure("the intervoxel matrix does not match the image dimensions");
   if (PX > 21000)
     return MapStatus::failure("rows longer than 21000 voxels are not supported");
-  regions_.assign(regions, regions + n);
+  if (regions.size() != n)
+    return MapStatus::failure("the region image does not match the dimensions");
+  regions_ = std::move(regions);
   matrix_ = std::move(matrix);
+  {
+    // A lower bound of the darts from the matrix alone (each kept linel's slots at its matrix
+    // vertices), so that a map far too large is refused before any work.
+    std::uint64_t bound = 0;
+    const Geo g0{ { nx, ny, nz }, { PX, PY, PZ }, regions_.data(), matrix_.data(), nullptr };
+    for (std::size_t i = 0; i < P; ++i)
+    {
+      if (!(matrix_[i] & kVertex))
+        continue;
+      const int v[3] = { int(i % std::size_t(PX)), int((i / std::size_t(PX)) % std::size_t(PY)),
+        int(i / (std::size_t(PX) * std::size_t(PY))) };
+      LinelRef l[6];
+      const int m = linels_at(g0, v, [&](const int* p, int a) { return g0.kept(p, a); }, l);
+      for (int j = 0; j < m; ++j)
+        for (int k = 0; k < 4; ++k)
+          bound += present(g0, l[j].p, l[j].a, k) ? 1u : 0u;
+    }
+    if (bound > options.maximumDarts)
+      return MapStatus::failure("the minimal map would have at least " + std::to_string(bound) +
+        " darts, more than the limit of " + std::to_string(options.maximumDarts) +
+        " (raise MaximumDarts, or segment a smaller or smoother image)");
+  }
   aux_.assign(P, 0);
   auto progress = [&](double f) { return !options.progress || options.progress(f); };
 
@@ -1083,6 +1117,10 @@ std::vector<RegionTopology> MinimalMap::region_topology()
 {
   const std::int32_t N = numberOfRegions_;
   std::vector<RegionTopology> t(std::size_t(N) + 1);
+  if (merged_)
+    for (auto& r : regions_)
+      r = find_region(r);
+  auto R = [this](Dart d) { return find_region(map_.region(d)); };
   const int nx = dims_[0], ny = dims_[1], nz = dims_[2];
   const std::size_t sx = 1, sy = std::size_t(nx), sz = std::size_t(nx) * std::size_t(ny);
   std::vector<std::size_t> first(std::size_t(N) + 1, ~std::size_t(0));
@@ -1119,7 +1157,7 @@ std::vector<RegionTopology> MinimalMap::region_topology()
     if (!map_.is_alive(d) || volume[d] != 0xFFFFFFFFu)
       continue;
     const std::uint32_t id = std::uint32_t(volumeRegion.size());
-    volumeRegion.push_back(map_.region(d));
+    volumeRegion.push_back(R(d));
     volume[d] = id;
     st.push_back(d);
     while (!st.empty())
@@ -1150,7 +1188,7 @@ std::vector<RegionTopology> MinimalMap::region_topology()
     keyed.reserve(map_.number_of_darts());
     for (Dart d = 0; d < D; ++d)
       if (map_.is_alive(d))
-        keyed.push_back({ (std::uint64_t(std::uint32_t(map_.region(d))) << 32) | map_.vertex(d), volume[d] });
+        keyed.push_back({ (std::uint64_t(std::uint32_t(R(d))) << 32) | map_.vertex(d), volume[d] });
     std::sort(keyed.begin(), keyed.end());
     for (std::size_t i = 1; i < keyed.size(); ++i)
       if (keyed[i].first == keyed[i - 1].first)
@@ -1168,12 +1206,26 @@ std::vector<RegionTopology> MinimalMap::region_topology()
       groupsOf[std::size_t(volumeRegion[v])]++;
   }
   // Faces: boundary face counts and adjacency.
-  for (const MapFace& f : faces_)
+  // One dart on each side of every live face (merges erase the ones faces_ recorded).
+  std::vector<std::array<Dart, 2>> rep(faces_.size(), { kNullDart, kNullDart });
+  for (Dart d = 0; d < D; ++d)
   {
-    t[std::size_t(f.regionA)].boundaryFaces++;
-    t[std::size_t(f.regionB)].boundaryFaces++;
-    t[std::size_t(f.regionA)].adjacent.push_back(f.regionB);
-    t[std::size_t(f.regionB)].adjacent.push_back(f.regionA);
+    if (!map_.is_alive(d))
+      continue;
+    const std::int32_t f = find_face(map_.face(d));
+    const int side = R(d) == find_region(faces_[std::size_t(f)].regionA) ? 0 : 1;
+    if (rep[std::size_t(f)][std::size_t(side)] == kNullDart)
+      rep[std::size_t(f)][std::size_t(side)] = d;
+  }
+  for (std::size_t fi = 0; fi < faces_.size(); ++fi)
+  {
+    if (!face_alive(std::int32_t(fi)) || find_face(std::int32_t(fi)) != std::int32_t(fi))
+      continue;
+    const std::int32_t a = find_region(faces_[fi].regionA), b = find_region(faces_[fi].regionB);
+    t[std::size_t(a)].boundaryFaces++;
+    t[std::size_t(b)].boundaryFaces++;
+    t[std::size_t(a)].adjacent.push_back(b);
+    t[std::size_t(b)].adjacent.push_back(a);
   }
   for (auto& T : t)
   {
@@ -1193,10 +1245,12 @@ std::vector<RegionTopology> MinimalMap::region_topology()
       continue;
     const int q[3] = { int(i % std::size_t(nx)), int((i / std::size_t(nx)) % std::size_t(ny)),
       int(i / (std::size_t(nx) * std::size_t(ny))) };
-    const MapFace& f = faces_[std::size_t(surfelFace_[B.surfel_id(q, 2)])];
-    const Dart mine = f.regionB == r ? f.dartB : f.dartA;
-    const Dart below = f.regionB == r ? f.dartA : f.dartB;
-    const std::int32_t s = f.regionB == r ? f.regionA : f.regionB;
+    const std::int32_t fid = find_face(surfelFace_[B.surfel_id(q, 2)]);
+    const MapFace& f = faces_[std::size_t(fid)];
+    const bool rIsB = find_region(f.regionB) == r;
+    const Dart mine = rep[std::size_t(fid)][rIsB ? 1 : 0];
+    const Dart below = rep[std::size_t(fid)][rIsB ? 0 : 1];
+    const std::int32_t s = rIsB ? find_region(f.regionA) : find_region(f.regionB);
     outerGroup[std::size_t(r)] = mine == kNullDart ? 0xFFFFFFFFu : gfind(volume[mine]);
     if (s == 0 || below == kNullDart)
       T.parent = 0;
@@ -1341,6 +1395,385 @@ std::string map_isomorphism(const CombinatorialMap3& a, const CombinatorialMap3&
       return "no image in the second map for the connected component of dart " + std::to_string(da);
   }
   return "";
+}
+
+} // namespace voxx
+
+// ---------------------------------------------------------------------------------------------
+// Incremental merging.
+namespace voxx
+{
+
+std::int32_t MinimalMap::find_region(std::int32_t r) const
+{
+  if (regionParent_.empty())
+    return r;
+  while (regionParent_[std::size_t(r)] != r)
+  {
+    regionParent_[std::size_t(r)] = regionParent_[std::size_t(regionParent_[std::size_t(r)])];
+    r = regionParent_[std::size_t(r)];
+  }
+  return r;
+}
+
+std::int32_t MinimalMap::find_face(std::int32_t f) const
+{
+  if (faceParent_.empty() || f < 0)
+    return f;
+  while (faceParent_[std::size_t(f)] != f)
+  {
+    faceParent_[std::size_t(f)] = faceParent_[std::size_t(faceParent_[std::size_t(f)])];
+    f = faceParent_[std::size_t(f)];
+  }
+  return f;
+}
+
+std::vector<std::int32_t> MinimalMap::neighbours(std::int32_t r)
+{
+  init_merging();
+  r = find_region(r);
+  auto& list = regionFaces_[std::size_t(r)];
+  std::vector<std::int32_t> out;
+  std::size_t live = 0;
+  for (std::int32_t& f : list)
+  {
+    f = find_face(f);
+    if (!faceAlive_[std::size_t(f)])
+      continue;
+    list[live++] = f;
+    const std::int32_t a = find_region(faces_[std::size_t(f)].regionA),
+                       b = find_region(faces_[std::size_t(f)].regionB);
+    out.push_back(a == r ? b : a);
+  }
+  list.resize(live); // dead faces dropped from the list as a side effect
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
+std::string MinimalMap::check_valid() const
+{
+  return map_.is_valid([this](std::int32_t r) { return find_region(r); },
+    [this](std::int32_t f) { return find_face(f); });
+}
+
+void MinimalMap::erase_counted(Dart d)
+{
+  auto it = pointelDarts_.find(map_.vertex(d));
+  if (it != pointelDarts_.end() && it->second > 0)
+    it->second--;
+  map_.erase_dart(d);
+}
+
+void MinimalMap::init_merging()
+{
+  if (merged_)
+    return;
+  merged_ = true;
+  for (Dart d = 0; d < map_.capacity(); ++d)
+    if (map_.is_alive(d))
+      pointelDarts_[map_.vertex(d)]++;
+  regionParent_.resize(std::size_t(numberOfRegions_) + 1);
+  std::iota(regionParent_.begin(), regionParent_.end(), 0);
+  faceParent_.resize(faces_.size());
+  std::iota(faceParent_.begin(), faceParent_.end(), 0);
+  faceAlive_.assign(faces_.size(), 1);
+  regionFaces_.assign(std::size_t(numberOfRegions_) + 1, {});
+  faceRep_.assign(faces_.size(), kNullDart);
+  for (std::size_t f = 0; f < faces_.size(); ++f)
+  {
+    regionFaces_[std::size_t(faces_[f].regionA)].push_back(std::int32_t(f));
+    regionFaces_[std::size_t(faces_[f].regionB)].push_back(std::int32_t(f));
+    faceRep_[f] = faces_[f].dartA != kNullDart ? faces_[f].dartA : faces_[f].dartB;
+  }
+}
+
+// Removes the edge of dart x when it has degree 2 and either its two faces differ (they merge)
+// or it dangles inside one face. Survivors whose vertices may now have degree 2 (or 1) are
+// appended to `touched`.
+bool MinimalMap::remove_edge_if_possible(Dart x, std::vector<Dart>& touched)
+{
+  if (!map_.is_alive(x))
+    return false;
+  const Dart e = map_.beta2(x), x3 = map_.beta3(x), e3 = map_.beta3(e);
+  // Degree 2: the edge has exactly the four darts x, e, beta3(x), beta3(e).
+  if (map_.beta2(x3) != e3 || map_.beta3(e3) != e)
+    return false;
+  const std::int32_t g = find_face(map_.face(x)), h = find_face(map_.face(e));
+  const bool dangling = map_.beta1(x) == e || map_.beta1(e) == x;
+  if (g == h && !dangling)
+    return false; // a fictive edge the face still needs
+  if (dangling)
+  {
+    // The dangling end's pointel keeps its darts if other vertex orbits meet there.
+    const Dart endStart = map_.beta1(x) == e ? e : x; // the dart leaving the dangling end
+    const auto it = pointelDarts_.find(map_.vertex(endStart));
+    if (it != pointelDarts_.end() && it->second > 2)
+      return false;
+  }
+  // Each side pair (d, f = beta2(d)) of one volume: the face cycles around d and f lose them.
+  // Refused when a face would be left without darts (its only edge is this one).
+  auto removable = [&](Dart d, Dart f) {
+    const Dart nd = map_.beta1(d), nf = map_.beta1(f);
+    if (nd == d && nf == f)
+      return false;
+    if (nd == f && nf == d)
+      return false;
+    return true;
+  };
+  if (g != h && map_.beta1(x) == x && map_.beta1(e) == e && map_.beta1(x3) == x3 &&
+    map_.beta1(e3) == e3)
+  {
+    // Two faces of one dart each on their only (loop) edge: they merge into one closed face
+    // whose boundary is that edge folded onto itself (a dangling fictive edge, as the map of a
+    // closed surface is built), keeping the darts.
+    map_.link_beta1(x, e);
+    map_.link_beta1(e, x);
+    map_.link_beta1(x3, e3);
+    map_.link_beta1(e3, x3);
+    const std::int32_t root = std::min(g, h), other = std::max(g, h);
+    faceParent_[std::size_t(other)] = root;
+    faceAlive_[std::size_t(other)] = 0;
+    faceRep_[std::size_t(root)] = x;
+    return false; // no dart removed; nothing further to simplify here
+  }
+  if (!removable(x, e) || !removable(x3, e3))
+    return false;
+  auto unlink_pair = [&](Dart d, Dart f) {
+    const Dart pd = map_.beta0(d), nd = map_.beta1(d), pf = map_.beta0(f), nf = map_.beta1(f);
+    auto link = [&](Dart a, Dart b) {
+      map_.link_beta1(a, b);
+      touched.push_back(a);
+      touched.push_back(b);
+    };
+    if (nd == d)
+      link(pf, nf); // d was a face of one dart: the merged face is f's without f
+    else if (nf == f)
+      link(pd, nd);
+    else if (nd == f)
+      link(pd, nf); // dangling: the face turned back from d to f
+    else if (nf == d)
+      link(pf, nd);
+    else
+    {
+      link(pd, nf);
+      link(pf, nd);
+    }
+  };
+  unlink_pair(x, e);
+  unlink_pair(x3, e3);
+  // The faces merge (or one face loses a dangling edge).
+  Dart survivor = kNullDart;
+  for (Dart t : touched)
+    if (t != x && t != e && t != x3 && t != e3)
+    {
+      survivor = t;
+      break;
+    }
+  if (g != h)
+  {
+    const std::int32_t root = std::min(g, h), other = std::max(g, h);
+    faceParent_[std::size_t(other)] = root;
+    faceAlive_[std::size_t(other)] = 0;
+    faceRep_[std::size_t(root)] = survivor;
+  }
+  else
+    faceRep_[std::size_t(g)] = survivor;
+  for (Dart d : { x, e, x3, e3 })
+    erase_counted(d);
+  mergeCounts_.edges++;
+  mergeCounts_.darts += 4;
+  return true;
+}
+
+// Removes the vertex at the origin of dart x when exactly two distinct edges meet there and
+// every face through it runs from one to the other.
+bool MinimalMap::remove_vertex_if_possible(Dart x)
+{
+  if (!map_.is_alive(x))
+    return false;
+  const int m = map_.reserve_mark();
+  if (m < 0)
+    return false;
+  std::vector<Dart> V;
+  map_.for_each_dart_of_cell(0, x, m, [&](Dart d) { V.push_back(d); });
+  // Edge ids of the darts at v: label each dart's edge by its smallest dart.
+  auto edge_id = [&](Dart d) {
+    Dart lo = d;
+    const int em = map_.reserve_mark();
+    map_.for_each_dart_of_cell(1, d, em, [&](Dart t) { lo = std::min(lo, t); });
+    map_.free_mark(em);
+    return lo;
+  };
+  std::vector<Dart> edges;
+  for (Dart d : V)
+    edges.push_back(edge_id(d));
+  map_.free_mark(m);
+  {
+    const auto it = pointelDarts_.find(map_.vertex(x));
+    if (it != pointelDarts_.end() && it->second > V.size())
+      return false; // another vertex orbit at this pointel (a pinch): keep the vertex
+  }
+  std::vector<Dart> distinct = edges;
+  std::sort(distinct.begin(), distinct.end());
+  distinct.erase(std::unique(distinct.begin(), distinct.end()), distinct.end());
+  if (distinct.size() != 2)
+    return false;
+  for (std::size_t i = 0; i < V.size(); ++i)
+  {
+    const Dart p = map_.beta0(V[i]);
+    if (std::find(V.begin(), V.end(), p) != V.end())
+      return false; // a loop edge from v to v
+    const Dart pe = edge_id(p);
+    if (pe == edges[i])
+      return false; // the face turns back at v (a dangling end), not a pass-through
+  }
+  struct Relink
+  {
+    Dart p, n, b2, b3;
+    std::int32_t face;
+  };
+  std::vector<Relink> relinks;
+  for (Dart d : V)
+    relinks.push_back({ map_.beta0(d), map_.beta1(d), map_.beta2(d), map_.beta3(d), map_.face(d) });
+  for (Dart d : V)
+    erase_counted(d);
+  for (const Relink& r : relinks)
+  {
+    map_.link_beta1(r.p, r.n);
+    map_.link_beta(2, r.p, r.b2);
+    map_.link_beta(3, r.p, r.b3);
+    const std::int32_t f = find_face(r.face);
+    faceRep_[std::size_t(f)] = r.p;
+  }
+  mergeCounts_.vertices++;
+  mergeCounts_.darts += V.size();
+  return true;
+}
+
+bool MinimalMap::merge_regions(std::int32_t keep, std::int32_t absorbed)
+{
+  init_merging();
+  keep = find_region(keep);
+  absorbed = find_region(absorbed);
+  if (keep == absorbed || keep <= 0 || absorbed <= 0)
+    return false;
+  // The faces between them.
+  std::vector<std::int32_t> between;
+  const auto& small = regionFaces_[std::size_t(absorbed)].size() < regionFaces_[std::size_t(keep)].size()
+    ? regionFaces_[std::size_t(absorbed)]
+    : regionFaces_[std::size_t(keep)];
+  for (std::int32_t f0 : small)
+  {
+    const std::int32_t f = find_face(f0);
+    if (!faceAlive_[std::size_t(f)])
+      continue;
+    const std::int32_t a = find_region(faces_[std::size_t(f)].regionA),
+                       b = find_region(faces_[std::size_t(f)].regionB);
+    if ((a == keep && b == absorbed) || (a == absorbed && b == keep))
+      between.push_back(f);
+  }
+  std::sort(between.begin(), between.end());
+  between.erase(std::unique(between.begin(), between.end()), between.end());
+  if (between.empty())
+    return false;
+  // Their darts (both sides), marked.
+  const int m = map_.reserve_mark();
+  std::vector<Dart> F;
+  for (std::int32_t f : between)
+  {
+    const Dart rep = faceRep_[std::size_t(f)];
+    std::vector<Dart> part;
+    const int t = map_.reserve_mark();
+    map_.for_each_dart_of_cell(2, rep, t, [&](Dart d) { part.push_back(d); });
+    map_.free_mark(t);
+    for (Dart d : part)
+    {
+      map_.mark(d, m);
+      F.push_back(d);
+    }
+    faceAlive_[std::size_t(f)] = 0;
+  }
+  // Reconnect beta2 around each edge of the removed faces, skipping removed darts.
+  std::vector<Dart> touched;
+  for (Dart d : F)
+  {
+    const Dart x = map_.beta2(d);
+    if (map_.is_marked(x, m))
+      continue;
+    Dart y = map_.beta2(map_.beta3(d));
+    for (std::size_t guard = 0; map_.is_marked(y, m) && guard <= F.size(); ++guard)
+      y = map_.beta2(map_.beta3(y));
+    map_.link_beta(2, x, y);
+    touched.push_back(x);
+  }
+  map_.free_mark(m);
+  for (Dart d : F)
+    erase_counted(d);
+  mergeCounts_.faces += between.size();
+  mergeCounts_.darts += F.size();
+  // The regions merge.
+  regionParent_[std::size_t(absorbed)] = keep;
+  auto& lk = regionFaces_[std::size_t(keep)];
+  auto& la = regionFaces_[std::size_t(absorbed)];
+  lk.insert(lk.end(), la.begin(), la.end());
+  la.clear();
+  la.shrink_to_fit();
+  if (lk.size() > 64)
+  {
+    // Drop dead and duplicate face ids now and then.
+    for (auto& f : lk)
+      f = find_face(f);
+    std::sort(lk.begin(), lk.end());
+    lk.erase(std::unique(lk.begin(), lk.end()), lk.end());
+    lk.erase(std::remove_if(lk.begin(), lk.end(), [&](std::int32_t f) { return !faceAlive_[std::size_t(f)]; }),
+      lk.end());
+  }
+  // Simplify: edges first (each removal may enable more), then vertices.
+  std::vector<Dart> work = touched;
+  std::vector<Dart> vertexWork;
+  while (!work.empty())
+  {
+    const Dart x = work.back();
+    work.pop_back();
+    if (!map_.is_alive(x))
+      continue;
+    std::vector<Dart> more;
+    if (remove_edge_if_possible(x, more))
+    {
+      for (Dart t : more)
+      {
+        work.push_back(t);
+        vertexWork.push_back(t);
+      }
+    }
+    else
+      vertexWork.push_back(x);
+    // Darts around x's end vertex may have become dangling edges.
+    if (map_.is_alive(x))
+    {
+      const Dart n = map_.beta1(x);
+      if (n != x && map_.is_alive(n) && map_.beta2(n) != kNullDart)
+      {
+        std::vector<Dart> more2;
+        if (remove_edge_if_possible(n, more2))
+          for (Dart t : more2)
+          {
+            work.push_back(t);
+            vertexWork.push_back(t);
+          }
+      }
+    }
+  }
+  for (Dart x : vertexWork)
+  {
+    if (!map_.is_alive(x))
+      continue;
+    remove_vertex_if_possible(x);
+    if (map_.is_alive(x))
+      remove_vertex_if_possible(map_.beta1(x));
+  }
+  return true;
 }
 
 } // namespace voxx

@@ -25,6 +25,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 namespace voxx
@@ -55,9 +56,11 @@ struct MapOptions
   // Progress in [0, 1] on the calling thread; returning false aborts.
   std::function<bool(double)> progress;
   int numberOfThreads = 0; // 0: hardware concurrency
-  // Refuse (clear error, nothing allocated beyond the check) when the minimal map would exceed
-  // this many darts (20 bytes each) or the image this many voxels.
-  std::uint64_t maximumDarts = std::uint64_t(1) << 28;
+  // Refuse with a clear error when the minimal map would exceed this many darts or the image
+  // this many voxels. The map keeps 20 bytes a dart; building it peaks near 130 bytes a dart
+  // (slot tables), so the default (2^25 darts) stays under about 4.5 GB. A lower bound from the
+  // matrix is checked before any work, the exact count before the darts are made.
+  std::uint64_t maximumDarts = std::uint64_t(1) << 25;
   std::uint64_t maximumVoxels = std::uint64_t(1) << 31;
 };
 
@@ -106,6 +109,9 @@ public:
   // `matrix` (from compute_intervoxel_matrix). Keeps copies of both.
   MapStatus build(const std::int32_t* regions, std::int32_t numberOfRegions, const int dims[3],
     std::vector<std::uint8_t> matrix, const MapOptions& options = {});
+  // The same, taking over the region image (no copy).
+  MapStatus build(std::vector<std::int32_t>&& regions, std::int32_t numberOfRegions,
+    const int dims[3], std::vector<std::uint8_t> matrix, const MapOptions& options = {});
 
   const CombinatorialMap3& map() const { return map_; }
   CombinatorialMap3& map() { return map_; }
@@ -123,7 +129,34 @@ public:
   // shared vertex, minus one; b1 = b0 + b2 - chi; parent from the map's volumes (inclusion tree).
   std::vector<RegionTopology> region_topology();
 
-  // Geometry for display: the surfels of every face (callback(face id, pointel, normal axis)),
+  // ---- incremental region merging (the map is updated, not rebuilt) ----
+  // Merges region `absorbed` into region `keep` (current ids, adjacent, both >= 1): removes
+  // every face between them (their two volumes become one), then every edge left with two
+  // different faces (the faces merge) or dangling inside one face, then every vertex left
+  // with two edges, until none is left; an edge with one face on both sides that is not
+  // dangling stays (fictive). Returns false, changing nothing, if the regions are not adjacent.
+  // Darts keep their original region/face ids; find_region/find_face resolve them.
+  bool merge_regions(std::int32_t keep, std::int32_t absorbed);
+  std::int32_t find_region(std::int32_t r) const;
+  // The current regions adjacent to region r through live faces (sorted, 0 = outside).
+  std::vector<std::int32_t> neighbours(std::int32_t r);
+  // An upper bound of the faces around region r (its face list, dead entries included).
+  std::size_t face_list_size(std::int32_t r) const
+  {
+    return regionFaces_.empty() ? 0 : regionFaces_[std::size_t(find_region(r))].size();
+  }
+  std::int32_t find_face(std::int32_t f) const;
+  bool face_alive(std::int32_t f) const { return faceAlive_.empty() || faceAlive_[std::size_t(f)]; }
+  // is_valid() of the map with region and face ids resolved.
+  std::string check_valid() const;
+  // Darts removed by merges so far, by kind of cell removed.
+  struct MergeCounts
+  {
+    std::uint64_t faces = 0, edges = 0, vertices = 0, darts = 0;
+  };
+  const MergeCounts& merge_counts() const { return mergeCounts_; }
+
+  // Geometry for display (valid for the map as built, before any merge): the surfels of every face (callback(face id, pointel, normal axis)),
   // and the map edges as pointel chains (fictive: inside one face).
   void for_each_surfel(const std::function<void(std::int32_t, std::uint32_t, int)>& f) const;
   struct EdgeChain
@@ -150,6 +183,22 @@ private:
   std::int32_t numberOfRegions_ = 0;
   int dims_[3] = { 0, 0, 0 };
   LevelCounts counts_;
+
+  // Merging state.
+  mutable std::vector<std::int32_t> regionParent_, faceParent_;
+  std::vector<std::uint8_t> faceAlive_;
+  std::vector<std::vector<std::int32_t>> regionFaces_;
+  std::vector<Dart> faceRep_;
+  MergeCounts mergeCounts_;
+  bool merged_ = false;
+  // Live darts starting at each vertex pointel: a pointel where darts of another vertex orbit
+  // remain (a pinch) keeps its vertex, so that volumes of one region touching there stay
+  // recognisable as bounding one cavity.
+  std::unordered_map<std::uint32_t, std::uint32_t> pointelDarts_;
+  void erase_counted(Dart d);
+  void init_merging();
+  bool remove_edge_if_possible(Dart x, std::vector<Dart>& touched);
+  bool remove_vertex_if_possible(Dart x);
 
   friend struct MapBuilder;
 };

@@ -50,55 +50,40 @@ MapStatus segment_by_intensity(const float* values, const int dims[3], const Mer
   bins.shrink_to_fit();
   report.initialRegions = N;
 
-  // 2. Adjacency from the initial partition's minimal map.
-  std::vector<std::vector<std::int32_t>> adjacent(std::size_t(N) + 1);
+  // 2. The initial partition's minimal map.
+  MinimalMap map;
   {
     std::vector<std::uint8_t> matrix;
     st = compute_intervoxel_matrix(initial.data(), dims, matrix, stage(0.1, 0.2));
     if (!st.ok)
       return st;
-    MinimalMap map;
     st = map.build(initial.data(), N, dims, std::move(matrix), stage(0.2, 0.6));
     if (!st.ok)
       return st;
     report.initialDarts = map.map().number_of_darts();
-    for (const MapFace& f : map.faces())
-      if (f.regionA != 0 && f.regionB != 0)
-      {
-        adjacent[std::size_t(f.regionA)].push_back(f.regionB);
-        adjacent[std::size_t(f.regionB)].push_back(f.regionA);
-      }
   }
 
-  // 3. Threshold merging, most similar pair first.
-  std::vector<std::int64_t> count(std::size_t(N) + 1, 0);
-  std::vector<double> sum(std::size_t(N) + 1, 0.0);
+  // 3. Threshold merging, most similar pair first, over the map's adjacency.
+  std::vector<std::int64_t> count(static_cast<std::size_t>(N) + 1, 0);
+  std::vector<double> sum(static_cast<std::size_t>(N) + 1, 0.0);
+  std::vector<std::int64_t> valid(static_cast<std::size_t>(N) + 1, 0);
   for (std::size_t i = 0; i < n; ++i)
   {
     const double v = double(values[i]);
     count[std::size_t(initial[i])]++;
     if (!std::isnan(v))
+    {
       sum[std::size_t(initial[i])] += v;
+      valid[std::size_t(initial[i])]++;
+    }
   }
   // NaN regions have no mean: they never merge by threshold.
-  std::vector<std::int64_t> valid(std::size_t(N) + 1, 0);
-  for (std::size_t i = 0; i < n; ++i)
-    valid[std::size_t(initial[i])] += std::isnan(double(values[i])) ? 0 : 1;
-  std::vector<std::int32_t> parent(std::size_t(N) + 1);
-  std::iota(parent.begin(), parent.end(), 0);
-  auto find = [&](std::int32_t r) {
-    while (parent[std::size_t(r)] != r)
-    {
-      parent[std::size_t(r)] = parent[std::size_t(parent[std::size_t(r)])];
-      r = parent[std::size_t(r)];
-    }
-    return r;
-  };
+  auto find = [&](std::int32_t r) { return map.find_region(r); };
   auto mean = [&](std::int32_t r) {
     return valid[std::size_t(r)] > 0 ? sum[std::size_t(r)] / double(valid[std::size_t(r)])
                                      : std::numeric_limits<double>::quiet_NaN();
   };
-  std::vector<std::uint32_t> stamp(std::size_t(N) + 1, 0);
+  std::vector<std::uint32_t> stamp(static_cast<std::size_t>(N) + 1, 0);
   struct Candidate
   {
     double diff;
@@ -110,48 +95,37 @@ MapStatus segment_by_intensity(const float* values, const int dims[3], const Mer
     }
   };
   std::priority_queue<Candidate, std::vector<Candidate>, std::greater<Candidate>> queue;
+  auto push = [&](std::int32_t a, std::int32_t b) {
+    if (a == b || a <= 0 || b <= 0)
+      return;
+    const double d = std::fabs(mean(a) - mean(b));
+    if (d <= settings.threshold)
+    {
+      const std::int32_t lo = std::min(a, b), hi = std::max(a, b);
+      queue.push({ d, lo, hi, stamp[std::size_t(lo)], stamp[std::size_t(hi)] });
+    }
+  };
   for (std::int32_t a = 1; a <= N; ++a)
-    for (std::int32_t b : adjacent[std::size_t(a)])
+    for (std::int32_t b : map.neighbours(a))
       if (a < b)
-      {
-        const double d = std::fabs(mean(a) - mean(b));
-        if (d <= settings.threshold)
-          queue.push({ d, a, b, 0, 0 });
-      }
-  std::vector<std::size_t> compacted(std::size_t(N) + 1, 0);
-  std::vector<std::int32_t> fresh; // the absorbed region's neighbours, after each unite
+        push(a, b);
+  // Merges `absorbed` into `keep` in the map and in the statistics.
   auto unite = [&](std::int32_t a, std::int32_t b) {
-    // Larger absorbs smaller; adjacency lists are concatenated (duplicates resolved by find).
     if (count[std::size_t(a)] < count[std::size_t(b)])
       std::swap(a, b);
-    parent[std::size_t(b)] = a;
+    if (!map.merge_regions(a, b))
+      return std::int32_t(-1);
     count[std::size_t(a)] += count[std::size_t(b)];
     sum[std::size_t(a)] += sum[std::size_t(b)];
     valid[std::size_t(a)] += valid[std::size_t(b)];
-    auto& la = adjacent[std::size_t(a)];
-    auto& lb = adjacent[std::size_t(b)];
-    fresh.assign(lb.begin(), lb.end());
-    la.insert(la.end(), lb.begin(), lb.end());
-    lb.clear();
-    lb.shrink_to_fit();
-    // Compact a's list when it has doubled since the last time (amortised linear: a large
-    // region absorbing many small ones is not re-sorted at every merge).
-    if (la.size() > 2 * compacted[std::size_t(a)] + 16)
-    {
-      for (auto& r : la)
-        r = find(r);
-      std::sort(la.begin(), la.end());
-      la.erase(std::unique(la.begin(), la.end()), la.end());
-      la.erase(std::remove(la.begin(), la.end(), a), la.end());
-      compacted[std::size_t(a)] = la.size();
-    }
     stamp[std::size_t(a)]++;
     return a;
   };
   std::int64_t steps = 0;
   while (!queue.empty())
   {
-    if ((++steps & 0xFFFF) == 0 && options.progress && !options.progress(0.6 + 0.2 * std::min(1.0, double(steps) / double(N + 1))))
+    if ((++steps & 0xFFFF) == 0 && options.progress &&
+      !options.progress(0.6 + 0.2 * std::min(1.0, double(steps) / double(N + 1))))
       return MapStatus{ false, true, "aborted" };
     const Candidate c = queue.top();
     queue.pop();
@@ -160,28 +134,19 @@ MapStatus segment_by_intensity(const float* values, const int dims[3], const Mer
       continue;
     if (a != c.a || b != c.b || stamp[std::size_t(a)] != c.sa || stamp[std::size_t(b)] != c.sb)
     {
-      const double d = std::fabs(mean(a) - mean(b));
-      if (d <= settings.threshold)
-        queue.push({ d, std::min(a, b), std::max(a, b),
-          stamp[std::size_t(std::min(a, b))], stamp[std::size_t(std::max(a, b))] });
+      push(a, b); // stale: re-evaluate with the current means
       continue;
     }
     const std::int32_t r = unite(a, b);
+    if (r < 0)
+      continue;
     report.thresholdMerges++;
-    // New candidate pairs: every neighbour of a small merged region; for a large one only the
-    // absorbed region's neighbours (its own earlier pairs are still queued and are re-evaluated
+    // New candidate pairs of the merged region. For a large region only every 16th merge
+    // re-queues all its neighbours (its earlier pairs are still queued and are re-evaluated
     // with the new mean when they come up, through the stamps).
-    const auto& around = adjacent[std::size_t(r)].size() <= 256 ? adjacent[std::size_t(r)] : fresh;
-    for (std::int32_t q0 : around)
-    {
-      const std::int32_t q = find(q0);
-      if (q == r)
-        continue;
-      const double d = std::fabs(mean(r) - mean(q));
-      if (d <= settings.threshold)
-        queue.push({ d, std::min(r, q), std::max(r, q), stamp[std::size_t(std::min(r, q))],
-          stamp[std::size_t(std::max(r, q))] });
-    }
+    if (map.face_list_size(r) <= 256 || (stamp[std::size_t(r)] & 15u) == 0)
+      for (std::int32_t q : map.neighbours(r))
+        push(r, q);
   }
 
   // 4. Small regions into their most similar neighbour, smallest first.
@@ -201,10 +166,9 @@ MapStatus segment_by_intensity(const float* values, const int dims[3], const Mer
         continue;
       std::int32_t best = -1;
       double bestDiff = std::numeric_limits<double>::infinity();
-      for (std::int32_t q0 : adjacent[std::size_t(r)])
+      for (std::int32_t q : map.neighbours(r))
       {
-        const std::int32_t q = find(q0);
-        if (q == r)
+        if (q == r || q <= 0)
           continue;
         double d = std::fabs(mean(r) - mean(q));
         if (std::isnan(d))
@@ -218,11 +182,16 @@ MapStatus segment_by_intensity(const float* values, const int dims[3], const Mer
       if (best < 0)
         continue; // alone in the image (or only the outside around it)
       const std::int32_t m = unite(r, best);
+      if (m < 0)
+        continue;
       report.sizeMerges++;
       if (count[std::size_t(m)] < settings.minimumRegionSize)
         small.push({ count[std::size_t(m)], m });
     }
   }
+  report.finalDarts = map.map().number_of_darts();
+  if (settings.checkMap)
+    report.mapCheck = map.check_valid();
 
   // 5. Canonical numbering of the merged partition.
   for (std::size_t i = 0; i < n; ++i)

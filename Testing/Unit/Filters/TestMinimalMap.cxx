@@ -3,6 +3,7 @@
 // GF(2) homology), dart counts worked out by hand, and the map's own invariants after every
 // build on thousands of random volumes.
 #include "CMap/MinimalMap.h"
+#include "CMap/RegionMerging.h"
 #include "TopologyOracle.h"
 
 #include <gtest/gtest.h>
@@ -314,4 +315,115 @@ TEST(MinimalMap, MatrixIndependentOfThreads)
   ASSERT_TRUE(compute_intervoxel_matrix(regions.data(), dims, one, o1).ok);
   ASSERT_TRUE(compute_intervoxel_matrix(regions.data(), dims, many, o4).ok);
   EXPECT_EQ(one, many);
+}
+
+// Merging regions updates the map in place: after every merge the map's invariants hold; at
+// the end each merged region's topology matches the oracle on the merged partition, and the
+// updated map has the faces and volumes of a map built from scratch on that partition.
+TEST(MinimalMap, IncrementalMergesStayValidAndExact)
+{
+  std::mt19937 rng(11);
+  std::uint64_t merges = 0, removedEdges = 0, removedVertices = 0;
+  for (int trial = 0; trial < 400; ++trial)
+  {
+    SCOPED_TRACE("trial " + std::to_string(trial));
+    const int nx = 2 + int(rng() % 6), ny = 2 + int(rng() % 6), nz = 2 + int(rng() % 6);
+    auto labels = random_labels(rng, nx * ny * nz, 2 + int(rng() % 4));
+    if (trial % 2)
+      for (auto& v : labels)
+        v = (rng() % 100) < 80 ? 1 : int(rng() % 4);
+    Built b;
+    build(labels, nx, ny, nz, b);
+    ASSERT_TRUE(b.status.ok);
+    MinimalMap& m = b.map;
+    const int steps = 1 + int(rng() % 8);
+    for (int s = 0; s < steps; ++s)
+    {
+      // A random live face gives an adjacent pair of image regions.
+      std::vector<std::pair<std::int32_t, std::int32_t>> pairs;
+      for (std::size_t f = 0; f < m.faces().size(); ++f)
+      {
+        if (!m.face_alive(std::int32_t(f)) || m.find_face(std::int32_t(f)) != std::int32_t(f))
+          continue;
+        const std::int32_t a = m.find_region(m.faces()[f].regionA), c = m.find_region(m.faces()[f].regionB);
+        if (a > 0 && c > 0)
+          pairs.push_back({ a, c });
+      }
+      if (pairs.empty())
+        break;
+      const auto [a, c] = pairs[rng() % pairs.size()];
+      ASSERT_TRUE(m.merge_regions(a, c));
+      ++merges;
+      ASSERT_EQ(m.check_valid(), "") << "after merging " << c << " into " << a;
+    }
+    EXPECT_FALSE(m.merge_regions(1, 1));
+    // The merged partition.
+    std::vector<std::int32_t> merged(b.regions.size());
+    for (std::size_t i = 0; i < merged.size(); ++i)
+      merged[i] = m.find_region(b.regions[i]);
+    const auto topo = m.region_topology();
+    const auto oracle = voxx_test::oracle_all_region_topology(merged, nx, ny, nz);
+    for (const auto& [r, o] : oracle)
+    {
+      const RegionTopology& t = topo[std::size_t(r)];
+      ASSERT_EQ(t.voxels, o.voxels) << "region " << r;
+      ASSERT_EQ(t.euler, o.chi) << "region " << r;
+      ASSERT_EQ(t.betti1, o.b1) << "region " << r;
+      ASSERT_EQ(t.betti2, o.b2) << "region " << r;
+    }
+    // The same cells as the map of the merged partition built from scratch.
+    Built fresh;
+    build(merged, nx, ny, nz, fresh);
+    ASSERT_TRUE(fresh.status.ok);
+    EXPECT_EQ(m.map().count_cells(2), fresh.map.map().count_cells(2));
+    EXPECT_EQ(m.map().count_cells(3), fresh.map.map().count_cells(3));
+    removedEdges += m.merge_counts().edges;
+    removedVertices += m.merge_counts().vertices;
+  }
+  EXPECT_GT(merges, 1000u);
+  EXPECT_GT(removedEdges, 100u);   // merges do simplify edges ...
+  EXPECT_GT(removedVertices, 100u); // ... and vertices
+}
+
+// Grey-image segmentation: merges run on the map in place; the map stays valid, and a noisy
+// three-level scene comes out as its three regions.
+TEST(RegionMerging, ThreeLevelsWithNoise)
+{
+  const int n = 20;
+  std::mt19937 rng(8);
+  std::normal_distribution<double> noise(0.0, 6.0);
+  std::vector<float> values(std::size_t(n * n * n));
+  std::vector<int> truth(values.size());
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x)
+      {
+        const std::size_t i = std::size_t(x + n * (y + n * z));
+        const int level = (x >= 3 && x < 9 && y >= 3 && y < 17 && z >= 3 && z < 17) ? 1
+          : (x >= 11 && x < 17 && y >= 3 && y < 17 && z >= 3 && z < 17)             ? 2
+                                                                                      : 0;
+        truth[i] = level;
+        values[i] = float(30 + 100 * level + noise(rng));
+      }
+  const int dims[3] = { n, n, n };
+  MergeSettings s;
+  s.threshold = 40;
+  s.minimumRegionSize = 10;
+  s.checkMap = true;
+  std::vector<std::int32_t> regions;
+  std::int32_t count = 0;
+  MergeReport report;
+  ASSERT_TRUE(segment_by_intensity(values.data(), dims, s, {}, regions, count, report).ok);
+  EXPECT_EQ(report.mapCheck, "");
+  EXPECT_EQ(count, 3);
+  EXPECT_GT(report.initialRegions, 3);
+  EXPECT_GT(report.thresholdMerges + report.sizeMerges, 0);
+  EXPECT_LT(report.finalDarts, report.initialDarts);
+  std::vector<int> found(regions.begin(), regions.end());
+  EXPECT_GT(voxx_test::adjusted_rand_index(truth, found), 0.99);
+  // NaN voxels form their own bin and never merge by threshold; bad thresholds are refused.
+  values[0] = std::nanf("");
+  ASSERT_TRUE(segment_by_intensity(values.data(), dims, s, {}, regions, count, report).ok);
+  s.threshold = 0;
+  EXPECT_FALSE(segment_by_intensity(values.data(), dims, s, {}, regions, count, report).ok);
 }
