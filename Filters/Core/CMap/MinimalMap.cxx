@@ -768,6 +768,8 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
   const std::size_t stride[3] = { 1, std::size_t(PX), std::size_t(PX) * std::size_t(PY) };
   std::vector<std::uint32_t> parent(surfels);
   std::iota(parent.begin(), parent.end(), 0u);
+  // One surfel of each candidate fictive linel (for the faces' candidate counts).
+  std::vector<std::uint32_t> candidateSurfel;
   auto find = [&](std::uint32_t i) {
     while (parent[i] != i)
     {
@@ -781,44 +783,52 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
     if ((z & 15) == 0 && !progress(0.05 + 0.25 * double(z) / double(PZ)))
       return MapStatus{ false, true, "aborted" };
     for (int y = 0; y < PY; ++y)
+    {
+      const std::size_t row = std::size_t(y) + std::size_t(PY) * std::size_t(z);
+      const std::size_t rowStride[3] = { 0, 1, std::size_t(PY) }; // row index change per axis
       for (int x = 0; x < PX; ++x)
       {
         const int p[3] = { x, y, z };
-        const std::size_t pi = g.pidx(p);
+        const std::size_t pi = row * std::size_t(PX) + std::size_t(x);
+        const std::uint8_t mp = matrix_[pi];
         for (int a = 0; a < 3; ++a)
         {
-          if (p[a] >= dims[a] || (matrix_[pi] & (kEdgeX << a)))
+          if (p[a] >= dims[a] || (mp & (kEdgeX << a)))
             continue;
-          {
-            // Quick test of the four surfels around the linel before naming them.
-            const int b = (a + 1) % 3, c = (a + 2) % 3;
-            const std::uint8_t mp = matrix_[pi];
-            const int around = int((mp >> b) & 1u) + int((mp >> c) & 1u) +
-              int(p[b] > 0 && ((matrix_[pi - stride[b]] >> c) & 1u)) +
-              int(p[c] > 0 && ((matrix_[pi - stride[c]] >> b) & 1u));
-            if (around < 2)
-              continue;
-          }
-          std::uint32_t s[2];
-          int c = 0;
-          for (int k = 0; k < 4 && c < 2; ++k)
-          {
-            int q[3], nrm;
-            surfel_of(p, a, k, q, nrm);
-            if (g.surfel_present(q, nrm))
-              s[c++] = std::uint32_t(B.surfel_id(q, nrm));
-          }
-          if (c < 2)
+          // The four surfels around linel (p, a) (see surfel_of): s0 = (p, b), s1 = (p - e_b, c),
+          // s2 = (p - e_c, b), s3 = (p, c); a present one is named by its pointel, row, normal.
+          const int b = (a + 1) % 3, c = (a + 2) % 3;
+          const bool has1 = p[b] > 0 && ((matrix_[pi - stride[b]] >> c) & 1u);
+          const bool has2 = p[c] > 0 && ((matrix_[pi - stride[c]] >> b) & 1u);
+          const bool has0 = (mp >> b) & 1u, has3 = (mp >> c) & 1u;
+          if (int(has0) + int(has1) + int(has2) + int(has3) < 2)
             continue;
-          const std::uint32_t r0 = find(s[0]), r1 = find(s[1]);
+          auto id = [&](std::size_t i, std::size_t r, int nrm) {
+            return std::uint32_t(rowBase_[r] + rowOffset_[i] + kPopcount3[matrix_[i] & ((1u << nrm) - 1u)]);
+          };
+          std::uint32_t sid[2];
+          int cnt = 0;
+          if (has0)
+            sid[cnt++] = id(pi, row, b);
+          if (has1)
+            sid[cnt++] = id(pi - stride[b], row - rowStride[b], c);
+          if (has2 && cnt < 2)
+            sid[cnt++] = id(pi - stride[c], row - rowStride[c], b);
+          if (has3 && cnt < 2)
+            sid[cnt++] = id(pi, row, c);
+          const std::uint32_t r0 = find(sid[0]), r1 = find(sid[1]);
           if (r0 == r1)
+          {
             aux_[pi] = std::uint8_t(aux_[pi] | (1u << a));
+            candidateSurfel.push_back(sid[0]);
+          }
           else if (r0 < r1)
             parent[r1] = r0;
           else
             parent[r0] = r1;
         }
       }
+    }
   }
   // Compact face ids (in surfel order) and the faces' region pairs.
   surfelFace_.assign(surfels, -1);
@@ -882,8 +892,8 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
         for (int a = 0; a < 3; ++a)
         {
           if (aux_[i] & (1u << a))
-            candidates[std::size_t(face_of_linel(p, a))]++;
-          else if (matrix_[i] & (kEdgeX << a))
+            continue; // counted from the candidate list below
+          if (matrix_[i] & (kEdgeX << a))
             for (int k = 0; k < 4; ++k)
             {
               int q[3], nrm;
@@ -893,46 +903,87 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
             }
         }
       }
-  {
-    std::vector<std::array<int, 3>> stack;
-    auto remaining_at = [&](const int v[3], LinelRef out[6]) {
-      return linels_at(g, v, [&](const int* p, int a) { return g.remaining(p, a); }, out);
+  for (std::uint32_t sid : candidateSurfel)
+    candidates[std::size_t(surfelFace_[sid])]++;
+  candidateSurfel.clear();
+  candidateSurfel.shrink_to_fit();
+  // The face of a candidate linel from one of its two surfels, named directly (as in the
+  // union-find pass: s0 = (p, b), s1 = (p - e_b, c); a degree-2 linel has s0 or s1 or s2).
+  auto candidate_face = [&](std::size_t li, int a) {
+    const int b = (a + 1) % 3, c = (a + 2) % 3;
+    const std::size_t row = li / std::size_t(PX);
+    const std::size_t rowStride[3] = { 0, 1, std::size_t(PY) };
+    auto id = [&](std::size_t i, std::size_t r, int nrm) {
+      return rowBase_[r] + rowOffset_[i] + kPopcount3[matrix_[i] & ((1u << nrm) - 1u)];
     };
-    for (int z = 0; z < PZ; ++z)
-      for (int y = 0; y < PY; ++y)
-        for (int x = 0; x < PX; ++x)
+    if ((matrix_[li] >> b) & 1u)
+      return surfelFace_[id(li, row, b)];
+    if ((matrix_[li] >> c) & 1u)
+      return surfelFace_[id(li, row, c)];
+    // Neither surfel at the corner: both others are present (degree 2).
+    return surfelFace_[id(li - stride[b], row - rowStride[b], c)];
+  };
+  {
+    // Edge degree of every pointel (kept + candidate linels), then peel degree-1 ends.
+    std::vector<std::uint8_t> degree(P, 0);
+    std::vector<std::uint32_t> stack;
+    for (std::size_t i = 0; i < P; ++i)
+    {
+      const std::uint8_t bits = std::uint8_t(((matrix_[i] >> 3) | aux_[i]) & 7u);
+      if (!bits)
+        continue;
+      for (int a = 0; a < 3; ++a)
+        if (bits & (1u << a))
         {
-          const int p[3] = { x, y, z };
-          const std::uint8_t cand = aux_[g.pidx(p)] & 7u;
-          if (!cand)
-            continue;
-          for (int a = 0; a < 3; ++a)
-            if (cand & (1u << a))
-              for (int end = 0; end < 2; ++end)
-              {
-                int v[3] = { x, y, z };
-                v[a] += end;
-                LinelRef l[6];
-                if (remaining_at(v, l) == 1)
-                  stack.push_back({ v[0], v[1], v[2] });
-              }
+          degree[i]++;
+          degree[i + stride[a]]++;
         }
+    }
+    for (std::size_t i = 0; i < P; ++i)
+      if (aux_[i] & 7u)
+        for (int a = 0; a < 3; ++a)
+          if (aux_[i] & (1u << a))
+          {
+            if (degree[i] == 1)
+              stack.push_back(std::uint32_t(i));
+            if (degree[i + stride[a]] == 1)
+              stack.push_back(std::uint32_t(i + stride[a]));
+          }
     while (!stack.empty())
     {
-      const std::array<int, 3> va = stack.back();
+      const std::size_t vi = stack.back();
       stack.pop_back();
-      const int v[3] = { va[0], va[1], va[2] };
-      LinelRef l[6];
-      if (remaining_at(v, l) != 1 || !g.fictive(l[0].p, l[0].a))
+      if (degree[vi] != 1)
         continue;
-      const std::int32_t f = face_of_linel(l[0].p, l[0].a);
+      // The one edge linel at vi: leaving it (bits of vi) or arriving (bits of vi - e_a).
+      const int v[3] = { int(vi % std::size_t(PX)), int((vi / std::size_t(PX)) % std::size_t(PY)),
+        int(vi / (std::size_t(PX) * std::size_t(PY))) };
+      std::size_t li = P;
+      int la = -1;
+      for (int a = 0; a < 3 && la < 0; ++a)
+      {
+        if ((((matrix_[vi] >> 3) | aux_[vi]) >> a) & 1u)
+        {
+          li = vi;
+          la = a;
+        }
+        else if (v[a] > 0 && ((((matrix_[vi - stride[a]] >> 3) | aux_[vi - stride[a]]) >> a) & 1u))
+        {
+          li = vi - stride[a];
+          la = a;
+        }
+      }
+      if (la < 0 || !(aux_[li] & (1u << la)))
+        continue; // a kept edge ends here
+      const std::int32_t f = candidate_face(li, la);
       if (!bounded[std::size_t(f)] && candidates[std::size_t(f)] <= 1)
         continue; // the last edge of a face without a boundary (a closed surface) stays
-      aux_[g.pidx(l[0].p)] = std::uint8_t(aux_[g.pidx(l[0].p)] & ~(1u << l[0].a));
+      aux_[li] = std::uint8_t(aux_[li] & ~(1u << la));
       candidates[std::size_t(f)]--;
-      int w[3];
-      other_end(l[0], v, w);
-      stack.push_back({ w[0], w[1], w[2] });
+      const std::size_t wi = li == vi ? li + stride[la] : li;
+      degree[vi]--;
+      if (--degree[wi] == 1)
+        stack.push_back(std::uint32_t(wi));
     }
   }
   if (!progress(0.45))
