@@ -25,3 +25,10 @@ vtk_module_autoinit(TARGETS voxx-bench-raycast MODULES ${_voxx_bench_raycast_mod
 add_executable(voxx-bench-convolution BenchConvolution.cxx)
 target_link_libraries(voxx-bench-convolution PRIVATE
   Voxx::Filters VTK::ImagingGeneral VTK::ImagingCore VTK::CommonDataModel VTK::CommonCore)
+
+# voxx-bench-cmap: label_regions, intervoxel matrix, minimal map, region topology and
+# segment_by_intensity of the VTK-free map core (one case per process) on synthetic label volumes
+# and nuclei phantoms. Driven by Documentation/benchmarks/cmap/run_cmap_benchmark.py, which times
+# scipy.ndimage.label on the same labels.
+add_executable(voxx-bench-cmap BenchCMap.cxx)
+target_link_libraries(voxx-bench-cmap PRIVATE voxx_filters_core)
