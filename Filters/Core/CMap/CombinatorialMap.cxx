@@ -120,7 +120,8 @@ int CombinatorialMap3::reserve_mark()
 
 void CombinatorialMap3::free_mark(int m)
 {
-  unmark_all(m);
+  // The mark must already be clear on every dart (orbit traversals clear theirs; erased darts
+  // lose their marks): clearing here would cost a pass over all darts at every release.
   usedMarks_ = std::uint8_t(usedMarks_ & ~(1u << m));
 }
 
@@ -192,6 +193,7 @@ std::size_t CombinatorialMap3::count_cells(int i)
       }
     }
   }
+  unmark_all(m);
   free_mark(m);
   return cells;
 }

@@ -76,8 +76,8 @@ public:
   void set_face(Dart d, std::int32_t f) { darts_[d].face = f; }
 
   // ---- marks ----
-  // reserve_mark returns -1 when all marks are taken. A freed mark must be cleared by the user
-  // (unmark_all) first; free_mark does it.
+  // reserve_mark returns -1 when all marks are taken. A mark must be clear on every dart when it
+  // is freed (unmark the darts marked, or unmark_all); free_mark does not scan the darts.
   int reserve_mark();
   void free_mark(int m);
   bool is_marked(Dart d, int m) const { return (flags_[d] >> m) & 1u; }
@@ -87,8 +87,8 @@ public:
 
   // ---- orbits ----
   // Calls f(dart) once for each dart of the i-cell of d (i = 0 vertex, 1 edge, 2 face,
-  // 3 volume); returns the number of darts. Uses `scratch` (a list) and the mark `m`, which the
-  // call leaves cleared.
+  // 3 volume); returns the number of darts. Uses the mark `m`, which the call leaves cleared,
+  // and scratch lists of the map: f must not start another traversal.
   template <class F>
   std::size_t for_each_dart_of_cell(int i, Dart d, int m, F&& f);
   // Number of i-cells of the map (i = 0..3), counted with one mark.
@@ -119,14 +119,16 @@ private:
   std::vector<std::uint8_t> flags_;
   std::vector<Dart> freeList_;
   std::uint8_t usedMarks_ = 0;
-  std::vector<Dart> stack_; // orbit traversal scratch
+  std::vector<Dart> stack_;   // orbit traversal scratch (so for_each_dart_of_cell is not
+  std::vector<Dart> visited_; // reentrant: f must not start another traversal)
 };
 
 template <class F>
 std::size_t CombinatorialMap3::for_each_dart_of_cell(int i, Dart d, int m, F&& f)
 {
   std::size_t n = 0;
-  std::vector<Dart> visited;
+  std::vector<Dart>& visited = visited_;
+  visited.clear();
   stack_.clear();
   stack_.push_back(d);
   mark(d, m);

@@ -1649,11 +1649,16 @@ bool MinimalMap::remove_vertex_if_possible(Dart x)
   std::vector<Dart> V;
   map_.for_each_dart_of_cell(0, x, m, [&](Dart d) { V.push_back(d); });
   // Edge ids of the darts at v: label each dart's edge by its smallest dart.
+  // beta2 beta3 runs through the darts of an edge with d's orientation; beta3 of them are the
+  // others. The smallest dart names the edge (no allocation, no mark).
   auto edge_id = [&](Dart d) {
-    Dart lo = d;
-    const int em = map_.reserve_mark();
-    map_.for_each_dart_of_cell(1, d, em, [&](Dart t) { lo = std::min(lo, t); });
-    map_.free_mark(em);
+    Dart lo = d, t = d;
+    std::size_t guard = 0;
+    do
+    {
+      lo = std::min(lo, std::min(t, map_.beta3(t)));
+      t = map_.beta2(map_.beta3(t));
+    } while (t != d && ++guard < 4096);
     return lo;
   };
   std::vector<Dart> edges;
@@ -1816,6 +1821,8 @@ bool MinimalMap::merge_regions(std::int32_t keep, std::int32_t absorbed)
       }
     }
   }
+  std::sort(vertexWork.begin(), vertexWork.end());
+  vertexWork.erase(std::unique(vertexWork.begin(), vertexWork.end()), vertexWork.end());
   for (Dart x : vertexWork)
   {
     if (!map_.is_alive(x))
