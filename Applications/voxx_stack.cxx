@@ -4,17 +4,24 @@
 #include "Phantom/NucleiPhantom.h"
 #include "TiffStack.h"
 #include "voxx_render.h"
+#include "vtkVoxxCMapSegmenter.h"
+#include "vtkVoxxConvolution.h"
 #include "vtkVoxxTIFFStackReader.h"
+
+#include "vtkDelimitedTextWriter.h"
+#include "vtkTable.h"
 
 #include "vtkDataArray.h"
 #include "vtkErrorCode.h"
 #include "vtkImageData.h"
 #include "vtkNew.h"
 #include "vtkPointData.h"
+#include "vtkSmartPointer.h"
 #include "vtkXMLImageDataWriter.h"
 
 #include <tiffio.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -36,6 +43,7 @@ void usage()
        "                  [--spacing x,y,z] [--time t]\n"
        "                  [--no-render] [--size N] [--frames N] [--fps N]\n"
        "                  [--blend composite|maximum|average|all] [--movie auto|mp4|avi|none]\n"
+       "                  [--segment-channel C|none] [--threshold T] [--min-region N]\n"
        "Reads a TIFF stack (multipage TIFF or folder of TIFFs), prints a summary and writes\n"
        "DIR/summary.json and DIR/stack.vti (DIR defaults to ./out). Without STACK, generates\n"
        "the built-in sample stack DIR/sample_stack.tif first.\n"
@@ -45,7 +53,12 @@ void usage()
        "and an orbit movie of N frames (default 72, a full turn; 0 = none) at --fps (default 24)\n"
        "in the first blend mode: DIR/orbit.mp4 (H.264) when the ffmpeg program is on PATH, else\n"
        "DIR/orbit.avi (Motion-JPEG, vtkFFMPEGWriter). --movie mp4|avi forces one, none skips it.\n"
-       "--no-render stops after reading.\n";
+       "Segmentation (before rendering): channel C (default 0) Gaussian-smoothed (sigma 1 voxel),\n"
+       "then vtkVoxxCMapSegmenter by intensity difference with threshold T (default: 45% of\n"
+       "the smoothed channel's range above its median) and regions of at least N voxels\n"
+       "(default 100): DIR/regions.csv (the region table: size, intensity, Euler characteristic,\n"
+       "Betti numbers, parent) and DIR/regions.vti (RegionId). --segment-channel none skips it.\n"
+       "--no-render stops after reading and segmenting.\n";
 }
 
 bool parse_list(const std::string& s, std::vector<double>& v)
@@ -124,12 +137,119 @@ bool write_sample(const std::string& path, std::string& error)
 }
 } // namespace
 
+// Smooths one channel (Gaussian, sigma 1 voxel) and segments it on the topological map; writes
+// DIR/regions.csv and DIR/regions.vti (through temporary names).
+bool segment(vtkImageData* img, int channel, double threshold, int minimum, const std::string& outDir)
+{
+  vtkDataArray* s = img->GetPointData()->GetScalars();
+  if (!s || channel >= s->GetNumberOfComponents())
+  {
+    std::cerr << "voxx-stack: cannot segment channel " << channel << ": the stack has "
+              << (s ? s->GetNumberOfComponents() : 0) << " channel(s)\n";
+    return false;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  // One channel as its own image.
+  vtkNew<vtkImageData> one;
+  one->CopyStructure(img);
+  vtkSmartPointer<vtkDataArray> c = vtkSmartPointer<vtkDataArray>::Take(s->NewInstance());
+  c->SetName("Channel");
+  c->SetNumberOfTuples(s->GetNumberOfTuples());
+  c->CopyComponent(0, s, channel);
+  one->GetPointData()->SetScalars(c);
+  vtkNew<vtkVoxxConvolution> smooth;
+  smooth->SetInputData(one);
+  smooth->SetKernelTypeToGaussian();
+  const double* sp = img->GetSpacing();
+  smooth->SetStandardDeviation(sp[0], sp[1], sp[2]); // one voxel
+  smooth->SetOutputScalarType(vtkVoxxConvolution::OUTPUT_FLOAT);
+  smooth->Update();
+  vtkDataArray* sm = smooth->GetOutput()->GetPointData()->GetScalars();
+  if (!sm)
+  {
+    std::cerr << "voxx-stack: smoothing channel " << channel << " failed\n";
+    return false;
+  }
+  if (threshold <= 0)
+  {
+    // 45% of the range above the median: between a dark background and bright objects.
+    std::vector<float> v(static_cast<std::size_t>(sm->GetNumberOfTuples()));
+    for (vtkIdType i = 0; i < sm->GetNumberOfTuples(); ++i)
+      v[std::size_t(i)] = float(sm->GetComponent(i, 0));
+    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
+    const double median = v[v.size() / 2];
+    double range[2];
+    sm->GetRange(range, 0);
+    threshold = 0.45 * (range[1] - median);
+    if (!(threshold > 0))
+      threshold = 1;
+  }
+  vtkNew<vtkVoxxCMapSegmenter> seg;
+  seg->SetInputConnection(smooth->GetOutputPort());
+  seg->SetMergeCriterionToIntensityDifference();
+  seg->SetThreshold(threshold);
+  seg->SetMinimumRegionSize(minimum);
+  seg->SetGenerateMapGeometry(false);
+  seg->Update();
+  vtkTable* table = seg->GetRegionTable();
+  if (!table || table->GetNumberOfRows() == 0)
+  {
+    std::cerr << "voxx-stack: segmentation of channel " << channel << " failed\n";
+    return false;
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  // Regions brighter than the threshold above the darkest region: the objects.
+  double darkest = table->GetValueByName(0, "MeanIntensity").ToDouble();
+  for (vtkIdType r = 1; r < table->GetNumberOfRows(); ++r)
+    darkest = std::min(darkest, table->GetValueByName(r, "MeanIntensity").ToDouble());
+  int objects = 0;
+  for (vtkIdType r = 0; r < table->GetNumberOfRows(); ++r)
+    objects += table->GetValueByName(r, "MeanIntensity").ToDouble() > darkest + threshold ? 1 : 0;
+  std::error_code ec;
+  const fs::path csv = fs::path(outDir) / "regions.csv";
+  const fs::path rvti = fs::path(outDir) / "regions.vti";
+  vtkNew<vtkDelimitedTextWriter> tw;
+  const std::string tmpCsv = csv.string() + ".part";
+  tw->SetFileName(tmpCsv.c_str());
+  tw->SetInputData(table);
+  tw->Write();
+  if (tw->GetErrorCode() != vtkErrorCode::NoError || (fs::rename(tmpCsv, csv, ec), ec))
+  {
+    std::cerr << "voxx-stack: cannot write " << csv << "\n";
+    fs::remove(tmpCsv, ec);
+    return false;
+  }
+  vtkNew<vtkImageData> ids;
+  ids->CopyStructure(img);
+  ids->GetPointData()->SetScalars(seg->GetOutput()->GetPointData()->GetArray("RegionId"));
+  vtkNew<vtkXMLImageDataWriter> w;
+  const std::string tmpVti = rvti.string() + ".part.vti";
+  w->SetFileName(tmpVti.c_str());
+  w->SetInputData(ids);
+  w->SetCompressorTypeToZLib();
+  w->SetDataModeToBinary();
+  if (!w->Write() || w->GetErrorCode() != vtkErrorCode::NoError || (fs::rename(tmpVti, rvti, ec), ec))
+  {
+    std::cerr << "voxx-stack: cannot write " << rvti << "\n";
+    fs::remove(tmpVti, ec);
+    return false;
+  }
+  std::cout << "Segmented  channel " << channel << " (threshold " << threshold << ", regions of >= "
+            << minimum << " voxels): " << table->GetNumberOfRows() << " regions, " << objects
+            << " brighter than the background, in " << seconds << " s\n"
+            << "Wrote      " << csv.string() << " and " << rvti.string() << "\n";
+  return true;
+}
+
 int main(int argc, char* argv[])
 {
   std::string input, outDir = "out";
   std::vector<double> channels, resample, spacing;
   double time = -1;
   bool render = true;
+  int segmentChannel = 0;       // -1: no segmentation
+  double segmentThreshold = 0; // 0: automatic
+  int segmentMinimum = 100;
   voxx_app::RenderOptions ro;
   std::string blend = "all";
   auto int_option = [](const std::string& v, int lo, int hi, int& out) {
@@ -177,6 +297,36 @@ int main(int argc, char* argv[])
       time = std::atof(value("--time").c_str());
     else if (a == "--no-render")
       render = false;
+    else if (a == "--segment-channel")
+    {
+      const std::string v = value("--segment-channel");
+      if (v == "none")
+        segmentChannel = -1;
+      else if (!int_option(v, 0, 63, segmentChannel))
+      {
+        std::cerr << "voxx-stack: --segment-channel wants a channel number or none\n";
+        return 2;
+      }
+    }
+    else if (a == "--threshold")
+    {
+      char* end = nullptr;
+      const std::string v = value("--threshold");
+      segmentThreshold = std::strtod(v.c_str(), &end);
+      if (v.empty() || *end || !(segmentThreshold > 0))
+      {
+        std::cerr << "voxx-stack: --threshold wants a number > 0\n";
+        return 2;
+      }
+    }
+    else if (a == "--min-region")
+    {
+      if (!int_option(value("--min-region"), 1, 1 << 30, segmentMinimum))
+      {
+        std::cerr << "voxx-stack: --min-region wants a whole number >= 1\n";
+        return 2;
+      }
+    }
     else if (a == "--size")
     {
       if (!int_option(value("--size"), 16, 8192, ro.size))
@@ -360,6 +510,8 @@ int main(int argc, char* argv[])
     return 1;
   }
   std::cout << "Wrote      " << summary.string() << " and " << vti.string() << "\n";
+  if (segmentChannel >= 0 && !segment(img, segmentChannel, segmentThreshold, segmentMinimum, outDir))
+    return 1;
   if (!render)
     return 0;
   ro.outDir = outDir;

@@ -1,7 +1,7 @@
 file(GLOB _voxx_py_tests RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}" "${CMAKE_CURRENT_SOURCE_DIR}/test_*.py")
 foreach (_t IN LISTS _voxx_py_tests)
   get_filename_component(_n "${_t}" NAME_WE)
-  if (_n MATCHES "^test_raycast")
+  if (_n MATCHES "^test_raycast" OR _n MATCHES "_example$")
     # These render: they need an X display (Xvfb).
     voxx_add_python_test(python.${_n} "${CMAKE_CURRENT_SOURCE_DIR}/${_t}" XVFB)
   else ()

@@ -1,6 +1,9 @@
-"""The README's main job, reading part: voxx-stack without input generates the sample stack,
-summarises it and writes a .vti equal to what the reader reads. --no-render: no display needed
-(the rendering part, PNGs and the orbit movie, is test_raycast_main_job.py, run under Xvfb)."""
+"""The README's main job, reading and segmenting part: voxx-stack without input generates the
+sample stack (20 nuclei), summarises it, writes a .vti equal to what the reader reads, and
+segments channel 0 on the topological map into regions.csv and regions.vti. --no-render: no
+display needed (the rendering part, PNGs and the orbit movie, is test_raycast_main_job.py, run
+under Xvfb)."""
+import csv
 import json
 import os
 import subprocess
@@ -29,8 +32,26 @@ vti = vtk_to_numpy(x.GetOutput().GetPointData().GetScalars())
 r, a = read_voxx(os.path.join(d, "sample_stack.tif"))
 assert np.array_equal(vti.reshape(a.shape), a)
 assert not [f for f in os.listdir(d) if f.endswith(".part") or ".part." in f], os.listdir(d)
-# --no-render: reading only, nothing rendered.
-assert sorted(os.listdir(d)) == ["sample_stack.tif", "stack.vti", "summary.json"], os.listdir(d)
+# The segmentation: a table with the topology columns, one row per region of regions.vti, and
+# about the 20 nuclei of the sample (touching ones may merge) brighter than the background.
+rows = list(csv.DictReader(open(os.path.join(d, "regions.csv"))))
+for col in ("RegionId", "VoxelCount", "MeanIntensity", "EulerCharacteristic", "Betti0", "Betti1",
+            "Betti2", "ParentRegionId"):
+    assert col in rows[0], (col, list(rows[0]))
+x.SetFileName(os.path.join(d, "regions.vti"))
+x.Update()
+ids = vtk_to_numpy(x.GetOutput().GetPointData().GetArray("RegionId"))
+assert ids.min() == 1 and ids.max() == len(rows), (ids.min(), ids.max(), len(rows))
+assert sum(int(r["VoxelCount"]) for r in rows) == ids.size
+line = [ln for ln in out.stdout.splitlines() if ln.startswith("Segmented")][0]
+objects = int(line.split(" regions, ")[1].split()[0])
+assert 15 <= objects <= 22, line
+# Nuclei are balls: Euler characteristic 1, no tunnels; the background holds them as cavities.
+bright = [r for r in rows if int(r["ParentRegionId"]) != 0]
+assert bright and all(int(r["Betti1"]) == 0 for r in bright), bright[:3]
+# --no-render: nothing rendered.
+assert sorted(os.listdir(d)) == ["regions.csv", "regions.vti", "sample_stack.tif", "stack.vti",
+                                 "summary.json"], os.listdir(d)
 
 # Bad input: a clear error naming the file, non-zero exit, nothing written.
 bad = os.path.join(d, "bad")

@@ -136,13 +136,14 @@ check_movie(os.path.join(d2, "orbit.avi"), "avi", FRAMES)
 assert not os.path.exists(os.path.join(d2, "orbit.mp4"))
 no_part_files(d2)
 
-# --frames 0: images only.
+# --frames 0: images only (and --segment-channel none: no region files).
 d3 = temp_dir("raycast_mainjob_nomovie")
 run(os.path.join(d, "sample_stack.tif"), "--out", d3, "--size", "64", "--frames", "0",
-    "--blend", "composite")
+    "--blend", "composite", "--segment-channel", "none")
 assert sorted(os.listdir(d3)) == ["render_composite.png", "stack.vti", "summary.json"], os.listdir(d3)
 
-# No display: a clear error and a non-zero exit, the reading outputs still written.
+# No display: a clear error and a non-zero exit, the reading and segmentation outputs still
+# written.
 d4 = temp_dir("raycast_mainjob_nodisplay")
 env = dict(os.environ)
 env.pop("DISPLAY")
@@ -150,4 +151,5 @@ out = subprocess.run([exe, os.path.join(d, "sample_stack.tif"), "--out", d4], en
                      capture_output=True, text=True)
 print(out.stdout, out.stderr)
 assert out.returncode != 0 and "xvfb-run" in out.stderr and "--no-render" in out.stderr, out.stderr
-assert sorted(os.listdir(d4)) == ["stack.vti", "summary.json"], os.listdir(d4)
+assert sorted(os.listdir(d4)) == ["regions.csv", "regions.vti", "stack.vti", "summary.json"], \
+    os.listdir(d4)

@@ -441,7 +441,7 @@ def write_markdown(doc, path):
         "allocated afresh every run. Throughput = N^3 / time. Cells: `count_cells(0..3)` of the built map, once." % doc["repeats"],
         "- Darts: level 0 = 24 per voxel, levels 1-2 from the matrix (`counts()`), level 3 = the minimal map "
         "(when refused: the count the library's refusal names). `--max-darts auto`: the dart limit is the library "
-        "default (2^28) or what half of the free memory holds at %g bytes per dart (the build's measured peak cost "
+        "default (2^25) or what half of the free memory holds at %g bytes per dart (the build's measured peak cost "
         "with its temporaries), whichever is smaller, so that a too-large map is refused by the library's own "
         "check instead of being killed by the kernel; the limit used is in the JSON." % v["build_bytes_per_dart"],
         "- Memory: VmRSS with only the input labels in memory is the baseline; before the first run of each "
