@@ -356,9 +356,10 @@ inline void other_end(const LinelRef& l, const int v[3], int w[3])
     w[l.a] += 1;
 }
 
-// Marks every edge linel as visited by walking chains from vertices (bit `vertexBit` of vflags);
-// any edge linel left is on a closed chain without a vertex: its corner pointel becomes one.
-// visited uses bits 3-5 of `scratch`, cleared at the end.
+// Gives every closed chain of edge linels without a vertex (bit `vertexBit` of vflags) one, at
+// the corner of its first linel in scan order. Only linels with both ends off vertices can be on
+// such a loop, so only those are walked (each once: a walk stops at a vertex or at a linel
+// already walked). `scratch` bits 3-5 mark walked linels and are cleared at the end.
 void close_vertexless_loops(const Geo& g, std::uint8_t* vflags, std::uint8_t vertexBit,
   std::uint8_t* scratch)
 {
@@ -367,70 +368,64 @@ void close_vertexless_loops(const Geo& g, std::uint8_t* vflags, std::uint8_t ver
   auto visit = [&](const int p[3], int a) {
     scratch[g.pidx(p)] = std::uint8_t(scratch[g.pidx(p)] | (1u << (3 + a)));
   };
-  auto walk = [&](const int v0[3], LinelRef l) {
-    int v[3] = { v0[0], v0[1], v0[2] };
-    for (;;)
-    {
-      if (visited(l.p, l.a))
-        return;
-      visit(l.p, l.a);
-      int w[3];
-      other_end(l, v, w);
-      if (is_vertex(w))
-        return;
-      LinelRef ls[6];
-      const int m = linels_at(g, w, [&](const int* p, int a) { return g.remaining(p, a); }, ls);
-      bool moved = false;
-      for (int i = 0; i < m; ++i)
-        if (!(ls[i].a == l.a && ls[i].p[0] == l.p[0] && ls[i].p[1] == l.p[1] && ls[i].p[2] == l.p[2]))
-        {
-          l = ls[i];
-          moved = true;
-          break;
-        }
-      if (!moved)
-        return;
-      v[0] = w[0];
-      v[1] = w[1];
-      v[2] = w[2];
-    }
+  auto same = [](const LinelRef& x, const LinelRef& y) {
+    return x.a == y.a && x.p[0] == y.p[0] && x.p[1] == y.p[1] && x.p[2] == y.p[2];
   };
   const int P0 = g.P[0], P1 = g.P[1], P2 = g.P[2];
-  for (int pass = 0; pass < 2; ++pass)
-    for (int z = 0; z < P2; ++z)
-      for (int y = 0; y < P1; ++y)
-        for (int x = 0; x < P0; ++x)
+  for (int z = 0; z < P2; ++z)
+    for (int y = 0; y < P1; ++y)
+      for (int x = 0; x < P0; ++x)
+      {
+        const int v0[3] = { x, y, z };
+        const std::size_t i = g.pidx(v0);
+        if (!((g.M[i] & (kEdgeX | kEdgeY | kEdgeZ)) || (g.A && (g.A[i] & 7u))) || is_vertex(v0))
+          continue;
+        for (int a = 0; a < 3; ++a)
         {
-          const int v[3] = { x, y, z };
-          const std::size_t i = g.pidx(v);
-          const bool hasEdges = (g.M[i] & (kEdgeX | kEdgeY | kEdgeZ)) || (g.A && (g.A[i] & 7u));
-          if (pass == 0)
+          if (!g.remaining(v0, a) || visited(v0, a))
+            continue;
+          int v[3] = { x, y, z };
+          v[a] += 1;
+          if (is_vertex(v))
+            continue;
+          const LinelRef start{ { x, y, z }, a };
+          visit(v0, a);
+          LinelRef l = start;
+          bool loop = false;
+          for (;;)
           {
-            if (!(vflags[i] & vertexBit))
-              continue;
             LinelRef ls[6];
-            const int m = linels_at(g, v, [&](const int* p, int a) { return g.remaining(p, a); }, ls);
-            for (int j = 0; j < m; ++j)
-              walk(v, ls[j]);
+            const int m = linels_at(g, v, [&](const int* p, int b) { return g.remaining(p, b); }, ls);
+            int k = 0;
+            while (k < m && same(ls[k], l))
+              ++k;
+            if (k == m)
+              break;
+            const LinelRef next = ls[k];
+            if (same(next, start))
+            {
+              loop = true;
+              break;
+            }
+            if (visited(next.p, next.a))
+              break;
+            visit(next.p, next.a);
+            int w[3];
+            other_end(next, v, w);
+            if (is_vertex(w))
+              break;
+            l = next;
+            v[0] = w[0];
+            v[1] = w[1];
+            v[2] = w[2];
           }
-          else if (hasEdges)
-          {
-            for (int a = 0; a < 3; ++a)
-              if (g.remaining(v, a) && !visited(v, a))
-              {
-                vflags[i] = std::uint8_t(vflags[i] | vertexBit);
-                // Walk the loop from v along each of its edge linels (the first walk closes
-                // it; the others stop at once on visited linels).
-                LinelRef ls[6];
-                const int m = linels_at(g, v, [&](const int* p, int b) { return g.remaining(p, b); }, ls);
-                for (int j = 0; j < m; ++j)
-                  walk(v, ls[j]);
-              }
-          }
+          if (loop)
+            vflags[i] = std::uint8_t(vflags[i] | vertexBit);
         }
+      }
   const std::size_t P = std::size_t(P0) * std::size_t(P1) * std::size_t(P2);
-  for (std::size_t i = 0; i < P; ++i)
-    scratch[i] = std::uint8_t(scratch[i] & ~0x38u);
+  for (std::size_t k = 0; k < P; ++k)
+    scratch[k] = std::uint8_t(scratch[k] & ~0x38u);
 }
 
 } // namespace
@@ -575,14 +570,28 @@ MapStatus compute_intervoxel_matrix(const std::int32_t* regions, const int dims[
   // Pass 2: degree-2 pointels need the face-by-face test (rare, local), then closed chains
   // without a vertex get one at their first pointel in scan order.
   Geo g{ { nx, ny, nz }, { PX, PY, PZ }, regions, M, nullptr };
-  for (const auto& list : degreeTwo)
-    for (std::uint32_t i : list)
-    {
-      const int v[3] = { int(i % std::uint32_t(PX)), int((i / std::uint32_t(PX)) % std::uint32_t(PY)),
-        int(i / (std::uint32_t(PX) * std::uint32_t(PY))) };
-      if (needs_vertex(g, v))
+  {
+    // The test only reads the matrix: each thread decides its own list, the bits are set after.
+    std::vector<std::vector<std::uint32_t>> decided(degreeTwo.size());
+    auto decide = [&](std::size_t t) {
+      for (std::uint32_t i : degreeTwo[t])
+      {
+        const int v[3] = { int(i % std::uint32_t(PX)), int((i / std::uint32_t(PX)) % std::uint32_t(PY)),
+          int(i / (std::uint32_t(PX) * std::uint32_t(PY))) };
+        if (needs_vertex(g, v))
+          decided[t].push_back(i);
+      }
+    };
+    std::vector<std::thread> pool;
+    for (std::size_t t = 1; t < degreeTwo.size(); ++t)
+      pool.emplace_back(decide, t);
+    decide(0);
+    for (auto& th : pool)
+      th.join();
+    for (const auto& list : decided)
+      for (std::uint32_t i : list)
         M[i] |= kVertex;
-    }
+  }
   // Loops: use a scratch byte array (bits 3-5) for "visited".
   std::vector<std::uint8_t> scratch(P, 0);
   close_vertexless_loops(g, M, kVertex, scratch.data());
