@@ -3,5 +3,7 @@ vtk_module_add_module(Voxx::Filters
     vtkVoxxCMapSegmenter
     vtkVoxxConvolution
     vtkVoxxPhantomSource
-    vtkVoxxRegionSelector)
+    vtkVoxxRegionSelector
+  PRIVATE_HEADERS
+    vtkVoxxSelectedArray.h)
 vtk_module_link(Voxx::Filters PRIVATE voxx_filters_core)

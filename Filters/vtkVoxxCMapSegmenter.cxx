@@ -12,6 +12,7 @@
 #include "vtkIntArray.h"
 #include "vtkLongLongArray.h"
 #include "vtkObjectFactory.h"
+#include "vtkVoxxSelectedArray.h"
 #include "vtkPointData.h"
 #include "vtkPoints.h"
 #include "vtkPolyData.h"
@@ -199,16 +200,8 @@ int vtkVoxxCMapSegmenter::RequestData(
   geometry->Initialize();
   this->NumberOfRegions = 0;
 
-  vtkDataArray* array = this->GetInputArrayToProcess(0, inputVector);
-  if (!array)
-  {
-    vtkInformation* selected = this->GetInputArrayInformation(0);
-    const char* name = selected && selected->Has(vtkDataObject::FIELD_NAME())
-      ? selected->Get(vtkDataObject::FIELD_NAME())
-      : nullptr;
-    if (!name || !name[0])
-      array = input->GetPointData()->GetScalars();
-  }
+  vtkDataArray* array = vtkVoxxSelectedPointArray(
+    this->GetInputArrayToProcess(0, inputVector), this->GetInputArrayInformation(0), input);
   if (!array)
   {
     vtkErrorMacro(<< "the input has no point-data array to segment (no active scalars, or the "

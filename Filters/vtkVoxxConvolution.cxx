@@ -8,6 +8,7 @@
 #include "vtkInformation.h"
 #include "vtkInformationVector.h"
 #include "vtkObjectFactory.h"
+#include "vtkVoxxSelectedArray.h"
 #include "vtkPointData.h"
 #include "vtkSmartPointer.h"
 #include "vtkStreamingDemandDrivenPipeline.h"
@@ -337,20 +338,8 @@ int vtkVoxxConvolution::RequestData(
   }
   output->Initialize();
 
-  vtkDataArray* array = this->GetInputArrayToProcess(0, inputVector);
-  if (!array)
-  {
-    // No name selected (e.g. ParaView's array list was empty when the proxy was made): the
-    // active point scalars, as the default selection promises.
-    vtkInformation* selected = this->GetInputArrayInformation(0);
-    const char* name = selected && selected->Has(vtkDataObject::FIELD_NAME())
-      ? selected->Get(vtkDataObject::FIELD_NAME())
-      : nullptr;
-    if (!name || !name[0])
-    {
-      array = input->GetPointData()->GetScalars();
-    }
-  }
+  vtkDataArray* array = vtkVoxxSelectedPointArray(
+    this->GetInputArrayToProcess(0, inputVector), this->GetInputArrayInformation(0), input);
   if (!array)
   {
     vtkErrorMacro(<< "the input has no point-data array to filter (no active scalars, or the "

@@ -156,41 +156,7 @@ std::size_t CombinatorialMap3::count_cells(int i)
     {
       const Dart e = st.back();
       st.pop_back();
-      const DartData& x = darts_[e];
-      switch (i)
-      {
-        case 0:
-          if (x.beta[2] != kNullDart)
-          {
-            push(darts_[x.beta[2]].beta[1]);
-            push(darts_[x.beta[2]].beta[3]);
-          }
-          if (x.beta[3] != kNullDart)
-          {
-            push(darts_[x.beta[3]].beta[1]);
-            push(darts_[x.beta[3]].beta[2]);
-          }
-          if (x.beta[0] != kNullDart)
-          {
-            push(darts_[x.beta[0]].beta[2]);
-            push(darts_[x.beta[0]].beta[3]);
-          }
-          break;
-        case 1:
-          push(x.beta[2]);
-          push(x.beta[3]);
-          break;
-        case 2:
-          push(x.beta[0]);
-          push(x.beta[1]);
-          push(x.beta[3]);
-          break;
-        default:
-          push(x.beta[0]);
-          push(x.beta[1]);
-          push(x.beta[2]);
-          break;
-      }
+      neighbours_in_cell(i, e, push);
     }
   }
   unmark_all(m);

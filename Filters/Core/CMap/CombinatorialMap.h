@@ -106,6 +106,12 @@ public:
     const std::function<std::int32_t(std::int32_t)>& face = {}) const;
 
 private:
+  // Calls push(d') for the darts one step from e inside its i-cell (vertex: beta1 beta2,
+  // beta1 beta3, beta2 beta3 and inverses; edge: beta2, beta3; face: beta0, beta1, beta3;
+  // volume: beta0, beta1, beta2); push ignores kNullDart.
+  template <class Push>
+  void neighbours_in_cell(int i, Dart e, Push&& push) const;
+
   struct DartData
   {
     Dart beta[4] = { kNullDart, kNullDart, kNullDart, kNullDart };
@@ -122,6 +128,46 @@ private:
   std::vector<Dart> stack_;   // orbit traversal scratch (so for_each_dart_of_cell is not
   std::vector<Dart> visited_; // reentrant: f must not start another traversal)
 };
+
+template <class Push>
+void CombinatorialMap3::neighbours_in_cell(int i, Dart e, Push&& push) const
+{
+  const DartData& x = darts_[e];
+  switch (i)
+  {
+    case 0:
+      if (x.beta[2] != kNullDart)
+      {
+        push(darts_[x.beta[2]].beta[1]);
+        push(darts_[x.beta[2]].beta[3]);
+      }
+      if (x.beta[3] != kNullDart)
+      {
+        push(darts_[x.beta[3]].beta[1]);
+        push(darts_[x.beta[3]].beta[2]);
+      }
+      if (x.beta[0] != kNullDart)
+      {
+        push(darts_[x.beta[0]].beta[2]);
+        push(darts_[x.beta[0]].beta[3]);
+      }
+      break;
+    case 1:
+      push(x.beta[2]);
+      push(x.beta[3]);
+      break;
+    case 2:
+      push(x.beta[0]);
+      push(x.beta[1]);
+      push(x.beta[3]);
+      break;
+    default:
+      push(x.beta[0]);
+      push(x.beta[1]);
+      push(x.beta[2]);
+      break;
+  }
+}
 
 template <class F>
 std::size_t CombinatorialMap3::for_each_dart_of_cell(int i, Dart d, int m, F&& f)
@@ -146,41 +192,7 @@ std::size_t CombinatorialMap3::for_each_dart_of_cell(int i, Dart d, int m, F&& f
     visited.push_back(e);
     ++n;
     f(e);
-    const DartData& x = darts_[e];
-    switch (i)
-    {
-      case 0: // vertex: beta1 beta2, beta1 beta3, beta2 beta3 and their inverses
-        if (x.beta[2] != kNullDart)
-          push(darts_[x.beta[2]].beta[1]);
-        if (x.beta[3] != kNullDart)
-        {
-          push(darts_[x.beta[3]].beta[1]);
-          if (darts_[x.beta[3]].beta[2] != kNullDart)
-            push(darts_[x.beta[3]].beta[2]);
-        }
-        if (x.beta[2] != kNullDart && darts_[x.beta[2]].beta[3] != kNullDart)
-          push(darts_[x.beta[2]].beta[3]);
-        if (x.beta[0] != kNullDart)
-        {
-          push(darts_[x.beta[0]].beta[2]);
-          push(darts_[x.beta[0]].beta[3]);
-        }
-        break;
-      case 1:
-        push(x.beta[2]);
-        push(x.beta[3]);
-        break;
-      case 2:
-        push(x.beta[0]);
-        push(x.beta[1]);
-        push(x.beta[3]);
-        break;
-      default:
-        push(x.beta[0]);
-        push(x.beta[1]);
-        push(x.beta[2]);
-        break;
-    }
+    neighbours_in_cell(i, e, push);
   }
   for (Dart e : visited)
     unmark(e, m);
