@@ -52,6 +52,8 @@ message(STATUS "VoxxCUDA: architectures ${_voxx_cuda_archs} (${CMAKE_CUDA_COMPIL
 find_package(Threads REQUIRED)
 
 add_library(voxx_cuda STATIC
+  Internal.cuh
+  RayCast.cu
   VoxxCuda.cu
   VoxxCuda.h)
 target_include_directories(voxx_cuda PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
@@ -116,4 +118,29 @@ if (BUILD_TESTING)
     TEST_PREFIX "VoxxCudaTests."
     PROPERTIES LABELS unit ${_voxx_skip_property}
     DISCOVERY_TIMEOUT 60)
+
+  # The GPU ray caster against the CPU core (Rendering/Core, plain C++17 with no VTK: standalone
+  # builds compile it from the source tree beside CUDA/; the suite has the target already).
+  if (NOT TARGET voxx_rendering_core AND VOXX_CUDA_STANDALONE)
+    add_subdirectory("${CMAKE_CURRENT_SOURCE_DIR}/../Rendering/Core" "${CMAKE_CURRENT_BINARY_DIR}/rendering_core")
+  endif ()
+  add_executable(VoxxCudaRayCastTests Testing/TestVoxxCudaRayCast.cxx)
+  target_link_libraries(VoxxCudaRayCastTests PRIVATE voxx_cuda voxx_rendering_core GTest::gtest GTest::gtest_main
+    Threads::Threads)
+  gtest_discover_tests(VoxxCudaRayCastTests
+    TEST_PREFIX "VoxxCudaRayCastTests."
+    PROPERTIES LABELS unit ${_voxx_skip_property}
+    DISCOVERY_TIMEOUT 60)
+endif ()
+
+# ---- benchmark (not a test: it times, and asserts nothing about time) -------------------------
+option(VOXX_CUDA_BUILD_BENCHMARKS "Build the GPU ray-casting benchmark (voxx-cuda-bench-raycast)" ON)
+if (VOXX_CUDA_BUILD_BENCHMARKS)
+  add_executable(voxx-cuda-bench-raycast Benchmarks/BenchRayCast.cu)
+  target_link_libraries(voxx-cuda-bench-raycast PRIVATE voxx_cuda Threads::Threads)
+  set_target_properties(voxx-cuda-bench-raycast PROPERTIES
+    CUDA_STANDARD 17
+    CUDA_STANDARD_REQUIRED ON
+    CUDA_ARCHITECTURES "${_voxx_cuda_archs}"
+    CUDA_RUNTIME_LIBRARY Static)
 endif ()

@@ -1,7 +1,5 @@
 // CUDA implementation of VoxxCuda.h. Device state is owned by Context::Impl only.
-#include "VoxxCuda.h"
-
-#include <cuda_runtime.h>
+#include "Internal.cuh"
 
 #include <cmath>
 #include <cstdint>
@@ -17,34 +15,7 @@ namespace cuda
 namespace
 {
 
-Status cuda_failure(const char* call, cudaError_t error, const char* file, int line)
-{
-  // Clear a non-sticky error so the next call does not report it again.
-  cudaGetLastError();
-  std::ostringstream os;
-  const char* base = file;
-  for (const char* p = file; *p; ++p)
-  {
-    if (*p == '/' || *p == '\\')
-    {
-      base = p + 1;
-    }
-  }
-  os << "voxx::cuda: " << call << " failed: " << cudaGetErrorString(error) << " ("
-     << cudaGetErrorName(error) << ", code " << static_cast<int>(error) << ") at " << base << ":"
-     << line;
-  return Status::failure(os.str());
-}
-
-#define VOXX_CUDA_CHECK(call)                                                                      \
-  do                                                                                               \
-  {                                                                                                \
-    const cudaError_t voxxError_ = (call);                                                         \
-    if (voxxError_ != cudaSuccess)                                                                 \
-    {                                                                                              \
-      return cuda_failure(#call, voxxError_, __FILE__, __LINE__);                                  \
-    }                                                                                              \
-  } while (0)
+using detail::cuda_failure;
 
 constexpr int ThreadsPerBrick = 128;
 constexpr int WarpsPerBrick = ThreadsPerBrick / 32;
@@ -136,13 +107,6 @@ cudaError_t launch_block_min_max(const void* data, const VolumeDesc& v, int bs,
   return cudaGetLastError();
 }
 
-// A device allocation that only grows.
-struct DeviceBuffer
-{
-  void* ptr = nullptr;
-  std::size_t capacity = 0;
-};
-
 } // namespace
 
 std::size_t sample_size(SampleType type)
@@ -216,80 +180,6 @@ Status device_info(int device, DeviceInfo& info)
   return Status::success();
 }
 
-struct Context::Impl
-{
-  int device = -1;
-  cudaStream_t stream = nullptr;
-  DeviceBuffer input, mins, maxs;
-
-  Status reserve(DeviceBuffer& b, std::size_t bytes)
-  {
-    if (b.capacity >= bytes)
-    {
-      return Status::success();
-    }
-    if (b.ptr)
-    {
-      VOXX_CUDA_CHECK(cudaFree(b.ptr));
-      b.ptr = nullptr;
-      b.capacity = 0;
-    }
-    VOXX_CUDA_CHECK(cudaMalloc(&b.ptr, bytes));
-    b.capacity = bytes;
-    return Status::success();
-  }
-
-  Status free_buffers()
-  {
-    Status first;
-    for (DeviceBuffer* b : { &this->input, &this->mins, &this->maxs })
-    {
-      if (b->ptr)
-      {
-        const cudaError_t e = cudaFree(b->ptr);
-        if (e != cudaSuccess && first.ok)
-        {
-          first = cuda_failure("cudaFree", e, __FILE__, __LINE__);
-        }
-        b->ptr = nullptr;
-        b->capacity = 0;
-      }
-    }
-    return first;
-  }
-
-  Status destroy()
-  {
-    if (this->device < 0)
-    {
-      return Status::success();
-    }
-    // The buffers belong to this->device: free them there.
-    Status s;
-    const cudaError_t e = cudaSetDevice(this->device);
-    if (e != cudaSuccess)
-    {
-      s = cuda_failure("cudaSetDevice", e, __FILE__, __LINE__);
-    }
-    const Status f = this->free_buffers();
-    if (s.ok && !f.ok)
-    {
-      s = f;
-    }
-    if (this->stream)
-    {
-      const cudaError_t d = cudaStreamDestroy(this->stream);
-      if (d != cudaSuccess && s.ok)
-      {
-        s = cuda_failure("cudaStreamDestroy", d, __FILE__, __LINE__);
-      }
-      this->stream = nullptr;
-    }
-    this->device = -1;
-    return s;
-  }
-};
-
 Context::Context()
   : P(new Impl)
 {
@@ -351,6 +241,8 @@ Status Context::initialize(int device)
   }
   VOXX_CUDA_CHECK(cudaSetDevice(device));
   VOXX_CUDA_CHECK(cudaStreamCreateWithFlags(&this->P->stream, cudaStreamNonBlocking));
+  VOXX_CUDA_CHECK(cudaEventCreate(&this->P->evStart));
+  VOXX_CUDA_CHECK(cudaEventCreate(&this->P->evStop));
   this->P->device = device;
   return Status::success();
 }

@@ -6,6 +6,9 @@
 // device, stream and buffers): there is no file-scope device state, so two mappers on two GPUs
 // (or two threads with their own contexts) never share anything.
 //
+// The ray caster (upload_volume, ray_cast, ray_cast_rgba8; RayCast.cu) mirrors voxx::ray_cast
+// (Rendering/Core/RayCaster.h): see the section "Ray casting" below.
+//
 // block_min_max() mirrors voxx::BlockMinMaxGrid (Rendering/Core/BlockMinMaxGrid.h) without
 // depending on it: blocks of B×B×B voxels, block b along an axis spans voxels
 // [b·B, min(b·B + B, n − 1)] (one voxel of overlap with the next block, for trilinear samples),
@@ -13,7 +16,9 @@
 // indexed (block, component) with block = (bz · by_count + by) · bx_count + bx.
 #pragma once
 
+#include <array>
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -38,6 +43,9 @@ struct Status
 {
   bool ok = true;
   std::string message; // empty when ok
+  // The failure was a lack of device memory (an allocation failed, or the volume does not fit
+  // what the card has free): the caller may retry with a smaller (downsampled) volume.
+  bool outOfMemory = false;
 
   explicit operator bool() const { return this->ok; }
   static Status success() { return Status(); }
@@ -46,6 +54,12 @@ struct Status
     Status s;
     s.ok = false;
     s.message = std::move(text);
+    return s;
+  }
+  static Status out_of_memory(std::string text)
+  {
+    Status s = failure(std::move(text));
+    s.outOfMemory = true;
     return s;
   }
 };
@@ -89,6 +103,99 @@ struct BlockMinMaxResult
   }
 };
 
+// ---- Ray casting ------------------------------------------------------------------------------
+// The GPU twin of voxx::ray_cast (Rendering/Core/RayCaster.h), with the same parameters in the
+// same index space: voxel (i, j, k) sits at the point (i, j, k); the ray of pixel (x, y) is
+// near + t (far − near), t in [0, 1], near(x, y) = near0 + (x + 0.5) nearDx + (y + 0.5) nearDy
+// (far likewise); samples at t0 + k · step, step = sampleDistance / |indexToWorld · d|, k = 0 ..
+// while t <= t1 (the entry and exit of the box [0, n−1]³ after the clipping planes and the depth
+// limit). The ray set-up (box, planes, step, number of samples) is done in double precision with
+// the CPU core's operations in its order; sample k lies at the single-precision point
+// base + float(k) · dp, as in the CPU core's fast kernel, so the two sample the same points.
+//
+// The volume lives in a 3D texture (a CUDA array). Linear interpolation is the texture unit's
+// (Filtering::Hardware: its weights have 8 fractional bits, so a sample may differ from the exact
+// trilinear value by up to about 1/512 of the difference between neighbouring voxels) or eight
+// point fetches interpolated in single precision as the CPU core does (Filtering::Exact).
+enum class BlendMode
+{
+  Composite, // front to back, opacity corrected for the step, early termination
+  Maximum,   // per channel, the maximum sample, then its colour and opacity
+  Average    // per channel, the mean of the samples
+};
+
+enum class Interpolation
+{
+  Nearest,
+  Linear
+};
+
+enum class Filtering
+{
+  Hardware, // the texture unit's trilinear filtering (fast; 8-bit fractional weights)
+  Exact     // eight point fetches, interpolated in float like the CPU core
+};
+
+// One channel's table over [rangeMin, rangeMax] (as voxx::ChannelTransfer): N entries, entry
+// floor((v − rangeMin) · (N − 1) / (rangeMax − rangeMin) + 0.5) clamped to [0, N − 1].
+struct ChannelTransfer
+{
+  int component = 0;
+  double rangeMin = 0, rangeMax = 1;
+  std::vector<float> rgb;     // 3 × N, in [0, 1]
+  std::vector<float> opacity; // N, per unit distance
+  double opacityUnitDistance = 1.0;
+  double weight = 1.0; // 0: the channel is never sampled
+};
+
+constexpr int MaxClipPlanes = 16;
+
+struct RayCastParams
+{
+  int width = 0, height = 0;
+  double near0[3] = { 0, 0, 0 }, nearDx[3] = { 0, 0, 0 }, nearDy[3] = { 0, 0, 0 };
+  double far0[3] = { 0, 0, 0 }, farDx[3] = { 0, 0, 0 }, farDy[3] = { 0, 0, 0 };
+  double indexToWorld[9] = { 1, 0, 0, 0, 1, 0, 0, 0, 1 }; // row-major, linear part
+  double sampleDistance = 1.0; // world units, > 0
+  BlendMode blend = BlendMode::Composite;
+  Interpolation interpolation = Interpolation::Linear;
+  Filtering filtering = Filtering::Hardware;
+  std::vector<ChannelTransfer> channels; // 1–4
+  double earlyTerminationOpacity = 0.99;  // composite; 1 = never stop early
+  bool emptySpaceSkipping = true;         // from the block grid built at upload
+  bool cropping = false;
+  double croppingPlanes[6] = { 0, 0, 0, 0, 0, 0 }; // index space, x0 x1 y0 y1 z0 z1
+  int croppingRegionFlags = 0x0002000;             // bit r = rx + 3 ry + 9 rz: region r visible
+  std::vector<std::array<double, 4>> clipPlanes;   // a i + b j + c k + d >= 0 is kept; at most MaxClipPlanes
+  const float* tLimit = nullptr;                   // optional W × H limits of t (host memory)
+};
+
+struct RayCastStats
+{
+  std::uint64_t rays = 0;
+  std::uint64_t samples = 0;
+  std::uint64_t samplesSkipped = 0;
+  std::uint64_t raysTerminatedEarly = 0;
+  double kernelMilliseconds = 0; // the ray-casting kernel alone (CUDA events)
+};
+
+struct UploadStats
+{
+  double seconds = 0;          // host → 3D texture and the block grid, wall clock
+  std::size_t bytes = 0;       // bytes on the device (the array; 3 components are padded to 4)
+  std::size_t blocks = 0;      // blocks of the grid
+  int downsample = 1;          // the factor the volume was reduced by on every axis (1: not)
+};
+
+struct UploadOptions
+{
+  // When the volume does not fit the card, upload a copy reduced by the smallest integer factor
+  // f (the same on every axis) that fits: voxel j of the copy is the mean of the voxels
+  // [f j, f j + f − 1] of each axis (NaNs ignored), centred at f j + (f − 1) / 2 of the original
+  // index space. ray_cast keeps taking parameters in the original index space and maps them.
+  bool downsampleToFit = false;
+};
+
 class Context
 {
 public:
@@ -114,7 +221,34 @@ public:
     return this->block_min_max(volume, DefaultBlockSize, result);
   }
 
-  // Frees device buffers (the stream stays). Returns the first error met.
+  // Bytes of device memory a volume needs (texture, block grid and a margin for the images).
+  static std::size_t volume_bytes(const VolumeDesc& volume);
+
+  // Copies `volume` (1–4 components; uint8, uint16, int16, float32) into a 3D texture and builds
+  // its block grid (blocks of DefaultBlockSize, the CPU core's layout) on the device. Replaces the
+  // previous volume. A volume that does not fit the card's free memory (or the limit below) fails
+  // with outOfMemory set and a message giving both sizes; nothing is left allocated then.
+  Status upload_volume(const VolumeDesc& volume, UploadStats* stats = nullptr,
+    const UploadOptions& options = UploadOptions());
+  bool has_volume() const;
+  // The downsampling factor of the uploaded volume (1: full resolution).
+  int downsample_factor() const;
+  // The grid's per-block minima and maxima (block · components + component) of the last upload.
+  const BlockMinMaxResult& block_grid() const;
+  Status release_volume();
+
+  // Pretends the card has at most `bytes` free (0: no limit). For tests of the out-of-memory path.
+  void set_memory_limit(std::size_t bytes);
+
+  // Renders the uploaded volume. `rgba` (host, W × H × 4 floats, premultiplied, row y = 0 first)
+  // receives the image. Arguments are checked as voxx::ray_cast checks them.
+  Status ray_cast(const RayCastParams& params, float* rgba, RayCastStats* stats = nullptr);
+  // The same image as 8-bit premultiplied RGBA (v >= 1: 255, v > 0: v · 255 + 0.5, else 0: the
+  // VTK mapper's conversion), converted on the device and copied to pinned host memory owned by
+  // the context; `*rgba8` stays valid until the next call or release().
+  Status ray_cast_rgba8(const RayCastParams& params, const unsigned char** rgba8, RayCastStats* stats = nullptr);
+
+  // Frees device buffers and the volume (the stream stays). Returns the first error met.
   Status release();
 
   struct Impl;

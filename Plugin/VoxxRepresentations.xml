@@ -51,6 +51,19 @@
         <IntRangeDomain name="range" min="0" max="1024" />
         <Documentation>Ray-casting threads; 0 uses every core. Default: 0.</Documentation>
       </IntVectorProperty>
+      <IntVectorProperty name="VoxxBackend" command="SetBackend" number_of_elements="1"
+                         default_values="1" panel_visibility="advanced">
+        <EnumerationDomain name="enum">
+          <Entry value="0" text="Auto" />
+          <Entry value="1" text="CPU" />
+          <Entry value="2" text="CUDA" />
+        </EnumerationDomain>
+        <Documentation>
+          Where the rays are cast. Auto: on the GPU (CUDA) when this build has the CUDA backend
+          and a device is present, else on the CPU. CUDA: on the GPU, falling back to the CPU
+          with a warning when it cannot. Default: CPU (the CUDA path awaits its first GPU validation).
+        </Documentation>
+      </IntVectorProperty>
       <IntVectorProperty name="VoxxChannelColoring" command="SetChannelColoring"
                          number_of_elements="1" default_values="0">
         <EnumerationDomain name="enum">

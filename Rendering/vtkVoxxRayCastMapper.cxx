@@ -20,6 +20,9 @@
 #include "vtkVolumeProperty.h"
 
 #include "RayCaster.h"
+#ifdef VOXX_HAVE_CUDA
+#include "VoxxCuda.h"
+#endif
 
 #include <algorithm>
 #include <array>
@@ -139,6 +142,74 @@ bool to_scalar_type(int vtkType, voxx::ScalarType& t)
   }
 }
 
+#ifdef VOXX_HAVE_CUDA
+bool to_cuda_type(voxx::ScalarType t, voxx::cuda::SampleType& out)
+{
+  switch (t)
+  {
+    case voxx::ScalarType::UInt8:
+      out = voxx::cuda::SampleType::UInt8;
+      return true;
+    case voxx::ScalarType::UInt16:
+      out = voxx::cuda::SampleType::UInt16;
+      return true;
+    case voxx::ScalarType::Int16:
+      out = voxx::cuda::SampleType::Int16;
+      return true;
+    case voxx::ScalarType::Float32:
+      out = voxx::cuda::SampleType::Float32;
+      return true;
+    default:
+      return false;
+  }
+}
+
+// The CPU core's parameters as the CUDA backend's (the same fields, the same index space).
+voxx::cuda::RayCastParams to_cuda_params(const voxx::RayCastParams& p, bool exact)
+{
+  voxx::cuda::RayCastParams q;
+  q.width = p.width;
+  q.height = p.height;
+  for (int a = 0; a < 3; ++a)
+  {
+    q.near0[a] = p.near0[a];
+    q.nearDx[a] = p.nearDx[a];
+    q.nearDy[a] = p.nearDy[a];
+    q.far0[a] = p.far0[a];
+    q.farDx[a] = p.farDx[a];
+    q.farDy[a] = p.farDy[a];
+  }
+  std::copy(p.indexToWorld.begin(), p.indexToWorld.end(), q.indexToWorld);
+  q.sampleDistance = p.sampleDistance;
+  q.blend = p.blend == voxx::BlendMode::Composite
+    ? voxx::cuda::BlendMode::Composite
+    : (p.blend == voxx::BlendMode::Maximum ? voxx::cuda::BlendMode::Maximum : voxx::cuda::BlendMode::Average);
+  q.interpolation = p.interpolation == voxx::Interpolation::Nearest ? voxx::cuda::Interpolation::Nearest
+                                                                     : voxx::cuda::Interpolation::Linear;
+  q.filtering = exact ? voxx::cuda::Filtering::Exact : voxx::cuda::Filtering::Hardware;
+  for (const voxx::ChannelTransfer& c : p.channels)
+  {
+    voxx::cuda::ChannelTransfer t;
+    t.component = c.component;
+    t.rangeMin = c.rangeMin;
+    t.rangeMax = c.rangeMax;
+    t.rgb = c.rgb;
+    t.opacity = c.opacity;
+    t.opacityUnitDistance = c.opacityUnitDistance;
+    t.weight = c.weight;
+    q.channels.push_back(std::move(t));
+  }
+  q.earlyTerminationOpacity = p.earlyTerminationOpacity;
+  q.emptySpaceSkipping = p.emptySpaceSkipping;
+  q.cropping = p.cropping;
+  std::copy(p.croppingPlanes.begin(), p.croppingPlanes.end(), q.croppingPlanes);
+  q.croppingRegionFlags = p.croppingRegionFlags;
+  q.clipPlanes = p.clipPlanes;
+  q.tLimit = p.tLimit;
+  return q;
+}
+#endif
+
 const char* blend_mode_name(int mode)
 {
   switch (mode)
@@ -196,7 +267,88 @@ struct vtkVoxxRayCastMapper::Internals
   // Automatic image sample distance: the last interactive value and total time.
   double InteractiveImageSampleDistance = 0.0;
   double LastTotalTime = 0.0;
+
+  // The last warning about the CUDA backend (each distinct one is given once).
+  std::string LastCudaWarning;
+#ifdef VOXX_HAVE_CUDA
+  // One CUDA context per mapper, made on first use; the volume in it is keyed on the scalars.
+  std::unique_ptr<voxx::cuda::Context> Cuda;
+  const void* CudaData = nullptr;
+  vtkMTimeType CudaTime = 0;
+  std::array<int, 3> CudaDims{ { 0, 0, 0 } };
+  int CudaComponents = 0;
+  voxx::ScalarType CudaType = voxx::ScalarType::UInt8;
+  bool CudaUploadFailed = false; // for the key above: do not retry every frame
+  std::string CudaUploadError;
+#endif
+
+  void warn_cuda(vtkObject* self, const std::string& text)
+  {
+    if (text != this->LastCudaWarning)
+    {
+      this->LastCudaWarning = text;
+      vtkWarningWithObjectMacro(self, << text);
+    }
+  }
 };
+
+//------------------------------------------------------------------------------
+bool vtkVoxxRayCastMapper::IsCUDAAvailable()
+{
+#ifdef VOXX_HAVE_CUDA
+  return voxx::cuda::device_count() > 0;
+#else
+  return false;
+#endif
+}
+
+//------------------------------------------------------------------------------
+std::string vtkVoxxRayCastMapper::GetCUDADeviceDescription()
+{
+#ifdef VOXX_HAVE_CUDA
+  std::string reason;
+  if (voxx::cuda::device_count(&reason) == 0)
+  {
+    return reason;
+  }
+  voxx::cuda::DeviceInfo info;
+  const voxx::cuda::Status s = voxx::cuda::device_info(0, info);
+  if (!s.ok)
+  {
+    return s.message;
+  }
+  return info.name + ", compute " + std::to_string(info.computeMajor) + "." + std::to_string(info.computeMinor) +
+    ", " + std::to_string(info.totalMemory >> 20) + " MiB";
+#else
+  return "built without CUDA (no nvcc when Voxx was configured)";
+#endif
+}
+
+//------------------------------------------------------------------------------
+int vtkVoxxRayCastMapper::GetCUDADownsampleFactor()
+{
+#ifdef VOXX_HAVE_CUDA
+  if (this->Internal->Cuda && this->Internal->Cuda->has_volume())
+  {
+    return this->Internal->Cuda->downsample_factor();
+  }
+#endif
+  return 0;
+}
+
+//------------------------------------------------------------------------------
+const char* vtkVoxxRayCastMapper::GetBackendAsString()
+{
+  switch (this->Backend)
+  {
+    case BACKEND_CPU:
+      return "CPU";
+    case BACKEND_CUDA:
+      return "CUDA";
+    default:
+      return "Auto";
+  }
+}
 
 //------------------------------------------------------------------------------
 vtkVoxxRayCastMapper::vtkVoxxRayCastMapper()
@@ -419,29 +571,32 @@ void vtkVoxxRayCastMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     return; // every component has weight 0
   }
 
-  // ---- Empty-space-skipping grid ----------------------------------------------------------------
-  const voxx::BlockMinMaxGrid* grid = nullptr;
-  if (this->EmptySpaceSkipping)
-  {
-    if (in.GridData != view.data || in.GridTime != readable->GetMTime() || in.GridDims != dims ||
-      in.GridComponents != components || in.Grid.empty())
+  // ---- Empty-space-skipping grid (CPU backend; the CUDA backend builds its own on the device) ---
+  auto cpu_grid = [&]() -> const voxx::BlockMinMaxGrid* {
+    const voxx::BlockMinMaxGrid* grid = nullptr;
+    if (this->EmptySpaceSkipping)
     {
-      voxx::BlockMinMaxGrid::Options options;
-      options.maxThreads = this->NumberOfThreads;
-      if (in.Grid.build(view, options) != voxx::BlockMinMaxGrid::Status::Ok)
+      if (in.GridData != view.data || in.GridTime != readable->GetMTime() || in.GridDims != dims ||
+        in.GridComponents != components || in.Grid.empty())
       {
-        vtkWarningMacro("Empty-space skipping disabled: " << in.Grid.error());
+        voxx::BlockMinMaxGrid::Options options;
+        options.maxThreads = this->NumberOfThreads;
+        if (in.Grid.build(view, options) != voxx::BlockMinMaxGrid::Status::Ok)
+        {
+          vtkWarningMacro("Empty-space skipping disabled: " << in.Grid.error());
+        }
+        in.GridData = view.data;
+        in.GridTime = readable->GetMTime();
+        in.GridDims = dims;
+        in.GridComponents = components;
       }
-      in.GridData = view.data;
-      in.GridTime = readable->GetMTime();
-      in.GridDims = dims;
-      in.GridComponents = components;
+      if (!in.Grid.empty())
+      {
+        grid = &in.Grid;
+      }
     }
-    if (!in.Grid.empty())
-    {
-      grid = &in.Grid;
-    }
-  }
+    return grid;
+  };
 
   // ---- Index space ------------------------------------------------------------------------------
   // world = volumeMatrix · (origin + direction · diag(spacing) · (index + extentMin))
@@ -596,7 +751,7 @@ void vtkVoxxRayCastMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     : voxx::Interpolation::Linear;
   params.channels = in.Channels;
   params.earlyTerminationOpacity = this->EarlyTerminationOpacity;
-  params.emptySpaceSkipping = this->EmptySpaceSkipping != 0 && grid != nullptr;
+  params.emptySpaceSkipping = this->EmptySpaceSkipping != 0;
   params.threads = this->NumberOfThreads;
 
   // ---- Cropping (data coordinates → index space, as vtkVolumeMapper does) ----------------------
@@ -690,30 +845,139 @@ void vtkVoxxRayCastMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   }
 
   // ---- Cast ---------------------------------------------------------------------------------
-  in.Image.resize(static_cast<std::size_t>(width) * height * 4);
-  voxx::RayCastStats stats;
-  std::string error;
   const auto start = std::chrono::steady_clock::now();
-  const bool ok = voxx::ray_cast(view, params, grid, in.Image.data(), &stats, error);
-  const double seconds =
-    std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  this->LastRenderTimeInSeconds = seconds;
-  this->LastSampleCount = stats.samples;
-  this->LastSkippedSampleCount = stats.samplesSkipped;
-  this->LastRayCount = stats.rays;
-  if (!ok)
+  const unsigned char* image8 = nullptr; // the 8-bit image to display
+  bool useCuda = false;
+  switch (this->Backend)
   {
-    vtkErrorMacro("Ray casting failed: " << error);
-    return;
+    case BACKEND_CPU:
+      break;
+    case BACKEND_CUDA:
+      useCuda = true;
+      break;
+    default:
+      useCuda = vtkVoxxRayCastMapper::IsCUDAAvailable();
+      break;
   }
+  if (useCuda)
+  {
+#ifdef VOXX_HAVE_CUDA
+    std::string why;
+    std::string reason;
+    voxx::cuda::SampleType cudaType;
+    if (voxx::cuda::device_count(&reason) == 0)
+    {
+      why = "no CUDA device (" + reason + ")";
+    }
+    else if (!to_cuda_type(view.type, cudaType))
+    {
+      why = std::string("the CUDA backend reads uint8, uint16, int16 and float32 scalars, not ") +
+        readable->GetDataTypeAsString();
+    }
+    else if (params.clipPlanes.size() > static_cast<std::size_t>(voxx::cuda::MaxClipPlanes))
+    {
+      why = "the CUDA backend takes at most " + std::to_string(voxx::cuda::MaxClipPlanes) + " clipping planes";
+    }
+    else
+    {
+      if (!in.Cuda)
+      {
+        in.Cuda.reset(new voxx::cuda::Context);
+      }
+      const bool sameVolume = in.CudaData == view.data && in.CudaTime == readable->GetMTime() &&
+        in.CudaDims == dims && in.CudaComponents == components && in.CudaType == view.type;
+      if (!sameVolume)
+      {
+        in.CudaData = view.data;
+        in.CudaTime = readable->GetMTime();
+        in.CudaDims = dims;
+        in.CudaComponents = components;
+        in.CudaType = view.type;
+        voxx::cuda::VolumeDesc desc;
+        desc.data = view.data;
+        desc.type = cudaType;
+        desc.dims[0] = dims[0];
+        desc.dims[1] = dims[1];
+        desc.dims[2] = dims[2];
+        desc.components = components;
+        voxx::cuda::UploadOptions options;
+        options.downsampleToFit = true;
+        voxx::cuda::UploadStats upload;
+        const voxx::cuda::Status s = in.Cuda->upload_volume(desc, &upload, options);
+        in.CudaUploadFailed = !s.ok;
+        in.CudaUploadError = s.message;
+        if (s.ok && upload.downsample > 1)
+        {
+          in.warn_cuda(this, "The " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" +
+              std::to_string(dims[2]) + " volume does not fit the GPU's free memory: rendering a copy reduced " +
+              std::to_string(upload.downsample) + "x on every axis on the GPU (use SetBackendToCPU() for full resolution).");
+        }
+      }
+      if (in.CudaUploadFailed)
+      {
+        why = in.CudaUploadError;
+      }
+      else
+      {
+        voxx::cuda::RayCastStats cs;
+        const voxx::cuda::Status s = in.Cuda->ray_cast_rgba8(
+          to_cuda_params(params, this->CUDAExactInterpolation != 0), &image8, &cs);
+        if (!s.ok)
+        {
+          why = s.message;
+          image8 = nullptr;
+        }
+        else
+        {
+          this->LastSampleCount = cs.samples;
+          this->LastSkippedSampleCount = cs.samplesSkipped;
+          this->LastRayCount = cs.rays;
+          this->LastBackend = BACKEND_CUDA;
+        }
+      }
+    }
+    if (!image8)
+    {
+      in.warn_cuda(this, "CUDA backend: " + why + "; rendering on the CPU.");
+    }
+#else
+    if (this->Backend == BACKEND_CUDA)
+    {
+      in.warn_cuda(this, "CUDA backend requested, but Voxx was built without CUDA; rendering on the CPU.");
+    }
+#endif
+  }
+  if (!image8)
+  {
+    const voxx::BlockMinMaxGrid* grid = cpu_grid();
+    params.emptySpaceSkipping = params.emptySpaceSkipping && grid != nullptr;
+    in.Image.resize(static_cast<std::size_t>(width) * height * 4);
+    voxx::RayCastStats stats;
+    std::string error;
+    const bool ok = voxx::ray_cast(view, params, grid, in.Image.data(), &stats, error);
+    this->LastSampleCount = stats.samples;
+    this->LastSkippedSampleCount = stats.samplesSkipped;
+    this->LastRayCount = stats.rays;
+    this->LastBackend = BACKEND_CPU;
+    if (!ok)
+    {
+      this->LastRenderTimeInSeconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      vtkErrorMacro("Ray casting failed: " << error);
+      return;
+    }
+    in.Image8.resize(in.Image.size());
+    for (std::size_t i = 0; i < in.Image.size(); ++i)
+    {
+      const float v = in.Image[i];
+      in.Image8[i] = static_cast<unsigned char>(v >= 1.0f ? 255 : (v > 0.0f ? v * 255.0f + 0.5f : 0));
+    }
+    image8 = in.Image8.data();
+  }
+  this->LastRenderTimeInSeconds =
+    std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
   // ---- Display --------------------------------------------------------------------------------
-  in.Image8.resize(in.Image.size());
-  for (std::size_t i = 0; i < in.Image.size(); ++i)
-  {
-    const float v = in.Image[i];
-    in.Image8[i] = static_cast<unsigned char>(v >= 1.0f ? 255 : (v > 0.0f ? v * 255.0f + 0.5f : 0));
-  }
   // Draw the image at the depth of the volume's nearest corner (clamped like
   // vtkFixedPointVolumeRayCastMapper), so geometry in front of the volume hides it while the
   // volume composites over what lies behind (the rays themselves stop at the z-buffer).
@@ -741,8 +1005,9 @@ void vtkVoxxRayCastMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   int viewportSize[2] = { width, height };
   int inUseSize[2] = { width, height };
   int imageOrigin[2] = { 0, 0 };
-  in.Display->RenderTexture(
-    vol, ren, imageSize, viewportSize, inUseSize, imageOrigin, requestedDepth, in.Image8.data());
+  // (The helper only reads the image; the CUDA image lives in the context's pinned buffer.)
+  in.Display->RenderTexture(vol, ren, imageSize, viewportSize, inUseSize, imageOrigin, requestedDepth,
+    const_cast<unsigned char*>(image8));
 
   const double total =
     std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -763,6 +1028,10 @@ void vtkVoxxRayCastMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "EarlyTerminationOpacity: " << this->EarlyTerminationOpacity << "\n";
   os << indent << "EmptySpaceSkipping: " << (this->EmptySpaceSkipping ? "On" : "Off") << "\n";
   os << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";
+  os << indent << "Backend: " << this->GetBackendAsString() << "\n";
+  os << indent << "LastBackend: "
+     << (this->LastBackend == BACKEND_CUDA ? "CUDA" : (this->LastBackend == BACKEND_CPU ? "CPU" : "(none)")) << "\n";
+  os << indent << "CUDAExactInterpolation: " << (this->CUDAExactInterpolation ? "On" : "Off") << "\n";
   os << indent << "LastSampleCount: " << this->LastSampleCount << "\n";
   os << indent << "LastSkippedSampleCount: " << this->LastSkippedSampleCount << "\n";
   os << indent << "LastRayCount: " << this->LastRayCount << "\n";

@@ -28,6 +28,16 @@
  * Opaque geometry: the z-buffer is read (when the renderer has drawn props) and each ray stops at
  * the geometry's depth; the image is drawn at the depth of the volume's nearest corner, so
  * geometry in front of the volume hides it and the volume composites over geometry behind it.
+ *
+ * Backends (Backend): the CPU core, or its CUDA twin (CUDA/, voxx::cuda::Context: the same rays,
+ * samples, tables and skipping, the volume in a 3D texture), when Voxx was built with nvcc and a
+ * device is present. Auto takes CUDA when a device is present, else the CPU; the default is CPU
+ * until the CUDA path has been validated on a GPU. The
+ * GPU image is converted to 8 bits on the device, read back and drawn by the same display helper.
+ * Whenever the GPU cannot render a frame (no device, a sample type it does not read, more than
+ * 16 clipping planes, a CUDA error) the mapper warns once and renders that frame on the CPU. A
+ * volume larger than the card's free memory is uploaded as a copy reduced by the smallest integer
+ * factor that fits, with a warning. One CUDA context per mapper.
  */
 #ifndef vtkVoxxRayCastMapper_h
 #define vtkVoxxRayCastMapper_h
@@ -36,6 +46,7 @@
 #include "vtkVolumeMapper.h"
 
 #include <memory> // for std::unique_ptr
+#include <string> // for std::string
 
 class VOXXRENDERING_EXPORT vtkVoxxRayCastMapper : public vtkVolumeMapper
 {
@@ -122,6 +133,60 @@ public:
   vtkGetMacro(LastImageSampleDistance, double);
   ///@}
 
+  enum BackendType
+  {
+    BACKEND_AUTO = 0, // CUDA when a CUDA device is present, else CPU
+    BACKEND_CPU = 1,
+    BACKEND_CUDA = 2 // CUDA, falling back to the CPU (with a warning) when it cannot render
+  };
+
+  ///@{
+  /**
+   * Where the rays are cast. Default BACKEND_CPU: the CUDA path is built and tested against the
+   * CPU core, but its tests have not yet run on a GPU here (Documentation/CUDA.md), so it is
+   * opt-in (Auto or CUDA) until they have.
+   */
+  vtkSetClampMacro(Backend, int, BACKEND_AUTO, BACKEND_CUDA);
+  vtkGetMacro(Backend, int);
+  void SetBackendToAuto() { this->SetBackend(BACKEND_AUTO); }
+  void SetBackendToCPU() { this->SetBackend(BACKEND_CPU); }
+  void SetBackendToCUDA() { this->SetBackend(BACKEND_CUDA); }
+  const char* GetBackendAsString();
+  ///@}
+
+  /**
+   * The backend that rendered the last frame (BACKEND_CPU or BACKEND_CUDA; BACKEND_AUTO before the
+   * first frame).
+   */
+  vtkGetMacro(LastBackend, int);
+
+  ///@{
+  /**
+   * CUDA backend: interpolate with eight point fetches in single precision, as the CPU core does,
+   * instead of the texture unit's trilinear filtering (whose weights have 8 fractional bits).
+   * Slower; for comparisons. Default off.
+   */
+  vtkSetClampMacro(CUDAExactInterpolation, vtkTypeBool, 0, 1);
+  vtkGetMacro(CUDAExactInterpolation, vtkTypeBool);
+  vtkBooleanMacro(CUDAExactInterpolation, vtkTypeBool);
+  ///@}
+
+  /**
+   * Whether this build has the CUDA backend and a CUDA device is present.
+   */
+  static bool IsCUDAAvailable();
+  /**
+   * The CUDA device Auto would use ("NVIDIA H100 80GB HBM3, compute 9.0, 81559 MiB"), or why
+   * there is none ("built without CUDA", "cudaGetDeviceCount: no CUDA-capable device ...").
+   */
+  static std::string GetCUDADeviceDescription();
+
+  /**
+   * CUDA backend: the factor by which the uploaded volume was reduced to fit the card (1: full
+   * resolution, 0: nothing uploaded).
+   */
+  int GetCUDADownsampleFactor();
+
   /**
    * Renders the volume (called by vtkVolume during the volumetric pass).
    */
@@ -144,6 +209,9 @@ protected:
   double EarlyTerminationOpacity = 0.99;
   vtkTypeBool EmptySpaceSkipping = 1;
   int NumberOfThreads = 0;
+  int Backend = BACKEND_CPU;
+  int LastBackend = BACKEND_AUTO;
+  vtkTypeBool CUDAExactInterpolation = 0;
 
   vtkTypeUInt64 LastSampleCount = 0;
   vtkTypeUInt64 LastSkippedSampleCount = 0;

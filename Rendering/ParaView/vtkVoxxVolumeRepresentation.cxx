@@ -68,6 +68,12 @@ void vtkVoxxVolumeRepresentation::SetNumberOfThreads(int n)
   this->Modified();
 }
 
+void vtkVoxxVolumeRepresentation::SetBackend(int backend)
+{
+  this->GetVoxxMapper()->SetBackend(backend);
+  this->Modified();
+}
+
 void vtkVoxxVolumeRepresentation::SetChannelColoring(int mode)
 {
   mode = std::max(static_cast<int>(CHANNELS_AUTO), std::min(static_cast<int>(CHANNELS_DYES), mode));

@@ -64,11 +64,13 @@ public:
   ///@{
   /**
    * Forwarded to vtkVoxxRayCastMapper (see there): early-termination opacity (default 0.99),
-   * empty-space skipping (default on), threads (0 = every core).
+   * empty-space skipping (default on), threads (0 = every core), backend (0 Auto: CUDA when a
+   * device is present, 1 CPU, 2 CUDA; default Auto).
    */
   void SetEarlyTerminationOpacity(double v);
   void SetEmptySpaceSkipping(int on);
   void SetNumberOfThreads(int n);
+  void SetBackend(int backend);
   ///@}
 
   enum ChannelColorings

@@ -23,7 +23,7 @@ foreach (_case IN ITEMS
     ClippingPlanesKeepTheSideTheNormalPointsTo SingleVoxelVolume EmptyExtentRendersNothing
     ZeroOpacityIsBlack NaNVoxelsAreIgnoredByMaximum CameraInsideTheVolume
     BadSampleDistancesAndCellData AutoAdjustSampleDistancesFollowsTheDesiredUpdateRate
-    PrintSelfAndDefaults)
+    BackendSelectionAndCPUFallback PrintSelfAndDefaults)
   voxx_xvfb_prefix(_voxx_xvfb)
   add_test(NAME VoxxRendering.RayCastMapper.${_case}
     COMMAND ${_voxx_xvfb} $<TARGET_FILE:TestVoxxRayCastMapper> --gtest_filter=RayCastMapper.${_case})

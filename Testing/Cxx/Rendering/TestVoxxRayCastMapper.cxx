@@ -749,6 +749,65 @@ TEST(RayCastMapper, AutoAdjustSampleDistancesFollowsTheDesiredUpdateRate)
   EXPECT_EQ(scene.mapper->GetLastImageSampleDistance(), 1.0);
 }
 
+// Backend: CPU renders on the CPU; CUDA renders on the GPU when there is one, else warns once and
+// renders the same frame on the CPU; Auto takes CUDA only when a device is present (no warning
+// otherwise). Whichever backend draws, the image is the CPU core's (the CUDA test program checks
+// the GPU's against it to 1/255; here the 8-bit window may differ by one step more).
+TEST(RayCastMapper, BackendSelectionAndCPUFallback)
+{
+  const int nz = 20;
+  vtkNew<vtkImageData> img = make_volume(nz, 1.0, 1.0, 4);
+  Functions f(0.8);
+  Scene scene(img, f, vtkVolumeMapper::COMPOSITE_BLEND);
+  Quiet q(scene.mapper);
+  EXPECT_EQ(scene.mapper->GetBackend(), vtkVoxxRayCastMapper::BACKEND_CPU); // the default
+  EXPECT_EQ(scene.mapper->GetLastBackend(), vtkVoxxRayCastMapper::BACKEND_AUTO);
+  EXPECT_STREQ(scene.mapper->GetBackendAsString(), "CPU");
+  const bool gpu = vtkVoxxRayCastMapper::IsCUDAAvailable();
+  std::cout << "CUDA: " << (gpu ? "available, " : "not available, ")
+            << vtkVoxxRayCastMapper::GetCUDADeviceDescription() << "\n";
+  EXPECT_FALSE(vtkVoxxRayCastMapper::GetCUDADeviceDescription().empty());
+
+  scene.mapper->SetBackendToCPU();
+  EXPECT_STREQ(scene.mapper->GetBackendAsString(), "CPU");
+  const std::vector<unsigned char> cpu = scene.render();
+  EXPECT_EQ(scene.mapper->GetLastBackend(), vtkVoxxRayCastMapper::BACKEND_CPU);
+  EXPECT_EQ(q.warnings->Count, 0);
+
+  scene.mapper->SetBackendToCUDA();
+  EXPECT_STREQ(scene.mapper->GetBackendAsString(), "CUDA");
+  const std::vector<unsigned char> cuda = scene.render();
+  int worst = 0;
+  for (std::size_t i = 0; i < cpu.size(); ++i)
+  {
+    worst = std::max(worst, std::abs(int(cpu[i]) - int(cuda[i])));
+  }
+  if (gpu)
+  {
+    EXPECT_EQ(scene.mapper->GetLastBackend(), vtkVoxxRayCastMapper::BACKEND_CUDA);
+    EXPECT_LE(worst, 2);
+    EXPECT_EQ(q.warnings->Count, 0) << q.warnings->Last;
+  }
+  else
+  {
+    EXPECT_EQ(scene.mapper->GetLastBackend(), vtkVoxxRayCastMapper::BACKEND_CPU);
+    EXPECT_EQ(worst, 0) << "the fallback is the CPU core itself";
+    EXPECT_EQ(q.warnings->Count, 1);
+    EXPECT_NE(q.warnings->Last.find("rendering on the CPU"), std::string::npos) << q.warnings->Last;
+    scene.render(); // the same reason is not repeated every frame
+    EXPECT_EQ(q.warnings->Count, 1);
+  }
+
+  scene.mapper->SetBackendToAuto();
+  const int before = q.warnings->Count;
+  scene.render();
+  EXPECT_EQ(scene.mapper->GetLastBackend(),
+    gpu ? vtkVoxxRayCastMapper::BACKEND_CUDA : vtkVoxxRayCastMapper::BACKEND_CPU);
+  EXPECT_EQ(q.warnings->Count, before) << "Auto without a device is the CPU, silently";
+  EXPECT_EQ(q.errors->Count, 0) << q.errors->Last;
+  EXPECT_EQ(scene.mapper->GetCUDADownsampleFactor(), gpu ? 1 : 0);
+}
+
 TEST(RayCastMapper, PrintSelfAndDefaults)
 {
   vtkNew<vtkVoxxRayCastMapper> m;
@@ -763,7 +822,8 @@ TEST(RayCastMapper, PrintSelfAndDefaults)
   std::ostringstream os;
   m->Print(os);
   for (const char* key : { "SampleDistance", "ImageSampleDistance", "AutoAdjustSampleDistances",
-         "EarlyTerminationOpacity", "EmptySpaceSkipping", "NumberOfThreads", "LastSampleCount",
+         "EarlyTerminationOpacity", "EmptySpaceSkipping", "NumberOfThreads", "Backend: CPU",
+         "LastBackend", "CUDAExactInterpolation", "LastSampleCount",
          "LastRenderTimeInSeconds", "DisplayHelper: vtkOpenGLRayCastImageDisplayHelper" })
   {
     EXPECT_NE(os.str().find(key), std::string::npos) << key;

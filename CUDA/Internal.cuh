@@ -1,0 +1,228 @@
+// Internal to voxx_cuda (not installed): the error check, device buffers and the state a Context
+// owns. Included by the library's .cu files only.
+#pragma once
+
+#include "VoxxCuda.h"
+
+#include <cuda_runtime.h>
+
+#include <cstdint>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace voxx
+{
+namespace cuda
+{
+namespace detail
+{
+
+inline Status cuda_failure(const char* call, cudaError_t error, const char* file, int line)
+{
+  // Clear a non-sticky error so the next call does not report it again.
+  cudaGetLastError();
+  std::ostringstream os;
+  const char* base = file;
+  for (const char* p = file; *p; ++p)
+  {
+    if (*p == '/' || *p == '\\')
+    {
+      base = p + 1;
+    }
+  }
+  os << "voxx::cuda: " << call << " failed: " << cudaGetErrorString(error) << " ("
+     << cudaGetErrorName(error) << ", code " << static_cast<int>(error) << ") at " << base << ":"
+     << line;
+  Status s = Status::failure(os.str());
+  s.outOfMemory = error == cudaErrorMemoryAllocation;
+  return s;
+}
+
+// A device allocation that only grows.
+struct DeviceBuffer
+{
+  void* ptr = nullptr;
+  std::size_t capacity = 0;
+};
+
+} // namespace detail
+
+#define VOXX_CUDA_CHECK(call)                                                                      \
+  do                                                                                               \
+  {                                                                                                \
+    const cudaError_t voxxError_ = (call);                                                         \
+    if (voxxError_ != cudaSuccess)                                                                 \
+    {                                                                                              \
+      return ::voxx::cuda::detail::cuda_failure(#call, voxxError_, __FILE__, __LINE__);           \
+    }                                                                                              \
+  } while (0)
+
+struct Context::Impl
+{
+  int device = -1;
+  cudaStream_t stream = nullptr;
+  detail::DeviceBuffer input, mins, maxs; // block_min_max()
+
+  // ---- the uploaded volume -----------------------------------------------------------------
+  cudaArray_t array = nullptr;
+  cudaTextureObject_t texLinear = 0; // trilinear (normalised float for integer types)
+  cudaTextureObject_t texPoint = 0;  // point, element type
+  int dims[3] = { 0, 0, 0 };
+  int components = 0;    // of the volume
+  int texComponents = 0; // of the texture: 1, 2 or 4 (3 are padded to 4)
+  SampleType type = SampleType::UInt8;
+  float valueScale = 1.f; // normalised texture value → sample value
+  BlockMinMaxResult grid; // host copy
+  detail::DeviceBuffer gridMax, macroMax; // device: per block (macro block) and component
+  std::vector<float> macroMaxHost;
+  int macroDims[3] = { 0, 0, 0 };
+  std::size_t memoryLimit = 0;
+  int factor = 1; // downsampling of the uploaded volume (UploadOptions::downsampleToFit)
+
+  // ---- transfer functions and skipping, cached on their content -------------------------------
+  bool tfValid = false;
+  std::uint64_t tfKey = 0;
+  int skipMode = 0; // 0 none, 1 composite, 2 maximum
+  detail::DeviceBuffer lut, dist;
+
+  // ---- per frame ----------------------------------------------------------------------------
+  detail::DeviceBuffer tLimit, outF, out8, counters;
+  unsigned char* pinned = nullptr;
+  std::size_t pinnedCapacity = 0;
+  cudaEvent_t evStart = nullptr, evStop = nullptr;
+
+  Status reserve(detail::DeviceBuffer& b, std::size_t bytes)
+  {
+    if (b.capacity >= bytes)
+    {
+      return Status::success();
+    }
+    if (b.ptr)
+    {
+      VOXX_CUDA_CHECK(cudaFree(b.ptr));
+      b.ptr = nullptr;
+      b.capacity = 0;
+    }
+    VOXX_CUDA_CHECK(cudaMalloc(&b.ptr, bytes));
+    b.capacity = bytes;
+    return Status::success();
+  }
+
+  static void free_into(detail::DeviceBuffer& b, Status& first)
+  {
+    if (b.ptr)
+    {
+      const cudaError_t e = cudaFree(b.ptr);
+      if (e != cudaSuccess && first.ok)
+      {
+        first = detail::cuda_failure("cudaFree", e, __FILE__, __LINE__);
+      }
+      b.ptr = nullptr;
+      b.capacity = 0;
+    }
+  }
+
+  Status free_volume()
+  {
+    Status first;
+    for (cudaTextureObject_t* t : { &this->texLinear, &this->texPoint })
+    {
+      if (*t)
+      {
+        const cudaError_t e = cudaDestroyTextureObject(*t);
+        if (e != cudaSuccess && first.ok)
+        {
+          first = detail::cuda_failure("cudaDestroyTextureObject", e, __FILE__, __LINE__);
+        }
+        *t = 0;
+      }
+    }
+    if (this->array)
+    {
+      const cudaError_t e = cudaFreeArray(this->array);
+      if (e != cudaSuccess && first.ok)
+      {
+        first = detail::cuda_failure("cudaFreeArray", e, __FILE__, __LINE__);
+      }
+      this->array = nullptr;
+    }
+    free_into(this->gridMax, first);
+    free_into(this->macroMax, first);
+    this->grid = BlockMinMaxResult();
+    this->macroMaxHost.clear();
+    this->components = this->texComponents = 0;
+    this->dims[0] = this->dims[1] = this->dims[2] = 0;
+    this->factor = 1;
+    this->tfValid = false;
+    return first;
+  }
+
+  Status free_buffers()
+  {
+    Status first = this->free_volume();
+    for (detail::DeviceBuffer* b : { &this->input, &this->mins, &this->maxs, &this->lut, &this->dist,
+           &this->tLimit, &this->outF, &this->out8, &this->counters })
+    {
+      free_into(*b, first);
+    }
+    if (this->pinned)
+    {
+      const cudaError_t e = cudaFreeHost(this->pinned);
+      if (e != cudaSuccess && first.ok)
+      {
+        first = detail::cuda_failure("cudaFreeHost", e, __FILE__, __LINE__);
+      }
+      this->pinned = nullptr;
+      this->pinnedCapacity = 0;
+    }
+    this->tfValid = false;
+    return first;
+  }
+
+  Status destroy()
+  {
+    if (this->device < 0)
+    {
+      return Status::success();
+    }
+    // The buffers belong to this->device: free them there.
+    Status s;
+    const cudaError_t e = cudaSetDevice(this->device);
+    if (e != cudaSuccess)
+    {
+      s = detail::cuda_failure("cudaSetDevice", e, __FILE__, __LINE__);
+    }
+    const Status f = this->free_buffers();
+    if (s.ok && !f.ok)
+    {
+      s = f;
+    }
+    for (cudaEvent_t* ev : { &this->evStart, &this->evStop })
+    {
+      if (*ev)
+      {
+        const cudaError_t d = cudaEventDestroy(*ev);
+        if (d != cudaSuccess && s.ok)
+        {
+          s = detail::cuda_failure("cudaEventDestroy", d, __FILE__, __LINE__);
+        }
+        *ev = nullptr;
+      }
+    }
+    if (this->stream)
+    {
+      const cudaError_t d = cudaStreamDestroy(this->stream);
+      if (d != cudaSuccess && s.ok)
+      {
+        s = detail::cuda_failure("cudaStreamDestroy", d, __FILE__, __LINE__);
+      }
+      this->stream = nullptr;
+    }
+    this->device = -1;
+    return s;
+  }
+};
+
+} // namespace cuda
+} // namespace voxx

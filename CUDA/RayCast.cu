@@ -1,0 +1,1656 @@
+// The GPU ray caster: Context::upload_volume / ray_cast / ray_cast_rgba8 (VoxxCuda.h).
+//
+// It follows voxx::ray_cast (Rendering/Core/RayCaster.cxx and RayCasterKernel.h) step by step:
+//   - ray set-up in double precision with the same operations in the same order (no fused
+//     multiply-add: __dmul_rn/__dadd_rn), so t0, t1, the step and the number of samples are the
+//     CPU's bit for bit;
+//   - sample k at the float point base + float(k) · dp (__fmul_rn/__fadd_rn, as the CPU's fast
+//     kernel), so both sample the same points;
+//   - the CPU's table lookup (entry floor((v − lo) · scale + 0.5), clamped), opacity correction
+//     1 − (1 − a)^(step / unit) done on the host in double, the sum over channels normalised
+//     when the opacity exceeds 1;
+//   - composite front to back with early termination once the transmittance is <= 1 − threshold;
+//     maximum and mean per channel, then the table; NaN samples never contribute;
+//   - empty-space skipping with the CPU's rule (RayCasterKernel.h block_at): the block grid's
+//     chessboard distance to the nearest block that must be sampled, region exit faces in double
+//     moved inwards by a bound of the float points' error; for the maximum also blocks (and 4³
+//     macro blocks) whose maxima cannot raise the running maxima;
+//   - cropping regions (VTK semantics) per sample, clipping planes and the depth limit per ray.
+// One thread casts one ray; a block covers 16 × 8 pixels.
+#include "Internal.cuh"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <thread>
+#include <type_traits>
+
+namespace voxx
+{
+namespace cuda
+{
+
+using detail::cuda_failure;
+
+namespace
+{
+
+constexpr int BlockX = 16, BlockY = 8;
+constexpr int MacroShift = 2; // macro blocks of 4³ blocks, as the CPU core
+
+struct DevChannel
+{
+  int comp;         // component of the volume (and of the texture)
+  float lo, scale;  // per-sample table index = (v − lo) · scale + 0.5
+  float last;       // entries − 1
+  double dlo, dscale; // the same in double (maximum and mean: the final lookup)
+  int lut;          // first entry in the LUT
+};
+
+struct DevParams
+{
+  int W, H;
+  double near0[3], nearDx[3], nearDy[3], far0[3], farDx[3], farDy[3];
+  double M[9];
+  double sampleDistance;
+  double eps, hi[3]; // the box [−eps, n − 1 + eps]
+  int nclip;
+  double clip[MaxClipPlanes][4];
+  const float* tLimit;
+  int nx, ny, nz;
+  float xmax, ymax, zmax;
+  int imax, jmax, kmax;
+  cudaTextureObject_t texLinear, texPoint;
+  int type; // SampleType
+  float valueScale;
+  int nch;
+  DevChannel ch[4];
+  const float4* lut; // (opacity, premultiplied r, g, b)
+  float tStop;
+  int cropping;
+  double crop[6];
+  int cropFlags;
+  int skip; // 0 none, 1 composite, 2 maximum
+  int shift, bdx, bdy, mdx, mdy, gridComps;
+  const unsigned char* dist;
+  const float* blockMax;
+  const float* macroMax;
+  double faceSlack;
+  float4* outF;
+  uchar4* out8;
+  unsigned long long* counters; // rays, samples, skipped, terminated
+};
+
+// ---- texture fetches -----------------------------------------------------------------------------
+
+// Point fetch of texel (i, j, k) as floats (element type: exact values).
+template <int C>
+__device__ inline float4 texel(const DevParams& P, int i, int j, int k)
+{
+  const float x = i + 0.5f, y = j + 0.5f, z = k + 0.5f;
+  const cudaTextureObject_t t = P.texPoint;
+  switch (P.type)
+  {
+    case int(SampleType::UInt8):
+      if (C == 1)
+        return make_float4(float(tex3D<unsigned char>(t, x, y, z)), 0.f, 0.f, 0.f);
+      else if (C == 2)
+      {
+        const uchar2 v = tex3D<uchar2>(t, x, y, z);
+        return make_float4(v.x, v.y, 0.f, 0.f);
+      }
+      else
+      {
+        const uchar4 v = tex3D<uchar4>(t, x, y, z);
+        return make_float4(v.x, v.y, v.z, v.w);
+      }
+    case int(SampleType::UInt16):
+      if (C == 1)
+        return make_float4(float(tex3D<unsigned short>(t, x, y, z)), 0.f, 0.f, 0.f);
+      else if (C == 2)
+      {
+        const ushort2 v = tex3D<ushort2>(t, x, y, z);
+        return make_float4(v.x, v.y, 0.f, 0.f);
+      }
+      else
+      {
+        const ushort4 v = tex3D<ushort4>(t, x, y, z);
+        return make_float4(v.x, v.y, v.z, v.w);
+      }
+    case int(SampleType::Int16):
+      if (C == 1)
+        return make_float4(float(tex3D<short>(t, x, y, z)), 0.f, 0.f, 0.f);
+      else if (C == 2)
+      {
+        const short2 v = tex3D<short2>(t, x, y, z);
+        return make_float4(v.x, v.y, 0.f, 0.f);
+      }
+      else
+      {
+        const short4 v = tex3D<short4>(t, x, y, z);
+        return make_float4(v.x, v.y, v.z, v.w);
+      }
+    default:
+      if (C == 1)
+        return make_float4(tex3D<float>(t, x, y, z), 0.f, 0.f, 0.f);
+      else if (C == 2)
+      {
+        const float2 v = tex3D<float2>(t, x, y, z);
+        return make_float4(v.x, v.y, 0.f, 0.f);
+      }
+      else
+        return tex3D<float4>(t, x, y, z);
+  }
+}
+
+// The texture unit's trilinear sample at index-space point p (texel centres at i + 0.5).
+template <int C>
+__device__ inline float4 hardware_linear(const DevParams& P, float px, float py, float pz)
+{
+  const float x = px + 0.5f, y = py + 0.5f, z = pz + 0.5f;
+  const float s = P.valueScale;
+  if (C == 1)
+    return make_float4(tex3D<float>(P.texLinear, x, y, z) * s, 0.f, 0.f, 0.f);
+  else if (C == 2)
+  {
+    const float2 v = tex3D<float2>(P.texLinear, x, y, z);
+    return make_float4(v.x * s, v.y * s, 0.f, 0.f);
+  }
+  else
+  {
+    const float4 v = tex3D<float4>(P.texLinear, x, y, z);
+    return make_float4(v.x * s, v.y * s, v.z * s, v.w * s);
+  }
+}
+
+__device__ inline float lerp_rn(float a, float b, float f)
+{
+  return __fadd_rn(a, __fmul_rn(f, __fsub_rn(b, a)));
+}
+
+__device__ inline float clampf_cpu(float p, float pmax)
+{
+  // The CPU's min(max(p, 0), pmax) with x86 semantics (the second operand when unordered).
+  float f = p > 0.f ? p : 0.f;
+  return f < pmax ? f : pmax;
+}
+
+// The CPU fast kernel's trilinear interpolation (RayCasterKernel.h interpolate8), exactly.
+template <int C>
+__device__ inline float4 exact_linear(const DevParams& P, float px, float py, float pz)
+{
+  float fx = clampf_cpu(px, P.xmax), fy = clampf_cpu(py, P.ymax), fz = clampf_cpu(pz, P.zmax);
+  const int i = min(int(fx), P.imax), j = min(int(fy), P.jmax), k = min(int(fz), P.kmax);
+  fx = __fsub_rn(fx, float(i));
+  fy = __fsub_rn(fy, float(j));
+  fz = __fsub_rn(fz, float(k));
+  const float4 v000 = texel<C>(P, i, j, k), v100 = texel<C>(P, i + 1, j, k);
+  const float4 v010 = texel<C>(P, i, j + 1, k), v110 = texel<C>(P, i + 1, j + 1, k);
+  const float4 v001 = texel<C>(P, i, j, k + 1), v101 = texel<C>(P, i + 1, j, k + 1);
+  const float4 v011 = texel<C>(P, i, j + 1, k + 1), v111 = texel<C>(P, i + 1, j + 1, k + 1);
+  const float a000[4] = { v000.x, v000.y, v000.z, v000.w }, a100[4] = { v100.x, v100.y, v100.z, v100.w };
+  const float a010[4] = { v010.x, v010.y, v010.z, v010.w }, a110[4] = { v110.x, v110.y, v110.z, v110.w };
+  const float a001[4] = { v001.x, v001.y, v001.z, v001.w }, a101[4] = { v101.x, v101.y, v101.z, v101.w };
+  const float a011[4] = { v011.x, v011.y, v011.z, v011.w }, a111[4] = { v111.x, v111.y, v111.z, v111.w };
+  float out[4] = { 0.f, 0.f, 0.f, 0.f };
+#pragma unroll
+  for (int c = 0; c < 4; ++c)
+  {
+    if (c < C)
+    {
+      const float c00 = lerp_rn(a000[c], a100[c], fx);
+      const float c10 = lerp_rn(a010[c], a110[c], fx);
+      const float c01 = lerp_rn(a001[c], a101[c], fx);
+      const float c11 = lerp_rn(a011[c], a111[c], fx);
+      const float c0 = lerp_rn(c00, c10, fy);
+      const float c1 = lerp_rn(c01, c11, fy);
+      out[c] = lerp_rn(c0, c1, fz);
+    }
+  }
+  return make_float4(out[0], out[1], out[2], out[3]);
+}
+
+// The CPU's nearest voxel: int(max(p, 0) + 0.5), at most n − 1.
+template <int C>
+__device__ inline float4 nearest(const DevParams& P, float px, float py, float pz)
+{
+  const int i = min(int(fmaxf(px, 0.f) + 0.5f), P.nx - 1);
+  const int j = min(int(fmaxf(py, 0.f) + 0.5f), P.ny - 1);
+  const int k = min(int(fmaxf(pz, 0.f) + 0.5f), P.nz - 1);
+  return texel<C>(P, i, j, k);
+}
+
+__device__ inline float component(const float4& v, int c)
+{
+  return c == 0 ? v.x : (c == 1 ? v.y : (c == 2 ? v.z : v.w));
+}
+
+// ---- the ray ------------------------------------------------------------------------------------
+
+struct Ray
+{
+  double o[3], d[3];
+  double t0, t1, step;
+  long long kLast;
+};
+
+__device__ inline double dmax_cpu(double a, double b)
+{
+  return a < b ? b : a; // std::max
+}
+__device__ inline double dmin_cpu(double a, double b)
+{
+  return b < a ? b : a; // std::min
+}
+
+// RayCaster.cxx setup_ray, operation for operation (the CPU builds it with -ffp-contract=off).
+__device__ bool setup_ray(const DevParams& P, int x, int y, Ray& g)
+{
+  const double fx = x + 0.5, fy = y + 0.5;
+  double o[3], d[3];
+#pragma unroll
+  for (int a = 0; a < 3; ++a)
+  {
+    o[a] = __dadd_rn(__dadd_rn(P.near0[a], __dmul_rn(P.nearDx[a], fx)), __dmul_rn(P.nearDy[a], fy));
+    const double f = __dadd_rn(__dadd_rn(P.far0[a], __dmul_rn(P.farDx[a], fx)), __dmul_rn(P.farDy[a], fy));
+    d[a] = __dsub_rn(f, o[a]);
+  }
+  double t0 = 0.0, t1 = 1.0;
+  if (P.tLimit)
+    t1 = dmin_cpu(t1, double(P.tLimit[std::size_t(y) * P.W + x]));
+  if (!(t1 >= t0))
+    return false;
+#pragma unroll
+  for (int a = 0; a < 3; ++a)
+  {
+    const double lo = -P.eps, hi = P.hi[a];
+    if (d[a] == 0.0)
+    {
+      if (o[a] < lo || o[a] > hi)
+        return false;
+      continue;
+    }
+    double ta = __ddiv_rn(__dsub_rn(lo, o[a]), d[a]);
+    double tb = __ddiv_rn(__dsub_rn(hi, o[a]), d[a]);
+    if (ta > tb)
+    {
+      const double s = ta;
+      ta = tb;
+      tb = s;
+    }
+    t0 = dmax_cpu(t0, ta);
+    t1 = dmin_cpu(t1, tb);
+    if (t0 > t1)
+      return false;
+  }
+  for (int p = 0; p < P.nclip; ++p)
+  {
+    const double* pl = P.clip[p];
+    const double f0 = __dadd_rn(__dadd_rn(__dadd_rn(__dmul_rn(pl[0], o[0]), __dmul_rn(pl[1], o[1])),
+                                  __dmul_rn(pl[2], o[2])), pl[3]);
+    const double f1 = __dadd_rn(__dadd_rn(__dmul_rn(pl[0], d[0]), __dmul_rn(pl[1], d[1])), __dmul_rn(pl[2], d[2]));
+    if (f1 == 0.0)
+    {
+      if (f0 < 0)
+        return false;
+    }
+    else if (f1 > 0)
+      t0 = dmax_cpu(t0, __ddiv_rn(-f0, f1));
+    else
+      t1 = dmin_cpu(t1, __ddiv_rn(-f0, f1));
+    if (t0 > t1)
+      return false;
+  }
+  const double* M = P.M;
+  const double wx = __dadd_rn(__dadd_rn(__dmul_rn(M[0], d[0]), __dmul_rn(M[1], d[1])), __dmul_rn(M[2], d[2]));
+  const double wy = __dadd_rn(__dadd_rn(__dmul_rn(M[3], d[0]), __dmul_rn(M[4], d[1])), __dmul_rn(M[5], d[2]));
+  const double wz = __dadd_rn(__dadd_rn(__dmul_rn(M[6], d[0]), __dmul_rn(M[7], d[1])), __dmul_rn(M[8], d[2]));
+  const double worldLen = __dsqrt_rn(__dadd_rn(__dadd_rn(__dmul_rn(wx, wx), __dmul_rn(wy, wy)), __dmul_rn(wz, wz)));
+  if (!(worldLen > 0))
+    return false;
+#pragma unroll
+  for (int a = 0; a < 3; ++a)
+  {
+    g.o[a] = o[a];
+    g.d[a] = d[a];
+  }
+  g.t0 = t0;
+  g.t1 = t1;
+  g.step = __ddiv_rn(P.sampleDistance, worldLen);
+  g.kLast = (long long)(__dadd_rn(__ddiv_rn(__dsub_rn(t1, t0), g.step), 1e-6));
+  return true;
+}
+
+__device__ inline int cell_of(float p, float pmax, int imax)
+{
+  const int i = int(clampf_cpu(p, pmax));
+  return i < imax ? i : imax;
+}
+
+__device__ inline bool cropped_out(const DevParams& P, float px, float py, float pz)
+{
+  const double x = px, y = py, z = pz;
+  const double* c = P.crop;
+  const int rx = x < c[0] ? 0 : (x > c[1] ? 2 : 1);
+  const int ry = y < c[2] ? 0 : (y > c[3] ? 2 : 1);
+  const int rz = z < c[4] ? 0 : (z > c[5] ? 2 : 1);
+  return ((P.cropFlags >> (rx + 3 * ry + 9 * rz)) & 1) == 0;
+}
+
+__device__ inline unsigned char to_byte(float v)
+{
+  return (unsigned char)(v >= 1.0f ? 255 : (v > 0.0f ? int(v * 255.0f + 0.5f) : 0));
+}
+
+// Interp: 0 nearest, 1 hardware trilinear, 2 exact trilinear. Skip: the block grid is consulted
+// (a kernel without it keeps fewer registers live). At most 64 registers: 8 blocks of 128 threads
+// per multiprocessor, enough warps in flight to cover the texture fetches.
+template <int C, int Mode, int Interp, bool Skip>
+__global__ void __launch_bounds__(BlockX* BlockY, 8) ray_cast_kernel(const DevParams P)
+{
+  const int x = blockIdx.x * BlockX + threadIdx.x;
+  const int y = blockIdx.y * BlockY + threadIdx.y;
+  const bool inside = x < P.W && y < P.H;
+  float out[4] = { 0.f, 0.f, 0.f, 0.f };
+  unsigned int nRays = 0, nSamples = 0, nSkipped = 0, nTerminated = 0; // this thread's ray
+  Ray g;
+  if (inside && setup_ray(P, x, y, g))
+  {
+    nRays = 1;
+    float base[3], dp[3];
+    double invd[3];
+#pragma unroll
+    for (int a = 0; a < 3; ++a)
+    {
+      base[a] = __double2float_rn(__dadd_rn(g.o[a], __dmul_rn(g.d[a], g.t0)));
+      dp[a] = __double2float_rn(__dmul_rn(g.d[a], g.step));
+      invd[a] = g.d[a] != 0.0 ? 1.0 / g.d[a] : 0.0;
+    }
+    const double invStep = 1.0 / g.step;
+    // Sample indices stay exact in float up to 2^24 (the mapper's sample distance limit keeps
+    // rays far below that).
+    const int kEnd = int(g.kLast < (1 << 24) ? g.kLast + 1 : (1 << 24));
+    const int nch = P.nch;
+    float Tr = 1.f, Cr = 0.f, Cg = 0.f, Cb = 0.f; // composite
+    float runMax[4] = { -INFINITY, -INFINITY, -INFINITY, -INFINITY };
+    float part[4] = { 0.f, 0.f, 0.f, 0.f }; // mean: float partial sums, flushed to double
+    double sum[4] = { 0.0, 0.0, 0.0, 0.0 };
+    int partCount = 0;
+    int count[4] = { 0, 0, 0, 0 };
+    int kCheck = 0; // the next sample at which the block grid is consulted
+    int k = 0;
+    while (k < kEnd)
+    {
+      const float kf = float(k);
+      const float px = __fadd_rn(base[0], __fmul_rn(kf, dp[0]));
+      const float py = __fadd_rn(base[1], __fmul_rn(kf, dp[1]));
+      const float pz = __fadd_rn(base[2], __fmul_rn(kf, dp[2]));
+      if (Skip && k >= kCheck)
+      {
+        // RayCasterKernel.h block_at: the region around sample k that may be passed over.
+        const int b0 = cell_of(px, P.xmax, P.imax) >> P.shift;
+        const int b1 = cell_of(py, P.ymax, P.jmax) >> P.shift;
+        const int b2 = cell_of(pz, P.zmax, P.kmax) >> P.shift;
+        const std::size_t block = (std::size_t(b2) * P.bdy + b1) * P.bdx + b0;
+        const int D = P.dist[block];
+        bool empty = D > 0;
+        int level = P.shift;
+        int lo[3] = { b0, b1, b2 }, hi[3] = { b0, b1, b2 };
+        if (empty)
+        {
+#pragma unroll
+          for (int a = 0; a < 3; ++a)
+          {
+            lo[a] -= D - 1;
+            hi[a] += D - 1;
+          }
+        }
+        else if (Mode == int(BlendMode::Maximum))
+        {
+          const std::size_t macro =
+            (std::size_t(b2 >> MacroShift) * P.mdy + (b1 >> MacroShift)) * P.mdx + (b0 >> MacroShift);
+          bool below = true;
+#pragma unroll
+          for (int c = 0; c < 4 && c < nch; ++c)
+            below = below && P.macroMax[macro * P.gridComps + P.ch[c].comp] <= runMax[c];
+          if (below)
+          {
+            empty = true;
+            level = P.shift + MacroShift;
+#pragma unroll
+            for (int a = 0; a < 3; ++a)
+              lo[a] = hi[a] = (a == 0 ? b0 : (a == 1 ? b1 : b2)) >> MacroShift;
+          }
+          else
+          {
+            below = true;
+#pragma unroll
+            for (int c = 0; c < 4 && c < nch; ++c)
+              below = below && P.blockMax[block * P.gridComps + P.ch[c].comp] <= runMax[c];
+            empty = below;
+          }
+        }
+        double exitT = g.t1;
+#pragma unroll
+        for (int a = 0; a < 3; ++a)
+        {
+          if (g.d[a] != 0.0)
+          {
+            const double face = g.d[a] > 0 ? double((hi[a] + 1) * (1 << level)) - P.faceSlack
+                                            : double(lo[a] * (1 << level)) + P.faceSlack;
+            const double t = (face - g.o[a]) * invd[a];
+            exitT = t < exitT ? t : exitT;
+          }
+        }
+        double kExit = (exitT - g.t0) * invStep - 1e-6;
+        kExit = kExit > 0 ? kExit : 0;
+        double kc = double(kEnd) < kExit ? double(kEnd) : kExit;
+        int kn = int(kc);
+        if (double(kn) < kc)
+          ++kn;
+        kn = kn < kEnd ? kn : kEnd;
+        kn = kn > k + 1 ? kn : k + 1;
+        if (empty)
+        {
+          nSkipped += unsigned(kn - k);
+          k = kn;
+          continue;
+        }
+        kCheck = kn; // samples before kn lie in this block: no need to look again
+      }
+      ++k;
+      if (P.cropping && cropped_out(P, px, py, pz))
+        continue;
+      ++nSamples;
+      const float4 v4 = Interp == 0 ? nearest<C>(P, px, py, pz)
+                                    : (Interp == 1 ? hardware_linear<C>(P, px, py, pz) : exact_linear<C>(P, px, py, pz));
+      if (Mode == int(BlendMode::Composite))
+      {
+        float a = 0.f, cr = 0.f, cg = 0.f, cb = 0.f;
+#pragma unroll
+        for (int c = 0; c < 4 && c < nch; ++c)
+        {
+          const float v = C == 1 ? v4.x : component(v4, P.ch[c].comp);
+          if (v != v)
+            continue; // NaN: no contribution
+          float e = __fadd_rn(__fmul_rn(__fsub_rn(v, P.ch[c].lo), P.ch[c].scale), 0.5f);
+          e = e > 0.f ? e : 0.f;
+          e = e < P.ch[c].last ? e : P.ch[c].last;
+          const float4 L = __ldg(&P.lut[P.ch[c].lut + int(e)]);
+          a += L.x;
+          cr += L.y;
+          cg += L.z;
+          cb += L.w;
+        }
+        if (a > 1.f)
+        {
+          const float s = 1.f / a;
+          cr *= s;
+          cg *= s;
+          cb *= s;
+          a = 1.f;
+        }
+        if (a > 0.f)
+        {
+          Cr += Tr * cr;
+          Cg += Tr * cg;
+          Cb += Tr * cb;
+          Tr *= 1.f - a;
+          if (Tr <= P.tStop)
+          {
+            nTerminated = 1;
+            break;
+          }
+        }
+      }
+      else if (Mode == int(BlendMode::Maximum))
+      {
+#pragma unroll
+        for (int c = 0; c < 4 && c < nch; ++c)
+        {
+          const float v = C == 1 ? v4.x : component(v4, P.ch[c].comp);
+          runMax[c] = v > runMax[c] ? v : runMax[c]; // NaN: ignored
+        }
+      }
+      else
+      {
+#pragma unroll
+        for (int c = 0; c < 4 && c < nch; ++c)
+        {
+          const float v = C == 1 ? v4.x : component(v4, P.ch[c].comp);
+          if (v == v)
+          {
+            part[c] += v;
+            ++count[c];
+          }
+        }
+        if (++partCount == 256)
+        {
+#pragma unroll
+          for (int c = 0; c < 4 && c < nch; ++c)
+          {
+            sum[c] += double(part[c]);
+            part[c] = 0.f;
+          }
+          partCount = 0;
+        }
+      }
+    }
+    if (Mode == int(BlendMode::Composite))
+    {
+      out[0] = Cr;
+      out[1] = Cg;
+      out[2] = Cb;
+      out[3] = 1.f - Tr;
+    }
+    else
+    {
+      double a = 0, cr = 0, cg = 0, cb = 0;
+#pragma unroll
+      for (int c = 0; c < 4 && c < nch; ++c)
+      {
+        double value;
+        if (Mode == int(BlendMode::Maximum))
+        {
+          if (runMax[c] == -INFINITY)
+            continue;
+          value = double(runMax[c]);
+        }
+        else
+        {
+          if (count[c] == 0)
+            continue;
+          value = (sum[c] + double(part[c])) / double(count[c]);
+        }
+        // RayCaster.cxx table_index, in double.
+        const DevChannel& ch = P.ch[c];
+        const double xx = (value - ch.dlo) * ch.dscale + 0.5;
+        int idx;
+        if (!(xx > 0))
+          idx = 0;
+        else if (xx >= double(ch.last))
+          idx = int(ch.last);
+        else
+          idx = int(xx);
+        const float4 L = __ldg(&P.lut[ch.lut + idx]);
+        a += L.x;
+        cr += L.y;
+        cg += L.z;
+        cb += L.w;
+      }
+      if (a > 1)
+      {
+        cr /= a;
+        cg /= a;
+        cb /= a;
+        a = 1;
+      }
+      out[0] = float(cr);
+      out[1] = float(cg);
+      out[2] = float(cb);
+      out[3] = float(a);
+    }
+  }
+  if (inside)
+  {
+    const std::size_t idx = std::size_t(y) * P.W + x;
+    if (P.outF)
+      P.outF[idx] = make_float4(out[0], out[1], out[2], out[3]);
+    if (P.out8)
+      P.out8[idx] = make_uchar4(to_byte(out[0]), to_byte(out[1]), to_byte(out[2]), to_byte(out[3]));
+  }
+  if (P.counters)
+  {
+    // One atomic per warp and counter.
+    unsigned long long c[4] = { nRays, nSamples, nSkipped, nTerminated };
+#pragma unroll
+    for (int i = 0; i < 4; ++i)
+      for (int off = 16; off > 0; off >>= 1)
+        c[i] += __shfl_down_sync(0xffffffffu, c[i], off);
+    if (((threadIdx.y * BlockX + threadIdx.x) & 31) == 0)
+    {
+#pragma unroll
+      for (int i = 0; i < 4; ++i)
+        atomicAdd(&P.counters[i], c[i]);
+    }
+  }
+}
+
+template <int C, int Mode, bool Skip>
+void launch_interp(const DevParams& P, int interp, dim3 grid, dim3 block, cudaStream_t s)
+{
+  switch (interp)
+  {
+    case 0:
+      ray_cast_kernel<C, Mode, 0, Skip><<<grid, block, 0, s>>>(P);
+      break;
+    case 1:
+      ray_cast_kernel<C, Mode, 1, Skip><<<grid, block, 0, s>>>(P);
+      break;
+    default:
+      ray_cast_kernel<C, Mode, 2, Skip><<<grid, block, 0, s>>>(P);
+      break;
+  }
+}
+
+template <int C, int Mode>
+cudaError_t launch_mode(const DevParams& P, int interp, dim3 grid, dim3 block, cudaStream_t s)
+{
+  // The mean never skips.
+  if (Mode != int(BlendMode::Average) && P.skip)
+    launch_interp<C, Mode, Mode != int(BlendMode::Average)>(P, interp, grid, block, s);
+  else
+    launch_interp<C, Mode, false>(P, interp, grid, block, s);
+  return cudaGetLastError();
+}
+
+template <int C>
+cudaError_t launch_comps(const DevParams& P, int mode, int interp, dim3 grid, dim3 block, cudaStream_t s)
+{
+  switch (mode)
+  {
+    case int(BlendMode::Composite):
+      return launch_mode<C, int(BlendMode::Composite)>(P, interp, grid, block, s);
+    case int(BlendMode::Maximum):
+      return launch_mode<C, int(BlendMode::Maximum)>(P, interp, grid, block, s);
+    default:
+      return launch_mode<C, int(BlendMode::Average)>(P, interp, grid, block, s);
+  }
+}
+
+// ---- the block grid on the device (from the texture: exact element values) ----------------------
+
+template <int C>
+__global__ void grid_kernel(const DevParams P, int bs, int nbx, int nby, int comps, float* __restrict__ outMin,
+  float* __restrict__ outMax)
+{
+  const long long brick = blockIdx.x;
+  const int bx = int(brick % nbx), by = int((brick / nbx) % nby), bz = int(brick / ((long long)nbx * nby));
+  const int x0 = bx * bs, y0 = by * bs, z0 = bz * bs;
+  const int wx = min(x0 + bs, P.nx - 1) - x0 + 1;
+  const int wy = min(y0 + bs, P.ny - 1) - y0 + 1;
+  const int wz = min(z0 + bs, P.nz - 1) - z0 + 1;
+  const int voxels = wx * wy * wz;
+  float mn[4] = { INFINITY, INFINITY, INFINITY, INFINITY }, mx[4] = { -INFINITY, -INFINITY, -INFINITY, -INFINITY };
+  for (int i = threadIdx.x; i < voxels; i += blockDim.x)
+  {
+    const int lx = i % wx, ly = (i / wx) % wy, lz = i / (wx * wy);
+    const float4 v = texel<C>(P, x0 + lx, y0 + ly, z0 + lz);
+    const float a[4] = { v.x, v.y, v.z, v.w };
+#pragma unroll
+    for (int c = 0; c < 4; ++c)
+    {
+      mn[c] = fminf(mn[c], a[c]); // NaN: the other operand
+      mx[c] = fmaxf(mx[c], a[c]);
+    }
+  }
+  __shared__ float sMin[4][4], sMax[4][4];
+  const int lane = threadIdx.x & 31, warp = threadIdx.x >> 5;
+#pragma unroll
+  for (int c = 0; c < 4; ++c)
+  {
+    for (int off = 16; off > 0; off >>= 1)
+    {
+      mn[c] = fminf(mn[c], __shfl_down_sync(0xffffffffu, mn[c], off));
+      mx[c] = fmaxf(mx[c], __shfl_down_sync(0xffffffffu, mx[c], off));
+    }
+    if (lane == 0)
+    {
+      sMin[warp][c] = mn[c];
+      sMax[warp][c] = mx[c];
+    }
+  }
+  __syncthreads();
+  if (threadIdx.x < comps)
+  {
+    const int c = threadIdx.x;
+    float a = sMin[0][c], b = sMax[0][c];
+    for (int w = 1; w < 4; ++w)
+    {
+      a = fminf(a, sMin[w][c]);
+      b = fmaxf(b, sMax[w][c]);
+    }
+    outMin[brick * comps + c] = a;
+    outMax[brick * comps + c] = b;
+  }
+}
+
+// ---- host helpers -------------------------------------------------------------------------------
+
+std::string mib(std::size_t bytes)
+{
+  return std::to_string((bytes + (std::size_t(1) << 19)) >> 20) + " MiB";
+}
+
+cudaChannelFormatDesc channel_desc(SampleType t, int c)
+{
+  const int bits = int(sample_size(t)) * 8;
+  const cudaChannelFormatKind kind = t == SampleType::Float32
+    ? cudaChannelFormatKindFloat
+    : (t == SampleType::Int16 ? cudaChannelFormatKindSigned : cudaChannelFormatKindUnsigned);
+  return cudaCreateChannelDesc(bits, c >= 2 ? bits : 0, c >= 3 ? bits : 0, c >= 4 ? bits : 0, kind);
+}
+
+struct Interval
+{
+  double low, high;
+};
+
+// RayCaster.cxx visible_ranges: per component, the values whose table entry has opacity > 0.
+std::vector<std::vector<Interval>> visible_ranges(const std::vector<const ChannelTransfer*>& channels, int components)
+{
+  std::vector<std::vector<Interval>> ranges(std::size_t(std::max(components, 0)));
+  const double inf = std::numeric_limits<double>::infinity();
+  for (const ChannelTransfer* ch : channels)
+  {
+    const int n = int(ch->opacity.size());
+    const double step = n > 1 ? (ch->rangeMax - ch->rangeMin) / (n - 1) : 0;
+    for (int i = 0; i < n; ++i)
+    {
+      if (!(ch->opacity[i] > 0))
+        continue;
+      int j = i;
+      while (j + 1 < n && ch->opacity[j + 1] > 0)
+        ++j;
+      Interval iv;
+      iv.low = i == 0 ? -inf : ch->rangeMin + (i - 0.5) * step;
+      iv.high = j == n - 1 ? inf : ch->rangeMin + (j + 0.5) * step;
+      ranges[std::size_t(ch->component)].push_back(iv);
+      i = j;
+    }
+  }
+  return ranges;
+}
+
+double table_step(const ChannelTransfer& ch)
+{
+  return ch.opacity.size() > 1 && ch.rangeMax > ch.rangeMin
+    ? (ch.rangeMax - ch.rangeMin) / double(ch.opacity.size() - 1)
+    : 0.0;
+}
+
+// RayCaster.cxx chessboard_distance: per block, the L∞ distance in blocks to the nearest block
+// that must be sampled, capped (0: that block must be sampled).
+std::vector<std::uint8_t> chessboard_distance(const std::vector<std::uint8_t>& empty, int X, int Y, int Z, int cap)
+{
+  const std::size_t n = std::size_t(X) * Y * Z;
+  std::vector<std::uint8_t> d(n);
+  bool any = false;
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    d[i] = empty[i] ? std::uint8_t(cap) : 0;
+    any = any || empty[i];
+  }
+  if (!any)
+    return d;
+  std::vector<std::uint8_t> line(std::size_t(std::max({ X, Y, Z })));
+  const int dims[3] = { X, Y, Z };
+  const std::size_t strides[3] = { 1, std::size_t(X), std::size_t(X) * Y };
+  for (int axis = 0; axis < 3; ++axis)
+  {
+    const int L = dims[axis];
+    const std::size_t st = strides[axis];
+    const int u = axis == 0 ? 1 : 0, v = axis == 2 ? 1 : 2;
+    for (int b = 0; b < dims[v]; ++b)
+      for (int a = 0; a < dims[u]; ++a)
+      {
+        const std::size_t base = a * strides[u] + b * strides[v];
+        for (int x = 0; x < L; ++x)
+          line[x] = d[base + x * st];
+        for (int x = 0; x < L; ++x)
+        {
+          int best = line[x];
+          for (int s = 1; s < best; ++s)
+          {
+            if (x - s >= 0)
+              best = std::min(best, std::max(s, int(line[x - s])));
+            if (x + s < L)
+              best = std::min(best, std::max(s, int(line[x + s])));
+          }
+          d[base + x * st] = std::uint8_t(best);
+        }
+      }
+  }
+  return d;
+}
+
+// FNV-1a over the transfer functions and what the tables depend on.
+struct Hash
+{
+  std::uint64_t h = 1469598103934665603ull;
+  void add(const void* p, std::size_t n)
+  {
+    const unsigned char* b = static_cast<const unsigned char*>(p);
+    for (std::size_t i = 0; i < n; ++i)
+      h = (h ^ b[i]) * 1099511628211ull;
+  }
+  template <typename T>
+  void add(const T& v)
+  {
+    this->add(&v, sizeof(v));
+  }
+};
+
+} // namespace
+
+// ---- Context: volume ------------------------------------------------------------------------------
+
+std::size_t Context::volume_bytes(const VolumeDesc& v)
+{
+  const int c = v.components == 3 ? 4 : v.components;
+  const std::size_t voxels = std::size_t(std::max(v.dims[0], 0)) * std::size_t(std::max(v.dims[1], 0)) *
+    std::size_t(std::max(v.dims[2], 0));
+  const std::size_t blocks = std::size_t((v.dims[0] + DefaultBlockSize - 1) / DefaultBlockSize) *
+    ((v.dims[1] + DefaultBlockSize - 1) / DefaultBlockSize) * ((v.dims[2] + DefaultBlockSize - 1) / DefaultBlockSize);
+  // The array (CUDA may pad rows; allow 1/16), the grid (min, max, macro, distance) and a margin
+  // for images and tables.
+  return voxels * c * sample_size(v.type) + voxels * c * sample_size(v.type) / 16 +
+    blocks * (std::size_t(2) * 4 * v.components + 1) + (std::size_t(64) << 20);
+}
+
+bool Context::has_volume() const
+{
+  return this->P && this->P->array != nullptr;
+}
+
+const BlockMinMaxResult& Context::block_grid() const
+{
+  return this->P->grid;
+}
+
+void Context::set_memory_limit(std::size_t bytes)
+{
+  this->P->memoryLimit = bytes;
+}
+
+Status Context::release_volume()
+{
+  if (!this->initialized())
+    return Status::success();
+  VOXX_CUDA_CHECK(cudaSetDevice(this->P->device));
+  return this->P->free_volume();
+}
+
+namespace
+{
+Status upload_full(Context::Impl& p, const VolumeDesc& v, UploadStats* stats);
+
+// Block mean by `f` on every axis (NaNs ignored; a block of NaNs stays NaN), same type.
+template <typename T>
+void downsample_into(const VolumeDesc& v, int f, const int out[3], std::vector<unsigned char>& dst)
+{
+  const T* src = static_cast<const T*>(v.data);
+  const int nc = v.components;
+  dst.resize(std::size_t(out[0]) * out[1] * out[2] * nc * sizeof(T));
+  T* o = reinterpret_cast<T*>(dst.data());
+  const int threads = int(std::max(1u, std::min(16u, std::thread::hardware_concurrency())));
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t)
+    pool.emplace_back([&, t] {
+      for (int z = t; z < out[2]; z += threads)
+        for (int y = 0; y < out[1]; ++y)
+          for (int x = 0; x < out[0]; ++x)
+            for (int c = 0; c < nc; ++c)
+            {
+              double sum = 0;
+              long count = 0;
+              for (int k = z * f; k < std::min(z * f + f, v.dims[2]); ++k)
+                for (int j = y * f; j < std::min(y * f + f, v.dims[1]); ++j)
+                  for (int i = x * f; i < std::min(x * f + f, v.dims[0]); ++i)
+                  {
+                    const double s = double(src[((std::size_t(k) * v.dims[1] + j) * v.dims[0] + i) * nc + c]);
+                    if (s == s)
+                    {
+                      sum += s;
+                      ++count;
+                    }
+                  }
+              const double m = count ? sum / double(count) : std::numeric_limits<double>::quiet_NaN();
+              o[((std::size_t(z) * out[1] + y) * out[0] + x) * nc + c] =
+                std::is_floating_point<T>::value ? T(m) : T(std::lround(m));
+            }
+    });
+  for (auto& th : pool)
+    th.join();
+}
+} // namespace
+
+int Context::downsample_factor() const
+{
+  return this->P ? this->P->factor : 1;
+}
+
+Status Context::upload_volume(const VolumeDesc& v, UploadStats* stats, const UploadOptions& options)
+{
+  if (stats)
+    *stats = UploadStats();
+  if (v.data && v.dims[0] >= 1 && v.dims[1] >= 1 && v.dims[2] >= 1 && v.components >= 1 && v.components <= 4 &&
+    !this->initialized())
+  {
+    const Status s = this->initialize(0);
+    if (!s.ok)
+      return s;
+  }
+  Impl* p = this->P.get();
+  Status s = upload_full(*p, v, stats);
+  if (s.ok || !s.outOfMemory || !options.downsampleToFit)
+    return s;
+  // Too large: the smallest factor whose copy fits (the memory check comes before any allocation).
+  const auto start = std::chrono::steady_clock::now();
+  for (int f = 2; f <= 64; ++f)
+  {
+    VolumeDesc d = v;
+    for (int a = 0; a < 3; ++a)
+      d.dims[a] = (v.dims[a] + f - 1) / f;
+    std::size_t freeBytes = 0, totalBytes = 0;
+    VOXX_CUDA_CHECK(cudaMemGetInfo(&freeBytes, &totalBytes));
+    if (p->memoryLimit > 0)
+      freeBytes = std::min(freeBytes, p->memoryLimit);
+    if (volume_bytes(d) > freeBytes)
+      continue;
+    std::vector<unsigned char> copy;
+    switch (v.type)
+    {
+      case SampleType::UInt8:
+        downsample_into<std::uint8_t>(v, f, d.dims, copy);
+        break;
+      case SampleType::UInt16:
+        downsample_into<std::uint16_t>(v, f, d.dims, copy);
+        break;
+      case SampleType::Int16:
+        downsample_into<std::int16_t>(v, f, d.dims, copy);
+        break;
+      case SampleType::Float32:
+        downsample_into<float>(v, f, d.dims, copy);
+        break;
+    }
+    d.data = copy.data();
+    Status t = upload_full(*p, d, stats);
+    if (t.ok)
+    {
+      p->factor = f;
+      if (stats)
+      {
+        stats->downsample = f;
+        stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      }
+      return t;
+    }
+    if (!t.outOfMemory)
+      return t;
+  }
+  return s;
+}
+
+namespace
+{
+Status upload_full(Context::Impl& p, const VolumeDesc& v, UploadStats* stats)
+{
+  const auto start = std::chrono::steady_clock::now();
+  if (!v.data)
+    return Status::failure("voxx::cuda::upload_volume: no volume data");
+  if (v.dims[0] < 1 || v.dims[1] < 1 || v.dims[2] < 1)
+    return Status::failure("voxx::cuda::upload_volume: dimensions must be at least 1, got " +
+      std::to_string(v.dims[0]) + "x" + std::to_string(v.dims[1]) + "x" + std::to_string(v.dims[2]));
+  if (v.components < 1 || v.components > 4)
+    return Status::failure("voxx::cuda::upload_volume: 1 to 4 components supported, got " + std::to_string(v.components));
+  if (sample_size(v.type) == 0)
+    return Status::failure("voxx::cuda::upload_volume: unknown sample type");
+  if (p.device < 0)
+    return Status::failure("voxx::cuda::upload_volume: the context has no device");
+  VOXX_CUDA_CHECK(cudaSetDevice(p.device));
+  {
+    const Status s = p.free_volume();
+    if (!s.ok)
+      return s;
+  }
+  cudaDeviceProp prop;
+  VOXX_CUDA_CHECK(cudaGetDeviceProperties(&prop, p.device));
+  for (int a = 0; a < 3; ++a)
+  {
+    if (v.dims[a] > prop.maxTexture3D[a])
+    {
+      return Status::out_of_memory("voxx::cuda::upload_volume: " + std::to_string(v.dims[0]) + "x" +
+        std::to_string(v.dims[1]) + "x" + std::to_string(v.dims[2]) + " exceeds the largest 3D texture of " +
+        prop.name + " (" + std::to_string(prop.maxTexture3D[0]) + "x" + std::to_string(prop.maxTexture3D[1]) + "x" +
+        std::to_string(prop.maxTexture3D[2]) + ")");
+    }
+  }
+  std::size_t freeBytes = 0, totalBytes = 0;
+  VOXX_CUDA_CHECK(cudaMemGetInfo(&freeBytes, &totalBytes));
+  if (p.memoryLimit > 0)
+    freeBytes = std::min(freeBytes, p.memoryLimit);
+  const std::size_t needed = Context::volume_bytes(v);
+  if (needed > freeBytes)
+  {
+    return Status::out_of_memory("voxx::cuda::upload_volume: the " + std::to_string(v.dims[0]) + "x" +
+      std::to_string(v.dims[1]) + "x" + std::to_string(v.dims[2]) + " " + sample_type_name(v.type) + " volume (" +
+      std::to_string(v.components) + " components) needs " + mib(needed) + " of device memory; " + prop.name +
+      " has " + mib(freeBytes) + " free" + (p.memoryLimit > 0 ? " (limit set)" : "") +
+      ". Downsample the volume or render it on the CPU.");
+  }
+
+  const int C = v.components == 3 ? 4 : v.components;
+  const std::size_t es = sample_size(v.type);
+  const cudaChannelFormatDesc desc = channel_desc(v.type, C);
+  const cudaExtent extent = make_cudaExtent(std::size_t(v.dims[0]), std::size_t(v.dims[1]), std::size_t(v.dims[2]));
+  {
+    const cudaError_t e = cudaMalloc3DArray(&p.array, &desc, extent);
+    if (e != cudaSuccess)
+    {
+      p.array = nullptr;
+      Status s = cuda_failure("cudaMalloc3DArray", e, __FILE__, __LINE__);
+      s.outOfMemory = s.outOfMemory || e == cudaErrorMemoryAllocation;
+      return s;
+    }
+  }
+  const std::size_t rowBytes = std::size_t(v.dims[0]) * C * es;
+  if (C == v.components)
+  {
+    cudaMemcpy3DParms cp = {};
+    cp.srcPtr = make_cudaPitchedPtr(const_cast<void*>(v.data), rowBytes, std::size_t(v.dims[0]), std::size_t(v.dims[1]));
+    cp.dstArray = p.array;
+    cp.extent = extent;
+    cp.kind = cudaMemcpyHostToDevice;
+    const cudaError_t e = cudaMemcpy3DAsync(&cp, p.stream);
+    if (e != cudaSuccess)
+    {
+      Status s = cuda_failure("cudaMemcpy3DAsync", e, __FILE__, __LINE__);
+      p.free_volume();
+      return s;
+    }
+  }
+  else
+  {
+    // Three components: padded to four, a slab of layers at a time.
+    const std::size_t layer = std::size_t(v.dims[0]) * v.dims[1];
+    const int slab = int(std::max<std::size_t>(1, (std::size_t(16) << 20) / std::max<std::size_t>(1, layer * C * es)));
+    std::vector<unsigned char> staging(layer * std::size_t(std::min(slab, v.dims[2])) * C * es, 0);
+    for (int z0 = 0; z0 < v.dims[2]; z0 += slab)
+    {
+      const int nz = std::min(slab, v.dims[2] - z0);
+      const unsigned char* src = static_cast<const unsigned char*>(v.data) + std::size_t(z0) * layer * 3 * es;
+      for (std::size_t i = 0; i < layer * std::size_t(nz); ++i)
+        std::memcpy(&staging[i * 4 * es], src + i * 3 * es, 3 * es);
+      cudaMemcpy3DParms cp = {};
+      cp.srcPtr = make_cudaPitchedPtr(staging.data(), rowBytes, std::size_t(v.dims[0]), std::size_t(v.dims[1]));
+      cp.dstArray = p.array;
+      cp.dstPos = make_cudaPos(0, 0, std::size_t(z0));
+      cp.extent = make_cudaExtent(std::size_t(v.dims[0]), std::size_t(v.dims[1]), std::size_t(nz));
+      cp.kind = cudaMemcpyHostToDevice;
+      cudaError_t e = cudaMemcpy3DAsync(&cp, p.stream);
+      if (e == cudaSuccess)
+        e = cudaStreamSynchronize(p.stream); // the staging buffer is reused
+      if (e != cudaSuccess)
+      {
+        Status s = cuda_failure("cudaMemcpy3DAsync", e, __FILE__, __LINE__);
+        p.free_volume();
+        return s;
+      }
+    }
+  }
+  cudaResourceDesc res = {};
+  res.resType = cudaResourceTypeArray;
+  res.res.array.array = p.array;
+  cudaTextureDesc td = {};
+  for (int a = 0; a < 3; ++a)
+    td.addressMode[a] = cudaAddressModeClamp;
+  td.normalizedCoords = 0;
+  td.filterMode = cudaFilterModeLinear;
+  td.readMode = v.type == SampleType::Float32 ? cudaReadModeElementType : cudaReadModeNormalizedFloat;
+  cudaError_t e = cudaCreateTextureObject(&p.texLinear, &res, &td, nullptr);
+  if (e == cudaSuccess)
+  {
+    td.filterMode = cudaFilterModePoint;
+    td.readMode = cudaReadModeElementType;
+    e = cudaCreateTextureObject(&p.texPoint, &res, &td, nullptr);
+  }
+  if (e != cudaSuccess)
+  {
+    Status s = cuda_failure("cudaCreateTextureObject", e, __FILE__, __LINE__);
+    p.free_volume();
+    return s;
+  }
+  p.dims[0] = v.dims[0];
+  p.dims[1] = v.dims[1];
+  p.dims[2] = v.dims[2];
+  p.components = v.components;
+  p.texComponents = C;
+  p.type = v.type;
+  switch (v.type)
+  {
+    case SampleType::UInt8:
+      p.valueScale = 255.f;
+      break;
+    case SampleType::UInt16:
+      p.valueScale = 65535.f;
+      break;
+    case SampleType::Int16:
+      p.valueScale = 32767.f;
+      break;
+    default:
+      p.valueScale = 1.f;
+      break;
+  }
+
+  // The block grid: min/max per block and component (the CPU core's BlockMinMaxGrid layout).
+  const int bs = DefaultBlockSize;
+  int bdims[3];
+  for (int a = 0; a < 3; ++a)
+    bdims[a] = (v.dims[a] + bs - 1) / bs;
+  const std::size_t blocks = std::size_t(bdims[0]) * bdims[1] * bdims[2];
+  const std::size_t gridBytes = blocks * v.components * sizeof(float);
+  Status s = p.reserve(p.mins, gridBytes);
+  if (s.ok)
+    s = p.reserve(p.gridMax, gridBytes);
+  if (!s.ok)
+  {
+    p.free_volume();
+    return s;
+  }
+  DevParams gp = {};
+  gp.nx = v.dims[0];
+  gp.ny = v.dims[1];
+  gp.nz = v.dims[2];
+  gp.texPoint = p.texPoint;
+  gp.type = int(v.type);
+  const unsigned int bricks = unsigned(blocks);
+  float* dMin = static_cast<float*>(p.mins.ptr);
+  float* dMax = static_cast<float*>(p.gridMax.ptr);
+  switch (C)
+  {
+    case 1:
+      grid_kernel<1><<<bricks, 128, 0, p.stream>>>(gp, bs, bdims[0], bdims[1], v.components, dMin, dMax);
+      break;
+    case 2:
+      grid_kernel<2><<<bricks, 128, 0, p.stream>>>(gp, bs, bdims[0], bdims[1], v.components, dMin, dMax);
+      break;
+    default:
+      grid_kernel<4><<<bricks, 128, 0, p.stream>>>(gp, bs, bdims[0], bdims[1], v.components, dMin, dMax);
+      break;
+  }
+  e = cudaGetLastError();
+  BlockMinMaxResult& grid = p.grid;
+  grid.blockSize = bs;
+  grid.components = v.components;
+  for (int a = 0; a < 3; ++a)
+    grid.blockDims[a] = bdims[a];
+  grid.min.resize(blocks * v.components);
+  grid.max.resize(blocks * v.components);
+  if (e == cudaSuccess)
+    e = cudaMemcpyAsync(grid.min.data(), dMin, gridBytes, cudaMemcpyDeviceToHost, p.stream);
+  if (e == cudaSuccess)
+    e = cudaMemcpyAsync(grid.max.data(), dMax, gridBytes, cudaMemcpyDeviceToHost, p.stream);
+  if (e == cudaSuccess)
+    e = cudaStreamSynchronize(p.stream);
+  if (e != cudaSuccess)
+  {
+    Status f = cuda_failure("block grid (grid_kernel, cudaMemcpyAsync)", e, __FILE__, __LINE__);
+    p.free_volume();
+    return f;
+  }
+  // Macro blocks (4³ blocks): their maxima, for the maximum's skipping (NaN stays NaN: never skipped).
+  for (int a = 0; a < 3; ++a)
+    p.macroDims[a] = (bdims[a] + 3) / 4;
+  const std::size_t macros = std::size_t(p.macroDims[0]) * p.macroDims[1] * p.macroDims[2];
+  p.macroMaxHost.assign(macros * v.components, -std::numeric_limits<float>::infinity());
+  for (int bz = 0; bz < bdims[2]; ++bz)
+    for (int by = 0; by < bdims[1]; ++by)
+      for (int bx = 0; bx < bdims[0]; ++bx)
+        for (int c = 0; c < v.components; ++c)
+        {
+          const float m = grid.max[((std::size_t(bz) * bdims[1] + by) * bdims[0] + bx) * v.components + c];
+          float& mm = p.macroMaxHost[((std::size_t(bz >> 2) * p.macroDims[1] + (by >> 2)) * p.macroDims[0] + (bx >> 2)) *
+              v.components + c];
+          mm = (m != m || mm != mm) ? std::numeric_limits<float>::quiet_NaN() : std::max(mm, m);
+        }
+  s = p.reserve(p.macroMax, p.macroMaxHost.size() * sizeof(float));
+  if (!s.ok)
+  {
+    p.free_volume();
+    return s;
+  }
+  e = cudaMemcpyAsync(p.macroMax.ptr, p.macroMaxHost.data(), p.macroMaxHost.size() * sizeof(float),
+    cudaMemcpyHostToDevice, p.stream);
+  if (e == cudaSuccess)
+    e = cudaStreamSynchronize(p.stream);
+  if (e != cudaSuccess)
+  {
+    Status f = cuda_failure("cudaMemcpyAsync (macro maxima)", e, __FILE__, __LINE__);
+    p.free_volume();
+    return f;
+  }
+  p.tfValid = false;
+  if (stats)
+  {
+    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    stats->bytes = std::size_t(v.dims[0]) * v.dims[1] * v.dims[2] * C * es;
+    stats->blocks = blocks;
+  }
+  return Status::success();
+}
+} // namespace
+
+// ---- Context: ray casting --------------------------------------------------------------------------
+
+namespace
+{
+Status check_params(const RayCastParams& P, int components)
+{
+  if (P.width <= 0 || P.height <= 0)
+    return Status::failure("voxx::cuda::ray_cast: empty image");
+  if (!(P.sampleDistance > 0) || !std::isfinite(P.sampleDistance))
+    return Status::failure("voxx::cuda::ray_cast: the sample distance must be a positive finite number");
+  if (P.channels.empty() || P.channels.size() > 4)
+    return Status::failure("voxx::cuda::ray_cast: 1 to 4 channels are needed");
+  if (P.clipPlanes.size() > std::size_t(MaxClipPlanes))
+    return Status::failure("voxx::cuda::ray_cast: at most " + std::to_string(MaxClipPlanes) + " clipping planes");
+  for (const ChannelTransfer& ch : P.channels)
+  {
+    if (ch.component < 0 || ch.component >= components)
+      return Status::failure("voxx::cuda::ray_cast: channel component " + std::to_string(ch.component) +
+        " outside the volume's components");
+    const std::size_t n = ch.opacity.size();
+    if (n < 1 || ch.rgb.size() != 3 * n || !(ch.rangeMax >= ch.rangeMin))
+      return Status::failure("voxx::cuda::ray_cast: a transfer table needs N opacities, 3N colours and rangeMin <= rangeMax");
+  }
+  return Status::success();
+}
+} // namespace
+
+// Shared by ray_cast and ray_cast_rgba8: renders into the device buffers outF and/or out8.
+static Status render(Context::Impl& p, const RayCastParams& P, bool wantFloat, bool want8, RayCastStats* stats,
+  bool& emptyImage)
+{
+  emptyImage = false;
+  if (!p.array)
+    return Status::failure("voxx::cuda::ray_cast: no volume uploaded (call upload_volume first)");
+  {
+    const Status s = check_params(P, p.components);
+    if (!s.ok)
+      return s;
+  }
+  VOXX_CUDA_CHECK(cudaSetDevice(p.device));
+  std::vector<const ChannelTransfer*> active;
+  for (const ChannelTransfer& ch : P.channels)
+    if (ch.weight > 0)
+      active.push_back(&ch);
+  const std::size_t pixels = std::size_t(P.width) * P.height;
+  if (active.empty())
+  {
+    emptyImage = true; // every weight 0: a defined, empty image
+    return Status::success();
+  }
+  const int nch = int(active.size());
+
+  DevParams d = {};
+  d.W = P.width;
+  d.H = P.height;
+  for (int a = 0; a < 3; ++a)
+  {
+    d.near0[a] = P.near0[a];
+    d.nearDx[a] = P.nearDx[a];
+    d.nearDy[a] = P.nearDy[a];
+    d.far0[a] = P.far0[a];
+    d.farDx[a] = P.farDx[a];
+    d.farDy[a] = P.farDy[a];
+  }
+  for (int i = 0; i < 9; ++i)
+    d.M[i] = P.indexToWorld[i];
+  // A downsampled volume: original index p = f p' + (f − 1) / 2, so the parameters (given in the
+  // original index space) map to the copy's p' = (p − h) / f; world lengths stay the same.
+  const double f = double(p.factor), hf = (f - 1) / 2;
+  if (p.factor > 1)
+  {
+    for (int a = 0; a < 3; ++a)
+    {
+      d.near0[a] = (d.near0[a] - hf) / f;
+      d.far0[a] = (d.far0[a] - hf) / f;
+      d.nearDx[a] /= f;
+      d.nearDy[a] /= f;
+      d.farDx[a] /= f;
+      d.farDy[a] /= f;
+    }
+    for (int i = 0; i < 9; ++i)
+      d.M[i] *= f;
+  }
+  d.sampleDistance = P.sampleDistance;
+  d.nx = p.dims[0];
+  d.ny = p.dims[1];
+  d.nz = p.dims[2];
+  d.eps = 1e-9 * std::max({ d.nx, d.ny, d.nz });
+  d.hi[0] = d.nx - 1 + d.eps;
+  d.hi[1] = d.ny - 1 + d.eps;
+  d.hi[2] = d.nz - 1 + d.eps;
+  d.nclip = int(P.clipPlanes.size());
+  for (int i = 0; i < d.nclip; ++i)
+    for (int c = 0; c < 4; ++c)
+      d.clip[i][c] = P.clipPlanes[std::size_t(i)][std::size_t(c)];
+  if (p.factor > 1)
+    for (int i = 0; i < d.nclip; ++i)
+    {
+      d.clip[i][3] += hf * (d.clip[i][0] + d.clip[i][1] + d.clip[i][2]);
+      for (int c = 0; c < 3; ++c)
+        d.clip[i][c] *= f;
+    }
+  d.xmax = float(d.nx - 1);
+  d.ymax = float(d.ny - 1);
+  d.zmax = float(d.nz - 1);
+  d.imax = std::max(d.nx - 2, 0);
+  d.jmax = std::max(d.ny - 2, 0);
+  d.kmax = std::max(d.nz - 2, 0);
+  d.texLinear = p.texLinear;
+  d.texPoint = p.texPoint;
+  d.type = int(p.type);
+  d.valueScale = p.valueScale;
+  d.nch = nch;
+  d.tStop = float(1.0 - P.earlyTerminationOpacity);
+  d.cropping = P.cropping ? 1 : 0;
+  for (int i = 0; i < 6; ++i)
+    d.crop[i] = (P.croppingPlanes[i] - hf) / f;
+  d.cropFlags = P.croppingRegionFlags;
+
+  // Tables and skipping structures: rebuilt only when what they depend on changes.
+  Hash h;
+  h.add(int(P.blend));
+  h.add(P.sampleDistance);
+  h.add(P.emptySpaceSkipping);
+  for (const ChannelTransfer* ch : active)
+  {
+    h.add(ch->component);
+    h.add(ch->rangeMin);
+    h.add(ch->rangeMax);
+    h.add(ch->opacityUnitDistance);
+    h.add(ch->weight);
+    h.add(ch->opacity.size());
+    h.add(ch->opacity.data(), ch->opacity.size() * sizeof(float));
+    h.add(ch->rgb.data(), ch->rgb.size() * sizeof(float));
+  }
+  int lutOffset[4] = { 0, 0, 0, 0 };
+  {
+    int off = 0;
+    for (int c = 0; c < nch; ++c)
+    {
+      lutOffset[c] = off;
+      off += int(active[std::size_t(c)]->opacity.size());
+    }
+  }
+  if (!p.tfValid || p.tfKey != h.h)
+  {
+    p.tfValid = false;
+    std::vector<float> lut;
+    for (int c = 0; c < nch; ++c)
+    {
+      const ChannelTransfer& ch = *active[std::size_t(c)];
+      const std::size_t n = ch.opacity.size();
+      const double unit = ch.opacityUnitDistance > 0 ? ch.opacityUnitDistance : 1.0;
+      for (std::size_t i = 0; i < n; ++i)
+      {
+        const double a = std::min(std::max(double(ch.opacity[i]), 0.0), 1.0);
+        const float corrected = P.blend == BlendMode::Composite ? float(1.0 - std::pow(1.0 - a, P.sampleDistance / unit))
+                                                                : float(a);
+        const float op = corrected * float(ch.weight);
+        if (nch == 1 && op > 1)
+        {
+          // One channel: the normalisation of an opacity above 1 baked in (as the CPU fast kernel).
+          lut.insert(lut.end(), { 1.f, ch.rgb[3 * i], ch.rgb[3 * i + 1], ch.rgb[3 * i + 2] });
+        }
+        else
+        {
+          lut.insert(lut.end(), { op, float(double(op) * ch.rgb[3 * i]), float(double(op) * ch.rgb[3 * i + 1]),
+                                  float(double(op) * ch.rgb[3 * i + 2]) });
+        }
+      }
+    }
+    Status s = p.reserve(p.lut, lut.size() * sizeof(float));
+    if (!s.ok)
+      return s;
+    VOXX_CUDA_CHECK(cudaMemcpyAsync(p.lut.ptr, lut.data(), lut.size() * sizeof(float), cudaMemcpyHostToDevice, p.stream));
+
+    // Skipping (RayCaster.cxx): composite, blocks invisible under the transfer functions (their
+    // ranges widened by a hair); maximum, blocks whose values all lie below each channel's lowest
+    // visible value.
+    p.skipMode = 0;
+    const BlockMinMaxResult& grid = p.grid;
+    const std::size_t nb = grid.block_count();
+    if (P.emptySpaceSkipping && nb > 0 && P.blend != BlendMode::Average)
+    {
+      std::vector<std::uint8_t> empty(nb, 0);
+      const int gc = grid.components;
+      if (P.blend == BlendMode::Composite)
+      {
+        auto ranges = visible_ranges(active, p.components);
+        double tableStep = std::numeric_limits<double>::infinity();
+        for (const ChannelTransfer* ch : active)
+          if (ch->opacity.size() > 1 && ch->rangeMax > ch->rangeMin)
+            tableStep = std::min(tableStep, table_step(*ch));
+        if (!std::isfinite(tableStep))
+          tableStep = 0;
+        for (auto& list : ranges)
+          for (Interval& iv : list)
+          {
+            const double mag = std::max({ std::isfinite(iv.low) ? std::abs(iv.low) : 0.0,
+              std::isfinite(iv.high) ? std::abs(iv.high) : 0.0, 1.0 });
+            const double margin = 1e-3 * tableStep + 1e-5 * mag;
+            iv.low -= margin;
+            iv.high += margin;
+          }
+        bool anyEmpty = false;
+        for (std::size_t b = 0; b < nb; ++b)
+        {
+          bool visible = false;
+          for (int c = 0; c < gc && !visible; ++c)
+          {
+            const double mn = grid.min[b * gc + c], mx = grid.max[b * gc + c];
+            if (!(mn <= mx))
+              continue; // all NaN: nothing there
+            for (const Interval& iv : ranges[std::size_t(c)])
+              if (mx >= iv.low && mn <= iv.high)
+              {
+                visible = true;
+                break;
+              }
+          }
+          empty[b] = visible ? 0 : 1;
+          anyEmpty = anyEmpty || !visible;
+        }
+        p.skipMode = anyEmpty ? 1 : 0; // dense: nothing to skip, no test per block
+      }
+      else
+      {
+        double floors[4];
+        for (int c = 0; c < nch; ++c)
+        {
+          const ChannelTransfer& t = *active[std::size_t(c)];
+          const auto vr = visible_ranges({ &t }, p.components);
+          const auto& list = vr[std::size_t(t.component)];
+          double floor = -std::numeric_limits<double>::infinity();
+          if (list.empty())
+            floor = std::numeric_limits<double>::infinity();
+          else if (std::isfinite(list.front().low))
+          {
+            const double low = list.front().low;
+            floor = low - (1e-3 * table_step(t) + 1e-5 * std::max(std::abs(low), 1.0));
+          }
+          floors[c] = floor;
+        }
+        for (std::size_t b = 0; b < nb; ++b)
+        {
+          bool below = true;
+          for (int c = 0; c < nch && below; ++c)
+            below = double(grid.max[b * gc + active[std::size_t(c)]->component]) < floors[c]; // NaN: not below
+          empty[b] = below ? 1 : 0;
+        }
+        p.skipMode = 2;
+      }
+      if (p.skipMode)
+      {
+        const std::vector<std::uint8_t> dist =
+          chessboard_distance(empty, grid.blockDims[0], grid.blockDims[1], grid.blockDims[2], 16);
+        s = p.reserve(p.dist, dist.size());
+        if (!s.ok)
+          return s;
+        VOXX_CUDA_CHECK(cudaMemcpyAsync(p.dist.ptr, dist.data(), dist.size(), cudaMemcpyHostToDevice, p.stream));
+      }
+    }
+    // The uploads above read host vectors that go out of scope here.
+    VOXX_CUDA_CHECK(cudaStreamSynchronize(p.stream));
+    p.tfKey = h.h;
+    p.tfValid = true;
+  }
+  d.lut = static_cast<const float4*>(p.lut.ptr);
+  for (int c = 0; c < nch; ++c)
+  {
+    const ChannelTransfer& ch = *active[std::size_t(c)];
+    const int n = int(ch.opacity.size());
+    const double scale = ch.rangeMax > ch.rangeMin ? double(n - 1) / (ch.rangeMax - ch.rangeMin) : 0.0;
+    d.ch[c].comp = ch.component;
+    d.ch[c].lo = float(ch.rangeMin);
+    d.ch[c].scale = float(scale);
+    d.ch[c].last = float(n - 1);
+    d.ch[c].dlo = ch.rangeMin;
+    d.ch[c].dscale = scale;
+    d.ch[c].lut = lutOffset[c];
+  }
+  d.skip = p.skipMode;
+  if (d.skip)
+  {
+    d.shift = 3; // DefaultBlockSize = 8
+    d.bdx = p.grid.blockDims[0];
+    d.bdy = p.grid.blockDims[1];
+    d.mdx = p.macroDims[0];
+    d.mdy = p.macroDims[1];
+    d.gridComps = p.grid.components;
+    d.dist = static_cast<const unsigned char*>(p.dist.ptr);
+    d.blockMax = static_cast<const float*>(p.gridMax.ptr);
+    d.macroMax = static_cast<const float*>(p.macroMax.ptr);
+    const double maxDim = double(std::max({ d.nx, d.ny, d.nz }));
+    const double diag = std::sqrt(double(d.nx) * d.nx + double(d.ny) * d.ny + double(d.nz) * d.nz);
+    d.faceSlack = 10.0 * 6.0 * (maxDim + diag + 2.0) * std::ldexp(1.0, -24) + 1e-9;
+  }
+  if (P.tLimit)
+  {
+    Status s = p.reserve(p.tLimit, pixels * sizeof(float));
+    if (!s.ok)
+      return s;
+    VOXX_CUDA_CHECK(cudaMemcpyAsync(p.tLimit.ptr, P.tLimit, pixels * sizeof(float), cudaMemcpyHostToDevice, p.stream));
+    d.tLimit = static_cast<const float*>(p.tLimit.ptr);
+  }
+  if (wantFloat)
+  {
+    Status s = p.reserve(p.outF, pixels * sizeof(float4));
+    if (!s.ok)
+      return s;
+    d.outF = static_cast<float4*>(p.outF.ptr);
+  }
+  if (want8)
+  {
+    Status s = p.reserve(p.out8, pixels * sizeof(uchar4));
+    if (!s.ok)
+      return s;
+    d.out8 = static_cast<uchar4*>(p.out8.ptr);
+  }
+  if (stats)
+  {
+    Status s = p.reserve(p.counters, 4 * sizeof(unsigned long long));
+    if (!s.ok)
+      return s;
+    VOXX_CUDA_CHECK(cudaMemsetAsync(p.counters.ptr, 0, 4 * sizeof(unsigned long long), p.stream));
+    d.counters = static_cast<unsigned long long*>(p.counters.ptr);
+  }
+  const int interp = P.interpolation == Interpolation::Nearest ? 0 : (P.filtering == Filtering::Hardware ? 1 : 2);
+  const dim3 block(BlockX, BlockY);
+  const dim3 grid((P.width + BlockX - 1) / BlockX, (P.height + BlockY - 1) / BlockY);
+  VOXX_CUDA_CHECK(cudaEventRecord(p.evStart, p.stream));
+  switch (p.texComponents)
+  {
+    case 1:
+      VOXX_CUDA_CHECK((launch_comps<1>(d, int(P.blend), interp, grid, block, p.stream)));
+      break;
+    case 2:
+      VOXX_CUDA_CHECK((launch_comps<2>(d, int(P.blend), interp, grid, block, p.stream)));
+      break;
+    default:
+      VOXX_CUDA_CHECK((launch_comps<4>(d, int(P.blend), interp, grid, block, p.stream)));
+      break;
+  }
+  VOXX_CUDA_CHECK(cudaEventRecord(p.evStop, p.stream));
+  if (stats)
+  {
+    unsigned long long c[4];
+    VOXX_CUDA_CHECK(cudaMemcpyAsync(c, p.counters.ptr, sizeof(c), cudaMemcpyDeviceToHost, p.stream));
+    VOXX_CUDA_CHECK(cudaStreamSynchronize(p.stream)); // kernel faults surface here
+    float ms = 0;
+    VOXX_CUDA_CHECK(cudaEventElapsedTime(&ms, p.evStart, p.evStop));
+    stats->rays = c[0];
+    stats->samples = c[1];
+    stats->samplesSkipped = c[2];
+    stats->raysTerminatedEarly = c[3];
+    stats->kernelMilliseconds = ms;
+  }
+  return Status::success();
+}
+
+Status Context::ray_cast(const RayCastParams& params, float* rgba, RayCastStats* stats)
+{
+  if (stats)
+    *stats = RayCastStats();
+  if (!rgba)
+    return Status::failure("voxx::cuda::ray_cast: no output image");
+  if (!this->initialized())
+    return Status::failure("voxx::cuda::ray_cast: no volume uploaded (call upload_volume first)");
+  Impl& p = *this->P;
+  bool empty = false;
+  const Status s = render(p, params, true, false, stats, empty);
+  if (params.width > 0 && params.height > 0 && (!s.ok || empty))
+    std::fill(rgba, rgba + std::size_t(params.width) * params.height * 4, 0.f);
+  if (!s.ok || empty)
+    return s;
+  const std::size_t bytes = std::size_t(params.width) * params.height * 4 * sizeof(float);
+  VOXX_CUDA_CHECK(cudaMemcpyAsync(rgba, p.outF.ptr, bytes, cudaMemcpyDeviceToHost, p.stream));
+  VOXX_CUDA_CHECK(cudaStreamSynchronize(p.stream));
+  return Status::success();
+}
+
+Status Context::ray_cast_rgba8(const RayCastParams& params, const unsigned char** rgba8, RayCastStats* stats)
+{
+  if (stats)
+    *stats = RayCastStats();
+  if (!rgba8)
+    return Status::failure("voxx::cuda::ray_cast_rgba8: no output pointer");
+  *rgba8 = nullptr;
+  if (!this->initialized())
+    return Status::failure("voxx::cuda::ray_cast: no volume uploaded (call upload_volume first)");
+  Impl& p = *this->P;
+  bool empty = false;
+  Status s = render(p, params, false, true, stats, empty);
+  if (!s.ok)
+    return s;
+  const std::size_t bytes = std::size_t(params.width) * params.height * 4;
+  if (p.pinnedCapacity < bytes)
+  {
+    VOXX_CUDA_CHECK(cudaSetDevice(p.device));
+    if (p.pinned)
+    {
+      VOXX_CUDA_CHECK(cudaFreeHost(p.pinned));
+      p.pinned = nullptr;
+      p.pinnedCapacity = 0;
+    }
+    VOXX_CUDA_CHECK(cudaMallocHost(reinterpret_cast<void**>(&p.pinned), bytes));
+    p.pinnedCapacity = bytes;
+  }
+  if (empty)
+    std::memset(p.pinned, 0, bytes);
+  else
+  {
+    VOXX_CUDA_CHECK(cudaMemcpyAsync(p.pinned, p.out8.ptr, bytes, cudaMemcpyDeviceToHost, p.stream));
+    VOXX_CUDA_CHECK(cudaStreamSynchronize(p.stream));
+  }
+  *rgba8 = p.pinned;
+  return Status::success();
+}
+
+} // namespace cuda
+} // namespace voxx

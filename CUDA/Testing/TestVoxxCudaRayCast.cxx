@@ -1,0 +1,822 @@
+// The GPU ray caster (voxx::cuda::Context::ray_cast) against the CPU core (voxx::ray_cast,
+// Rendering/Core) on the CPU core's test scenes (Testing/Unit/Rendering/TestRayCaster.cxx,
+// rebuilt here): every image is compared with the CPU core's image of the same scene, at most
+// 1/255 per channel, for the texture unit's trilinear filtering and for the exact one. Without a
+// GPU these tests report Skipped (GTEST_SKIP); the argument checks and the no-device path run.
+#include "VoxxCuda.h"
+
+#include "BlockMinMaxGrid.h"
+#include "RayCaster.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <iostream>
+#include <limits>
+#include <random>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+namespace
+{
+
+namespace vc = voxx::cuda;
+
+#define VOXX_REQUIRE_GPU()                                                                         \
+  do                                                                                               \
+  {                                                                                                \
+    std::string reason_;                                                                           \
+    if (vc::device_count(&reason_) == 0)                                                           \
+    {                                                                                              \
+      GTEST_SKIP() << "no CUDA device: " << reason_;                                               \
+    }                                                                                              \
+  } while (0)
+
+constexpr double Tolerance = 1.0 / 255.0;
+// The texture unit's trilinear weights have 8 fractional bits: a hardware sample may differ from
+// the exact one by about 1/512 of the difference between neighbouring voxels. On white-noise
+// scenes (the CPU fast kernel's blobs: independent random voxels spanning the whole table) that
+// moves samples to a neighbouring table entry, so those scenes allow 3/255 with hardware
+// filtering; exact filtering and every smooth scene are held to 1/255.
+constexpr double NoisyHardwareTolerance = 3.0 / 255.0;
+
+// ---- the CPU core's scene builders (TestRayCaster.cxx) -----------------------------------------
+
+voxx::ChannelTransfer ramp(int component, double lo, double hi, double opScale, int n = 256)
+{
+  voxx::ChannelTransfer t;
+  t.component = component;
+  t.rangeMin = lo;
+  t.rangeMax = hi;
+  t.rgb.resize(3 * n);
+  t.opacity.resize(n);
+  for (int i = 0; i < n; ++i)
+  {
+    const double c = double(i) / (n - 1);
+    t.rgb[3 * i] = float(c);
+    t.rgb[3 * i + 1] = float(1 - c);
+    t.rgb[3 * i + 2] = 0.5f;
+    t.opacity[i] = float(opScale * c);
+  }
+  return t;
+}
+
+voxx::ChannelTransfer ramp_above(double lo, double hi, double opScale, int component = 0)
+{
+  voxx::ChannelTransfer t = ramp(component, lo, hi, opScale);
+  for (std::size_t i = 0; i < t.opacity.size() / 5; ++i)
+    t.opacity[i] = 0;
+  return t;
+}
+
+voxx::RayCastParams down_z(int nx, int ny, int nz)
+{
+  voxx::RayCastParams p;
+  p.width = nx;
+  p.height = ny;
+  p.near0 = { -0.5, -0.5, -1.0 };
+  p.nearDx = { 1, 0, 0 };
+  p.nearDy = { 0, 1, 0 };
+  p.far0 = { -0.5, -0.5, double(nz) };
+  p.farDx = { 1, 0, 0 };
+  p.farDy = { 0, 1, 0 };
+  p.sampleDistance = 1.0;
+  return p;
+}
+
+voxx::RayCastParams along_axis(int axis, const int n[3])
+{
+  const int ua = axis == 0 ? 1 : 0, va = axis == 2 ? 1 : 2;
+  voxx::RayCastParams p;
+  p.width = n[ua];
+  p.height = n[va];
+  p.near0 = { -0.5, -0.5, -0.5 };
+  p.near0[axis] = -1.0;
+  p.far0 = p.near0;
+  p.far0[axis] = double(n[axis]);
+  p.nearDx = { 0, 0, 0 };
+  p.nearDy = { 0, 0, 0 };
+  p.nearDx[ua] = 1;
+  p.nearDy[va] = 1;
+  p.farDx = p.nearDx;
+  p.farDy = p.nearDy;
+  return p;
+}
+
+voxx::RayCastParams oblique_perspective(int nx, int ny, int nz, int W, int H)
+{
+  voxx::RayCastParams p;
+  p.width = W;
+  p.height = H;
+  p.near0 = { -0.1 * nx, -0.1 * ny, -10.0 };
+  p.nearDx = { 1.2 * nx / W, 0.05 * ny / W, 0 };
+  p.nearDy = { 0.03 * nx / H, 1.2 * ny / H, 0.1 * nz / H };
+  p.far0 = { -0.5 * nx, -0.3 * ny, nz + 10.0 };
+  p.farDx = { 1.6 * nx / W, 0.1 * ny / W, 0.05 * nz / W };
+  p.farDy = { 0.1 * nx / H, 1.5 * ny / H, 0 };
+  return p;
+}
+
+std::vector<std::uint8_t> random_volume(int nx, int ny, int nz, int nc, unsigned seed)
+{
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> d(0, 255);
+  std::vector<std::uint8_t> v(std::size_t(nx) * ny * nz * nc);
+  for (auto& x : v)
+    x = std::uint8_t(d(rng));
+  return v;
+}
+
+template <typename T>
+std::vector<T> blob_volume(int nx, int ny, int nz, double lo, double hi, unsigned seed, bool nonFinite)
+{
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<T> v(std::size_t(nx) * ny * nz);
+  for (auto& x : v)
+    x = T(lo + 0.1 * (hi - lo) * u(rng));
+  for (int b = 0; b < 3; ++b)
+  {
+    const int cx = int(u(rng) * nx), cy = int(u(rng) * ny), cz = int(u(rng) * nz);
+    for (int z = std::max(0, cz - 4); z <= std::min(nz - 1, cz + 4); ++z)
+      for (int y = std::max(0, cy - 4); y <= std::min(ny - 1, cy + 4); ++y)
+        for (int x = std::max(0, cx - 4); x <= std::min(nx - 1, cx + 4); ++x)
+          v[(std::size_t(z) * ny + y) * nx + x] = T(lo + (0.3 + 0.7 * u(rng)) * (hi - lo));
+  }
+  if (std::is_floating_point<T>::value && nonFinite)
+  {
+    v[v.size() / 3] = T(std::numeric_limits<float>::quiet_NaN());
+    v[v.size() / 2] = T(std::numeric_limits<float>::infinity());
+    v[v.size() / 2 + 7] = T(-std::numeric_limits<float>::infinity());
+  }
+  return v;
+}
+
+// A smooth multichannel volume: each component a different mix of low-frequency waves.
+std::vector<std::uint16_t> smooth_volume(int nx, int ny, int nz, int nc)
+{
+  std::vector<std::uint16_t> v(std::size_t(nx) * ny * nz * nc);
+  for (int z = 0; z < nz; ++z)
+    for (int y = 0; y < ny; ++y)
+      for (int x = 0; x < nx; ++x)
+        for (int c = 0; c < nc; ++c)
+        {
+          const double f = 0.5 + 0.25 * std::sin(0.21 * (c + 1) * x + 0.5 * c) * std::cos(0.17 * y - 0.3 * c) +
+            0.25 * std::sin(0.13 * z + 0.11 * x * (c % 2));
+          v[((std::size_t(z) * ny + y) * nx + x) * nc + c] = std::uint16_t(std::lround(60000.0 * f));
+        }
+  return v;
+}
+
+// ---- CPU → GPU parameters ------------------------------------------------------------------------
+
+template <typename T>
+vc::SampleType cuda_type()
+{
+  if (std::is_same<T, std::uint8_t>::value)
+    return vc::SampleType::UInt8;
+  if (std::is_same<T, std::uint16_t>::value)
+    return vc::SampleType::UInt16;
+  if (std::is_same<T, std::int16_t>::value)
+    return vc::SampleType::Int16;
+  return vc::SampleType::Float32;
+}
+
+vc::RayCastParams to_cuda(const voxx::RayCastParams& p, vc::Filtering filtering)
+{
+  vc::RayCastParams q;
+  q.width = p.width;
+  q.height = p.height;
+  for (int a = 0; a < 3; ++a)
+  {
+    q.near0[a] = p.near0[a];
+    q.nearDx[a] = p.nearDx[a];
+    q.nearDy[a] = p.nearDy[a];
+    q.far0[a] = p.far0[a];
+    q.farDx[a] = p.farDx[a];
+    q.farDy[a] = p.farDy[a];
+  }
+  std::copy(p.indexToWorld.begin(), p.indexToWorld.end(), q.indexToWorld);
+  q.sampleDistance = p.sampleDistance;
+  q.blend = vc::BlendMode(int(p.blend));
+  q.interpolation = p.interpolation == voxx::Interpolation::Nearest ? vc::Interpolation::Nearest : vc::Interpolation::Linear;
+  q.filtering = filtering;
+  for (const voxx::ChannelTransfer& c : p.channels)
+  {
+    vc::ChannelTransfer t;
+    t.component = c.component;
+    t.rangeMin = c.rangeMin;
+    t.rangeMax = c.rangeMax;
+    t.rgb = c.rgb;
+    t.opacity = c.opacity;
+    t.opacityUnitDistance = c.opacityUnitDistance;
+    t.weight = c.weight;
+    q.channels.push_back(t);
+  }
+  q.earlyTerminationOpacity = p.earlyTerminationOpacity;
+  q.emptySpaceSkipping = p.emptySpaceSkipping;
+  q.cropping = p.cropping;
+  std::copy(p.croppingPlanes.begin(), p.croppingPlanes.end(), q.croppingPlanes);
+  q.croppingRegionFlags = p.croppingRegionFlags;
+  q.clipPlanes = p.clipPlanes;
+  q.tLimit = p.tLimit;
+  return q;
+}
+
+struct Comparison
+{
+  double maxDiff = 0;
+  double meanDiff = 0;
+  std::uint64_t cpuSamples = 0, gpuSamples = 0, gpuSkipped = 0, cpuRays = 0, gpuRays = 0;
+};
+
+// Renders `p` on the CPU (with a block grid when skipping) and on the GPU (the volume uploaded
+// to `ctx` already) and compares the images.
+Comparison compare(vc::Context& ctx, const voxx::VolumeView& view, const voxx::RayCastParams& p, vc::Filtering f,
+  const std::string& label, double tolerance = Tolerance)
+{
+  Comparison r;
+  const std::size_t n = std::size_t(p.width) * p.height * 4;
+  std::vector<float> cpu(n), gpu(n, -1.f);
+  voxx::BlockMinMaxGrid grid;
+  if (p.emptySpaceSkipping)
+    EXPECT_EQ(grid.build(view), voxx::BlockMinMaxGrid::Status::Ok);
+  std::string err;
+  voxx::RayCastStats cs;
+  EXPECT_TRUE(voxx::ray_cast(view, p, p.emptySpaceSkipping ? &grid : nullptr, cpu.data(), &cs, err)) << err;
+  vc::RayCastStats gs;
+  const vc::Status s = ctx.ray_cast(to_cuda(p, f), gpu.data(), &gs);
+  EXPECT_TRUE(s.ok) << label << ": " << s.message;
+  double sum = 0;
+  std::size_t worst = 0;
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const double d = std::abs(double(cpu[i]) - double(gpu[i]));
+    if (!(d <= r.maxDiff)) // NaN counts as the worst
+    {
+      r.maxDiff = std::isnan(d) ? 1e9 : d;
+      worst = i;
+    }
+    sum += std::isnan(d) ? 1.0 : d;
+  }
+  r.meanDiff = sum / double(n);
+  r.cpuSamples = cs.samples;
+  r.gpuSamples = gs.samples;
+  r.gpuSkipped = gs.samplesSkipped;
+  r.cpuRays = cs.rays;
+  r.gpuRays = gs.rays;
+  std::cout << "[ compare ] " << label << (f == vc::Filtering::Hardware ? " hardware" : " exact")
+            << ": max |cpu - gpu| = " << r.maxDiff * 255 << "/255, mean " << r.meanDiff * 255
+            << "/255; samples cpu " << cs.samples << " gpu " << gs.samples << " (gpu skipped " << gs.samplesSkipped
+            << ")\n";
+  EXPECT_LE(r.maxDiff, tolerance) << label << ": pixel " << (worst / 4) % p.width << "," << (worst / 4) / p.width
+                                  << " channel " << worst % 4 << " cpu " << cpu[worst] << " gpu " << gpu[worst];
+  EXPECT_EQ(gs.rays, cs.rays) << label << ": the same rays meet the volume";
+  return r;
+}
+
+template <typename T>
+vc::VolumeDesc desc(const std::vector<T>& v, int nx, int ny, int nz, int nc = 1)
+{
+  vc::VolumeDesc d;
+  d.data = v.data();
+  d.type = cuda_type<T>();
+  d.dims[0] = nx;
+  d.dims[1] = ny;
+  d.dims[2] = nz;
+  d.components = nc;
+  return d;
+}
+
+const vc::Filtering Both[] = { vc::Filtering::Exact, vc::Filtering::Hardware };
+
+// ---- tests ------------------------------------------------------------------------------------------
+
+// Voxel-centre rays along each axis, two channels, every blend mode, both interpolations: the
+// samples are the voxels themselves, so the images agree to rounding and so do the sample counts.
+TEST(CudaRayCast, AxisAlignedScenesMatchTheCpuCore)
+{
+  VOXX_REQUIRE_GPU();
+  const int nx = 9, ny = 7, nz = 13, nc = 2;
+  const int n[3] = { nx, ny, nz };
+  const auto vol = random_volume(nx, ny, nz, nc, 1);
+  const auto view = voxx::make_volume_view(vol.data(), nx, ny, nz, nc);
+  vc::Context ctx;
+  ASSERT_TRUE(ctx.upload_volume(desc(vol, nx, ny, nz, nc)).ok);
+  for (int axis = 0; axis < 3; ++axis)
+    for (voxx::BlendMode mode : { voxx::BlendMode::Maximum, voxx::BlendMode::Average, voxx::BlendMode::Composite })
+      for (voxx::Interpolation interp : { voxx::Interpolation::Linear, voxx::Interpolation::Nearest })
+        for (vc::Filtering f : Both)
+        {
+          voxx::RayCastParams p = along_axis(axis, n);
+          p.blend = mode;
+          p.interpolation = interp;
+          p.earlyTerminationOpacity = 1.0;
+          p.channels = { ramp(0, 0, 255, 0.6), ramp(1, 0, 255, 0.3) };
+          p.channels[1].weight = 0.5;
+          p.channels[0].opacityUnitDistance = 2.0;
+          p.emptySpaceSkipping = false;
+          const auto r = compare(ctx, view, p, f,
+            "axis " + std::to_string(axis) + " mode " + std::to_string(int(mode)) + " interp " + std::to_string(int(interp)));
+          EXPECT_EQ(r.gpuSamples, r.cpuSamples);
+          EXPECT_EQ(r.gpuSamples, std::uint64_t(nx * ny * nz));
+        }
+}
+
+TEST(CudaRayCast, AnisotropicStepAndPerspectiveMatchTheCpuCore)
+{
+  VOXX_REQUIRE_GPU();
+  {
+    const int nx = 4, ny = 3, nz = 10;
+    std::vector<std::uint8_t> vol(std::size_t(nx) * ny * nz, 128);
+    vc::Context ctx;
+    ASSERT_TRUE(ctx.upload_volume(desc(vol, nx, ny, nz)).ok);
+    voxx::RayCastParams p = down_z(nx, ny, nz);
+    p.indexToWorld = { 1, 0, 0, 0, 1, 0, 0, 0, 2.5 };
+    p.channels = { ramp(0, 0, 255, 0.2) };
+    p.earlyTerminationOpacity = 1.0;
+    for (double sd : { 2.5, 1.25 })
+      for (vc::Filtering f : Both)
+      {
+        p.sampleDistance = sd;
+        const auto r = compare(ctx, voxx::make_volume_view(vol.data(), nx, ny, nz), p, f, "anisotropic sd " + std::to_string(sd));
+        EXPECT_EQ(r.gpuSamples, r.cpuSamples);
+      }
+  }
+  {
+    const int n = 24;
+    std::vector<std::uint8_t> vol(std::size_t(n) * n * n, 200);
+    vc::Context ctx;
+    ASSERT_TRUE(ctx.upload_volume(desc(vol, n, n, n)).ok);
+    voxx::RayCastParams p;
+    p.width = p.height = 32;
+    const double ez = -30, half = 0.45;
+    auto plane = [&](double z, std::array<double, 3>& o, std::array<double, 3>& dx, std::array<double, 3>& dy) {
+      const double w = 2 * half * (z - ez);
+      o = { 11.5 - w / 2, 11.5 - w / 2, z };
+      dx = { w / p.width, 0, 0 };
+      dy = { 0, w / p.height, 0 };
+    };
+    plane(-20, p.near0, p.nearDx, p.nearDy);
+    plane(60, p.far0, p.farDx, p.farDy);
+    p.channels = { ramp(0, 0, 255, 0.1) };
+    p.earlyTerminationOpacity = 1.0;
+    for (double sd : { 1.0, 0.5, 0.125 })
+      for (vc::Filtering f : Both)
+      {
+        p.sampleDistance = sd;
+        const auto r = compare(ctx, voxx::make_volume_view(vol.data(), n, n, n), p, f, "perspective sd " + std::to_string(sd));
+        EXPECT_EQ(r.gpuSamples, r.cpuSamples);
+      }
+  }
+}
+
+// Sparse blobs under an oblique parallel view: skipping on and off, every blend mode.
+TEST(CudaRayCast, SparseBlobsWithAndWithoutSkippingMatchTheCpuCore)
+{
+  VOXX_REQUIRE_GPU();
+  const int nx = 40, ny = 36, nz = 44;
+  std::vector<std::uint16_t> vol(std::size_t(nx) * ny * nz, 0);
+  std::mt19937 rng(3);
+  for (int b = 0; b < 6; ++b)
+  {
+    const int cx = 5 + rng() % 30, cy = 5 + rng() % 26, cz = 5 + rng() % 34;
+    for (int z = cz - 3; z <= cz + 3; ++z)
+      for (int y = cy - 3; y <= cy + 3; ++y)
+        for (int x = cx - 3; x <= cx + 3; ++x)
+          vol[(std::size_t(z) * ny + y) * nx + x] = std::uint16_t(1000 + rng() % 3000);
+  }
+  const auto view = voxx::make_volume_view(vol.data(), nx, ny, nz);
+  vc::Context ctx;
+  ASSERT_TRUE(ctx.upload_volume(desc(vol, nx, ny, nz)).ok);
+  for (voxx::BlendMode mode : { voxx::BlendMode::Composite, voxx::BlendMode::Maximum, voxx::BlendMode::Average })
+    for (bool skip : { false, true })
+      for (vc::Filtering f : Both)
+      {
+        voxx::RayCastParams p;
+        p.width = 48;
+        p.height = 40;
+        p.near0 = { -10, -8, -20 };
+        p.nearDx = { 1.2, 0.1, 0 };
+        p.nearDy = { 0.05, 1.1, 0.1 };
+        p.far0 = { -2, 2, 70 };
+        p.farDx = p.nearDx;
+        p.farDy = p.nearDy;
+        p.blend = mode;
+        voxx::ChannelTransfer t = ramp(0, 0, 4000, 0.5);
+        for (int i = 0; i < 40; ++i)
+          t.opacity[i] = 0;
+        p.channels = { t };
+        p.sampleDistance = 0.7;
+        p.emptySpaceSkipping = skip;
+        const auto r = compare(ctx, view, p, f, "sparse mode " + std::to_string(int(mode)) + " skip " + std::to_string(skip),
+          f == vc::Filtering::Hardware ? NoisyHardwareTolerance : Tolerance);
+        if (!skip)
+          EXPECT_EQ(r.gpuSamples, r.cpuSamples);
+        else if (mode != voxx::BlendMode::Average)
+        {
+          EXPECT_GT(r.gpuSkipped, 0u);
+          EXPECT_LT(r.gpuSamples, r.cpuSamples * 2) << "skipping should save samples as the CPU's does";
+        }
+      }
+}
+
+// The CPU fast kernel's scenes: blobs over a transparent background, oblique perspective, every
+// sample type, blend mode, two sample distances, with and without early termination and skipping.
+template <typename T>
+void fast_kernel_scenes(double lo, double hi, bool nonFinite, std::initializer_list<vc::Filtering> filters)
+{
+  const int nx = 69, ny = 45, nz = 77;
+  const auto vol = blob_volume<T>(nx, ny, nz, lo, hi, 11, nonFinite);
+  const auto view = voxx::make_volume_view(vol.data(), nx, ny, nz);
+  vc::Context ctx;
+  const vc::Status up = ctx.upload_volume(desc(vol, nx, ny, nz));
+  ASSERT_TRUE(up.ok) << up.message;
+  for (voxx::BlendMode mode : { voxx::BlendMode::Composite, voxx::BlendMode::Maximum, voxx::BlendMode::Average })
+    for (double sd : { 1.0, 0.37 })
+      for (double term : { 0.99, 1.0 })
+        for (bool skip : { false, true })
+          for (vc::Filtering f : filters)
+          {
+            voxx::RayCastParams p = oblique_perspective(nx, ny, nz, 53, 47);
+            p.blend = mode;
+            p.sampleDistance = sd;
+            p.earlyTerminationOpacity = term;
+            p.emptySpaceSkipping = skip;
+            p.channels = { ramp_above(lo, hi, mode == voxx::BlendMode::Composite ? 0.6 : 1.0) };
+            const std::string label = std::string(vc::sample_type_name(cuda_type<T>())) + " mode " +
+              std::to_string(int(mode)) + " sd " + std::to_string(sd) + " term " + std::to_string(term) + " skip " +
+              std::to_string(skip);
+            const auto r = compare(ctx, view, p, f, label, f == vc::Filtering::Hardware ? NoisyHardwareTolerance : Tolerance);
+            if (!skip && term == 1.0)
+              EXPECT_EQ(r.gpuSamples, r.cpuSamples) << label;
+            if (skip && mode != voxx::BlendMode::Average)
+              EXPECT_GT(r.gpuSkipped, 0u) << label;
+          }
+}
+
+TEST(CudaRayCast, FastKernelScenesUInt8)
+{
+  VOXX_REQUIRE_GPU();
+  fast_kernel_scenes<std::uint8_t>(0, 255, false, { vc::Filtering::Exact, vc::Filtering::Hardware });
+}
+TEST(CudaRayCast, FastKernelScenesUInt16)
+{
+  VOXX_REQUIRE_GPU();
+  fast_kernel_scenes<std::uint16_t>(0, 60000, false, { vc::Filtering::Exact, vc::Filtering::Hardware });
+}
+TEST(CudaRayCast, FastKernelScenesInt16)
+{
+  VOXX_REQUIRE_GPU();
+  fast_kernel_scenes<std::int16_t>(-1000, 3000, false, { vc::Filtering::Exact, vc::Filtering::Hardware });
+}
+TEST(CudaRayCast, FastKernelScenesFloat)
+{
+  VOXX_REQUIRE_GPU();
+  fast_kernel_scenes<float>(-2, 5, false, { vc::Filtering::Exact, vc::Filtering::Hardware });
+}
+// NaN and infinities: exact filtering follows the CPU's arithmetic on them (NaN samples never
+// contribute); the texture unit's filtering of non-finite texels is the hardware's own.
+TEST(CudaRayCast, FastKernelScenesFloatWithNaNAndInfinitiesExact)
+{
+  VOXX_REQUIRE_GPU();
+  fast_kernel_scenes<float>(-2, 5, true, { vc::Filtering::Exact });
+}
+
+// Cropping regions, clipping planes, a per-pixel depth limit and channel weights on a smooth
+// two-channel volume (the CPU's general double-precision path).
+TEST(CudaRayCast, CroppingClippingDepthAndWeightsMatchTheCpuCore)
+{
+  VOXX_REQUIRE_GPU();
+  const int nx = 30, ny = 26, nz = 34, nc = 2;
+  const auto vol = smooth_volume(nx, ny, nz, nc);
+  const auto view = voxx::make_volume_view(vol.data(), nx, ny, nz, nc);
+  vc::Context ctx;
+  ASSERT_TRUE(ctx.upload_volume(desc(vol, nx, ny, nz, nc)).ok);
+  std::vector<float> limit;
+  for (voxx::BlendMode mode : { voxx::BlendMode::Composite, voxx::BlendMode::Maximum, voxx::BlendMode::Average })
+    for (int variant = 0; variant < 4; ++variant)
+      for (vc::Filtering f : Both)
+      {
+        voxx::RayCastParams p = oblique_perspective(nx, ny, nz, 41, 37);
+        p.blend = mode;
+        p.sampleDistance = 0.6;
+        p.channels = { ramp_above(0, 65535, 0.4, 0), ramp_above(0, 65535, 0.3, 1) };
+        p.channels[1].weight = 0.7;
+        std::string what;
+        if (variant == 0)
+        {
+          what = "cropping";
+          p.cropping = true;
+          p.croppingPlanes = { 5.3, 21.7, 4.1, 19.9, 6.5, 25.2 };
+          p.croppingRegionFlags = 0x0002000 | (1 << 0) | (1 << 26) | (1 << 4) | (1 << 10); // centre and some others
+        }
+        else if (variant == 1)
+        {
+          what = "clipping";
+          p.clipPlanes = { { 0.3, 1.0, 0.1, -12.0 }, { -1.0, 0.2, 0.4, 25.0 } };
+        }
+        else if (variant == 2)
+        {
+          what = "depth";
+          limit.assign(std::size_t(p.width) * p.height, 1.0f);
+          for (int y = 0; y < p.height; ++y)
+            for (int x = 0; x < p.width; ++x)
+              limit[std::size_t(y) * p.width + x] = float(0.2 + 0.6 * x / p.width + 0.1 * y / p.height);
+          p.tLimit = limit.data();
+        }
+        else
+        {
+          what = "weight 0";
+          p.channels[0].weight = 0;
+        }
+        p.emptySpaceSkipping = variant != 3;
+        const auto r = compare(ctx, view, p, f, what + " mode " + std::to_string(int(mode)));
+        if (!p.emptySpaceSkipping)
+          EXPECT_EQ(r.gpuSamples, r.cpuSamples);
+      }
+}
+
+// Three and four components (the texture pads three to four), four channels, one component drawn
+// twice.
+TEST(CudaRayCast, ThreeAndFourComponentsMatchTheCpuCore)
+{
+  VOXX_REQUIRE_GPU();
+  for (int nc : { 3, 4 })
+  {
+    const int nx = 28, ny = 31, nz = 25;
+    const auto vol = smooth_volume(nx, ny, nz, nc);
+    const auto view = voxx::make_volume_view(vol.data(), nx, ny, nz, nc);
+    vc::Context ctx;
+    ASSERT_TRUE(ctx.upload_volume(desc(vol, nx, ny, nz, nc)).ok);
+    for (voxx::BlendMode mode : { voxx::BlendMode::Composite, voxx::BlendMode::Maximum, voxx::BlendMode::Average })
+      for (vc::Filtering f : Both)
+      {
+        voxx::RayCastParams p = oblique_perspective(nx, ny, nz, 37, 33);
+        p.blend = mode;
+        p.sampleDistance = 0.8;
+        p.channels = { ramp_above(0, 65535, 0.3, 0), ramp_above(0, 65535, 0.2, 1), ramp_above(0, 65535, 0.25, 2),
+          ramp_above(0, 65535, 0.2, nc - 1) };
+        compare(ctx, view, p, f, std::to_string(nc) + " components mode " + std::to_string(int(mode)));
+      }
+  }
+}
+
+TEST(CudaRayCast, EarlyTerminationAndOpaqueTables)
+{
+  VOXX_REQUIRE_GPU();
+  const int n = 32;
+  const auto vol = smooth_volume(n, n, n, 1);
+  const auto view = voxx::make_volume_view(vol.data(), n, n, n);
+  vc::Context ctx;
+  ASSERT_TRUE(ctx.upload_volume(desc(vol, n, n, n)).ok);
+  for (double term : { 0.5, 0.9, 0.99 })
+    for (vc::Filtering f : Both)
+    {
+      voxx::RayCastParams p = oblique_perspective(n, n, n, 40, 40);
+      p.earlyTerminationOpacity = term;
+      p.channels = { ramp(0, 0, 65535, 1.0) };
+      p.channels[0].weight = 1.6; // opacity above 1 per sample for the brightest values
+      p.sampleDistance = 0.5;
+      compare(ctx, view, p, f, "termination " + std::to_string(term));
+    }
+}
+
+TEST(CudaRayCast, EdgeCasesGiveTheCpuCoresImages)
+{
+  VOXX_REQUIRE_GPU();
+  // A single voxel.
+  {
+    std::vector<std::uint8_t> one(1, 200);
+    vc::Context ctx;
+    ASSERT_TRUE(ctx.upload_volume(desc(one, 1, 1, 1)).ok);
+    voxx::RayCastParams p = down_z(16, 16, 1);
+    p.channels = { ramp(0, 0, 255, 1.0) };
+    for (vc::Filtering f : Both)
+      compare(ctx, voxx::make_volume_view(one.data(), 1, 1, 1), p, f, "1x1x1");
+  }
+  // Camera inside the volume, and NaN/inf under exact filtering.
+  {
+    std::vector<float> fl(4 * 4 * 4, 1.0f);
+    fl[5] = std::numeric_limits<float>::quiet_NaN();
+    fl[6] = std::numeric_limits<float>::infinity();
+    fl[7] = -std::numeric_limits<float>::infinity();
+    vc::Context ctx;
+    ASSERT_TRUE(ctx.upload_volume(desc(fl, 4, 4, 4)).ok);
+    for (voxx::BlendMode m : { voxx::BlendMode::Composite, voxx::BlendMode::Maximum, voxx::BlendMode::Average })
+    {
+      voxx::RayCastParams q = down_z(4, 4, 4);
+      q.blend = m;
+      q.channels = { ramp(0, 0, 2, 0.5) };
+      compare(ctx, voxx::make_volume_view(fl.data(), 4, 4, 4), q, vc::Filtering::Exact, "non-finite");
+      q.near0[2] = 1.5;
+      const auto r = compare(ctx, voxx::make_volume_view(fl.data(), 4, 4, 4), q, vc::Filtering::Exact, "inside");
+      EXPECT_EQ(r.gpuSamples, 32u);
+    }
+    // Every weight 0: a defined, empty image.
+    voxx::RayCastParams z = down_z(4, 4, 4);
+    z.channels = { ramp(0, 0, 2, 0.5) };
+    z.channels[0].weight = 0;
+    std::vector<float> im(4 * 4 * 4, 7.f);
+    ASSERT_TRUE(ctx.ray_cast(to_cuda(z, vc::Filtering::Hardware), im.data()).ok);
+    for (float v : im)
+      ASSERT_EQ(v, 0.f);
+  }
+}
+
+// The 8-bit image is the CPU image converted as the VTK mapper converts it (within one step of 255
+// where the two floats straddle a rounding boundary).
+TEST(CudaRayCast, Rgba8IsTheConvertedImage)
+{
+  VOXX_REQUIRE_GPU();
+  const int nx = 69, ny = 45, nz = 77;
+  const auto vol = blob_volume<std::uint16_t>(nx, ny, nz, 0, 60000, 5, false);
+  const auto view = voxx::make_volume_view(vol.data(), nx, ny, nz);
+  vc::Context ctx;
+  ASSERT_TRUE(ctx.upload_volume(desc(vol, nx, ny, nz)).ok);
+  voxx::RayCastParams p = oblique_perspective(nx, ny, nz, 64, 48);
+  p.channels = { ramp_above(0, 60000, 0.6) };
+  p.emptySpaceSkipping = false;
+  std::vector<float> cpu(std::size_t(p.width) * p.height * 4);
+  std::string err;
+  ASSERT_TRUE(voxx::ray_cast(view, p, nullptr, cpu.data(), nullptr, err));
+  const unsigned char* img = nullptr;
+  const vc::Status s = ctx.ray_cast_rgba8(to_cuda(p, vc::Filtering::Exact), &img);
+  ASSERT_TRUE(s.ok) << s.message;
+  ASSERT_NE(img, nullptr);
+  int worst = 0;
+  for (std::size_t i = 0; i < cpu.size(); ++i)
+  {
+    const float v = cpu[i];
+    const int ref = v >= 1.0f ? 255 : (v > 0.0f ? int(v * 255.0f + 0.5f) : 0);
+    worst = std::max(worst, std::abs(ref - int(img[i])));
+  }
+  EXPECT_LE(worst, 1);
+}
+
+TEST(CudaRayCast, BadArgumentsAreErrors)
+{
+  vc::Context ctx;
+  std::vector<float> img(16 * 4);
+  vc::RayCastParams p;
+  p.width = p.height = 4;
+  vc::Status s = ctx.ray_cast(p, img.data());
+  EXPECT_FALSE(s.ok);
+  EXPECT_NE(s.message.find("no volume"), std::string::npos) << s.message;
+  vc::VolumeDesc bad;
+  s = ctx.upload_volume(bad);
+  EXPECT_FALSE(s.ok);
+  EXPECT_NE(s.message.find("no volume data"), std::string::npos) << s.message;
+  std::vector<std::uint8_t> v(8, 1);
+  vc::VolumeDesc five = desc(v, 2, 2, 2, 5);
+  s = ctx.upload_volume(five);
+  EXPECT_FALSE(s.ok);
+  EXPECT_NE(s.message.find("components"), std::string::npos) << s.message;
+  if (vc::device_count() == 0)
+    return;
+  ASSERT_TRUE(ctx.upload_volume(desc(v, 2, 2, 2)).ok);
+  p.sampleDistance = 0;
+  p.channels.resize(1);
+  p.channels[0].opacity = { 0.5f };
+  p.channels[0].rgb = { 1, 1, 1 };
+  EXPECT_FALSE(ctx.ray_cast(p, img.data()).ok);
+  p.sampleDistance = 1;
+  p.channels[0].component = 1;
+  EXPECT_FALSE(ctx.ray_cast(p, img.data()).ok);
+  p.channels[0].component = 0;
+  p.clipPlanes.resize(vc::MaxClipPlanes + 1);
+  EXPECT_FALSE(ctx.ray_cast(p, img.data()).ok);
+}
+
+// A volume larger than the (pretended) free memory: a clear error with outOfMemory set, nothing
+// left allocated; the same volume fits once the limit is lifted.
+TEST(CudaRayCast, VolumeLargerThanTheCardIsAClearError)
+{
+  VOXX_REQUIRE_GPU();
+  const int n = 96;
+  std::vector<std::uint16_t> vol(std::size_t(n) * n * n);
+  std::mt19937 rng(9);
+  for (auto& x : vol)
+    x = std::uint16_t(rng() % 65536);
+  vc::Context ctx;
+  ASSERT_TRUE(ctx.initialize(0).ok);
+  ctx.set_memory_limit(vc::Context::volume_bytes(desc(vol, n, n, n)) - 1);
+  vc::Status s = ctx.upload_volume(desc(vol, n, n, n));
+  EXPECT_FALSE(s.ok);
+  EXPECT_TRUE(s.outOfMemory);
+  EXPECT_NE(s.message.find("needs"), std::string::npos) << s.message;
+  EXPECT_FALSE(ctx.has_volume());
+  std::cout << "message: " << s.message << "\n";
+  ctx.set_memory_limit(0);
+  s = ctx.upload_volume(desc(vol, n, n, n));
+  EXPECT_TRUE(s.ok) << s.message;
+  EXPECT_TRUE(ctx.has_volume());
+  // The grid built on the device equals the CPU core's.
+  voxx::BlockMinMaxGrid grid;
+  ASSERT_EQ(grid.build(voxx::make_volume_view(vol.data(), n, n, n)), voxx::BlockMinMaxGrid::Status::Ok);
+  const vc::BlockMinMaxResult& g = ctx.block_grid();
+  ASSERT_EQ(g.block_count(), grid.block_count());
+  for (std::size_t b = 0; b < grid.block_count(); ++b)
+  {
+    ASSERT_EQ(double(g.min[b]), grid.min(b, 0));
+    ASSERT_EQ(double(g.max[b]), grid.max(b, 0));
+  }
+}
+
+// Too large for the (pretended) card with downsampleToFit: a copy reduced by 2 on every axis,
+// rendered with the parameters of the full volume. Reference: the CPU core on the same block-mean
+// copy with the parameters mapped by hand (p' = (p − 1/2) / 2), at most 1/255; and, for scale, the
+// difference to the CPU's full-resolution image.
+TEST(CudaRayCast, DownsampledFallbackRendersTheReducedCopy)
+{
+  VOXX_REQUIRE_GPU();
+  const int n = 64, m = 32;
+  const auto vol = smooth_volume(n, n, n, 1);
+  std::vector<std::uint16_t> half(std::size_t(m) * m * m);
+  for (int z = 0; z < m; ++z)
+    for (int y = 0; y < m; ++y)
+      for (int x = 0; x < m; ++x)
+      {
+        double s = 0;
+        for (int k = 0; k < 2; ++k)
+          for (int j = 0; j < 2; ++j)
+            for (int i = 0; i < 2; ++i)
+              s += vol[(std::size_t(2 * z + k) * n + 2 * y + j) * n + 2 * x + i];
+        half[(std::size_t(z) * m + y) * m + x] = std::uint16_t(std::lround(s / 8));
+      }
+  vc::Context ctx;
+  ASSERT_TRUE(ctx.initialize(0).ok);
+  ctx.set_memory_limit(vc::Context::volume_bytes(desc(vol, n, n, n)) - 1);
+  vc::UploadOptions opt;
+  opt.downsampleToFit = true;
+  vc::UploadStats us;
+  const vc::Status s = ctx.upload_volume(desc(vol, n, n, n), &us, opt);
+  ASSERT_TRUE(s.ok) << s.message;
+  EXPECT_EQ(us.downsample, 2);
+  EXPECT_EQ(ctx.downsample_factor(), 2);
+  for (voxx::BlendMode mode : { voxx::BlendMode::Composite, voxx::BlendMode::Maximum, voxx::BlendMode::Average })
+  {
+    voxx::RayCastParams p = oblique_perspective(n, n, n, 40, 36);
+    p.blend = mode;
+    p.sampleDistance = 0.9;
+    p.channels = { ramp_above(0, 65535, 0.3) };
+    p.emptySpaceSkipping = false;
+    p.cropping = true;
+    p.croppingPlanes = { 10.2, 50.3, 4.0, 60.0, 12.5, 48.0 };
+    p.clipPlanes = { { 0.2, 1.0, 0.0, -20.0 } };
+    // The same scene in the copy's index space.
+    voxx::RayCastParams q = p;
+    for (int a = 0; a < 3; ++a)
+    {
+      q.near0[a] = (p.near0[a] - 0.5) / 2;
+      q.far0[a] = (p.far0[a] - 0.5) / 2;
+      q.nearDx[a] /= 2;
+      q.nearDy[a] /= 2;
+      q.farDx[a] /= 2;
+      q.farDy[a] /= 2;
+    }
+    for (double& e : q.indexToWorld)
+      e *= 2;
+    for (double& c : q.croppingPlanes)
+      c = (c - 0.5) / 2;
+    q.clipPlanes[0][3] += 0.5 * (q.clipPlanes[0][0] + q.clipPlanes[0][1] + q.clipPlanes[0][2]);
+    for (int c = 0; c < 3; ++c)
+      q.clipPlanes[0][c] *= 2;
+    const std::size_t px = std::size_t(p.width) * p.height * 4;
+    std::vector<float> cpuHalf(px), cpuFull(px), gpu(px);
+    std::string err;
+    ASSERT_TRUE(voxx::ray_cast(voxx::make_volume_view(half.data(), m, m, m), q, nullptr, cpuHalf.data(), nullptr, err));
+    ASSERT_TRUE(voxx::ray_cast(voxx::make_volume_view(vol.data(), n, n, n), p, nullptr, cpuFull.data(), nullptr, err));
+    const vc::Status r = ctx.ray_cast(to_cuda(p, vc::Filtering::Exact), gpu.data());
+    ASSERT_TRUE(r.ok) << r.message;
+    double dHalf = 0, dFull = 0, mean = 0;
+    for (std::size_t i = 0; i < px; ++i)
+    {
+      dHalf = std::max(dHalf, double(std::abs(cpuHalf[i] - gpu[i])));
+      dFull = std::max(dFull, double(std::abs(cpuFull[i] - gpu[i])));
+      mean += std::abs(cpuFull[i] - gpu[i]);
+    }
+    std::cout << "[ compare ] downsampled mode " << int(mode) << ": max |cpu(copy) - gpu| = " << dHalf * 255
+              << "/255; against the full volume max " << dFull * 255 << "/255, mean " << mean / px * 255 << "/255\n";
+    EXPECT_LE(dHalf, Tolerance);
+    EXPECT_LT(mean / px, 0.02) << "the reduced copy must still show the same scene";
+  }
+}
+
+TEST(CudaRayCast, WithoutADeviceUploadFailsWithAMessage)
+{
+  std::string reason;
+  if (vc::device_count(&reason) > 0)
+    GTEST_SKIP() << "a CUDA device is present: this checks the no-device path";
+  std::vector<std::uint8_t> v(8, 1);
+  vc::Context ctx;
+  const vc::Status s = ctx.upload_volume(desc(v, 2, 2, 2));
+  EXPECT_FALSE(s.ok);
+  EXPECT_NE(s.message.find("CUDA devices"), std::string::npos) << s.message;
+}
+
+} // namespace

@@ -1,0 +1,100 @@
+#!/usr/bin/env python3
+"""Chart and Markdown table of a voxx-cuda-bench-raycast JSON result (CUDA/Benchmarks/BenchRayCast.cu).
+
+    /usr/bin/python3 Documentation/benchmarks/cuda/plot_cuda_benchmark.py \
+        Documentation/benchmarks/cuda/cuda_raycast_benchmark.json
+
+writes Documentation/figures/cuda_raycast_benchmark.png (or the path given second) and, beside the
+JSON, a Markdown table of the same name.
+It only draws what the JSON holds (measured on the GPU named there); it measures nothing itself.
+"""
+import json
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+
+
+def main(path, figure=None):
+    with open(path) as f:
+        data = json.load(f)
+    res = data["results"]
+    cases = []
+    for r in res:
+        key = (r["scene"], r["mode"])
+        if key not in cases:
+            cases.append(key)
+    by = {(r["scene"], r["mode"], r["variant"]): r for r in res}
+    labels = ["%s\n%s" % c for c in cases]
+    variants = [("default", "ours (skipping, termination)"),
+                ("no-skip-no-termination", "ours, every sample"),
+                ("default-exact-filtering", "ours, exact filtering")]
+
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(13, 4.8))
+    n = len(variants) + 1
+    w = 0.8 / n
+    xs = range(len(cases))
+    ax1.bar([x - 0.4 + w / 2 for x in xs], [by[(c[0], c[1], "default")]["floor_kernel_ms"] for c in cases],
+            w, label="floor (texture ray marcher)", color="#888888")
+    for i, (v, name) in enumerate(variants):
+        ax1.bar([x - 0.4 + w / 2 + (i + 1) * w for x in xs],
+                [by[(c[0], c[1], v)]["kernel_ms"] if (c[0], c[1], v) in by else 0 for c in cases], w, label=name)
+    ax1.set_xticks(list(xs))
+    ax1.set_xticklabels(labels)
+    ax1.set_ylabel("kernel time per frame (ms)")
+    ax1.set_title("Kernel vs floor, %d samples per ray" % data["samples_per_ray"])
+    ax1.legend(fontsize=8)
+
+    for i, (v, name) in enumerate(variants):
+        ax2.bar([x - 0.4 + w / 2 + i * w for x in xs],
+                [by[(c[0], c[1], v)]["fps"] if (c[0], c[1], v) in by else 0 for c in cases], w, label=name)
+    ax2.axhline(300, color="red", linestyle="--", linewidth=1, label="target 300 frames/s")
+    ax2.set_xticks(list(xs))
+    ax2.set_xticklabels(labels)
+    ax2.set_ylabel("end-to-end frames/s (kernel + 8-bit read-back)")
+    ax2.set_title("End to end at %dx%d" % tuple(data["image"]))
+    ax2.legend(fontsize=8)
+    fig.suptitle("voxx::cuda ray caster, %s, %dx%dx%d uint16, %s" % (
+        data["device"], data["volume"][0], data["volume"][1], data["volume"][2], data["date"][:10]))
+    fig.tight_layout()
+    out = figure or os.path.join(ROOT, "Documentation", "figures", "cuda_raycast_benchmark.png")
+    fig.savefig(out, dpi=110)
+    print("wrote", out)
+
+    lines = ["# CUDA ray caster benchmark", "",
+             "Device: **%s** (compute %s, %d MiB), CUDA driver %d, runtime %d; %s." % (
+                 data["device"], data["compute_capability"], data["device_memory_mib"], data["cuda_driver"],
+                 data["cuda_runtime"], data["date"]),
+             "Command: `%s`." % data["command"], "",
+             "Volume %dx%dx%d %s, image %dx%d, %d samples per ray (rays down z), %d frames per case "
+             "(medians). Kernel: CUDA events around the ray-casting kernel. Frame: host wall clock of "
+             "`ray_cast_rgba8` (table check, kernel, 8-bit image into pinned memory, synchronised); the "
+             "display (an OpenGL texture in VTK) is not part of it: the GPU machine has no VTK." % (
+                 data["volume"][0], data["volume"][1], data["volume"][2], data["type"], data["image"][0],
+                 data["image"][1], data["samples_per_ray"], data["frames_per_case"]), "",
+             "| scene | mode | variant | floor ms | kernel ms | kernel / floor | frame ms | frames/s | samples/frame | Gsamples/s |",
+             "|---|---|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in res:
+        lines.append("| %s | %s | %s | %.3f | %.3f | %.2f | %.3f | %.0f | %.3g | %.0f |" % (
+            r["scene"], r["mode"], r["variant"], r["floor_kernel_ms"], r["kernel_ms"], r["kernel_over_floor"],
+            r["frame_ms"], r["fps"], r["samples_per_frame"], r["gsamples_per_s"]))
+    lines += ["", "Upload (host → 3D texture, block grid on the device):", ""]
+    for u in data["uploads"]:
+        lines.append("- %s: %.1f ms (%.2f GB/s)" % (u["scene"], u["seconds"] * 1e3, u["gb_per_s"]))
+    lines += ["", "Largest difference between the floor's image and ours with every sample taken (the same "
+              "samples): %g (8-bit units)." % data["floor_vs_ours_max_8bit_difference"], ""]
+    md = os.path.splitext(path)[0] + ".md"
+    with open(md, "w") as f:
+        f.write("\n".join(lines))
+    print("wrote", md)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1] if len(sys.argv) > 1 else os.path.join(HERE, "cuda_raycast_benchmark.json"),
+         sys.argv[2] if len(sys.argv) > 2 else None)
