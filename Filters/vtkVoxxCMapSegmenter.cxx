@@ -379,7 +379,7 @@ int vtkVoxxCMapSegmenter::RequestData(
   cAdj->SetName("AdjacentRegions");
   cAdj->SetNumberOfValues(rows);
   table->AddColumn(cAdj);
-  auto cBorder = Column<vtkUnsignedCharArray>(table, "TouchesBorder", rows);
+  auto cBorder = Column<vtkIntArray>(table, "TouchesBorder", rows); // int: CSV writers print chars
   auto cParent = Column<vtkIntArray>(table, "ParentRegionId", rows);
   auto cChi = Column<vtkIntArray>(table, "EulerCharacteristic", rows);
   auto cB0 = Column<vtkIntArray>(table, "Betti0", rows);

@@ -43,6 +43,9 @@ x.Update()
 ids = vtk_to_numpy(x.GetOutput().GetPointData().GetArray("RegionId"))
 assert ids.min() == 1 and ids.max() == len(rows), (ids.min(), ids.max(), len(rows))
 assert sum(int(r["VoxelCount"]) for r in rows) == ids.size
+# Every cell a number (a uint8 column would be written as a raw character).
+assert all(r["TouchesBorder"] in ("0", "1") for r in rows), [r["TouchesBorder"] for r in rows[:3]]
+assert all(float(r[k]) == float(r[k]) for r in rows for k in ("Volume", "SurfaceArea", "CentroidX"))
 line = [ln for ln in out.stdout.splitlines() if ln.startswith("Segmented")][0]
 objects = int(line.split(" regions, ")[1].split()[0])
 assert 15 <= objects <= 22, line
