@@ -76,4 +76,16 @@ if (VOXX_FUZZ)
     COMMAND voxx-fuzz-tiff ${_fuzz_flags} -runs=20000 -seed=1 "${_seeds}")
   set_tests_properties(asan.fuzz.regressions asan.fuzz.smoke PROPERTIES
     FIXTURES_REQUIRED fuzz_seeds LABELS sanitizer ENVIRONMENT "${VOXX_TEST_ENV}" TIMEOUT 600)
+
+  # Map fuzzing: label volumes and merge scripts (FuzzCMap.cxx); kept inputs in
+  # Testing/Data/Fuzz/cmap, then a short mutation run from an empty corpus.
+  add_executable(voxx-fuzz-cmap FuzzCMap.cxx)
+  target_link_libraries(voxx-fuzz-cmap PRIVATE voxx_filters_core)
+  target_link_options(voxx-fuzz-cmap PRIVATE -fsanitize=fuzzer)
+  add_test(NAME asan.fuzz.cmap.regressions
+    COMMAND voxx-fuzz-cmap ${_fuzz_flags} -runs=0 "${VOXX_ROOT}/Testing/Data/Fuzz/cmap")
+  add_test(NAME asan.fuzz.cmap.smoke COMMAND voxx-fuzz-cmap ${_fuzz_flags} -runs=20000 -seed=1
+    -max_len=600)
+  set_tests_properties(asan.fuzz.cmap.regressions asan.fuzz.cmap.smoke PROPERTIES
+    LABELS sanitizer ENVIRONMENT "${VOXX_TEST_ENV}" TIMEOUT 600)
 endif ()
