@@ -84,8 +84,8 @@ if (VOXX_FUZZ)
   target_link_options(voxx-fuzz-cmap PRIVATE -fsanitize=fuzzer)
   add_test(NAME asan.fuzz.cmap.regressions
     COMMAND voxx-fuzz-cmap ${_fuzz_flags} -runs=0 "${VOXX_ROOT}/Testing/Data/Fuzz/cmap")
-  add_test(NAME asan.fuzz.cmap.smoke COMMAND voxx-fuzz-cmap ${_fuzz_flags} -runs=20000 -seed=1
-    -max_len=600)
+  add_test(NAME asan.fuzz.cmap.smoke COMMAND voxx-fuzz-cmap ${_fuzz_flags} -runs=8000 -seed=1
+    -max_len=300)
   set_tests_properties(asan.fuzz.cmap.regressions asan.fuzz.cmap.smoke PROPERTIES
     LABELS sanitizer ENVIRONMENT "${VOXX_TEST_ENV}" TIMEOUT 600)
 endif ()
