@@ -122,6 +122,12 @@ struct Geo
   {
     return p[0] >= 0 && p[1] >= 0 && p[2] >= 0 && p[0] < P[0] && p[1] < P[1] && p[2] < P[2];
   }
+  void coords(std::size_t i, int v[3]) const
+  {
+    v[0] = int(i % std::size_t(P[0]));
+    v[1] = int((i / std::size_t(P[0])) % std::size_t(P[1]));
+    v[2] = int(i / (std::size_t(P[0]) * std::size_t(P[1])));
+  }
   std::size_t pidx(const int p[3]) const
   {
     return std::size_t(p[0]) + std::size_t(P[0]) * (std::size_t(p[1]) + std::size_t(P[1]) * std::size_t(p[2]));
@@ -576,8 +582,8 @@ MapStatus compute_intervoxel_matrix(const std::int32_t* regions, const int dims[
     auto decide = [&](std::size_t t) {
       for (std::uint32_t i : degreeTwo[t])
       {
-        const int v[3] = { int(i % std::uint32_t(PX)), int((i / std::uint32_t(PX)) % std::uint32_t(PY)),
-          int(i / (std::uint32_t(PX) * std::uint32_t(PY))) };
+          int v[3];
+        g.coords(i, v);
         if (needs_vertex(g, v))
           decided[t].push_back(i);
       }
@@ -677,15 +683,19 @@ struct MapBuilder
 {
   MinimalMap& m;
   Geo g;
-  std::size_t P = 0;
 
-  std::uint64_t surfel_id(const int q[3], int nrm) const
+  // The index of present surfel (pointel i, normal nrm); `row` is i's pointel row
+  // (y + (ny + 1) z), which a caller walking the grid already knows.
+  std::uint32_t surfel_id_at(std::size_t i, std::size_t row, int nrm) const
   {
-    const std::size_t i = g.pidx(q);
-    const std::size_t row = std::size_t(q[1]) + std::size_t(g.P[1]) * std::size_t(q[2]);
-    return m.rowBase_[row] + m.rowOffset_[i] +
-      std::uint64_t(kPopcount3[m.matrix_[i] & ((1u << nrm) - 1u) & 7u]);
+    return std::uint32_t(m.rowBase_[row] + m.rowOffset_[i] + kPopcount3[m.matrix_[i] & ((1u << nrm) - 1u) & 7u]);
   }
+  std::uint32_t surfel_id(const int q[3], int nrm) const
+  {
+    return surfel_id_at(g.pidx(q), std::size_t(q[1]) + std::size_t(g.P[1]) * std::size_t(q[2]), nrm);
+  }
+  // How the pointel row changes one step down `axis`.
+  std::size_t row_step(int axis) const { return axis == 0 ? 0 : (axis == 1 ? 1 : std::size_t(g.P[1])); }
 };
 
 MapStatus MinimalMap::build(const std::int32_t* regions, std::int32_t numberOfRegions,
@@ -728,8 +738,8 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
     {
       if (!(matrix_[i] & kVertex))
         continue;
-      const int v[3] = { int(i % std::size_t(PX)), int((i / std::size_t(PX)) % std::size_t(PY)),
-        int(i / (std::size_t(PX) * std::size_t(PY))) };
+      int v[3];
+      g0.coords(i, v);
       LinelRef l[6];
       const int m = linels_at(g0, v, [&](const int* p, int a) { return g0.kept(p, a); }, l);
       for (int j = 0; j < m; ++j)
@@ -744,7 +754,7 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
   aux_.assign(P, 0);
   auto progress = [&](double f) { return !options.progress || options.progress(f); };
 
-  MapBuilder B{ *this, Geo{ { nx, ny, nz }, { PX, PY, PZ }, regions_.data(), matrix_.data(), aux_.data() }, P };
+  MapBuilder B{ *this, Geo{ { nx, ny, nz }, { PX, PY, PZ }, regions_.data(), matrix_.data(), aux_.data() } };
   Geo& g = B.g;
 
   // ---- surfel numbering: a base per pointel row and a 16-bit offset per pointel ----
@@ -794,7 +804,6 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
     for (int y = 0; y < PY; ++y)
     {
       const std::size_t row = std::size_t(y) + std::size_t(PY) * std::size_t(z);
-      const std::size_t rowStride[3] = { 0, 1, std::size_t(PY) }; // row index change per axis
       for (int x = 0; x < PX; ++x)
       {
         const int p[3] = { x, y, z };
@@ -812,19 +821,16 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
           const bool has0 = (mp >> b) & 1u, has3 = (mp >> c) & 1u;
           if (int(has0) + int(has1) + int(has2) + int(has3) < 2)
             continue;
-          auto id = [&](std::size_t i, std::size_t r, int nrm) {
-            return std::uint32_t(rowBase_[r] + rowOffset_[i] + kPopcount3[matrix_[i] & ((1u << nrm) - 1u)]);
-          };
           std::uint32_t sid[2];
           int cnt = 0;
           if (has0)
-            sid[cnt++] = id(pi, row, b);
+            sid[cnt++] = B.surfel_id_at(pi, row, b);
           if (has1)
-            sid[cnt++] = id(pi - stride[b], row - rowStride[b], c);
+            sid[cnt++] = B.surfel_id_at(pi - stride[b], row - B.row_step(b), c);
           if (has2 && cnt < 2)
-            sid[cnt++] = id(pi - stride[c], row - rowStride[c], b);
+            sid[cnt++] = B.surfel_id_at(pi - stride[c], row - B.row_step(c), b);
           if (has3 && cnt < 2)
-            sid[cnt++] = id(pi, row, c);
+            sid[cnt++] = B.surfel_id_at(pi, row, c);
           const std::uint32_t r0 = find(sid[0]), r1 = find(sid[1]);
           if (r0 == r1)
           {
@@ -921,16 +927,12 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
   auto candidate_face = [&](std::size_t li, int a) {
     const int b = (a + 1) % 3, c = (a + 2) % 3;
     const std::size_t row = li / std::size_t(PX);
-    const std::size_t rowStride[3] = { 0, 1, std::size_t(PY) };
-    auto id = [&](std::size_t i, std::size_t r, int nrm) {
-      return rowBase_[r] + rowOffset_[i] + kPopcount3[matrix_[i] & ((1u << nrm) - 1u)];
-    };
     if ((matrix_[li] >> b) & 1u)
-      return surfelFace_[id(li, row, b)];
+      return surfelFace_[B.surfel_id_at(li, row, b)];
     if ((matrix_[li] >> c) & 1u)
-      return surfelFace_[id(li, row, c)];
+      return surfelFace_[B.surfel_id_at(li, row, c)];
     // Neither surfel at the corner: both others are present (degree 2).
-    return surfelFace_[id(li - stride[b], row - rowStride[b], c)];
+    return surfelFace_[B.surfel_id_at(li - stride[b], row - B.row_step(b), c)];
   };
   {
     // Edge degree of every pointel (kept + candidate linels), then peel degree-1 ends.
@@ -965,8 +967,8 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
       if (degree[vi] != 1)
         continue;
       // The one edge linel at vi: leaving it (bits of vi) or arriving (bits of vi - e_a).
-      const int v[3] = { int(vi % std::size_t(PX)), int((vi / std::size_t(PX)) % std::size_t(PY)),
-        int(vi / (std::size_t(PX) * std::size_t(PY))) };
+      int v[3];
+      g.coords(vi, v);
       std::size_t li = P;
       int la = -1;
       for (int a = 0; a < 3 && la < 0; ++a)
@@ -1296,7 +1298,7 @@ std::vector<RegionTopology> MinimalMap::region_topology()
   // scan order (a ray from it along -z meets no voxel of r). The region below that surfel is
   // either r's enclosing region (surfel on a cavity of it) or a sibling (on its outer surface).
   std::vector<std::uint32_t> outerGroup(std::size_t(N) + 1, 0xFFFFFFFFu);
-  MapBuilder B{ *this, Geo{ { nx, ny, nz }, { nx + 1, ny + 1, nz + 1 }, regions_.data(), matrix_.data(), aux_.data() }, 0 };
+  MapBuilder B{ *this, Geo{ { nx, ny, nz }, { nx + 1, ny + 1, nz + 1 }, regions_.data(), matrix_.data(), aux_.data() } };
   for (std::int32_t r = 1; r <= N; ++r)
   {
     RegionTopology& T = t[std::size_t(r)];
@@ -1797,38 +1799,26 @@ bool MinimalMap::merge_regions(std::int32_t keep, std::int32_t absorbed)
   // Simplify: edges first (each removal may enable more), then vertices.
   std::vector<Dart> work = touched;
   std::vector<Dart> vertexWork;
+  // Removes the edge of d if it may go; its survivors are checked again (edges and vertices).
+  auto try_edge = [&](Dart d) {
+    std::vector<Dart> more;
+    if (!remove_edge_if_possible(d, more))
+      return false;
+    work.insert(work.end(), more.begin(), more.end());
+    vertexWork.insert(vertexWork.end(), more.begin(), more.end());
+    return true;
+  };
   while (!work.empty())
   {
     const Dart x = work.back();
     work.pop_back();
     if (!map_.is_alive(x))
       continue;
-    std::vector<Dart> more;
-    if (remove_edge_if_possible(x, more))
-    {
-      for (Dart t : more)
-      {
-        work.push_back(t);
-        vertexWork.push_back(t);
-      }
-    }
-    else
+    if (!try_edge(x))
       vertexWork.push_back(x);
-    // Darts around x's end vertex may have become dangling edges.
-    if (map_.is_alive(x))
-    {
-      const Dart n = map_.beta1(x);
-      if (n != x && map_.is_alive(n) && map_.beta2(n) != kNullDart)
-      {
-        std::vector<Dart> more2;
-        if (remove_edge_if_possible(n, more2))
-          for (Dart t : more2)
-          {
-            work.push_back(t);
-            vertexWork.push_back(t);
-          }
-      }
-    }
+    // The next edge of x's face may have become a dangling fictive edge.
+    if (map_.is_alive(x) && map_.beta1(x) != x)
+      try_edge(map_.beta1(x));
   }
   std::sort(vertexWork.begin(), vertexWork.end());
   vertexWork.erase(std::unique(vertexWork.begin(), vertexWork.end()), vertexWork.end());
