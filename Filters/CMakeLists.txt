@@ -5,5 +5,5 @@ vtk_module_add_module(Voxx::Filters
     vtkVoxxPhantomSource
     vtkVoxxRegionSelector
   PRIVATE_HEADERS
-    vtkVoxxSelectedArray.h)
+    vtkVoxxFilterUtilities.h)
 vtk_module_link(Voxx::Filters PRIVATE voxx_filters_core)

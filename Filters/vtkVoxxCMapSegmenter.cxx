@@ -12,7 +12,7 @@
 #include "vtkIntArray.h"
 #include "vtkLongLongArray.h"
 #include "vtkObjectFactory.h"
-#include "vtkVoxxSelectedArray.h"
+#include "vtkVoxxFilterUtilities.h"
 #include "vtkPointData.h"
 #include "vtkPoints.h"
 #include "vtkPolyData.h"
@@ -174,12 +174,7 @@ int vtkVoxxCMapSegmenter::RequestInformation(
 int vtkVoxxCMapSegmenter::RequestUpdateExtent(
   vtkInformation*, vtkInformationVector** inputVector, vtkInformationVector*)
 {
-  // Regions are global: the whole image, whatever piece is asked for.
-  vtkInformation* inInfo = inputVector[0]->GetInformationObject(0);
-  int whole[6];
-  inInfo->Get(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT(), whole);
-  inInfo->Set(vtkStreamingDemandDrivenPipeline::UPDATE_EXTENT(), whole, 6);
-  inInfo->Set(vtkStreamingDemandDrivenPipeline::EXACT_EXTENT(), 1);
+  vtkVoxxRequestWholeInput(inputVector[0]->GetInformationObject(0)); // regions are global
   return 1;
 }
 

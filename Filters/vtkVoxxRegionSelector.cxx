@@ -10,6 +10,7 @@
 #include "vtkSmartPointer.h"
 #include "vtkStreamingDemandDrivenPipeline.h"
 #include "vtkUnsignedCharArray.h"
+#include "vtkVoxxFilterUtilities.h"
 
 #include <algorithm>
 #include <cmath>
@@ -71,10 +72,7 @@ int vtkVoxxRegionSelector::RequestInformation(
 int vtkVoxxRegionSelector::RequestUpdateExtent(
   vtkInformation*, vtkInformationVector** inputVector, vtkInformationVector*)
 {
-  vtkInformation* inInfo = inputVector[0]->GetInformationObject(0);
-  int whole[6];
-  inInfo->Get(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT(), whole);
-  inInfo->Set(vtkStreamingDemandDrivenPipeline::UPDATE_EXTENT(), whole, 6);
+  vtkVoxxRequestWholeInput(inputVector[0]->GetInformationObject(0)); // the box needs all of it
   return 1;
 }
 
