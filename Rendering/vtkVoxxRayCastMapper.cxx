@@ -21,6 +21,7 @@
 
 #include "RayCaster.h"
 #ifdef VOXX_HAVE_CUDA
+#include "CpuParams.h"
 #include "VoxxCuda.h"
 #endif
 
@@ -164,49 +165,11 @@ bool to_cuda_type(voxx::ScalarType t, voxx::cuda::SampleType& out)
   }
 }
 
-// The CPU core's parameters as the CUDA backend's (the same fields, the same index space).
+// The CPU core's parameters as the CUDA backend's.
 voxx::cuda::RayCastParams to_cuda_params(const voxx::RayCastParams& p, bool exact)
 {
-  voxx::cuda::RayCastParams q;
-  q.width = p.width;
-  q.height = p.height;
-  for (int a = 0; a < 3; ++a)
-  {
-    q.near0[a] = p.near0[a];
-    q.nearDx[a] = p.nearDx[a];
-    q.nearDy[a] = p.nearDy[a];
-    q.far0[a] = p.far0[a];
-    q.farDx[a] = p.farDx[a];
-    q.farDy[a] = p.farDy[a];
-  }
-  std::copy(p.indexToWorld.begin(), p.indexToWorld.end(), q.indexToWorld);
-  q.sampleDistance = p.sampleDistance;
-  q.blend = p.blend == voxx::BlendMode::Composite
-    ? voxx::cuda::BlendMode::Composite
-    : (p.blend == voxx::BlendMode::Maximum ? voxx::cuda::BlendMode::Maximum : voxx::cuda::BlendMode::Average);
-  q.interpolation = p.interpolation == voxx::Interpolation::Nearest ? voxx::cuda::Interpolation::Nearest
-                                                                     : voxx::cuda::Interpolation::Linear;
-  q.filtering = exact ? voxx::cuda::Filtering::Exact : voxx::cuda::Filtering::Hardware;
-  for (const voxx::ChannelTransfer& c : p.channels)
-  {
-    voxx::cuda::ChannelTransfer t;
-    t.component = c.component;
-    t.rangeMin = c.rangeMin;
-    t.rangeMax = c.rangeMax;
-    t.rgb = c.rgb;
-    t.opacity = c.opacity;
-    t.opacityUnitDistance = c.opacityUnitDistance;
-    t.weight = c.weight;
-    q.channels.push_back(std::move(t));
-  }
-  q.earlyTerminationOpacity = p.earlyTerminationOpacity;
-  q.emptySpaceSkipping = p.emptySpaceSkipping;
-  q.cropping = p.cropping;
-  std::copy(p.croppingPlanes.begin(), p.croppingPlanes.end(), q.croppingPlanes);
-  q.croppingRegionFlags = p.croppingRegionFlags;
-  q.clipPlanes = p.clipPlanes;
-  q.tLimit = p.tLimit;
-  return q;
+  return voxx::cuda::from_cpu_params(
+    p, exact ? voxx::cuda::Filtering::Exact : voxx::cuda::Filtering::Hardware);
 }
 #endif
 

@@ -3,6 +3,7 @@
 // rebuilt here): every image is compared with the CPU core's image of the same scene, at most
 // 1/255 per channel, for the texture unit's trilinear filtering and for the exact one. Without a
 // GPU these tests report Skipped (GTEST_SKIP); the argument checks and the no-device path run.
+#include "CpuParams.h"
 #include "VoxxCuda.h"
 
 #include "BlockMinMaxGrid.h"
@@ -188,43 +189,7 @@ vc::SampleType cuda_type()
 
 vc::RayCastParams to_cuda(const voxx::RayCastParams& p, vc::Filtering filtering)
 {
-  vc::RayCastParams q;
-  q.width = p.width;
-  q.height = p.height;
-  for (int a = 0; a < 3; ++a)
-  {
-    q.near0[a] = p.near0[a];
-    q.nearDx[a] = p.nearDx[a];
-    q.nearDy[a] = p.nearDy[a];
-    q.far0[a] = p.far0[a];
-    q.farDx[a] = p.farDx[a];
-    q.farDy[a] = p.farDy[a];
-  }
-  std::copy(p.indexToWorld.begin(), p.indexToWorld.end(), q.indexToWorld);
-  q.sampleDistance = p.sampleDistance;
-  q.blend = vc::BlendMode(int(p.blend));
-  q.interpolation = p.interpolation == voxx::Interpolation::Nearest ? vc::Interpolation::Nearest : vc::Interpolation::Linear;
-  q.filtering = filtering;
-  for (const voxx::ChannelTransfer& c : p.channels)
-  {
-    vc::ChannelTransfer t;
-    t.component = c.component;
-    t.rangeMin = c.rangeMin;
-    t.rangeMax = c.rangeMax;
-    t.rgb = c.rgb;
-    t.opacity = c.opacity;
-    t.opacityUnitDistance = c.opacityUnitDistance;
-    t.weight = c.weight;
-    q.channels.push_back(t);
-  }
-  q.earlyTerminationOpacity = p.earlyTerminationOpacity;
-  q.emptySpaceSkipping = p.emptySpaceSkipping;
-  q.cropping = p.cropping;
-  std::copy(p.croppingPlanes.begin(), p.croppingPlanes.end(), q.croppingPlanes);
-  q.croppingRegionFlags = p.croppingRegionFlags;
-  q.clipPlanes = p.clipPlanes;
-  q.tLimit = p.tLimit;
-  return q;
+  return vc::from_cpu_params(p, filtering);
 }
 
 struct Comparison
