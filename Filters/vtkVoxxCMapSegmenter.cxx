@@ -347,9 +347,6 @@ int vtkVoxxCMapSegmenter::RequestData(
   input->GetExtent(ext);
   const double* spacing = input->GetSpacing();
   const double voxelVolume = std::fabs(spacing[0] * spacing[1] * spacing[2]);
-  std::vector<std::size_t> first(std::size_t(N) + 1, ~std::size_t(0));
-  for (std::size_t i = regionImage.size(); i-- > 0;)
-    first[std::size_t(regionImage[i])] = i;
   auto cId = Column<vtkIntArray>(table, "RegionId", rows);
   vtkSmartPointer<vtkLongLongArray> cLabel;
   if (this->MergeCriterion == LABEL_EQUALITY)
@@ -387,7 +384,7 @@ int vtkVoxxCMapSegmenter::RequestData(
     const voxx::RegionTopology& t = topo[std::size_t(r)];
     cId->SetValue(row, r);
     if (cLabel)
-      cLabel->SetValue(row, static_cast<long long>(array->GetComponent(vtkIdType(first[std::size_t(r)]), 0)));
+      cLabel->SetValue(row, static_cast<long long>(array->GetComponent(vtkIdType(s.firstVoxel), 0)));
     cCount->SetValue(row, s.voxels);
     cVolume->SetValue(row, double(s.voxels) * voxelVolume);
     for (int b = 0; b < 6; ++b)

@@ -1,5 +1,5 @@
-// Per-region measurements over a region image (as label_regions makes it): voxel count, index
-// bounding box, centroid, intensity statistics of one component of a value array, and the
+// Per-region measurements over a region image (as label_regions makes it): voxel count, first
+// voxel, index bounding box, centroid, intensity statistics of one component of a value array, and the
 // boundary area from the intervoxel matrix's face bits. Plain C++17, no VTK.
 #ifndef voxx_RegionStatistics_h
 #define voxx_RegionStatistics_h
@@ -25,6 +25,7 @@ struct RegionStats
     std::numeric_limits<int>::max(), std::numeric_limits<int>::min(),
     std::numeric_limits<int>::max(), std::numeric_limits<int>::min() };
   double indexSum[3] = { 0, 0, 0 };
+  std::size_t firstVoxel = 0; // index of the region's first voxel in x-fastest order
   double surfaceArea = 0; // world units squared (faces against any other region or outside)
   double mean() const
   {
@@ -47,7 +48,8 @@ void region_statistics(const std::int32_t* regions, std::int32_t numberOfRegions
       for (int x = 0; x < dims[0]; ++x, ++i)
       {
         RegionStats& s = out[std::size_t(regions[i])];
-        s.voxels++;
+        if (s.voxels++ == 0)
+          s.firstVoxel = i;
         s.bounds[0] = x < s.bounds[0] ? x : s.bounds[0];
         s.bounds[1] = x > s.bounds[1] ? x : s.bounds[1];
         s.bounds[2] = y < s.bounds[2] ? y : s.bounds[2];
