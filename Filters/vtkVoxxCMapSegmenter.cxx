@@ -10,9 +10,14 @@
 #include "vtkInformation.h"
 #include "vtkInformationVector.h"
 #include "vtkIntArray.h"
+#include "vtkExecutive.h"
+#include "vtkExtentTranslator.h"
 #include "vtkLongLongArray.h"
+#include "vtkMultiProcessController.h"
+#include "vtkNew.h"
 #include "vtkObjectFactory.h"
 #include "vtkVoxxFilterUtilities.h"
+#include "vtkVoxxPieceExchange.h"
 #include "vtkPointData.h"
 #include "vtkPoints.h"
 #include "vtkPolyData.h"
@@ -161,6 +166,8 @@ int vtkVoxxCMapSegmenter::RequestInformation(
   inInfo->Get(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT(), whole);
   outInfo->Set(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT(), whole, 6);
   vtkDataObject::SetPointDataActiveScalarInfo(outInfo, VTK_INT, 1);
+  // Any piece (an MPI rank's): RequestData gathers the pieces on rank 0 when they are ranks.
+  outInfo->Set(vtkAlgorithm::CAN_PRODUCE_SUB_EXTENT(), 1);
   for (int port = 1; port < 3; ++port)
   {
     vtkInformation* info = outputVector->GetInformationObject(port);
@@ -172,14 +179,41 @@ int vtkVoxxCMapSegmenter::RequestInformation(
 }
 
 int vtkVoxxCMapSegmenter::RequestUpdateExtent(
-  vtkInformation*, vtkInformationVector** inputVector, vtkInformationVector*)
+  vtkInformation* request, vtkInformationVector** inputVector, vtkInformationVector* outputVector)
 {
-  vtkVoxxRequestWholeInput(inputVector[0]->GetInformationObject(0)); // regions are global
+  vtkInformation* inInfo = inputVector[0]->GetInformationObject(0);
+  int port = request->Has(vtkExecutive::FROM_OUTPUT_PORT())
+    ? request->Get(vtkExecutive::FROM_OUTPUT_PORT())
+    : 0;
+  port = std::max(0, std::min(port, this->GetNumberOfOutputPorts() - 1));
+  vtkInformation* outInfo = outputVector->GetInformationObject(port);
+  if (!vtkVoxxDistributedController(outInfo))
+  {
+    vtkVoxxRequestWholeInput(inInfo); // regions are global: the whole image, in one piece
+    return 1;
+  }
+  // One rank of several: it reads only its piece; RequestData gathers the pieces on rank 0.
+  int piece[6];
+  if (port == 0)
+  {
+    vtkVoxxPieceExtent(outInfo, piece);
+  }
+  else
+  {
+    int whole[6];
+    inInfo->Get(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT(), whole);
+    vtkNew<vtkExtentTranslator> translator;
+    translator->PieceToExtentThreadSafe(
+      outInfo->Get(vtkStreamingDemandDrivenPipeline::UPDATE_PIECE_NUMBER()),
+      outInfo->Get(vtkStreamingDemandDrivenPipeline::UPDATE_NUMBER_OF_PIECES()), 0, whole, piece,
+      vtkExtentTranslator::BLOCK_MODE, 0);
+  }
+  vtkVoxxRequestInputExtent(inInfo, piece);
   return 1;
 }
 
 int vtkVoxxCMapSegmenter::RequestData(
-  vtkInformation*, vtkInformationVector** inputVector, vtkInformationVector* outputVector)
+  vtkInformation* request, vtkInformationVector** inputVector, vtkInformationVector* outputVector)
 {
   vtkImageData* input = vtkImageData::GetData(inputVector[0]);
   vtkImageData* output = vtkImageData::GetData(outputVector, 0);
@@ -197,26 +231,6 @@ int vtkVoxxCMapSegmenter::RequestData(
 
   vtkDataArray* array = vtkVoxxSelectedPointArray(
     this->GetInputArrayToProcess(0, inputVector), this->GetInputArrayInformation(0), input);
-  if (!array)
-  {
-    vtkErrorMacro(<< "the input has no point-data array to segment (no active scalars, or the "
-                     "selected array does not exist)");
-    return 0;
-  }
-  int dims[3];
-  input->GetDimensions(dims);
-  if (dims[0] <= 0 || dims[1] <= 0 || dims[2] <= 0 || input->GetNumberOfPoints() == 0)
-  {
-    vtkErrorMacro(<< "the input image is empty");
-    return 0;
-  }
-  if (array->GetNumberOfTuples() != input->GetNumberOfPoints())
-  {
-    vtkErrorMacro(<< "array '" << (array->GetName() ? array->GetName() : "") << "' has "
-                  << array->GetNumberOfTuples() << " tuples for " << input->GetNumberOfPoints()
-                  << " points: only point data can be segmented");
-    return 0;
-  }
   // The intensity array (index 1) only when one was specified.
   vtkInformationVector* specified = this->GetInformation()->Get(INPUT_ARRAYS_TO_PROCESS());
   vtkDataArray* intensity = (specified && specified->GetNumberOfInformationObjects() > 1)
@@ -224,6 +238,127 @@ int vtkVoxxCMapSegmenter::RequestData(
     : nullptr;
   if (!intensity || intensity->GetNumberOfTuples() != input->GetNumberOfPoints())
     intensity = array;
+
+  int port = request->Has(vtkExecutive::FROM_OUTPUT_PORT())
+    ? request->Get(vtkExecutive::FROM_OUTPUT_PORT())
+    : 0;
+  port = std::max(0, std::min(port, this->GetNumberOfOutputPorts() - 1));
+  vtkInformation* outInfo = outputVector->GetInformationObject(port);
+  if (vtkMultiProcessController* controller = vtkVoxxDistributedController(outInfo))
+  {
+    int whole[6];
+    inputVector[0]->GetInformationObject(0)->Get(
+      vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT(), whole);
+    return this->SegmentDistributed(
+      controller, whole, input, array, intensity, output, table, geometry);
+  }
+  if (!this->CheckInput(input, array))
+    return 0;
+  if (!this->Segment(input, array, intensity, output, table, geometry))
+    return 0;
+  // Pieces streamed in one process: this call's piece of the whole result.
+  vtkInformation* imageInfo = outputVector->GetInformationObject(0);
+  if (imageInfo->Get(vtkStreamingDemandDrivenPipeline::UPDATE_NUMBER_OF_PIECES()) > 1 &&
+    output->GetNumberOfPoints() > 0)
+  {
+    int piece[6];
+    imageInfo->Get(vtkStreamingDemandDrivenPipeline::UPDATE_EXTENT(), piece);
+    vtkVoxxCropImage(output, piece);
+  }
+  return 1;
+}
+
+bool vtkVoxxCMapSegmenter::CheckInput(vtkImageData* input, vtkDataArray* array)
+{
+  if (!array)
+  {
+    vtkErrorMacro(<< "the input has no point-data array to segment (no active scalars, or the "
+                     "selected array does not exist)");
+    return false;
+  }
+  if (input->GetNumberOfPoints() == 0)
+  {
+    vtkErrorMacro(<< "the input image is empty");
+    return false;
+  }
+  if (array->GetNumberOfTuples() != input->GetNumberOfPoints())
+  {
+    vtkErrorMacro(<< "array '" << (array->GetName() ? array->GetName() : "") << "' has "
+                  << array->GetNumberOfTuples() << " tuples for " << input->GetNumberOfPoints()
+                  << " points: only point data can be segmented");
+    return false;
+  }
+  return true;
+}
+
+int vtkVoxxCMapSegmenter::SegmentDistributed(vtkMultiProcessController* controller,
+  const int whole[6], vtkImageData* input, vtkDataArray* array, vtkDataArray* intensity,
+  vtkImageData* output, vtkTable* table, vtkPolyData* geometry)
+{
+  // Regions are global (a region may cross every piece, and merging is ordered by similarity
+  // over the whole image), so rank 0 segments the gathered image with the serial code and each
+  // rank gets its piece of the region image back: the result is the serial one, exactly.
+  const int rank = controller->GetLocalProcessId();
+  const bool ok = this->CheckInput(input, array);
+  std::vector<vtkDataArray*> arrays;
+  if (ok)
+  {
+    arrays.push_back(array);
+    if (intensity && intensity != array)
+      arrays.push_back(intensity);
+  }
+  std::vector<int> extents;
+  bool anyFailed = false;
+  vtkSmartPointer<vtkImageData> all =
+    vtkVoxxGatherPieces(controller, input, arrays, whole, ok, extents, anyFailed);
+  if (anyFailed)
+  {
+    if (ok)
+      vtkErrorMacro(<< "another rank's piece cannot be segmented (see that rank's error)");
+    return 0;
+  }
+  int status = 1;
+  vtkNew<vtkImageData> wholeOutput;
+  if (rank == 0)
+  {
+    vtkDataArray* a = all->GetPointData()->GetArray(0);
+    vtkDataArray* b = arrays.size() > 1 ? all->GetPointData()->GetArray(1) : a;
+    status = this->Segment(all, a, b, wholeOutput, table, geometry) ? 1 : 0;
+    if (status == 1 && wholeOutput->GetNumberOfPoints() == 0)
+      status = 2; // aborted: every rank's output stays empty
+  }
+  all = nullptr; // rank 0: the gathered copy is no longer needed
+  vtkSmartPointer<vtkDataArray> ids;
+  status = vtkVoxxScatterPieces(controller, status,
+    rank == 0 ? wholeOutput->GetPointData()->GetArray("RegionId") : nullptr, whole, extents, ids);
+  if (status != 1)
+  {
+    if (status == 0 && rank != 0)
+      vtkErrorMacro(<< "the segmentation failed on rank 0 (see its error)");
+    output->Initialize();
+    table->Initialize();
+    geometry->Initialize();
+    return status == 0 ? 0 : 1;
+  }
+  int regions = this->NumberOfRegions;
+  controller->Broadcast(&regions, 1, 0);
+  this->NumberOfRegions = regions;
+
+  output->ShallowCopy(input);
+  ids->SetName("RegionId");
+  output->GetPointData()->AddArray(ids);
+  output->GetPointData()->SetActiveScalars("RegionId");
+
+  // The region table and the map's geometry live on rank 0 (the other ranks' are empty, so
+  // ParaView's merge of the ranks' tables is rank 0's table).
+  return 1;
+}
+
+int vtkVoxxCMapSegmenter::Segment(vtkImageData* input, vtkDataArray* array,
+  vtkDataArray* intensity, vtkImageData* output, vtkTable* table, vtkPolyData* geometry)
+{
+  int dims[3];
+  input->GetDimensions(dims); // CheckInput: non-empty, and `array` is point data
 
   // Progress: each stage maps its own [0, 1] into a slice of the filter's.
   auto stage = [this](double lo, double hi) {

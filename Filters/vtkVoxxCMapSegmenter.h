@@ -56,6 +56,9 @@
 #include "VoxxFiltersModule.h" // for export macro
 #include "vtkImageAlgorithm.h"
 
+class vtkDataArray;
+class vtkImageData;
+class vtkMultiProcessController;
 class vtkPolyData;
 class vtkTable;
 
@@ -124,6 +127,15 @@ protected:
   int NumberOfRegions = 0;
 
 private:
+  bool CheckInput(vtkImageData* input, vtkDataArray* array);
+  // The serial segmentation of `input` into the three outputs (the image: input + RegionId).
+  int Segment(vtkImageData* input, vtkDataArray* array, vtkDataArray* intensity,
+    vtkImageData* output, vtkTable* table, vtkPolyData* geometry);
+  // One rank of several: gather on rank 0, segment there, scatter the region ids back.
+  int SegmentDistributed(vtkMultiProcessController* controller, const int whole[6],
+    vtkImageData* input, vtkDataArray* array, vtkDataArray* intensity, vtkImageData* output,
+    vtkTable* table, vtkPolyData* geometry);
+
   vtkVoxxCMapSegmenter(const vtkVoxxCMapSegmenter&) = delete;
   void operator=(const vtkVoxxCMapSegmenter&) = delete;
 };

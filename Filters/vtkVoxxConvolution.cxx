@@ -247,6 +247,8 @@ int vtkVoxxConvolution::RequestInformation(
     vtkDataObject::SetPointDataActiveScalarInfo(
       outInfo, this->OutputTypeFor(field->Get(vtkDataObject::FIELD_ARRAY_TYPE())), comps);
   }
+  // Any piece can be computed from the input's piece grown by the kernel radius (MPI ranks).
+  outInfo->Set(vtkAlgorithm::CAN_PRODUCE_SUB_EXTENT(), 1);
   return 1;
 }
 
@@ -281,7 +283,7 @@ int vtkVoxxConvolution::RequestUpdateExtent(
   vtkInformation* inInfo = inputVector[0]->GetInformationObject(0);
   int whole[6], outExt[6];
   inInfo->Get(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT(), whole);
-  outInfo->Get(vtkStreamingDemandDrivenPipeline::UPDATE_EXTENT(), outExt);
+  vtkVoxxPieceExtent(outInfo, outExt); // this rank's piece; the input's is it plus the halo
 
   double spacing[3] = { 1, 1, 1 };
   if (inInfo->Has(vtkDataObject::SPACING()))
@@ -293,7 +295,7 @@ int vtkVoxxConvolution::RequestUpdateExtent(
   {
     int kWhole[6];
     kInfo->Get(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT(), kWhole);
-    kInfo->Set(vtkStreamingDemandDrivenPipeline::UPDATE_EXTENT(), kWhole, 6);
+    vtkVoxxRequestInputExtent(kInfo, kWhole);
     if (s.kernel == voxx::KernelType::Custom)
     {
       for (int a = 0; a < 3; ++a)
@@ -309,7 +311,7 @@ int vtkVoxxConvolution::RequestUpdateExtent(
   }
   if (empty)
   {
-    inInfo->Set(vtkStreamingDemandDrivenPipeline::UPDATE_EXTENT(), outExt, 6);
+    vtkVoxxRequestInputExtent(inInfo, outExt);
     return 1;
   }
   const voxx::Extent6 need =
@@ -319,7 +321,7 @@ int vtkVoxxConvolution::RequestUpdateExtent(
   {
     inExt[i] = static_cast<int>(need[i]);
   }
-  inInfo->Set(vtkStreamingDemandDrivenPipeline::UPDATE_EXTENT(), inExt, 6);
+  vtkVoxxRequestInputExtent(inInfo, inExt);
   return 1;
 }
 

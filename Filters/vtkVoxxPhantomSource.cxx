@@ -13,9 +13,11 @@
 #include "vtkStringArray.h"
 #include "vtkTypeInt32Array.h"
 #include "vtkUnsignedShortArray.h"
+#include "vtkVoxxFilterUtilities.h"
 
 #include "Phantom/NucleiPhantom.h"
 
+#include <algorithm>
 #include <exception>
 #include <string>
 #include <vector>
@@ -105,6 +107,7 @@ int vtkVoxxPhantomSource::RequestInformation(
   outInfo->Set(vtkDataObject::SPACING(), this->Spacing, 3);
   outInfo->Set(vtkDataObject::ORIGIN(), origin, 3);
   vtkDataObject::SetPointDataActiveScalarInfo(outInfo, VTK_UNSIGNED_SHORT, this->NumberOfChannels);
+  outInfo->Set(vtkAlgorithm::CAN_PRODUCE_SUB_EXTENT(), 1); // pieces are cut from the whole
   return 1;
 }
 
@@ -222,6 +225,23 @@ int vtkVoxxPhantomSource::RequestData(
   field->AddArray(centers);
   field->AddArray(axes);
   field->AddArray(rotations);
+
+  // A piece (MPI rank) or sub-extent request: the same voxels as the whole, cut out of it.
+  int piece[6];
+  outInfo->Get(vtkStreamingDemandDrivenPipeline::UPDATE_EXTENT(), piece);
+  bool empty = false;
+  for (int a = 0; a < 3; ++a)
+  {
+    piece[2 * a] = std::max(piece[2 * a], extent[2 * a]);
+    piece[2 * a + 1] = std::min(piece[2 * a + 1], extent[2 * a + 1]);
+    empty = empty || piece[2 * a + 1] < piece[2 * a];
+  }
+  if (empty)
+  {
+    output->Initialize();
+    return 1;
+  }
+  vtkVoxxCropImage(output, piece);
   return 1;
 }
 

@@ -92,6 +92,7 @@ add_subdirectory(Unit)
 add_subdirectory(Cxx)
 add_subdirectory(Python)
 add_subdirectory(ParaView)
+add_subdirectory(MPI)
 # Benchmarks are programs, not tests: they are built here and run by Documentation/benchmarks/*.
 add_subdirectory(Benchmarks)
 

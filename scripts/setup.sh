@@ -15,7 +15,7 @@ packages=(
   libhdf5-openmpi-dev liblz4-dev libopenmpi-dev libnetcdf-dev libtheora-dev
   libdouble-conversion-dev libutfcpp-dev libboost-dev libexpat1-dev libeigen3-dev
   libfreetype-dev libjpeg-dev liblzma-dev libxml2-dev libpng-dev python3-dev libx11-dev zlib1g-dev
-  libgtest-dev googletest python3-numpy python3-scipy python3-tifffile python3-matplotlib ffmpeg
+  openmpi-bin libgtest-dev googletest python3-numpy python3-scipy python3-tifffile python3-matplotlib ffmpeg
 )
 "$root/scripts/apt-install.sh" "voxx setup" "${packages[@]}"
 

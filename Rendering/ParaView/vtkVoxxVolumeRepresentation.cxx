@@ -1,7 +1,9 @@
 #include "vtkVoxxVolumeRepresentation.h"
 
 #include "vtkDataArray.h"
+#include "vtkImageAppend.h"
 #include "vtkImageData.h"
+#include "vtkMultiProcessController.h"
 #include "vtkObjectFactory.h"
 #include "vtkPVLODVolume.h"
 #include "vtkPointData.h"
@@ -11,6 +13,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 vtkStandardNewMacro(vtkVoxxVolumeRepresentation);
 
@@ -36,8 +39,17 @@ void vtkVoxxVolumeRepresentation::SetVoxxBlendMode(int mode)
   mode = std::max(static_cast<int>(ALPHA), std::min(static_cast<int>(MEAN), mode));
   if (mode != this->VoxxBlendMode)
   {
+    const bool gathers = [](int m) { return m == MAXIMUM || m == MEAN; }(mode);
+    const bool gathered = this->VoxxBlendMode == MAXIMUM || this->VoxxBlendMode == MEAN;
     this->VoxxBlendMode = mode;
-    this->Modified();
+    if (gathers != gathered)
+    {
+      this->MarkModified(); // RequestData decides what each rank renders (see there)
+    }
+    else
+    {
+      this->Modified();
+    }
   }
 }
 
@@ -83,6 +95,58 @@ void vtkVoxxVolumeRepresentation::SetChannelColoring(int mode)
     this->DyeTime = 0;
     this->Modified();
   }
+}
+
+//------------------------------------------------------------------------------
+int vtkVoxxVolumeRepresentation::RequestData(
+  vtkInformation* request, vtkInformationVector** inputVector, vtkInformationVector* outputVector)
+{
+  const int ok = this->Superclass::RequestData(request, inputVector, outputVector);
+  this->Gathered = false;
+  // Under MPI each rank renders its piece and IceT blends the ranks' images in depth order
+  // ("over"). That is alpha compositing, exact for Alpha; a maximum or a mean along the ray is
+  // not an "over" of the pieces' maxima or means. So for those two every rank sends its piece
+  // to rank 0, which renders the whole image; the others render nothing (their images are
+  // empty, so the blend is rank 0's image). This runs on every rank together (RequestData is
+  // collective in ParaView's update); the blend mode is the same on all of them.
+  vtkMultiProcessController* controller = vtkMultiProcessController::GetGlobalController();
+  if (!ok || !controller || controller->GetNumberOfProcesses() < 2 ||
+    (this->VoxxBlendMode != MAXIMUM && this->VoxxBlendMode != MEAN))
+  {
+    return ok;
+  }
+  vtkImageData* piece = vtkImageData::SafeDownCast(this->Cache);
+  vtkNew<vtkImageData> nothing;
+  std::vector<vtkSmartPointer<vtkDataObject>> pieces;
+  controller->Gather(piece ? static_cast<vtkDataObject*>(piece) : nothing.GetPointer(), pieces, 0);
+  vtkSmartPointer<vtkImageData> image = vtkSmartPointer<vtkImageData>::New();
+  if (controller->GetLocalProcessId() == 0)
+  {
+    vtkNew<vtkImageAppend> append;
+    append->PreserveExtentsOn();
+    for (const auto& p : pieces)
+    {
+      vtkImageData* part = vtkImageData::SafeDownCast(p);
+      if (part && part->GetNumberOfPoints() > 0)
+      {
+        append->AddInputData(part);
+      }
+    }
+    if (append->GetNumberOfInputConnections(0) > 0)
+    {
+      append->Update();
+      image->ShallowCopy(append->GetOutput());
+      if (piece)
+      {
+        image->SetDirectionMatrix(piece->GetDirectionMatrix());
+      }
+    }
+  }
+  this->Cache = image;
+  this->VolumeMapper->SetInputData(image);
+  this->DataSize = image->GetActualMemorySize();
+  this->Gathered = true;
+  return ok;
 }
 
 //------------------------------------------------------------------------------

@@ -98,6 +98,8 @@ protected:
   ~vtkVoxxVolumeRepresentation() override;
 
   void UpdateMapperParameters() override;
+  // Under MPI with Maximum or Mean: gathers the pieces into one image on rank 0 (see .cxx).
+  int RequestData(vtkInformation*, vtkInformationVector**, vtkInformationVector*) override;
 
   int VoxxBlendMode = ALPHA;
   int ParaViewBlendMode = 0;
@@ -107,6 +109,7 @@ protected:
   vtkNew<vtkVolumeProperty> DyeProperty;
   vtkNew<vtkVoxxChannelTransferFunctions> Dyes;
   vtkMTimeType DyeTime = 0; // MTime of the scalars the dye property was filled from
+  bool Gathered = false;     // this rank renders the gathered whole image, or nothing
 
 private:
   vtkVoxxVolumeRepresentation(const vtkVoxxVolumeRepresentation&) = delete;
