@@ -66,6 +66,8 @@ int vtkVoxxRegionSelector::RequestInformation(
   inInfo->Get(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT(), whole);
   outInfo->Set(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT(), whole, 6);
   vtkDataObject::SetPointDataActiveScalarInfo(outInfo, VTK_UNSIGNED_CHAR, 1);
+  // Pieces (MPI ranks): each rank selects on the whole input and keeps its piece of the result.
+  outInfo->Set(vtkAlgorithm::CAN_PRODUCE_SUB_EXTENT(), 1);
   return 1;
 }
 
@@ -196,6 +198,19 @@ int vtkVoxxRegionSelector::RequestData(
       outExt[2 * a] = std::max(ext[2 * a], ext[2 * a] + box[2 * a] - this->Margin);
       outExt[2 * a + 1] = std::min(ext[2 * a + 1], ext[2 * a] + box[2 * a + 1] + this->Margin);
     }
+  vtkInformation* outInfo = outputVector->GetInformationObject(0);
+  if (outInfo->Get(vtkStreamingDemandDrivenPipeline::UPDATE_NUMBER_OF_PIECES()) > 1)
+  {
+    int piece[6];
+    outInfo->Get(vtkStreamingDemandDrivenPipeline::UPDATE_EXTENT(), piece);
+    for (int a = 0; a < 3; ++a)
+    {
+      outExt[2 * a] = std::max(outExt[2 * a], piece[2 * a]);
+      outExt[2 * a + 1] = std::min(outExt[2 * a + 1], piece[2 * a + 1]);
+      if (outExt[2 * a + 1] < outExt[2 * a])
+        return 1; // this piece holds none of the selection: the output stays empty
+    }
+  }
   output->SetExtent(outExt);
   output->SetSpacing(input->GetSpacing());
   output->SetOrigin(input->GetOrigin());

@@ -16,10 +16,11 @@ from paraview.simple import *  # noqa: F401,F403
 from vtkmodules.vtkParallelCore import vtkMultiProcessController
 
 stack, out = sys.argv[1], sys.argv[2]
+threads = int(os.environ.get("VOXX_THREADS", "0"))  # per rank; 0 = all cores (the default)
 os.makedirs(out, exist_ok=True)
 LoadDistributedPlugin("VoxxPlugin", remote=False, ns=globals())
 ranks = vtkMultiProcessController.GetGlobalController().GetNumberOfProcesses()
-times = {"ranks": ranks}
+times = {"ranks": ranks, "threads_per_rank": threads}
 
 reader = VoxxTIFFStackReader(FileNames=[stack])
 smooth = VoxxConvolution(Input=reader)
@@ -29,6 +30,8 @@ seg = VoxxTopologicalMapSegmenter(Input=smooth)
 seg.MergeCriterion = "Intensity difference"
 seg.Threshold = 60.0
 seg.MinimumRegionSize = 20
+smooth.NumberOfThreads = threads
+seg.NumberOfThreads = threads
 
 t = time.perf_counter()
 reader.UpdatePipeline()
@@ -44,6 +47,11 @@ SaveData(os.path.join(out, "reader.pvti"), proxy=reader, DataMode="Binary")
 SaveData(os.path.join(out, "smooth.pvti"), proxy=smooth, DataMode="Binary")
 SaveData(os.path.join(out, "segmented.pvti"), proxy=OutputPort(seg, 0), DataMode="Binary")
 SaveData(os.path.join(out, "regions.csv"), proxy=OutputPort(seg, 1))
+pick = VoxxRegionSelector(Input=OutputPort(seg, 0))
+pick.RegionIds = [2, 3, 4]
+pick.OutputMode = "Crop"
+pick.Margin = 2
+SaveData(os.path.join(out, "selected.pvti"), proxy=pick, DataMode="Binary")
 
 view = CreateView("RenderView")
 view.ViewSize = [320, 320]
@@ -59,6 +67,7 @@ lut.VectorComponent = 0
 lut.RescaleTransferFunction(0.0, 1200.0)
 GetOpacityTransferFunction("Intensity").RescaleTransferFunction(0.0, 1200.0)
 rep.VoxxChannelColoring = "Color map"
+rep.VoxxThreads = threads
 view.ResetCamera()
 cam = view.GetActiveCamera()
 cam.Elevation(30)

@@ -7,7 +7,7 @@ the stack rendered with Voxx Ray Cast in each blend mode. Checked here, for each
   than the image, together covering it), so the reader read only its piece;
 - the reader's and the convolution's images equal the serial ones exactly (the convolution's
   halo is requested from the reader: no seams);
-- the region image equals the serial one exactly (the documented renumbering is none), which
+- the region image equals the serial one exactly, and so does a Voxx Region Selector crop of it (the documented renumbering is none), which
   implies the same partition; and the region table equals the serial table;
 - the renders: Alpha (pieces composited in depth order by IceT) and Maximum/Mean (pieces
   gathered on rank 0, which renders them all) within the stated tolerance of the serial image:
@@ -71,15 +71,30 @@ def pieces(pvti):
 
 
 def image(pvti, name):
+    """The array `name` over the box the .pvti's pieces cover (each piece file read alone, so a
+    selection cropped to a box compares too), with that box."""
     from vtkmodules.util.numpy_support import vtk_to_numpy
-    from vtkmodules.vtkIOXML import vtkXMLPImageDataReader
+    from vtkmodules.vtkIOXML import vtkXMLImageDataReader
 
-    r = vtkXMLPImageDataReader()
-    r.SetFileName(pvti)
-    r.Update()
-    a = r.GetOutput().GetPointData().GetArray(name)
-    assert a is not None, "%s: no array %s" % (pvti, name)
-    return vtk_to_numpy(a).copy()
+    root = ET.parse(pvti).getroot()
+    parts = []
+    for p in root.iter("Piece"):
+        r = vtkXMLImageDataReader()
+        r.SetFileName(os.path.join(os.path.dirname(pvti), p.get("Source")))
+        r.Update()
+        img = r.GetOutput()
+        a = img.GetPointData().GetArray(name)
+        assert a is not None, "%s: no array %s" % (pvti, name)
+        e = img.GetExtent()
+        v = vtk_to_numpy(a)
+        parts.append((e, v.reshape((e[5] - e[4] + 1, e[3] - e[2] + 1, e[1] - e[0] + 1) + v.shape[1:])))
+    lo = [min(e[2 * k] for e, _ in parts) for k in range(3)]
+    hi = [max(e[2 * k + 1] for e, _ in parts) for k in range(3)]
+    out = np.full((hi[2] - lo[2] + 1, hi[1] - lo[1] + 1, hi[0] - lo[0] + 1) + parts[0][1].shape[3:],
+                  -1, dtype=np.float64)
+    for e, v in parts:
+        out[e[4] - lo[2]:e[5] - lo[2] + 1, e[2] - lo[1]:e[3] - lo[1] + 1, e[0] - lo[0]:e[1] - lo[0] + 1] = v
+    return out, (lo, hi)
 
 
 def table(path):
@@ -116,13 +131,14 @@ for ranks in (2, 3):
         if len(ext) != ranks or max(n) >= wholeN or sum(n) < wholeN:
             failures.append("%d ranks: %s pieces %s do not split %s" % (ranks, stage, ext, whole))
     # Images equal the serial ones exactly.
-    for stage, name in (("reader", "Intensity"), ("smooth", "Intensity"), ("segmented", "RegionId")):
-        a = image(os.path.join(serial, stage + ".pvti"), name)
-        b = image(os.path.join(out, stage + ".pvti"), name)
-        if a.shape != b.shape or not np.array_equal(a, b):
+    for stage, name in (("reader", "Intensity"), ("smooth", "Intensity"), ("segmented", "RegionId"),
+                        ("selected", "Mask"), ("selected", "RegionId")):
+        a, boxA = image(os.path.join(serial, stage + ".pvti"), name)
+        b, boxB = image(os.path.join(out, stage + ".pvti"), name)
+        if boxA != boxB or a.shape != b.shape or not np.array_equal(a, b):
             bad = int(np.count_nonzero(a != b)) if a.shape == b.shape else -1
             failures.append("%d ranks: %s/%s differs from serial (%d values)" % (ranks, stage, name, bad))
-    ids = image(os.path.join(out, "segmented.pvti"), "RegionId")
+    ids, _ = image(os.path.join(out, "segmented.pvti"), "RegionId")
     print("%d ranks: %d regions, partition equal to serial" % (ranks, ids.max()))
     if table(os.path.join(serial, "regions.csv")) != table(os.path.join(out, "regions.csv")):
         failures.append("%d ranks: region table differs from serial" % ranks)
