@@ -2,6 +2,7 @@
 
 #include "vtkCellArray.h"
 #include "vtkCellData.h"
+#include "vtkCommunicator.h"
 #include "vtkDataArray.h"
 #include "vtkDoubleArray.h"
 #include "vtkFieldData.h"
@@ -115,7 +116,23 @@ vtkSmartPointer<A> Column(vtkTable* table, const char* name, vtkIdType rows)
 
 } // namespace
 
+struct vtkVoxxCMapSegmenter::DistributedCache
+{
+  vtkSmartPointer<vtkImageData> image;
+  vtkSmartPointer<vtkTable> table;
+  vtkSmartPointer<vtkPolyData> geometry;
+  vtkMTimeType inputTime = 0, filterTime = 0;
+  int extent[6] = { 0, -1, 0, -1, 0, -1 };
+  int regions = 0;
+};
+
+vtkVoxxCMapSegmenter::~vtkVoxxCMapSegmenter()
+{
+  delete this->Cache;
+}
+
 vtkVoxxCMapSegmenter::vtkVoxxCMapSegmenter()
+  : Cache(new DistributedCache)
 {
   this->SetNumberOfInputPorts(1);
   this->SetNumberOfOutputPorts(3);
@@ -299,6 +316,28 @@ int vtkVoxxCMapSegmenter::SegmentDistributed(vtkMultiProcessController* controll
   // over the whole image), so rank 0 segments the gathered image with the serial code and each
   // rank gets its piece of the region image back: the result is the serial one, exactly.
   const int rank = controller->GetLocalProcessId();
+  // The same piece again (ParaView updates each output port with its own request): every rank
+  // must agree before the cached result stands in for a new gather.
+  DistributedCache& cache = *this->Cache;
+  const vtkMTimeType inputTime =
+    std::max(input->GetMTime(), array ? array->GetMTime() : vtkMTimeType(0));
+  int ext[6];
+  input->GetExtent(ext);
+  int valid = (cache.image && cache.inputTime == inputTime &&
+                cache.filterTime == this->GetMTime() && std::equal(ext, ext + 6, cache.extent))
+    ? 1
+    : 0;
+  int allValid = 0;
+  controller->AllReduce(&valid, &allValid, 1, vtkCommunicator::MIN_OP);
+  if (allValid)
+  {
+    output->ShallowCopy(cache.image);
+    table->ShallowCopy(cache.table);
+    geometry->ShallowCopy(cache.geometry);
+    this->NumberOfRegions = cache.regions;
+    return 1;
+  }
+  cache.image = nullptr;
   const bool ok = this->CheckInput(input, array);
   std::vector<vtkDataArray*> arrays;
   if (ok)
@@ -351,6 +390,16 @@ int vtkVoxxCMapSegmenter::SegmentDistributed(vtkMultiProcessController* controll
 
   // The region table and the map's geometry live on rank 0 (the other ranks' are empty, so
   // ParaView's merge of the ranks' tables is rank 0's table).
+  cache.image = vtkSmartPointer<vtkImageData>::New();
+  cache.image->ShallowCopy(output);
+  cache.table = vtkSmartPointer<vtkTable>::New();
+  cache.table->ShallowCopy(table);
+  cache.geometry = vtkSmartPointer<vtkPolyData>::New();
+  cache.geometry->ShallowCopy(geometry);
+  cache.inputTime = inputTime;
+  cache.filterTime = this->GetMTime();
+  std::copy(ext, ext + 6, cache.extent);
+  cache.regions = this->NumberOfRegions;
   return 1;
 }
 

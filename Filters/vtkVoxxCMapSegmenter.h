@@ -111,7 +111,7 @@ public:
 
 protected:
   vtkVoxxCMapSegmenter();
-  ~vtkVoxxCMapSegmenter() override = default;
+  ~vtkVoxxCMapSegmenter() override;
 
   int FillOutputPortInformation(int port, vtkInformation* info) override;
   int RequestInformation(vtkInformation*, vtkInformationVector**, vtkInformationVector*) override;
@@ -127,6 +127,11 @@ protected:
   int NumberOfRegions = 0;
 
 private:
+  // Under MPI: the last distributed result, reused when ParaView asks again for the same piece
+  // through another output port (it would otherwise gather and segment again).
+  struct DistributedCache;
+  DistributedCache* Cache;
+
   bool CheckInput(vtkImageData* input, vtkDataArray* array);
   // The serial segmentation of `input` into the three outputs (the image: input + RegionId).
   int Segment(vtkImageData* input, vtkDataArray* array, vtkDataArray* intensity,

@@ -1,16 +1,19 @@
 #include "vtkVoxxRegionSelector.h"
 
+#include "vtkCommunicator.h"
 #include "vtkDataArray.h"
 #include "vtkFieldData.h"
 #include "vtkImageData.h"
 #include "vtkInformation.h"
 #include "vtkInformationVector.h"
+#include "vtkMultiProcessController.h"
 #include "vtkObjectFactory.h"
 #include "vtkPointData.h"
 #include "vtkSmartPointer.h"
 #include "vtkStreamingDemandDrivenPipeline.h"
 #include "vtkUnsignedCharArray.h"
 #include "vtkVoxxFilterUtilities.h"
+#include "vtkVoxxPieceExchange.h"
 
 #include <algorithm>
 #include <cmath>
@@ -18,6 +21,7 @@
 #include <sstream>
 #include <string>
 #include <unordered_set>
+#include <vector>
 
 vtkStandardNewMacro(vtkVoxxRegionSelector);
 
@@ -72,9 +76,19 @@ int vtkVoxxRegionSelector::RequestInformation(
 }
 
 int vtkVoxxRegionSelector::RequestUpdateExtent(
-  vtkInformation*, vtkInformationVector** inputVector, vtkInformationVector*)
+  vtkInformation*, vtkInformationVector** inputVector, vtkInformationVector* outputVector)
 {
-  vtkVoxxRequestWholeInput(inputVector[0]->GetInformationObject(0)); // the box needs all of it
+  vtkInformation* inInfo = inputVector[0]->GetInformationObject(0);
+  vtkInformation* outInfo = outputVector->GetInformationObject(0);
+  if (vtkVoxxDistributedController(outInfo))
+  {
+    // One rank of several: its piece; the seed's region and the box are agreed in RequestData.
+    int piece[6];
+    vtkVoxxPieceExtent(outInfo, piece);
+    vtkVoxxRequestInputExtent(inInfo, piece);
+    return 1;
+  }
+  vtkVoxxRequestWholeInput(inInfo); // the box needs all of it
   return 1;
 }
 
@@ -111,23 +125,44 @@ int vtkVoxxRegionSelector::RequestData(
 
   // The chosen ids.
   std::unordered_set<long long> chosen;
+  vtkMultiProcessController* controller =
+    vtkVoxxDistributedController(outputVector->GetInformationObject(0));
+  const bool leader = !controller || controller->GetLocalProcessId() == 0;
   if (this->SelectionMode == BY_SEED_POINT)
   {
+    // The seed must lie in the whole image; under MPI the rank whose piece holds it tells the
+    // others its region.
+    int whole[6];
+    inputVector[0]->GetInformationObject(0)->Get(
+      vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT(), whole);
     double ijk[3];
     input->TransformPhysicalPointToContinuousIndex(this->SeedPoint, ijk);
     int v[3];
+    bool mine = true;
     for (int a = 0; a < 3; ++a)
     {
       v[a] = static_cast<int>(std::floor(ijk[a] + 0.5));
-      if (!(v[a] >= ext[2 * a] && v[a] <= ext[2 * a + 1]))
+      if (!(v[a] >= whole[2 * a] && v[a] <= whole[2 * a + 1]))
       {
         vtkErrorMacro(<< "the seed point (" << this->SeedPoint[0] << ", " << this->SeedPoint[1]
                       << ", " << this->SeedPoint[2] << ") lies outside the image");
         return 0;
       }
+      mine = mine && v[a] >= ext[2 * a] && v[a] <= ext[2 * a + 1];
     }
-    const vtkIdType i = (v[0] - ext[0]) + vtkIdType(dims[0]) * ((v[1] - ext[2]) + vtkIdType(dims[1]) * (v[2] - ext[4]));
-    chosen.insert(static_cast<long long>(ids->GetTuple1(i)));
+    long long id = std::numeric_limits<long long>::min();
+    if (mine)
+    {
+      const vtkIdType i = (v[0] - ext[0]) + vtkIdType(dims[0]) * ((v[1] - ext[2]) + vtkIdType(dims[1]) * (v[2] - ext[4]));
+      id = static_cast<long long>(ids->GetTuple1(i));
+    }
+    if (controller)
+    {
+      long long any = id;
+      controller->AllReduce(&id, &any, 1, vtkCommunicator::MAX_OP);
+      id = any;
+    }
+    chosen.insert(id);
   }
   else
   {
@@ -170,11 +205,38 @@ int vtkVoxxRegionSelector::RequestData(
         }
       }
   }
+  if (controller)
+  {
+    // The box and the regions present, over all ranks (the box in whole-image indices).
+    int local[6], global[6];
+    for (int a = 0; a < 3; ++a)
+    {
+      const bool none = box[2 * a] > box[2 * a + 1];
+      local[2 * a] = none ? std::numeric_limits<int>::max() : box[2 * a] + ext[2 * a];
+      local[2 * a + 1] = none ? std::numeric_limits<int>::max() : -(box[2 * a + 1] + ext[2 * a]);
+    }
+    controller->AllReduce(local, global, 6, vtkCommunicator::MIN_OP);
+    for (int a = 0; a < 3; ++a)
+    {
+      const bool none = global[2 * a] == std::numeric_limits<int>::max();
+      box[2 * a] = none ? std::numeric_limits<int>::max() : global[2 * a] - ext[2 * a];
+      box[2 * a + 1] = none ? std::numeric_limits<int>::min() : -global[2 * a + 1] - ext[2 * a];
+    }
+    std::vector<long long> order(chosen.begin(), chosen.end());
+    std::sort(order.begin(), order.end());
+    std::vector<int> here(order.size()), anywhere(order.size());
+    for (std::size_t k = 0; k < order.size(); ++k)
+      here[k] = present.count(order[k]) ? 1 : 0;
+    controller->AllReduce(here.data(), anywhere.data(), vtkIdType(order.size()), vtkCommunicator::MAX_OP);
+    for (std::size_t k = 0; k < order.size(); ++k)
+      if (anywhere[k])
+        present.insert(order[k]);
+  }
   for (long long r : chosen)
     if (present.count(r))
       this->Selected.push_back(vtkIdType(r));
   std::sort(this->Selected.begin(), this->Selected.end());
-  if (this->Selected.size() != chosen.size())
+  if (this->Selected.size() != chosen.size() && leader)
   {
     std::ostringstream missing;
     for (long long r : chosen)

@@ -8,6 +8,7 @@
 #include "vtkPVLODVolume.h"
 #include "vtkPointData.h"
 #include "vtkVolumeProperty.h"
+#include "vtkCommunicator.h"
 #include "vtkVoxxChannelTransferFunctions.h"
 #include "vtkVoxxRayCastMapper.h"
 
@@ -16,6 +17,95 @@
 #include <vector>
 
 vtkStandardNewMacro(vtkVoxxVolumeRepresentation);
+
+namespace
+{
+// The low/high percentiles of component `comp` of `array` over all ranks' pieces, each point
+// counted once: neighbouring pieces share a layer of points, owned by the piece below it (a
+// piece drops its upper layer on each axis unless it is the image's). The ranks' histograms are
+// summed and the percentile is the sample at rank floor(p/100 (n - 1)), as in
+// voxx::compute_percentiles: exact for 8- and 16-bit integers (one bin per value); other types
+// use 65536 bins between the global minimum and maximum (within one bin of the serial value).
+// Collective: every rank calls it with the same `type` (a rank without the array passes null).
+bool GlobalPercentiles(vtkMultiProcessController* c, vtkImageData* piece, vtkDataArray* array,
+  int type, int comp, const int whole[6], double lowP, double highP, double out[2])
+{
+  const bool exact = type == VTK_UNSIGNED_CHAR || type == VTK_SIGNED_CHAR || type == VTK_CHAR ||
+    type == VTK_UNSIGNED_SHORT || type == VTK_SHORT;
+  const int bins = (type == VTK_UNSIGNED_CHAR || type == VTK_SIGNED_CHAR || type == VTK_CHAR) ? 256 : 65536;
+  double offset = 0.0, width = 1.0;
+  if (exact)
+  {
+    offset = (type == VTK_SIGNED_CHAR || type == VTK_CHAR) ? -128.0 : (type == VTK_SHORT ? -32768.0 : 0.0);
+  }
+  int ext[6] = { 0, -1, 0, -1, 0, -1 };
+  if (piece && array)
+  {
+    piece->GetExtent(ext);
+  }
+  int own[6];
+  for (int a = 0; a < 3; ++a)
+  {
+    own[2 * a] = ext[2 * a];
+    own[2 * a + 1] = ext[2 * a + 1] < whole[2 * a + 1] ? ext[2 * a + 1] - 1 : ext[2 * a + 1];
+  }
+  const vtkIdType nx = ext[1] - ext[0] + 1, ny = ext[3] - ext[2] + 1;
+  auto forEach = [&](auto&& f) {
+    if (!piece || !array)
+      return;
+    for (int k = own[4]; k <= own[5]; ++k)
+      for (int j = own[2]; j <= own[3]; ++j)
+        for (int i = own[0]; i <= own[1]; ++i)
+        {
+          const double v = array->GetComponent(
+            (i - ext[0]) + nx * ((j - ext[2]) + ny * vtkIdType(k - ext[4])), comp);
+          if (!std::isnan(v))
+            f(v);
+        }
+  };
+  if (!exact)
+  {
+    double lo = VTK_DOUBLE_MAX, hi = -VTK_DOUBLE_MAX;
+    forEach([&](double v) {
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    });
+    double glo = 0, ghi = 0;
+    c->AllReduce(&lo, &glo, 1, vtkCommunicator::MIN_OP);
+    c->AllReduce(&hi, &ghi, 1, vtkCommunicator::MAX_OP);
+    if (!(glo <= ghi))
+      return false;
+    offset = glo;
+    width = ghi > glo ? (ghi - glo) / (bins - 1) : 1.0;
+  }
+  std::vector<long long> counts(std::size_t(bins), 0), total(std::size_t(bins), 0);
+  forEach([&](double v) {
+    const double b = std::floor((v - offset) / width + (exact ? 0.0 : 0.5));
+    counts[std::size_t(std::max(0.0, std::min(double(bins - 1), b)))] += 1;
+  });
+  c->AllReduce(counts.data(), total.data(), bins, vtkCommunicator::SUM_OP);
+  long long n = 0;
+  for (long long t : total)
+    n += t;
+  if (n == 0)
+    return false;
+  const double ps[2] = { lowP, highP };
+  for (int q = 0; q < 2; ++q)
+  {
+    const long long rank = std::min(n - 1, (long long)std::floor(ps[q] / 100.0 * double(n - 1)));
+    long long seen = 0;
+    int b = 0;
+    for (; b < bins; ++b)
+    {
+      seen += total[std::size_t(b)];
+      if (seen > rank)
+        break;
+    }
+    out[q] = offset + width * std::min(b, bins - 1);
+  }
+  return true;
+}
+} // namespace
 
 //------------------------------------------------------------------------------
 vtkVoxxVolumeRepresentation::vtkVoxxVolumeRepresentation()
@@ -110,9 +200,15 @@ int vtkVoxxVolumeRepresentation::RequestData(
   // empty, so the blend is rank 0's image). This runs on every rank together (RequestData is
   // collective in ParaView's update); the blend mode is the same on all of them.
   vtkMultiProcessController* controller = vtkMultiProcessController::GetGlobalController();
-  if (!ok || !controller || controller->GetNumberOfProcesses() < 2 ||
-    (this->VoxxBlendMode != MAXIMUM && this->VoxxBlendMode != MEAN))
+  this->GlobalDyeRanges.clear();
+  this->DyeTime = 0;
+  if (!ok || !controller || controller->GetNumberOfProcesses() < 2)
   {
+    return ok;
+  }
+  if (this->VoxxBlendMode != MAXIMUM && this->VoxxBlendMode != MEAN)
+  {
+    this->ComputeGlobalDyeRanges(controller);
     return ok;
   }
   vtkImageData* piece = vtkImageData::SafeDownCast(this->Cache);
@@ -147,6 +243,51 @@ int vtkVoxxVolumeRepresentation::RequestData(
   this->DataSize = image->GetActualMemorySize();
   this->Gathered = true;
   return ok;
+}
+
+//------------------------------------------------------------------------------
+void vtkVoxxVolumeRepresentation::ComputeGlobalDyeRanges(vtkMultiProcessController* controller)
+{
+  // Rank 0 names the point arrays of 1-4 components; every rank then takes part in each
+  // array's histograms (with nothing where it lacks the array or has no piece).
+  vtkImageData* piece = vtkImageData::SafeDownCast(this->Cache);
+  std::string names;
+  if (controller->GetLocalProcessId() == 0 && piece)
+  {
+    vtkPointData* pd = piece->GetPointData();
+    for (int a = 0; a < pd->GetNumberOfArrays(); ++a)
+    {
+      vtkDataArray* array = pd->GetArray(a);
+      if (array && array->GetName() && array->GetNumberOfComponents() <= 4)
+        names += std::string(array->GetName()) + '\n';
+    }
+  }
+  int length = int(names.size());
+  controller->Broadcast(&length, 1, 0);
+  names.resize(std::size_t(length));
+  controller->Broadcast(&names[0], length, 0);
+  std::size_t start = 0;
+  while (start < names.size())
+  {
+    const std::size_t end = names.find('\n', start);
+    const std::string name = names.substr(start, end - start);
+    start = end + 1;
+    vtkDataArray* array = piece ? piece->GetPointData()->GetArray(name.c_str()) : nullptr;
+    int info[2] = { array ? array->GetDataType() : -1, array ? array->GetNumberOfComponents() : -1 };
+    int agreed[2] = { -1, -1 };
+    controller->AllReduce(info, agreed, 2, vtkCommunicator::MAX_OP);
+    std::vector<std::array<double, 2>> ranges;
+    bool ok = agreed[0] >= 0;
+    for (int c = 0; ok && c < agreed[1]; ++c)
+    {
+      double r[2];
+      ok = GlobalPercentiles(controller, piece, array, agreed[0], c, this->WholeExtent,
+        this->Dyes->GetLowPercentile(), this->Dyes->GetHighPercentile(), r);
+      ranges.push_back({ r[0], r[1] });
+    }
+    if (ok)
+      this->GlobalDyeRanges[name] = ranges;
+  }
 }
 
 //------------------------------------------------------------------------------
@@ -208,6 +349,16 @@ void vtkVoxxVolumeRepresentation::UpdateMapperParameters()
   {
     if (this->DyeTime != scalars->GetMTime())
     {
+      // Under MPI (pieces rendered per rank) the contrast of the whole image, else its own.
+      auto global = scalars->GetName() ? this->GlobalDyeRanges.find(scalars->GetName())
+                                       : this->GlobalDyeRanges.end();
+      for (int c = 0; c < comps; ++c)
+      {
+        if (global != this->GlobalDyeRanges.end() && c < int(global->second.size()))
+          this->Dyes->SetChannelRange(c, global->second[std::size_t(c)][0], global->second[std::size_t(c)][1]);
+        else
+          this->Dyes->RemoveChannelRange(c);
+      }
       if (this->Dyes->FillFromArray(scalars, this->DyeProperty))
       {
         this->DyeTime = scalars->GetMTime();

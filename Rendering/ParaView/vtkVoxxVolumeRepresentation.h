@@ -19,8 +19,14 @@
 
 #include "VoxxRenderingParaViewModule.h" // for export macro
 #include "vtkImageVolumeRepresentation.h"
-#include "vtkNew.h" // for members
+#include "vtkNew.h"                     // for members
 
+#include <array>  // for GlobalDyeRanges
+#include <map>    // for GlobalDyeRanges
+#include <string> // for GlobalDyeRanges
+#include <vector> // for GlobalDyeRanges
+
+class vtkMultiProcessController;
 class vtkVoxxChannelTransferFunctions;
 class vtkVoxxRayCastMapper;
 
@@ -100,6 +106,8 @@ protected:
   void UpdateMapperParameters() override;
   // Under MPI with Maximum or Mean: gathers the pieces into one image on rank 0 (see .cxx).
   int RequestData(vtkInformation*, vtkInformationVector**, vtkInformationVector*) override;
+  // Collective: fills GlobalDyeRanges from all ranks' pieces.
+  void ComputeGlobalDyeRanges(vtkMultiProcessController* controller);
 
   int VoxxBlendMode = ALPHA;
   int ParaViewBlendMode = 0;
@@ -110,6 +118,9 @@ protected:
   vtkNew<vtkVoxxChannelTransferFunctions> Dyes;
   vtkMTimeType DyeTime = 0; // MTime of the scalars the dye property was filled from
   bool Gathered = false;     // this rank renders the gathered whole image, or nothing
+  // Under MPI, per point array (by name) and channel: the dyes' low/high values from the
+  // percentiles of the whole image (all ranks), so that every piece gets the same contrast.
+  std::map<std::string, std::vector<std::array<double, 2>>> GlobalDyeRanges;
 
 private:
   vtkVoxxVolumeRepresentation(const vtkVoxxVolumeRepresentation&) = delete;

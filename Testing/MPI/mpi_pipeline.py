@@ -79,6 +79,12 @@ for mode in ("Alpha", "Maximum", "Mean"):
     Render(view)
     times["render_%s_s" % mode] = time.perf_counter() - t
     SaveScreenshot(os.path.join(out, "render_%s.png" % mode), view, ImageResolution=[320, 320])
+# Channel dyes with automatic contrast (percentiles of the whole image, whatever the pieces).
+rep.VoxxChannelColoring = "Channel dyes"
+for mode in ("Alpha", "Maximum"):
+    rep.VoxxBlendMode = mode
+    Render(view)
+    SaveScreenshot(os.path.join(out, "render_%sDyes.png" % mode), view, ImageResolution=[320, 320])
 
 with open(os.path.join(out, "times.json"), "w") as f:
     json.dump(times, f, indent=1)

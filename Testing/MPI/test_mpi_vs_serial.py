@@ -11,7 +11,8 @@ the stack rendered with Voxx Ray Cast in each blend mode. Checked here, for each
   implies the same partition; and the region table equals the serial table;
 - the renders: Alpha (pieces composited in depth order by IceT) and Maximum/Mean (pieces
   gathered on rank 0, which renders them all) within the stated tolerance of the serial image:
-  mean |difference| <= 0.25 of 255 and 99 % of the pixels within 3 of 255.
+  mean |difference| <= 0.25 of 255 and 99 % of the pixels within 3 of 255; also with channel
+  dyes and automatic contrast, whose percentiles are those of the whole image on every rank.
 """
 import csv
 import os
@@ -143,7 +144,7 @@ for ranks in (2, 3):
     if table(os.path.join(serial, "regions.csv")) != table(os.path.join(out, "regions.csv")):
         failures.append("%d ranks: region table differs from serial" % ranks)
     # Renders.
-    for mode in ("Alpha", "Maximum", "Mean"):
+    for mode in ("Alpha", "Maximum", "Mean", "AlphaDyes", "MaximumDyes"):
         a = png(os.path.join(serial, "render_%s.png" % mode))
         b = png(os.path.join(out, "render_%s.png" % mode))
         d = np.abs(a - b)

@@ -4,8 +4,8 @@
     /usr/bin/python3 Documentation/benchmarks/cuda/plot_cuda_benchmark.py \
         Documentation/benchmarks/cuda/cuda_raycast_benchmark.json
 
-writes Documentation/figures/cuda_raycast_benchmark.png (or the path given second) and, beside the
-JSON, a Markdown table of the same name.
+writes, beside the JSON and with its name, a chart (.png, or the path given second) and a Markdown
+table (.md).
 It only draws what the JSON holds (measured on the GPU named there); it measures nothing itself.
 """
 import json
@@ -18,7 +18,6 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-ROOT = os.path.dirname(os.path.dirname(HERE))
 
 
 def main(path, figure=None):
@@ -63,7 +62,7 @@ def main(path, figure=None):
     fig.suptitle("voxx::cuda ray caster, %s, %dx%dx%d uint16, %s" % (
         data["device"], data["volume"][0], data["volume"][1], data["volume"][2], data["date"][:10]))
     fig.tight_layout()
-    out = figure or os.path.join(ROOT, "Documentation", "figures", "cuda_raycast_benchmark.png")
+    out = figure or os.path.splitext(path)[0] + ".png"
     fig.savefig(out, dpi=110)
     print("wrote", out)
 
