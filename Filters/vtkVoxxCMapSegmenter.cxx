@@ -122,6 +122,8 @@ struct vtkVoxxCMapSegmenter::DistributedCache
   vtkSmartPointer<vtkTable> table;
   vtkSmartPointer<vtkPolyData> geometry;
   vtkMTimeType inputTime = 0, filterTime = 0;
+  const vtkDataArray* array = nullptr; // identities of the arrays segmented (with their MTimes)
+  const vtkDataArray* intensity = nullptr;
   int extent[6] = { 0, -1, 0, -1, 0, -1 };
   int regions = 0;
 };
@@ -319,11 +321,13 @@ int vtkVoxxCMapSegmenter::SegmentDistributed(vtkMultiProcessController* controll
   // The same piece again (ParaView updates each output port with its own request): every rank
   // must agree before the cached result stands in for a new gather.
   DistributedCache& cache = *this->Cache;
-  const vtkMTimeType inputTime =
-    std::max(input->GetMTime(), array ? array->GetMTime() : vtkMTimeType(0));
+  // The arrays, not the image: the executive touches the input's information between requests.
+  const vtkMTimeType inputTime = std::max(array ? array->GetMTime() : vtkMTimeType(0),
+    intensity ? intensity->GetMTime() : vtkMTimeType(0));
   int ext[6];
   input->GetExtent(ext);
-  int valid = (cache.image && cache.inputTime == inputTime &&
+  int valid = (cache.image && cache.array == array && cache.intensity == intensity &&
+                cache.inputTime == inputTime &&
                 cache.filterTime == this->GetMTime() && std::equal(ext, ext + 6, cache.extent))
     ? 1
     : 0;
@@ -397,6 +401,8 @@ int vtkVoxxCMapSegmenter::SegmentDistributed(vtkMultiProcessController* controll
   cache.geometry = vtkSmartPointer<vtkPolyData>::New();
   cache.geometry->ShallowCopy(geometry);
   cache.inputTime = inputTime;
+  cache.array = array;
+  cache.intensity = intensity;
   cache.filterTime = this->GetMTime();
   std::copy(ext, ext + 6, cache.extent);
   cache.regions = this->NumberOfRegions;

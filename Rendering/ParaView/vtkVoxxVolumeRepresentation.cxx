@@ -1,6 +1,7 @@
 #include "vtkVoxxVolumeRepresentation.h"
 
 #include "vtkDataArray.h"
+#include "vtkFieldData.h"
 #include "vtkImageAppend.h"
 #include "vtkImageData.h"
 #include "vtkMultiProcessController.h"
@@ -212,9 +213,16 @@ int vtkVoxxVolumeRepresentation::RequestData(
     return ok;
   }
   vtkImageData* piece = vtkImageData::SafeDownCast(this->Cache);
-  vtkNew<vtkImageData> nothing;
+  // What travels: geometry and point arrays (field data, e.g. strings with spaces, does not
+  // survive the legacy-format marshalling and is not rendered).
+  vtkNew<vtkImageData> part;
+  if (piece)
+  {
+    part->ShallowCopy(piece);
+    part->GetFieldData()->Initialize();
+  }
   std::vector<vtkSmartPointer<vtkDataObject>> pieces;
-  controller->Gather(piece ? static_cast<vtkDataObject*>(piece) : nothing.GetPointer(), pieces, 0);
+  controller->Gather(part, pieces, 0);
   vtkSmartPointer<vtkImageData> image = vtkSmartPointer<vtkImageData>::New();
   if (controller->GetLocalProcessId() == 0)
   {

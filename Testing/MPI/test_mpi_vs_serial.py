@@ -26,6 +26,9 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.environ["VOXX_SOURCE_DIR"], "Testing", "Python"))
 from voxx_testing import skip, temp_dir  # noqa: E402
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from mpi_data import make_stack  # noqa: E402
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 PVBATCH = shutil.which("pvbatch")
 MPIEXEC = shutil.which("mpiexec")
@@ -35,30 +38,15 @@ if not PVBATCH or not MPIEXEC:
 work = temp_dir("mpi_vs_serial")
 
 
-def make_stack(path):
-    import tifffile
-    from vtkmodules.util.numpy_support import vtk_to_numpy
-    from voxx import vtkVoxxPhantomSource
-
-    p = vtkVoxxPhantomSource()
-    p.SetDimensions(96, 80, 36)
-    p.SetNumberOfNuclei(12)
-    p.SetNumberOfChannels(2)
-    p.Update()
-    img = p.GetOutput()
-    nx, ny, nz = img.GetDimensions()
-    s = img.GetPointData().GetScalars()
-    a = vtk_to_numpy(s).reshape(nz, ny, nx, s.GetNumberOfComponents())
-    tifffile.imwrite(path, np.moveaxis(a, -1, 1), imagej=True, metadata={"axes": "ZCYX"})
-
-
 def run(ranks, out):
     cmd = [PVBATCH, "--force-offscreen-rendering", os.path.join(HERE, "mpi_pipeline.py"), stack, out]
     if ranks > 1:
         cmd = [MPIEXEC, "--oversubscribe", "-n", str(ranks)] + cmd
         if os.geteuid() == 0:
             cmd.insert(1, "--allow-run-as-root")
-    r = subprocess.run(cmd, capture_output=True, text=True, timeout=500)
+    # Containers often forbid the cross-memory attach OpenMPI's shared-memory transport tries.
+    env = dict(os.environ, OMPI_MCA_btl_vader_single_copy_mechanism="none")
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=500, env=env)
     if r.returncode != 0 or not os.path.exists(os.path.join(out, "times.json")):
         print(r.stdout[-4000:], r.stderr[-4000:])
         raise SystemExit("pipeline on %d rank(s) failed (exit %d)" % (ranks, r.returncode))

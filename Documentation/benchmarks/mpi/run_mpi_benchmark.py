@@ -27,27 +27,11 @@ from benchinfo import machine_info, replace_write, write_json, write_text  # noq
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.normpath(os.path.join(HERE, "..", "..", ".."))
 PIPELINE = os.path.join(ROOT, "Testing", "MPI", "mpi_pipeline.py")
+sys.path.insert(0, os.path.join(ROOT, "Testing", "MPI"))
+from mpi_data import make_stack  # noqa: E402
 STAGES = [("reader_s", "read"), ("convolution_s", "Gaussian"), ("segmenter_s", "segment"),
           ("render_Alpha_s", "render Alpha"), ("render_Maximum_s", "render Maximum"),
           ("render_Mean_s", "render Mean")]
-
-
-def make_stack(path, size):
-    import numpy as np
-    import tifffile
-    from vtkmodules.util.numpy_support import vtk_to_numpy
-    from voxx import vtkVoxxPhantomSource
-
-    p = vtkVoxxPhantomSource()
-    p.SetDimensions(*size)
-    p.SetNumberOfNuclei(40)
-    p.SetNumberOfChannels(2)
-    p.Update()
-    img = p.GetOutput()
-    nx, ny, nz = img.GetDimensions()
-    s = img.GetPointData().GetScalars()
-    a = vtk_to_numpy(s).reshape(nz, ny, nx, s.GetNumberOfComponents())
-    tifffile.imwrite(path, np.moveaxis(a, -1, 1), imagej=True, metadata={"axes": "ZCYX"})
 
 
 def run(stack, ranks, threads, out):
@@ -58,7 +42,7 @@ def run(stack, ranks, threads, out):
             cmd.insert(1, "--allow-run-as-root")
     if not os.environ.get("DISPLAY"):
         cmd = ["xvfb-run", "-a"] + cmd
-    env = dict(os.environ, VOXX_THREADS=str(threads))
+    env = dict(os.environ, VOXX_THREADS=str(threads), OMPI_MCA_btl_vader_single_copy_mechanism="none")
     r = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=1200)
     if r.returncode != 0:
         sys.exit("failed: %s\n%s" % (" ".join(cmd), r.stderr[-3000:]))
@@ -122,7 +106,7 @@ def main():
         cores = os.cpu_count() or 2
         work = tempfile.mkdtemp(prefix="voxx_mpi_bench_")
         stack = os.path.join(work, "stack.tif")
-        make_stack(stack, a.size)
+        make_stack(stack, a.size, nuclei=40)
         result = {"machine": machine_info(), "size": a.size, "repeats": a.repeats,
                   "command": "/usr/bin/python3 Documentation/benchmarks/mpi/run_mpi_benchmark.py "
                              "--size %d %d %d --repeats %d" % (tuple(a.size) + (a.repeats,)),
