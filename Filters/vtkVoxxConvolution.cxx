@@ -409,6 +409,28 @@ int vtkVoxxConvolution::RequestData(
     return 0;
   }
 
+  // Stability: a Gaussian narrower than 0.3 voxel is not resolved by the grid. Its sampled
+  // kernel is nearly a delta (the nearest neighbours weigh exp(-1 / (2 sigma^2)) of the centre:
+  // 0.4 % at 0.3 voxel), so the filter returns nearly its input (test_convolution_stability).
+  if (s.kernel == voxx::KernelType::Gaussian || s.kernel == voxx::KernelType::Sharpen)
+  {
+    const double* spacing = input->GetSpacing();
+    const char* axis = "xyz";
+    for (int a = 0; a < (this->Dimensionality == 2 ? 2 : 3); ++a)
+    {
+      const double voxels = s.standardDeviation[a] / std::abs(spacing[a] != 0 ? spacing[a] : 1.0);
+      if (voxels > 0.0 && voxels < 0.3)
+      {
+        vtkWarningMacro(<< "StandardDeviation along " << axis[a] << " is " << s.standardDeviation[a]
+                        << " world units = " << voxels << " voxels: below 0.3 voxel the grid "
+                        << "cannot resolve the Gaussian (neighbours weigh "
+                        << 100.0 * std::exp(-1.0 / (2.0 * voxels * voxels))
+                        << " % of the centre), so the image is left nearly unchanged along "
+                        << axis[a] << ".");
+      }
+    }
+  }
+
   voxx::ConvolutionRun run;
   run.threads = this->NumberOfThreads;
   run.progress = [this](double f) {

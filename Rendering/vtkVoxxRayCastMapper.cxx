@@ -220,6 +220,7 @@ struct vtkVoxxRayCastMapper::Internals
   vtkMTimeType ChannelsScalarsTime = 0;
   int ChannelsComponents = 0;
   bool WarnedDependent = false;
+  double AliasingWarnedFor = 0.0; // the sample distance last warned about (each value once)
 
   // Frame buffers, reused between renders.
   std::vector<float> Image;
@@ -692,6 +693,35 @@ void vtkVoxxRayCastMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     sampleDistance = smallest / 64;
   }
   params.sampleDistance = sampleDistance;
+  // Aliasing: along the view direction, samples farther apart than one voxel (in some axis) can
+  // step over structures one voxel thin (the stability study in Documentation/SpeedAccuracy.md).
+  // Warned once per sample distance, not per frame.
+  {
+    double a[3], b[3];
+    unproject(0.0, 0.0, -1.0, a);
+    unproject(0.0, 0.0, 1.0, b);
+    const double di[3] = { b[0] - a[0], b[1] - a[1], b[2] - a[2] };
+    double dw[3];
+    for (int r = 0; r < 3; ++r)
+    {
+      dw[r] = indexToWorld[4 * r] * di[0] + indexToWorld[4 * r + 1] * di[1] + indexToWorld[4 * r + 2] * di[2];
+    }
+    const double length = std::sqrt(dw[0] * dw[0] + dw[1] * dw[1] + dw[2] * dw[2]);
+    double voxelsPerSample = 0.0;
+    for (int c = 0; c < 3 && length > 0.0; ++c)
+    {
+      voxelsPerSample = std::max(voxelsPerSample, std::abs(di[c]) * sampleDistance / length);
+    }
+    if (voxelsPerSample > 1.0 + 1e-6 && sampleDistance != in.AliasingWarnedFor)
+    {
+      vtkWarningMacro("SampleDistance " << sampleDistance << " steps " << voxelsPerSample
+        << " voxels per sample along the view direction: structures thinner than a step can "
+           "fall between samples (aliasing: a maximum can lose up to half its peak per voxel of "
+           "step). For full accuracy use at most one voxel per step, e.g. "
+        << sampleDistance / voxelsPerSample << ".");
+      in.AliasingWarnedFor = sampleDistance;
+    }
+  }
   switch (this->BlendMode)
   {
     case vtkVolumeMapper::COMPOSITE_BLEND:

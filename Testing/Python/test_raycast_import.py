@@ -13,7 +13,7 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from voxx_testing import skip  # noqa: E402
+from voxx_testing import skip, texture_filter_matrix  # noqa: E402
 
 if not os.environ.get("DISPLAY"):
     skip("no X display (run under xvfb-run)")
@@ -99,18 +99,7 @@ alpha = np.array([[otf.GetValue(v) for v in row] for row in mx])
 rays = rgb * alpha[..., None]
 
 
-def filter_matrix(n):
-    m = np.zeros((n, n))
-    for p in range(n):
-        u = (p + 0.5) * (n - 1) / n
-        i0 = min(int(np.floor(u)), n - 2)
-        f = u - i0
-        m[p, i0] += 1 - f
-        m[p, i0 + 1] += f
-    return m
-
-
-fy, fx = filter_matrix(H), filter_matrix(W)
+fy, fx = texture_filter_matrix(H), texture_filter_matrix(W)
 want = 255.0 * np.einsum("py,yxc,qx->pqc", fy, rays, fx)
 diff = np.abs(got - want)
 print("MIP vs numpy max: mean %.3f max %.3f (8-bit units), %d samples, %.4f s"

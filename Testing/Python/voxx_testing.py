@@ -42,3 +42,19 @@ def read_voxx(path=None, names=None, **props):
     nc = s.GetNumberOfComponents()
     a = a.reshape((nz, ny, nx, nc) if nc > 1 else (nz, ny, nx))
     return r, a
+
+
+def texture_filter_matrix(n):
+    """How the ray caster's display helper spreads n rays over n window pixels along one axis:
+    the ray image is a texture whose first and last texel centres sit on the viewport edges, so
+    pixel p is the linear blend of its two nearest rays. Returns the n x n matrix (numpy)."""
+    import numpy as np
+
+    m = np.zeros((n, n))
+    for p in range(n):
+        u = (p + 0.5) * (n - 1) / n
+        i0 = min(int(np.floor(u)), n - 2)
+        f = u - i0
+        m[p, i0] += 1 - f
+        m[p, i0 + 1] += f
+    return m
