@@ -56,6 +56,7 @@ def run(sigma_voxels):
 
 
 failures = []
+rows = []
 print("sigma (voxels) | max |ours - scipy| | change / std | warned")
 for s in (0.1, 0.2, 0.25, 0.3, 0.45, 0.5, 0.7, 1.0, 2.0, 4.0):
     out, text = run(s)
@@ -65,6 +66,7 @@ for s in (0.1, 0.2, 0.25, 0.3, 0.45, 0.5, 0.7, 1.0, 2.0, 4.0):
     change = float(np.abs(out - a).mean() / a.std())
     warned = "cannot resolve the Gaussian" in text
     print("%5.2f | %.2e | %.4f | %s" % (s, err, change, warned))
+    rows.append({"sigma_voxels": s, "max_error_vs_scipy": err, "change_over_std": change, "warned": warned})
     if err > 1e-5:
         failures.append("sigma %.2f: differs from scipy by %.2e" % (s, err))
     if s < 0.3 and (not warned or change > 0.025 or "along x" not in text):
@@ -76,6 +78,10 @@ print("sigma %d voxels: output %s; %s" % (2 * N, "none" if out is None else "pre
 if out is not None or "along x" not in text or "only 40" not in text:
     failures.append("a kernel larger than the image must be an error naming the axis and the size")
 vtkOutputWindow.SetInstance(None)
+if os.environ.get("VOXX_STUDY_OUT"):  # the benchmark report (Documentation/benchmarks/run_all.py)
+    import json
+    with open(os.path.join(os.environ["VOXX_STUDY_OUT"], "stability_gaussian_width.json"), "w") as f:
+        json.dump({"study": "Gaussian width against the grid", "rows": rows}, f, indent=1)
 if failures:
     print("\n".join(failures))
     raise SystemExit(1)

@@ -89,6 +89,7 @@ want = np.einsum("py,yx,qx->pq", fy, column_max, fx)
 crossing = want > 200  # the columns the slab crosses (all but the clipped corners)
 assert crossing.sum() > 0.8 * W * H
 failures = []
+rows = []
 print("sample distance (voxels) | worst loss | mean loss | bound d/2 | warned")
 for d in (0.3, 0.7, 1.0, 1.3, 2.5, 3.7):
     before = log.GetOutput()
@@ -105,6 +106,8 @@ for d in (0.3, 0.7, 1.0, 1.3, 2.5, 3.7):
     loss = (want - got)[crossing] / 255.0
     worst, mean = loss.max(), loss.mean()
     print("%5.1f | %.3f | %.3f | %.2f | %s" % (d, worst, mean, d / 2, warned))
+    rows.append({"sample_distance_voxels": d, "worst_loss": float(worst), "mean_loss": float(mean),
+                 "bound": d / 2, "warned": bool(warned)})
     if worst > d / 2 + 1 / 255:
         failures.append("d=%.1f: a ray lost %.3f of its peak, above the bound %.2f" % (d, worst, d / 2))
     if d <= 1.0:
@@ -116,6 +119,10 @@ for d in (0.3, 0.7, 1.0, 1.3, 2.5, 3.7):
         if not warned:
             failures.append("d=%.1f (bad side): the mapper gave no aliasing warning" % d)
 vtkOutputWindow.SetInstance(None)
+if os.environ.get("VOXX_STUDY_OUT"):  # the benchmark report (Documentation/benchmarks/run_all.py)
+    import json
+    with open(os.path.join(os.environ["VOXX_STUDY_OUT"], "stability_raycast_aliasing.json"), "w") as f:
+        json.dump({"study": "ray caster aliasing: MIP of a 1.5-voxel slab", "rows": rows}, f, indent=1)
 if failures:
     print("\n".join(failures))
     raise SystemExit(1)

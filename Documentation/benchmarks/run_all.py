@@ -1,0 +1,245 @@
+#!/usr/bin/python3
+"""Every benchmark and stability study of the suite, one command (issue 9), then the report.
+
+  scripts/benchmark.sh            set-up as the README's commands, then this script (all runs)
+  /usr/bin/python3 Documentation/benchmarks/run_all.py [--only reader,convolution,...]
+  /usr/bin/python3 Documentation/benchmarks/run_all.py --report-only
+
+Runs, each writing its JSON, Markdown and charts into its own folder under
+Documentation/benchmarks/: reader, convolution, raycast (under Xvfb), cmap, mpi, scene, and the
+two stability studies (the ctest scripts test_raycast_aliasing.py and
+test_convolution_stability.py, whose tables go to Documentation/benchmarks/stability/). The CUDA
+benchmark needs a GPU machine (CUDA/Benchmarks/run_on_gpu.sh); its JSON is charted when present.
+Then every chart is copied to Documentation/figures/ (prefixed by its benchmark) and
+Documentation/SpeedAccuracy.md is written from the JSON files: each section names the machine,
+date and command of its own run, so a report built with --report-only (or --only) states
+honestly which figures are older. Needs `source build/env.sh` and the build's benchmark programs.
+"""
+import argparse
+import glob
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.normpath(os.path.join(HERE, "..", ".."))
+sys.path.insert(0, HERE)
+from benchinfo import machine_info, write_json, write_text  # noqa: E402
+
+BIN = os.path.join(ROOT, "build", "bin")
+PY = "/usr/bin/python3"
+XVFB = ["xvfb-run", "-a"] if not os.environ.get("DISPLAY") else []
+RUNS = {
+    "reader": [PY, "reader/run_reader_benchmark.py", os.path.join(BIN, "voxx-bench-reader")],
+    "convolution": [PY, "convolution/run_convolution_benchmark.py", os.path.join(BIN, "voxx-bench-convolution")],
+    "raycast": XVFB + [PY, "raycast/run_raycast_benchmark.py", os.path.join(BIN, "voxx-bench-raycast")],
+    "cmap": [PY, "cmap/run_cmap_benchmark.py"],
+    "mpi": [PY, "mpi/run_mpi_benchmark.py"],
+    "scene": XVFB + [PY, "scene/run_scene_benchmark.py"],
+    "stability": None,  # below
+}
+STUDIES = ["Testing/Python/test_raycast_aliasing.py", "Testing/Python/test_convolution_stability.py"]
+
+
+def run_studies():
+    out = os.path.join(HERE, "stability")
+    os.makedirs(out, exist_ok=True)
+    for s in STUDIES:
+        env = dict(os.environ, VOXX_STUDY_OUT=out, VOXX_SOURCE_DIR=ROOT)
+        r = subprocess.run(XVFB + [PY, os.path.join(ROOT, s)], env=env, capture_output=True, text=True)
+        print(r.stdout[-2000:])
+        if r.returncode != 0:
+            sys.exit("stability study %s failed:\n%s" % (s, r.stderr[-2000:]))
+    plot_studies(out)
+
+
+def plot_studies(out):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    a = json.load(open(os.path.join(out, "stability_raycast_aliasing.json")))["rows"]
+    d = [r["sample_distance_voxels"] for r in a]
+    axes[0].plot(d, [r["worst_loss"] for r in a], "o-", label="worst ray")
+    axes[0].plot(d, [r["mean_loss"] for r in a], "s-", label="mean over rays")
+    axes[0].plot(d, [min(1, r["bound"]) for r in a], "k--", label="bound d/2")
+    axes[0].axvline(1.0, color="red", lw=1, label="warning above 1 voxel/step")
+    axes[0].set_xlabel("sample distance (voxels per step)")
+    axes[0].set_ylabel("loss of the slab's peak (fraction)")
+    axes[0].set_title("ray caster MIP, 1.5-voxel tilted slab", fontsize=9)
+    axes[0].legend(fontsize=7)
+    g = json.load(open(os.path.join(out, "stability_gaussian_width.json")))["rows"]
+    s = [r["sigma_voxels"] for r in g]
+    axes[1].semilogx(s, [r["change_over_std"] for r in g], "o-", label="change of the image / its std")
+    axes[1].semilogx(s, [r["max_error_vs_scipy"] * 1e4 for r in g], "s-", label="max error vs scipy x 1e4")
+    axes[1].axvline(0.3, color="red", lw=1, label="warning below 0.3 voxel")
+    axes[1].set_xlabel("Gaussian sigma (voxels)")
+    axes[1].set_title("convolution: Gaussian width against the grid", fontsize=9)
+    axes[1].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "stability.png"), dpi=110)
+
+
+def copy_figures():
+    dest = os.path.join(ROOT, "Documentation", "figures")
+    copied = []
+    for png in sorted(glob.glob(os.path.join(HERE, "*", "*.png"))):
+        bench = os.path.basename(os.path.dirname(png))
+        name = os.path.basename(png)
+        target = name if name.startswith(bench) else "%s_%s" % (bench, name)
+        shutil.copyfile(png, os.path.join(dest, target))
+        copied.append(target)
+    return copied
+
+
+def load(path):
+    p = os.path.join(HERE, path)
+    return json.load(open(p)) if os.path.exists(p) else None
+
+
+def when(j):
+    m = (j or {}).get("machine", {})
+    return "%s, %s cores; %s" % (m.get("cpu", "?"), m.get("cores", "?"), m.get("date", "?"))
+
+
+def report(figures, ran):
+    L = ["# Speed against accuracy: every method, charted, and where each one fails", "",
+         "Written by `Documentation/benchmarks/run_all.py` (run by `scripts/benchmark.sh`) on %s."
+         % when({"machine": machine_info()}),
+         "Benchmarks run by this invocation: %s. Every section names its own run's machine, date and "
+         "command (older runs are kept, not re-dated)." % (", ".join(ran) if ran else "none (report only)"), ""]
+    sections = [
+        ("reader", "reader/reader_benchmark.json", "Reader throughput and memory",
+         "reader/reader_benchmark.md", "against vtkTIFFReader on the same 512x512x500 uint16 stacks."),
+        ("convolution", "convolution/convolution_benchmark.json", "Convolution: time against error",
+         "convolution/convolution_benchmark.md",
+         "against vtkImageGaussianSmooth and vtkImageConvolve; the cut-off sweep charts ms against the "
+         "error to a 5-sigma Gaussian. The default radius factor, 3 sigmas, was chosen from it: at sigma 2 "
+         "on 256^3 float32 the mean truncation error is 0.046 (data units) for 233 ms, where 2 sigmas "
+         "are 14 times worse (0.67) for 19 % less time and 4 sigmas 40 times better for 34 % more "
+         "(the run of 2026-12-14)."),
+        ("raycast", "raycast/raycast_benchmark.json", "Ray caster: ms against error over sample distance",
+         "raycast/raycast_benchmark.md",
+         "against vtkFixedPointVolumeRayCastMapper and vtkGPUVolumeRayCastMapper (Mesa) per blend mode. "
+         "Default sample distance in ParaView: half the smallest spacing; below one voxel per step the "
+         "aliasing study (below) bounds the MIP loss by d/2."),
+        ("cmap", "cmap/cmap_benchmark.json", "Segmentation: Dice/ARI against time, SNR and threshold",
+         "cmap/cmap_benchmark.md", "the minimal map beside scipy.ndimage.label; the phantom sweep over SNR "
+         "and merge threshold (cmap_segmentation.png)."),
+        ("mpi", "mpi/mpi_benchmark.json", "One rank against two", "mpi/mpi_benchmark.md",
+         "the MPI pipeline (Distributed.md)."),
+        ("scene", "scene/scene_benchmark.json", "No more than a scene needs", "scene/scene_benchmark.md",
+         "samples with empty-space skipping and early termination against full marching, memory with "
+         "channel skip and resampling against a full load, darts of the minimal map against level 0."),
+    ]
+    for key, js, title, md, text in sections:
+        j = load(js)
+        L += ["## %s" % title, ""]
+        if j is None:
+            L += ["Not measured yet (`%s` absent)." % js, ""]
+            continue
+        L += ["%s Measured on %s. Command: `%s`. Full tables: [%s](benchmarks/%s)."
+              % (text[0].upper() + text[1:], when(j), j.get("command", "see the benchmark's page"), md, md), ""]
+        if key == "scene":
+            full = {r["blend"]: r for r in j["raycast"] if r["mode"] == "full marching"}
+            for r in j["raycast"]:
+                if r["mode"] == "full marching":
+                    continue
+                f = full[r["blend"]]
+                L.append("- %s, %s: %.0f %% of full marching's samples, %.0f %% of its time, image "
+                         "difference %d/255." % (r["blend"], r["mode"], 100.0 * r["samples"] / f["samples"],
+                                                 100.0 * r["ms"] / f["ms"], r["max_diff"]))
+            whole = j["reader"][0]
+            for r in j["reader"][1:]:
+                L.append("- reader, %s: %.0f %% of the whole load's memory, %.0f %% of its time."
+                         % (r["mode"], 100.0 * r["output_mib"] / whole["output_mib"], 100.0 * r["ms"] / whole["ms"]))
+            for r in j["map"]:
+                L.append("- minimal map, %s %d^3: %.0f times fewer darts than level 0." % (r["scene"], r["n"], r["level0"] / r["level3"]))
+            L += ["", "Where skipping saves 87-88 % of the samples the frame time falls by only a fifth: at "
+                  "this size the fixed costs (rays, compositing, display) dominate; early termination saves "
+                  "nothing on a sparse, faint scene (no ray reaches 0.99); the mean cannot skip (every sample "
+                  "inside the volume counts). Resampling while reading quarters the memory but costs time "
+                  "(the block means); skipping a channel halves the memory and took far less than half the "
+                  "time, which we have not explained (page cache and the two-channel interleave are "
+                  "candidates). The defaults: skipping on, termination at 0.99, "
+                  "reader loads what is asked for.", ""]
+        for f in figures:
+            if f.startswith(key + "_") or f.startswith(key):
+                L.append("![%s](figures/%s)" % (f, f))
+        L.append("")
+    L += ["## CPU against GPU", ""]
+    cj = sorted(glob.glob(os.path.join(HERE, "cuda", "*.json")))
+    if cj:
+        L += ["CUDA results: %s (see [CUDA.md](CUDA.md))." % ", ".join("benchmarks/cuda/" + os.path.basename(p) for p in cj), ""]
+        L += ["![%s](figures/%s)" % (f, f) for f in figures if f.startswith("cuda")] + [""]
+    else:
+        L += ["No GPU measurement exists yet (CUDA.md says why); no GPU figure is given.", ""]
+    L += ["## Stability: where each method fails", ""]
+    a = load("stability/stability_raycast_aliasing.json")
+    g = load("stability/stability_gaussian_width.json")
+    if a:
+        L += ["**Ray caster, structures thinner than the sample distance** "
+              "(`Testing/Python/test_raycast_aliasing.py`, in ctest): a tilted slab 1.5 voxels thick, "
+              "maximum intensity along z, against the exact column maximum (numpy).", "",
+              "| voxels per step | worst ray loss | mean loss | bound d/2 | mapper warns |", "|---:|---:|---:|---:|---|"]
+        L += ["| %.1f | %.3f | %.3f | %.2f | %s |" % (r["sample_distance_voxels"], r["worst_loss"], r["mean_loss"],
+                                                  r["bound"], "yes" if r["warned"] else "no") for r in a["rows"]]
+        L += ["", "(At exactly one voxel per step this axis-aligned view samples the voxel centres, hence no "
+              "loss there; another phase loses up to d/2.) "
+              "Accuracy holds to the bound everywhere; above one voxel per step some rays lose over half "
+              "the peak (the slab vanishes in stripes) and the mapper warns (once per sample distance). "
+              "Pinned by the test on both sides.", ""]
+    if g:
+        L += ["**Convolution, Gaussians narrower than the grid and wider than the image** "
+              "(`Testing/Python/test_convolution_stability.py`, in ctest), against scipy.ndimage.", "",
+              "| sigma (voxels) | max error vs scipy | change / std of the image | filter warns |", "|---:|---:|---:|---|"]
+        L += ["| %.2f | %.1e | %.4f | %s |" % (r["sigma_voxels"], r["max_error_vs_scipy"], r["change_over_std"],
+                                             "yes" if r["warned"] else "no") for r in g["rows"]]
+        L += ["", "Accurate at every width; below 0.3 voxel it stops changing the image (the grid cannot "
+              "resolve the Gaussian) and warns; a kernel longer than the image is an error naming the axis.", ""]
+    L += ["![%s](figures/%s)" % (f, f) for f in figures if f.startswith("stability")] + [""]
+    L += ["Other pinned boundaries (tests in ctest): segmentation of nuclei at SNR 5 found one for one "
+          "(Dice >= 0.95) and the gap boundary (surfaces 0.8 um apart always separated, 0.4 um loses 8 of "
+          "80; touching nuclei always merge: `TestMinimalMap` RegionMerging cases, Segmentation.md); "
+          "strong anisotropy in the ray caster's regression images and the convergence-order test "
+          "(RayCaster.md); MPI pieces against one process (Distributed.md).", "",
+          "## Not yet", "",
+          "- Contrast and SNR sweeps of the ray caster's images, and a segmentation warning when the "
+          "threshold sits inside the noise.",
+          "- The CPU-against-GPU chart needs the CUDA run (CUDA.md).", ""]
+    return "\n".join(L)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--report-only", action="store_true")
+    ap.add_argument("--only", default="", help="comma-separated subset of: " + ",".join(RUNS))
+    a = ap.parse_args()
+    ran = []
+    if not a.report_only:
+        wanted = [w for w in (a.only.split(",") if a.only else RUNS) if w]
+        for name in wanted:
+            t = time.time()
+            if name == "stability":
+                run_studies()
+            else:
+                r = subprocess.run(RUNS[name], cwd=HERE)
+                if r.returncode != 0:
+                    sys.exit("benchmark %s failed (exit %d)" % (name, r.returncode))
+            ran.append("%s (%.0f s)" % (name, time.time() - t))
+    elif os.path.exists(os.path.join(HERE, "stability", "stability_raycast_aliasing.json")):
+        plot_studies(os.path.join(HERE, "stability"))
+    for cj in glob.glob(os.path.join(HERE, "cuda", "*.json")):
+        subprocess.run([PY, os.path.join(HERE, "cuda", "plot_cuda_benchmark.py"), cj])
+    figures = copy_figures()
+    write_text(os.path.join(ROOT, "Documentation", "SpeedAccuracy.md"), report(figures, ran))
+    write_json(os.path.join(HERE, "run_all.json"), {"machine": machine_info(), "ran": ran, "figures": figures})
+    print("report: Documentation/SpeedAccuracy.md; figures:", len(figures))
+
+
+if __name__ == "__main__":
+    main()
