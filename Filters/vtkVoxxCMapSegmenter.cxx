@@ -488,6 +488,17 @@ int vtkVoxxCMapSegmenter::Segment(vtkImageData* input, vtkDataArray* array,
     ms.threshold = this->Threshold;
     ms.minimumRegionSize = this->MinimumRegionSize;
     st = voxx::segment_by_intensity(values.data(), dims, ms, stage(0.0, 0.3), regions, N, merge);
+    // Stability: bins narrower than the noise fragment the image into specks that only the
+    // minimum-size rule removes. More such merges than regions found marks that side of the
+    // threshold sweep (Documentation/SpeedAccuracy.md; test_segmentation_stability.py).
+    if (st.ok && merge.sizeMerges > std::int64_t(merge.finalRegions))
+    {
+      vtkWarningMacro(<< "Threshold " << this->Threshold << " of array '"
+                      << (array->GetName() ? array->GetName() : "") << "' looks inside the noise: "
+                      << merge.sizeMerges << " regions smaller than " << this->MinimumRegionSize
+                      << " voxels were merged away, more than the " << merge.finalRegions
+                      << " regions found; raise Threshold or smooth the image first.");
+    }
   }
   if (!st.ok)
     return fail(st, "segmentation");

@@ -41,7 +41,8 @@ RUNS = {
     "scene": XVFB + [PY, "scene/run_scene_benchmark.py"],
     "stability": None,  # below
 }
-STUDIES = ["Testing/Python/test_raycast_aliasing.py", "Testing/Python/test_convolution_stability.py"]
+STUDIES = ["Testing/Python/test_raycast_aliasing.py", "Testing/Python/test_convolution_stability.py",
+           "Testing/Python/test_segmentation_stability.py"]
 
 
 def run_studies():
@@ -61,7 +62,7 @@ def plot_studies(out):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4))
     a = json.load(open(os.path.join(out, "stability_raycast_aliasing.json")))["rows"]
     d = [r["sample_distance_voxels"] for r in a]
     axes[0].plot(d, [r["worst_loss"] for r in a], "o-", label="worst ray")
@@ -80,6 +81,18 @@ def plot_studies(out):
     axes[1].set_xlabel("Gaussian sigma (voxels)")
     axes[1].set_title("convolution: Gaussian width against the grid", fontsize=9)
     axes[1].legend(fontsize=7)
+    sp = os.path.join(out, "stability_segmentation_threshold.json")
+    if os.path.exists(sp):
+        t = json.load(open(sp))["rows"]
+        x = [r["threshold"] for r in t]
+        axes[2].plot(x, [r["count_error"] for r in t], "o-", label="nuclei count error")
+        axes[2].plot(x, [r["size_merges"] / max(1, r["regions"]) for r in t], "s-",
+                     label="size merges / regions found")
+        axes[2].axhline(1.0, color="red", lw=1, label="warning above 1 (size merges > regions)")
+        axes[2].set_yscale("log")
+        axes[2].set_xlabel("merge threshold (intensity units)")
+        axes[2].set_title("segmentation at SNR ~5: threshold against the noise", fontsize=9)
+        axes[2].legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(os.path.join(out, "stability.png"), dpi=110)
 
@@ -201,6 +214,19 @@ def report(figures, ran):
                                              "yes" if r["warned"] else "no") for r in g["rows"]]
         L += ["", "Accurate at every width; below 0.3 voxel it stops changing the image (the grid cannot "
               "resolve the Gaussian) and warns; a kernel longer than the image is an error naming the axis.", ""]
+    t = load("stability/stability_segmentation_threshold.json")
+    if t:
+        L += ["**Segmentation, merge threshold against the noise** "
+              "(`Testing/Python/test_segmentation_stability.py`, in ctest): %d phantom nuclei at SNR about 5, "
+              "Gaussian of one voxel, minimum region size 100; the reference is the phantom's placement." % t["nuclei"], "",
+              "| threshold | regions (with background) | count error | size merges | segmenter warns |",
+              "|---:|---:|---:|---:|---|"]
+        L += ["| %d | %d | %.2f | %d | %s |" % (r["threshold"], r["regions"], r["count_error"], r["size_merges"],
+                                               "yes" if r["warned"] else "no") for r in t["rows"]]
+        L += ["", "Below the noise the bins fragment the image into specks that only the size rule removes; "
+              "the count explodes. The segmenter warns when more regions were merged away by size than were "
+              "found. The map benchmark's sweep (cmap_segmentation.png) has its best threshold at 400 (2.5 % "
+              "count error, Dice 0.95 on 40 nuclei, 256x256x64).", ""]
     L += ["![%s](figures/%s)" % (f, f) for f in figures if f.startswith("stability")] + [""]
     L += ["Other pinned boundaries (tests in ctest): segmentation of nuclei at SNR 5 found one for one "
           "(Dice >= 0.95) and the gap boundary (surfaces 0.8 um apart always separated, 0.4 um loses 8 of "
@@ -208,8 +234,8 @@ def report(figures, ran):
           "strong anisotropy in the ray caster's regression images and the convergence-order test "
           "(RayCaster.md); MPI pieces against one process (Distributed.md).", "",
           "## Not yet", "",
-          "- Contrast and SNR sweeps of the ray caster's images, and a segmentation warning when the "
-          "threshold sits inside the noise.",
+          "- Contrast and SNR sweeps of the ray caster's images; a warning for touching objects (the "
+          "segmenter merges them and cannot tell).",
           "- The CPU-against-GPU chart needs the CUDA run (CUDA.md).", ""]
     return "\n".join(L)
 
