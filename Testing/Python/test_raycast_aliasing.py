@@ -20,21 +20,15 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from voxx_testing import skip, texture_filter_matrix  # noqa: E402
+from voxx_testing import offscreen_volume, skip, texture_filter_matrix  # noqa: E402
 
 if not os.environ.get("DISPLAY"):
     skip("no X display (run under xvfb-run)")
 
-import vtkmodules.vtkRenderingOpenGL2  # noqa: E402,F401
-import vtkmodules.vtkRenderingVolumeOpenGL2  # noqa: E402,F401
 from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy  # noqa: E402
 from vtkmodules.vtkCommonCore import vtkOutputWindow, vtkStringOutputWindow  # noqa: E402
-from vtkmodules.vtkCommonDataModel import vtkImageData, vtkPiecewiseFunction  # noqa: E402
-from vtkmodules.vtkRenderingCore import (  # noqa: E402
-    vtkColorTransferFunction, vtkRenderer, vtkRenderWindow, vtkVolume, vtkVolumeProperty,
-    vtkWindowToImageFilter)
-
-from voxx import vtkVoxxRayCastMapper  # noqa: E402
+from vtkmodules.vtkCommonDataModel import vtkImageData  # noqa: E402
+from vtkmodules.vtkRenderingCore import vtkWindowToImageFilter  # noqa: E402
 
 W = H = 48
 NZ = 40
@@ -49,30 +43,8 @@ img.SetDimensions(W, H, NZ)
 arr = numpy_to_vtk(vol.ravel(), deep=True)
 arr.SetName("slab")
 img.GetPointData().SetScalars(arr)
-ctf = vtkColorTransferFunction()
-ctf.AddRGBPoint(0, 0, 0, 0)
-ctf.AddRGBPoint(255, 1, 1, 1)
-otf = vtkPiecewiseFunction()
-otf.AddPoint(0, 1.0)
-otf.AddPoint(255, 1.0)
-prop = vtkVolumeProperty()
-prop.SetColor(ctf)
-prop.SetScalarOpacity(otf)
-prop.SetInterpolationTypeToLinear()
-mapper = vtkVoxxRayCastMapper()
-mapper.SetInputData(img)
+mapper, ren, win = offscreen_volume(img, [(0, 0, 0, 0), (255, 1, 1, 1)], [(0, 1.0), (255, 1.0)], (W, H))
 mapper.SetBlendModeToMaximumIntensity()
-mapper.AutoAdjustSampleDistancesOff()
-volume = vtkVolume()
-volume.SetMapper(mapper)
-volume.SetProperty(prop)
-ren = vtkRenderer()
-ren.AddVolume(volume)
-win = vtkRenderWindow()
-win.SetOffScreenRendering(1)
-win.SetMultiSamples(0)
-win.SetSize(W, H)
-win.AddRenderer(ren)
 cam = ren.GetActiveCamera()
 cam.ParallelProjectionOn()
 cam.SetFocalPoint((W - 1) / 2, (H - 1) / 2, (NZ - 1) / 2)

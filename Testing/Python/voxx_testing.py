@@ -58,3 +58,42 @@ def texture_filter_matrix(n):
         m[p, i0] += 1 - f
         m[p, i0 + 1] += f
     return m
+
+
+def offscreen_volume(image, colors, opacities, size):
+    """vtkVoxxRayCastMapper on `image` in an offscreen window of `size` (w, h), trilinear, the
+    colour points [(value, r, g, b)] and opacity points [(value, a)] given, automatic sample
+    distances off. Needs a display (Xvfb). Returns (mapper, renderer, window)."""
+    import vtkmodules.vtkRenderingOpenGL2  # noqa: F401  (render window factory)
+    import vtkmodules.vtkRenderingVolumeOpenGL2  # noqa: F401  (display helper factory)
+    from vtkmodules.vtkCommonDataModel import vtkPiecewiseFunction
+    from vtkmodules.vtkRenderingCore import (vtkColorTransferFunction, vtkRenderer, vtkRenderWindow,
+                                             vtkVolume, vtkVolumeProperty)
+    from voxx import vtkVoxxRayCastMapper
+
+    ctf = vtkColorTransferFunction()
+    for v, r, g, b in colors:
+        ctf.AddRGBPoint(v, r, g, b)
+    otf = vtkPiecewiseFunction()
+    for v, a in opacities:
+        otf.AddPoint(v, a)
+    prop = vtkVolumeProperty()
+    prop.SetColor(ctf)
+    prop.SetScalarOpacity(otf)
+    prop.SetInterpolationTypeToLinear()
+    mapper = vtkVoxxRayCastMapper()
+    mapper.SetInputData(image)
+    mapper.AutoAdjustSampleDistancesOff()
+    volume = vtkVolume()
+    volume.SetMapper(mapper)
+    volume.SetProperty(prop)
+    ren = vtkRenderer()
+    ren.AddVolume(volume)
+    win = vtkRenderWindow()
+    win.SetOffScreenRendering(1)
+    win.SetMultiSamples(0)
+    win.SetSize(*size)
+    win.AddRenderer(ren)
+    # keep the Python wrappers of what the pipeline holds alive with the window
+    win._voxx_keep = (ctf, otf, prop, volume)
+    return mapper, ren, win

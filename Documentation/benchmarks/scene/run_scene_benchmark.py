@@ -29,17 +29,15 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.normpath(os.path.join(HERE, "..", "..", ".."))
 sys.path.insert(0, os.path.dirname(HERE))
 sys.path.insert(0, os.path.join(ROOT, "Testing", "MPI"))
+sys.path.insert(0, os.path.join(ROOT, "Testing", "Python"))
 from benchinfo import machine_info, replace_write, write_json, write_text  # noqa: E402
 
 
 def raycast_study(repeats):
-    import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
-    import vtkmodules.vtkRenderingVolumeOpenGL2  # noqa: F401
     from vtkmodules.util.numpy_support import vtk_to_numpy
-    from vtkmodules.vtkCommonDataModel import vtkPiecewiseFunction
-    from vtkmodules.vtkRenderingCore import (vtkColorTransferFunction, vtkRenderer, vtkRenderWindow,
-                                             vtkVolume, vtkVolumeProperty, vtkWindowToImageFilter)
-    from voxx import vtkVoxxPhantomSource, vtkVoxxRayCastMapper
+    from vtkmodules.vtkRenderingCore import vtkWindowToImageFilter
+    from voxx import vtkVoxxPhantomSource
+    from voxx_testing import offscreen_volume
 
     src = vtkVoxxPhantomSource()
     src.SetDimensions(256, 256, 96)
@@ -47,30 +45,9 @@ def raycast_study(repeats):
     src.SetNumberOfChannels(1)
     src.Update()
     img = src.GetOutput()
-    ctf = vtkColorTransferFunction()
-    ctf.AddRGBPoint(0, 0, 0, 0)
-    ctf.AddRGBPoint(1500, 0.2, 1.0, 0.3)
-    otf = vtkPiecewiseFunction()
-    otf.AddPoint(0, 0.0)
-    otf.AddPoint(300, 0.0)
-    otf.AddPoint(1500, 0.6)
-    prop = vtkVolumeProperty()
-    prop.SetColor(ctf)
-    prop.SetScalarOpacity(otf)
-    prop.SetInterpolationTypeToLinear()
-    mapper = vtkVoxxRayCastMapper()
-    mapper.SetInputData(img)
-    mapper.AutoAdjustSampleDistancesOff()
+    mapper, ren, win = offscreen_volume(img, [(0, 0, 0, 0), (1500, 0.2, 1.0, 0.3)],
+                                        [(0, 0.0), (300, 0.0), (1500, 0.6)], (512, 512))
     mapper.SetSampleDistance(min(img.GetSpacing()))
-    vol = vtkVolume()
-    vol.SetMapper(mapper)
-    vol.SetProperty(prop)
-    ren = vtkRenderer()
-    ren.AddVolume(vol)
-    win = vtkRenderWindow()
-    win.SetOffScreenRendering(1)
-    win.SetSize(512, 512)
-    win.AddRenderer(ren)
     ren.ResetCamera()
     ren.GetActiveCamera().Elevation(25)
     ren.GetActiveCamera().Azimuth(30)
