@@ -119,12 +119,18 @@ def when(j):
     return "%s, %s cores; %s" % (m.get("cpu", "?"), m.get("cores", "?"), m.get("date", "?"))
 
 
-def report(figures, ran):
+def report(figures, ran, last_full):
     L = ["# Speed against accuracy: every method, charted, and where each one fails", "",
          "Written by `Documentation/benchmarks/run_all.py` (run by `scripts/benchmark.sh`) on %s."
          % when({"machine": machine_info()}),
          "Benchmarks run by this invocation: %s. Every section names its own run's machine, date and "
-         "command (older runs are kept, not re-dated)." % (", ".join(ran) if ran else "none (report only)"), ""]
+         "command (older runs are kept, not re-dated)." % (", ".join(ran) if ran else "none (report only)")]
+    if last_full:
+        L.append("Last complete run of every benchmark (`scripts/benchmark.sh`): %s, %s (%s)."
+                 % (last_full["date"], last_full["total"], ", ".join(last_full["ran"])))
+        if last_full.get("kept"):
+            L.append(last_full["kept"])
+    L.append("")
     sections = [
         ("reader", "reader/reader_benchmark.json", "Reader throughput and memory",
          "reader/reader_benchmark.md", "against vtkTIFFReader on the same 512x512x500 uint16 stacks."),
@@ -245,6 +251,7 @@ def main():
     ap.add_argument("--report-only", action="store_true")
     ap.add_argument("--only", default="", help="comma-separated subset of: " + ",".join(RUNS))
     a = ap.parse_args()
+    started = time.time()
     ran = []
     if not a.report_only:
         wanted = [w for w in (a.only.split(",") if a.only else RUNS) if w]
@@ -262,8 +269,14 @@ def main():
     for cj in glob.glob(os.path.join(HERE, "cuda", "*.json")):
         subprocess.run([PY, os.path.join(HERE, "cuda", "plot_cuda_benchmark.py"), cj])
     figures = copy_figures()
-    write_text(os.path.join(ROOT, "Documentation", "SpeedAccuracy.md"), report(figures, ran))
-    write_json(os.path.join(HERE, "run_all.json"), {"machine": machine_info(), "ran": ran, "figures": figures})
+    previous = load("run_all.json") or {}
+    last_full = previous.get("last_full_run")
+    if not a.report_only and not a.only:
+        last_full = {"date": machine_info()["date"], "ran": ran,
+                     "total": "%.0f min" % ((time.time() - started) / 60)}
+    write_text(os.path.join(ROOT, "Documentation", "SpeedAccuracy.md"), report(figures, ran, last_full))
+    write_json(os.path.join(HERE, "run_all.json"),
+               {"machine": machine_info(), "ran": ran, "figures": figures, "last_full_run": last_full})
     print("report: Documentation/SpeedAccuracy.md; figures:", len(figures))
 
 
