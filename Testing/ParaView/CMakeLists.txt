@@ -10,3 +10,9 @@ if (VOXX_ENABLE_PLUGIN)
   voxx_add_python_test(paraview.gui.raycast "${CMAKE_CURRENT_SOURCE_DIR}/GUI/test_gui_raycast.py" XVFB)
   set_tests_properties(paraview.gui.raycast PROPERTIES LABELS "paraview;gui")
 endif ()
+# The GUI driven by recorded Qt events (pqevents): open, reader dialog, Apply, representation,
+# panel property, screenshots.
+if (VOXX_ENABLE_PLUGIN)
+  voxx_add_python_test(paraview.gui.pqevents "${CMAKE_CURRENT_SOURCE_DIR}/GUI/test_gui_pqevents.py" XVFB)
+  set_tests_properties(paraview.gui.pqevents PROPERTIES LABELS "paraview;gui")
+endif ()
