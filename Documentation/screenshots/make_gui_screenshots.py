@@ -1,0 +1,128 @@
+#!/usr/bin/python3
+"""GUI screenshots for Documentation/ParaView.md (not a test): the ParaView GUI with VoxxPlugin,
+driven by recorded Qt events (as Testing/ParaView/GUI/test_gui_pqevents.py), on an Xvfb screen
+whose framebuffer is a file (Xvfb -fbdir). Each step pauses; the framebuffer is copied while the
+GUI rests, and the distinct resting states become Documentation/figures/gui_*.png.
+
+Steps: a two-channel nuclei phantom stack opened with the Voxx TIFF Stack Reader, shown with
+Voxx Ray Cast (Alpha), then Maximum; the Voxx Topological Map Segmenter applied with intensity
+merging (threshold 400, regions of at least 100 voxels): ParaView shows its region table.
+
+Usage (after `source build/env.sh`): /usr/bin/python3 Documentation/screenshots/make_gui_screenshots.py
+"""
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.normpath(os.path.join(HERE, "..", ".."))
+sys.path.insert(0, os.path.join(ROOT, "Testing", "MPI"))
+from mpi_data import make_stack  # noqa: E402
+
+SIZE = (1280, 800)
+W = "pqClientMainWindow"
+PANEL = W + "/propertiesDock/propertiesPanel"
+DISPLAY = PANEL + "/scrollArea/qt_scrollarea_viewport/scrollAreaWidgetContents/DisplayFrame/ProxyPanel"
+PAUSE = 3000  # ms: long enough for several framebuffer copies
+
+
+def ev(obj, command, arguments=""):
+    return '  <pqevent object="%s" command="%s" arguments="%s" />' % (obj, command, arguments)
+
+
+def rest():
+    return ev(W, "pause", str(PAUSE))
+
+
+def read_xwd(path):
+    """The Xvfb framebuffer file (XWD, 32 bits per pixel) as an RGB array."""
+    raw = open(path, "rb").read()
+    h = np.frombuffer(raw[:100], ">u4")
+    header_size, width, height, byte_order, bpl, ncolors = h[0], h[4], h[5], h[7], h[12], h[19]
+    start = int(header_size + 12 * ncolors)
+    px = np.frombuffer(raw[start:start + int(bpl) * int(height)], np.uint8).reshape(height, bpl)
+    px = px[:, : 4 * width].reshape(height, width, 4)
+    # LSBFirst (0): B, G, R, x in memory
+    return px[..., [2, 1, 0]] if byte_order == 0 else px[..., [1, 2, 3]]
+
+
+def shoot(work, steps, png):
+    """One GUI session: the events `steps`, then a rest; the last resting frame becomes `png`."""
+    script = os.path.join(work, "events.xml")
+    with open(script, "w") as f:
+        # File > Save Screenshot first: it renders the view for certain (to a scratch file).
+        saved = [ev(W + "/menubar/menu_File", "activate", "actionFileSaveScreenshot"),
+                 ev(W + "/SaveScreenshotFileDialog", "filesSelected", os.path.join(work, "scratch.png")),
+                 ev(W + "/SaveScreenshotDialog/widget/OKButton", "activate")]
+        f.write("\n".join(['<?xml version="1.0" ?>', "<pqevents>"] + steps + saved + [rest(), "</pqevents>"]) + "\n")
+    home = os.path.join(work, "home")
+    os.makedirs(os.path.join(home, ".config", "ParaView"), exist_ok=True)
+    json.dump({"settings": {"GeneralSettings": {"ShowWelcomeDialog": 0}}},
+              open(os.path.join(home, ".config", "ParaView", "ParaView-UserSettings.json"), "w"))
+    fb = tempfile.mkdtemp(dir=work)
+    display = ":%d" % (90 + os.getpid() % 50)
+    xvfb = subprocess.Popen(["Xvfb", display, "-screen", "0", "%dx%dx24" % SIZE, "-fbdir", fb, "-nolisten", "tcp"])
+    time.sleep(2)
+    env = dict(os.environ, HOME=home, DISPLAY=display)
+    gui = subprocess.Popen([shutil.which("paraview"), "-dr", "--test-script=" + script, "--exit"], env=env,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    frames = []
+    while gui.poll() is None:
+        time.sleep(0.4)
+        try:
+            frames.append(read_xwd(os.path.join(fb, "Xvfb_screen0")).copy())
+        except (OSError, ValueError):
+            pass
+    xvfb.terminate()
+    xvfb.wait()
+    rested = [frames[i] for i in range(1, len(frames)) if np.array_equal(frames[i], frames[i - 1])]
+    if not rested:
+        sys.exit("%s: the GUI never rested" % png)
+    from vtkmodules.util.numpy_support import numpy_to_vtk
+    from vtkmodules.vtkCommonDataModel import vtkImageData
+    from vtkmodules.vtkIOImage import vtkPNGWriter
+
+    img = rested[-1]
+    h, w, _ = img.shape
+    vi = vtkImageData()
+    vi.SetDimensions(w, h, 1)
+    vi.GetPointData().SetScalars(numpy_to_vtk(np.ascontiguousarray(img[::-1]).reshape(-1, 3), deep=True))
+    wr = vtkPNGWriter()
+    wr.SetInputData(vi)
+    wr.SetFileName(png)
+    wr.Write()
+    print("wrote", png, "(%d frames)" % len(frames))
+
+
+def main():
+    work = tempfile.mkdtemp(prefix="voxx_gui_")
+    stack = os.path.join(work, "nuclei.tif")
+    make_stack(stack, (160, 128, 40), nuclei=14)
+    props = PANEL + "/scrollArea/qt_scrollarea_viewport/scrollAreaWidgetContents/PropertiesFrame/ProxyPanel"
+    open_stack = [ev(W + "/menubar/menu_File", "activate", "actionFileOpen"),
+                  ev(W + "/FileOpenDialog", "filesSelected", stack),
+                  ev(W + "/pqSelectReaderDialog/listWidget", "currentChangedbyItemName", "Voxx TIFF Stack Reader"),
+                  ev(W + "/pqSelectReaderDialog/okButton", "activate"),
+                  ev(PANEL + "/Accept", "activate"),
+                  ev(W + "/representationToolbar/displayRepresentation/comboBox", "activated", "Voxx Ray Cast")]
+    maximum = [ev(DISPLAY + "/VoxxBlendMode/ComboBox", "activated", "Maximum")]
+    segment = [ev(W + "/menubar/menuFilters/Alphabetical", "activate", "VoxxCMapSegmenter"),
+               ev(props + "/MergeCriterion/ComboBox", "activated", "Intensity difference"),
+               ev(props + "/Threshold/DoubleLineEdit0", "set_string", "400"),
+               ev(props + "/MinimumRegionSize/LineEdit0", "set_string", "100"),
+               ev(PANEL + "/Accept", "activate")]
+    out = os.environ.get("VOXX_GUI_SHOTS_DIR") or os.path.join(ROOT, "Documentation", "figures")
+    shoot(work, open_stack, os.path.join(out, "gui_raycast_alpha.png"))
+    shoot(work, open_stack + maximum, os.path.join(out, "gui_raycast_maximum.png"))
+    shoot(work, open_stack + maximum + segment, os.path.join(out, "gui_segmenter.png"))
+    shutil.rmtree(work, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    main()
