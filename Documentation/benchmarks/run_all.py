@@ -97,6 +97,27 @@ def plot_studies(out):
     fig.savefig(os.path.join(out, "stability.png"), dpi=110)
 
 
+def plot_dice_time(segs, png):
+    """Segmentation accuracy against its time, every case of the map benchmark's sweep."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for touching, marker in ((False, "o"), (True, "^")):
+        cs = [c for c in segs if bool(c.get("touching")) == touching]
+        sc = ax.scatter([c["segment_seconds"] for c in cs], [c["mean_object_dice"] for c in cs],
+                        c=[c["threshold"] for c in cs], marker=marker, cmap="viridis",
+                        label="touching nuclei" if touching else "separate nuclei")
+    fig.colorbar(sc, ax=ax, label="merge threshold")
+    ax.set_xlabel("segmentation seconds (256x256x64, map included)")
+    ax.set_ylabel("mean object Dice")
+    ax.set_title("segmentation: accuracy against time (SNR and threshold sweeps)", fontsize=9)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+
+
 def copy_figures():
     dest = os.path.join(ROOT, "Documentation", "figures")
     copied = []
@@ -163,6 +184,42 @@ def report(figures, ran, last_full):
             continue
         L += ["%s Measured on %s. Command: `%s`. Full tables: [%s](benchmarks/%s)."
               % (text[0].upper() + text[1:], when(j), j.get("command", "see the benchmark's page"), md, md), ""]
+        if key == "raycast":
+            # The default sample distance: what halving it from one voxel buys, per scene and mode.
+            ours = {(c["scene"], c["size"], c["blend"], c["sd"]): c["mappers"].get("voxx", {})
+                    for c in j.get("cases", [])}
+            for (scene, size, blend, sd), m in sorted(ours.items()):
+                h = ours.get((scene, size, blend, 0.5))
+                if sd != 1.0 or not h or "median_ms" not in m or "median_ms" not in h:
+                    continue
+                e1, e2 = m["errors"]["voxx_ref"]["mean"], h["errors"]["voxx_ref"]["mean"]
+                L.append("- %s %d^2 %s: one voxel per step %.2f error (mean, 8-bit, vs the converged "
+                         "reference) in %.0f ms; half a voxel %.2f in %.0f ms (%.0f %% more time)."
+                         % (scene, size, blend, e1, m["median_ms"], e2, h["median_ms"],
+                            100.0 * (h["median_ms"] / m["median_ms"] - 1)))
+            L += ["", "ParaView's Voxx Ray Cast defaults to half the smallest spacing. In the run above that "
+                  "more than halves the error of the maximum for 16-38 % more time (and halves the aliasing "
+                  "bound below); composite errors change less (0.73 to 0.58 on the CT, none on the sparse "
+                  "scene) for 40-54 % more. VTK programs set SampleDistance themselves.", ""]
+        if key == "cmap":
+            segs = [c for c in j.get("segmentation", []) if c.get("ok")]
+            if segs:
+                plot_dice_time(segs, os.path.join(HERE, "cmap", "cmap_dice_vs_time.png"))
+                lo = [c for c in segs if c["threshold"] == min(x["threshold"] for x in segs)]
+                best = [c for c in segs if c["threshold"] == 400 and not c.get("touching")]
+                if lo and best:
+                    L += ["- Accuracy against time (cmap_dice_vs_time.png): at threshold %g the "
+                          "segmentation takes %.1f-%.1f s with mean object Dice %.2f-%.2f; at 400 (separate "
+                          "nuclei, every SNR) %.1f-%.1f s and %.2f-%.2f: a threshold inside the noise costs "
+                          "both." % (lo[0]["threshold"], min(c["segment_seconds"] for c in lo),
+                                      max(c["segment_seconds"] for c in lo), min(c["mean_object_dice"] for c in lo),
+                                      max(c["mean_object_dice"] for c in lo), min(c["segment_seconds"] for c in best),
+                                      max(c["segment_seconds"] for c in best), min(c["mean_object_dice"] for c in best),
+                                      max(c["mean_object_dice"] for c in best)), ""]
+                if "cmap_dice_vs_time.png" not in figures:
+                    figures.append("cmap_dice_vs_time.png")
+                    shutil.copyfile(os.path.join(HERE, "cmap", "cmap_dice_vs_time.png"),
+                                    os.path.join(ROOT, "Documentation", "figures", "cmap_dice_vs_time.png"))
         if key == "scene":
             full = {r["blend"]: r for r in j["raycast"] if r["mode"] == "full marching"}
             for r in j["raycast"]:
