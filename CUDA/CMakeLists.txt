@@ -1,7 +1,8 @@
 # voxx_cuda: the CUDA backend behind a plain C++ header (VoxxCuda.h). Builds two ways:
 #   standalone  cmake -S CUDA -B build -G Ninja      (needs only CMake, nvcc, GoogleTest sources)
 #   embedded    the Voxx top level sets VOXX_CUDA_EMBEDDED, enables CUDA, add_subdirectory(CUDA)
-# It knows nothing of VTK, ParaView or the other Voxx modules.
+# It knows nothing of VTK, ParaView or the other Voxx modules; it shares one header-only,
+# VTK-free algorithm with the CPU core beside it (Rendering/Core/ChessboardDistance.h).
 cmake_minimum_required(VERSION 3.18)
 
 if (CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
@@ -57,6 +58,7 @@ add_library(voxx_cuda STATIC
   VoxxCuda.cu
   VoxxCuda.h)
 target_include_directories(voxx_cuda PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
+target_include_directories(voxx_cuda PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/../Rendering/Core")
 target_compile_features(voxx_cuda PUBLIC cxx_std_17)
 set_target_properties(voxx_cuda PROPERTIES
   POSITION_INDEPENDENT_CODE ON

@@ -19,6 +19,8 @@
 // One thread casts one ray; a block covers 16 × 8 pixels.
 #include "Internal.cuh"
 
+#include "ChessboardDistance.h" // Rendering/Core: the same distance field as the CPU core
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -771,50 +773,6 @@ double table_step(const ChannelTransfer& ch)
     : 0.0;
 }
 
-// RayCaster.cxx chessboard_distance: per block, the L∞ distance in blocks to the nearest block
-// that must be sampled, capped (0: that block must be sampled).
-std::vector<std::uint8_t> chessboard_distance(const std::vector<std::uint8_t>& empty, int X, int Y, int Z, int cap)
-{
-  const std::size_t n = std::size_t(X) * Y * Z;
-  std::vector<std::uint8_t> d(n);
-  bool any = false;
-  for (std::size_t i = 0; i < n; ++i)
-  {
-    d[i] = empty[i] ? std::uint8_t(cap) : 0;
-    any = any || empty[i];
-  }
-  if (!any)
-    return d;
-  std::vector<std::uint8_t> line(std::size_t(std::max({ X, Y, Z })));
-  const int dims[3] = { X, Y, Z };
-  const std::size_t strides[3] = { 1, std::size_t(X), std::size_t(X) * Y };
-  for (int axis = 0; axis < 3; ++axis)
-  {
-    const int L = dims[axis];
-    const std::size_t st = strides[axis];
-    const int u = axis == 0 ? 1 : 0, v = axis == 2 ? 1 : 2;
-    for (int b = 0; b < dims[v]; ++b)
-      for (int a = 0; a < dims[u]; ++a)
-      {
-        const std::size_t base = a * strides[u] + b * strides[v];
-        for (int x = 0; x < L; ++x)
-          line[x] = d[base + x * st];
-        for (int x = 0; x < L; ++x)
-        {
-          int best = line[x];
-          for (int s = 1; s < best; ++s)
-          {
-            if (x - s >= 0)
-              best = std::min(best, std::max(s, int(line[x - s])));
-            if (x + s < L)
-              best = std::min(best, std::max(s, int(line[x + s])));
-          }
-          d[base + x * st] = std::uint8_t(best);
-        }
-      }
-  }
-  return d;
-}
 
 // FNV-1a over the transfer functions and what the tables depend on.
 struct Hash

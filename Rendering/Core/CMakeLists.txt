@@ -4,6 +4,7 @@ add_library(voxx_rendering_core STATIC
   BlockMinMaxGrid.h
   ChannelLut.cxx
   ChannelLut.h
+  ChessboardDistance.h
   RayCaster.cxx
   RayCaster.h
   RayCasterAvx2.cxx
