@@ -11,8 +11,6 @@
 #include "vtkInformation.h"
 #include "vtkInformationVector.h"
 #include "vtkIntArray.h"
-#include "vtkExecutive.h"
-#include "vtkExtentTranslator.h"
 #include "vtkLongLongArray.h"
 #include "vtkMultiProcessController.h"
 #include "vtkNew.h"
@@ -200,34 +198,11 @@ int vtkVoxxCMapSegmenter::RequestInformation(
 int vtkVoxxCMapSegmenter::RequestUpdateExtent(
   vtkInformation* request, vtkInformationVector** inputVector, vtkInformationVector* outputVector)
 {
-  vtkInformation* inInfo = inputVector[0]->GetInformationObject(0);
-  int port = request->Has(vtkExecutive::FROM_OUTPUT_PORT())
-    ? request->Get(vtkExecutive::FROM_OUTPUT_PORT())
-    : 0;
-  port = std::max(0, std::min(port, this->GetNumberOfOutputPorts() - 1));
-  vtkInformation* outInfo = outputVector->GetInformationObject(port);
-  if (!vtkVoxxDistributedController(outInfo))
-  {
-    vtkVoxxRequestWholeInput(inInfo); // regions are global: the whole image, in one piece
-    return 1;
-  }
-  // One rank of several: it reads only its piece; RequestData gathers the pieces on rank 0.
-  int piece[6];
-  if (port == 0)
-  {
-    vtkVoxxPieceExtent(outInfo, piece);
-  }
-  else
-  {
-    int whole[6];
-    inInfo->Get(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT(), whole);
-    vtkNew<vtkExtentTranslator> translator;
-    translator->PieceToExtentThreadSafe(
-      outInfo->Get(vtkStreamingDemandDrivenPipeline::UPDATE_PIECE_NUMBER()),
-      outInfo->Get(vtkStreamingDemandDrivenPipeline::UPDATE_NUMBER_OF_PIECES()), 0, whole, piece,
-      vtkExtentTranslator::BLOCK_MODE, 0);
-  }
-  vtkVoxxRequestInputExtent(inInfo, piece);
+  // Regions are global: the whole image in one piece, or under MPI this rank's piece, which
+  // RequestData gathers on rank 0.
+  const int port = vtkVoxxRequestingPort(request, this->GetNumberOfOutputPorts());
+  vtkVoxxRequestGlobalInput(
+    inputVector[0]->GetInformationObject(0), outputVector->GetInformationObject(port));
   return 1;
 }
 
@@ -258,11 +233,8 @@ int vtkVoxxCMapSegmenter::RequestData(
   if (!intensity || intensity->GetNumberOfTuples() != input->GetNumberOfPoints())
     intensity = array;
 
-  int port = request->Has(vtkExecutive::FROM_OUTPUT_PORT())
-    ? request->Get(vtkExecutive::FROM_OUTPUT_PORT())
-    : 0;
-  port = std::max(0, std::min(port, this->GetNumberOfOutputPorts() - 1));
-  vtkInformation* outInfo = outputVector->GetInformationObject(port);
+  vtkInformation* outInfo = outputVector->GetInformationObject(
+    vtkVoxxRequestingPort(request, this->GetNumberOfOutputPorts()));
   if (vtkMultiProcessController* controller = vtkVoxxDistributedController(outInfo))
   {
     int whole[6];

@@ -1,12 +1,15 @@
 #include "vtkVoxxPieceExchange.h"
 
 #include "vtkDataArray.h"
+#include "vtkExecutive.h"
+#include "vtkExtentTranslator.h"
 #include "vtkImageData.h"
 #include "vtkInformation.h"
 #include "vtkMultiProcessController.h"
 #include "vtkNew.h"
 #include "vtkPointData.h"
 #include "vtkStreamingDemandDrivenPipeline.h"
+#include "vtkVoxxFilterUtilities.h"
 
 #include <algorithm>
 
@@ -35,6 +38,38 @@ vtkMultiProcessController* vtkVoxxDistributedController(vtkInformation* outInfo)
   if (pieces <= 1 || c->GetNumberOfProcesses() != pieces || c->GetLocalProcessId() != piece)
     return nullptr;
   return c;
+}
+
+void vtkVoxxRequestGlobalInput(vtkInformation* inInfo, vtkInformation* outInfo)
+{
+  using SDDP = vtkStreamingDemandDrivenPipeline;
+  if (!vtkVoxxDistributedController(outInfo))
+  {
+    vtkVoxxRequestWholeInput(inInfo);
+    return;
+  }
+  int piece[6];
+  if (outInfo->Has(SDDP::UPDATE_EXTENT()) && outInfo->Has(vtkAlgorithm::CAN_PRODUCE_SUB_EXTENT()))
+  {
+    vtkVoxxPieceExtent(outInfo, piece);
+  }
+  else
+  {
+    int whole[6];
+    inInfo->Get(SDDP::WHOLE_EXTENT(), whole);
+    vtkNew<vtkExtentTranslator> translator;
+    translator->PieceToExtentThreadSafe(outInfo->Get(SDDP::UPDATE_PIECE_NUMBER()),
+      outInfo->Get(SDDP::UPDATE_NUMBER_OF_PIECES()), 0, whole, piece, vtkExtentTranslator::BLOCK_MODE, 0);
+  }
+  vtkVoxxRequestInputExtent(inInfo, piece);
+}
+
+int vtkVoxxRequestingPort(vtkInformation* request, int ports)
+{
+  const int port = request && request->Has(vtkExecutive::FROM_OUTPUT_PORT())
+    ? request->Get(vtkExecutive::FROM_OUTPUT_PORT())
+    : 0;
+  return std::max(0, std::min(port, ports - 1));
 }
 
 void vtkVoxxCopyBlock(

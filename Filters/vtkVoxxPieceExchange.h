@@ -18,6 +18,16 @@ class vtkMultiProcessController;
 // (one process, or pieces streamed in one process), when the caller must work serially.
 vtkMultiProcessController* vtkVoxxDistributedController(vtkInformation* outInfo);
 
+// The input request of a filter whose result depends on the whole image, for the output port
+// `outInfo` that asked: in one process, the whole input in one piece; on one rank of several,
+// that rank's piece only (the piece of the port's UPDATE_EXTENT, or of the whole extent for a
+// port without one, e.g. a table), which RequestData then exchanges with the other ranks.
+void vtkVoxxRequestGlobalInput(vtkInformation* inInfo, vtkInformation* outInfo);
+
+// The output port an executive request comes from (FROM_OUTPUT_PORT; 0 when absent), within
+// `ports`.
+int vtkVoxxRequestingPort(vtkInformation* request, int ports);
+
 // Collective. Every rank passes its piece (point arrays `arrays`, by name, on `piece`'s extent);
 // rank 0 gets an image of extent `whole` holding those arrays assembled (zero where no piece
 // lies) and each rank's extent in `extents` (6 per rank); the other ranks get null. `ok` is this

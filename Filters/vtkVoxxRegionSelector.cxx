@@ -70,7 +70,7 @@ int vtkVoxxRegionSelector::RequestInformation(
   inInfo->Get(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT(), whole);
   outInfo->Set(vtkStreamingDemandDrivenPipeline::WHOLE_EXTENT(), whole, 6);
   vtkDataObject::SetPointDataActiveScalarInfo(outInfo, VTK_UNSIGNED_CHAR, 1);
-  // Pieces (MPI ranks): each rank selects on the whole input and keeps its piece of the result.
+  // Pieces (MPI ranks): each rank selects on its piece (RequestData agrees the box with the rest).
   outInfo->Set(vtkAlgorithm::CAN_PRODUCE_SUB_EXTENT(), 1);
   return 1;
 }
@@ -78,17 +78,10 @@ int vtkVoxxRegionSelector::RequestInformation(
 int vtkVoxxRegionSelector::RequestUpdateExtent(
   vtkInformation*, vtkInformationVector** inputVector, vtkInformationVector* outputVector)
 {
-  vtkInformation* inInfo = inputVector[0]->GetInformationObject(0);
-  vtkInformation* outInfo = outputVector->GetInformationObject(0);
-  if (vtkVoxxDistributedController(outInfo))
-  {
-    // One rank of several: its piece; the seed's region and the box are agreed in RequestData.
-    int piece[6];
-    vtkVoxxPieceExtent(outInfo, piece);
-    vtkVoxxRequestInputExtent(inInfo, piece);
-    return 1;
-  }
-  vtkVoxxRequestWholeInput(inInfo); // the box needs all of it
+  // The box needs the whole image: all of it in one process; under MPI this rank's piece, and
+  // the seed's region and the box are agreed in RequestData.
+  vtkVoxxRequestGlobalInput(
+    inputVector[0]->GetInformationObject(0), outputVector->GetInformationObject(0));
   return 1;
 }
 
