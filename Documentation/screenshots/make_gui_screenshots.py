@@ -10,7 +10,6 @@ merging (threshold 400, regions of at least 100 voxels): ParaView shows its regi
 
 Usage (after `source build/env.sh`): /usr/bin/python3 Documentation/screenshots/make_gui_screenshots.py
 """
-import json
 import os
 import shutil
 import subprocess
@@ -23,17 +22,13 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.normpath(os.path.join(HERE, "..", ".."))
 sys.path.insert(0, os.path.join(ROOT, "Testing", "MPI"))
+sys.path.insert(0, os.path.join(ROOT, "Testing", "ParaView", "GUI"))
+from gui_setup import (DISPLAY, PANEL, PROPERTIES, W, ev, events_file, open_with_voxx,  # noqa: E402
+                       paraview_home, save_screenshot)
 from mpi_data import make_stack  # noqa: E402
 
 SIZE = (1280, 800)
-W = "pqClientMainWindow"
-PANEL = W + "/propertiesDock/propertiesPanel"
-DISPLAY = PANEL + "/scrollArea/qt_scrollarea_viewport/scrollAreaWidgetContents/DisplayFrame/ProxyPanel"
 PAUSE = 3000  # ms: long enough for several framebuffer copies
-
-
-def ev(obj, command, arguments=""):
-    return '  <pqevent object="%s" command="%s" arguments="%s" />' % (obj, command, arguments)
 
 
 def rest():
@@ -54,17 +49,10 @@ def read_xwd(path):
 
 def shoot(work, steps, png):
     """One GUI session: the events `steps`, then a rest; the last resting frame becomes `png`."""
-    script = os.path.join(work, "events.xml")
-    with open(script, "w") as f:
-        # File > Save Screenshot first: it renders the view for certain (to a scratch file).
-        saved = [ev(W + "/menubar/menu_File", "activate", "actionFileSaveScreenshot"),
-                 ev(W + "/SaveScreenshotFileDialog", "filesSelected", os.path.join(work, "scratch.png")),
-                 ev(W + "/SaveScreenshotDialog/widget/OKButton", "activate")]
-        f.write("\n".join(['<?xml version="1.0" ?>', "<pqevents>"] + steps + saved + [rest(), "</pqevents>"]) + "\n")
-    home = os.path.join(work, "home")
-    os.makedirs(os.path.join(home, ".config", "ParaView"), exist_ok=True)
-    json.dump({"settings": {"GeneralSettings": {"ShowWelcomeDialog": 0}}},
-              open(os.path.join(home, ".config", "ParaView", "ParaView-UserSettings.json"), "w"))
+    # File > Save Screenshot first: it renders the view for certain (to a scratch file).
+    script = events_file(os.path.join(work, "events.xml"),
+                         steps + save_screenshot(os.path.join(work, "scratch.png")) + [rest()])
+    home = paraview_home(os.path.join(work, "home"))
     fb = tempfile.mkdtemp(dir=work)
     display = ":%d" % (90 + os.getpid() % 50)
     xvfb = subprocess.Popen(["Xvfb", display, "-screen", "0", "%dx%dx24" % SIZE, "-fbdir", fb, "-nolisten", "tcp"])
@@ -104,18 +92,13 @@ def main():
     work = tempfile.mkdtemp(prefix="voxx_gui_")
     stack = os.path.join(work, "nuclei.tif")
     make_stack(stack, (160, 128, 40), nuclei=14)
-    props = PANEL + "/scrollArea/qt_scrollarea_viewport/scrollAreaWidgetContents/PropertiesFrame/ProxyPanel"
-    open_stack = [ev(W + "/menubar/menu_File", "activate", "actionFileOpen"),
-                  ev(W + "/FileOpenDialog", "filesSelected", stack),
-                  ev(W + "/pqSelectReaderDialog/listWidget", "currentChangedbyItemName", "Voxx TIFF Stack Reader"),
-                  ev(W + "/pqSelectReaderDialog/okButton", "activate"),
-                  ev(PANEL + "/Accept", "activate"),
-                  ev(W + "/representationToolbar/displayRepresentation/comboBox", "activated", "Voxx Ray Cast")]
+    open_stack = open_with_voxx(stack) + [
+        ev(W + "/representationToolbar/displayRepresentation/comboBox", "activated", "Voxx Ray Cast")]
     maximum = [ev(DISPLAY + "/VoxxBlendMode/ComboBox", "activated", "Maximum")]
     segment = [ev(W + "/menubar/menuFilters/Alphabetical", "activate", "VoxxCMapSegmenter"),
-               ev(props + "/MergeCriterion/ComboBox", "activated", "Intensity difference"),
-               ev(props + "/Threshold/DoubleLineEdit0", "set_string", "400"),
-               ev(props + "/MinimumRegionSize/LineEdit0", "set_string", "100"),
+               ev(PROPERTIES + "/MergeCriterion/ComboBox", "activated", "Intensity difference"),
+               ev(PROPERTIES + "/Threshold/DoubleLineEdit0", "set_string", "400"),
+               ev(PROPERTIES + "/MinimumRegionSize/LineEdit0", "set_string", "100"),
                ev(PANEL + "/Accept", "activate")]
     out = os.environ.get("VOXX_GUI_SHOTS_DIR") or os.path.join(ROOT, "Documentation", "figures")
     shoot(work, open_stack, os.path.join(out, "gui_raycast_alpha.png"))

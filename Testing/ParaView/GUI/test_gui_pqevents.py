@@ -9,16 +9,17 @@ in the left half; channel 1, magenta, in the right); and the panel's blend-mode 
 second image differs from the first where the data are). Nothing is compared with the code's
 own earlier output.
 """
-import json
 import os
 import shutil
 import subprocess
 import sys
 
 import numpy as np
-import tifffile
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Python"))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from gui_setup import (DISPLAY, W, ev, events_file, open_with_voxx, paraview_home,  # noqa: E402
+                       save_screenshot, two_channel_stack)
 from voxx_testing import skip, temp_dir  # noqa: E402
 
 if not os.environ.get("DISPLAY"):
@@ -28,49 +29,15 @@ if not paraview:
     skip("paraview not found")
 
 d = temp_dir("gui_pqevents")
-z, y, x = np.mgrid[0:16, 0:48, 0:64]
-blob = np.exp(-((x - 32) ** 2 / 300 + (y - 24) ** 2 / 150 + (z - 8) ** 2 / 20))
-stack = np.zeros((16, 2, 48, 64), np.uint16)  # z, c, y, x
-stack[:, 0] = np.where(x < 32, 3000 * blob, 0)
-stack[:, 1] = np.where(x >= 32, 3000 * blob, 0)
-tif = os.path.join(d, "two_channels.tif")
-tifffile.imwrite(tif, stack, imagej=True, metadata={"axes": "ZCYX"})
+tif = two_channel_stack(os.path.join(d, "two_channels.tif"))
 alpha_png, max_png = os.path.join(d, "gui_alpha.png"), os.path.join(d, "gui_maximum.png")
-
-W = "pqClientMainWindow"
-PANEL = W + "/propertiesDock/propertiesPanel"
-DISPLAY = PANEL + "/scrollArea/qt_scrollarea_viewport/scrollAreaWidgetContents/DisplayFrame/ProxyPanel"
-
-
-def ev(obj, command, arguments=""):
-    return '  <pqevent object="%s" command="%s" arguments="%s" />' % (obj, command, arguments)
-
-
-def screenshot(path):
-    return [ev(W + "/menubar/menu_File", "activate", "actionFileSaveScreenshot"),
-            ev(W + "/SaveScreenshotFileDialog", "filesSelected", path),
-            ev(W + "/SaveScreenshotDialog/widget/OKButton", "activate")]
-
-
-events = ['<?xml version="1.0" ?>', "<pqevents>",
-          ev(W + "/menubar/menu_File", "activate", "actionFileOpen"),
-          ev(W + "/FileOpenDialog", "filesSelected", tif),
-          ev(W + "/pqSelectReaderDialog/listWidget", "currentChangedbyItemName", "Voxx TIFF Stack Reader"),
-          ev(W + "/pqSelectReaderDialog/okButton", "activate"),
-          ev(PANEL + "/Accept", "activate"),
-          ev(W + "/representationToolbar/displayRepresentation/comboBox", "activated", "Voxx Ray Cast")]
-events += screenshot(alpha_png)
+events = open_with_voxx(tif) + [
+    ev(W + "/representationToolbar/displayRepresentation/comboBox", "activated", "Voxx Ray Cast")]
+events += save_screenshot(alpha_png)
 events += [ev(DISPLAY + "/VoxxBlendMode/ComboBox", "activated", "Maximum")]
-events += screenshot(max_png)
-events += ["</pqevents>"]
-script = os.path.join(d, "events.xml")
-with open(script, "w") as f:
-    f.write("\n".join(events) + "\n")
-
-home = os.path.join(d, "home")  # no user settings, no welcome dialog (-dr: no registry either)
-os.makedirs(os.path.join(home, ".config", "ParaView"))
-with open(os.path.join(home, ".config", "ParaView", "ParaView-UserSettings.json"), "w") as f:
-    json.dump({"settings": {"GeneralSettings": {"ShowWelcomeDialog": 0}}}, f)
+events += save_screenshot(max_png)
+script = events_file(os.path.join(d, "events.xml"), events)
+home = paraview_home(os.path.join(d, "home"))  # -dr: no registry either
 p = subprocess.run([paraview, "-dr", "--test-script=" + script, "--exit"], env=dict(os.environ, HOME=home),
                    stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=300)
 if p.returncode != 0 or not (os.path.exists(alpha_png) and os.path.exists(max_png)):

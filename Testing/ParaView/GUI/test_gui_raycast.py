@@ -4,17 +4,18 @@ screenshot from the GUI's own render view. Checked: the GUI started, loaded the 
 finished; the screenshot shows both dye colours where the channels are (channel 0 left, channel
 1 right); and it equals, within 2/255 on average, the same scene rendered by pvpython.
 """
-import json
 import os
 import shutil
 import subprocess
 import sys
 
 import numpy as np
-import tifffile
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Python"))
 from voxx_testing import skip, temp_dir  # noqa: E402
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from gui_setup import paraview_home, two_channel_stack  # noqa: E402
 
 if not os.environ.get("DISPLAY"):
     skip("no X display (run under xvfb-run)")
@@ -24,19 +25,8 @@ if not paraview or not pvpython:
     skip("paraview or pvpython not found")
 
 d = temp_dir("gui_raycast")
-z, y, x = np.mgrid[0:16, 0:48, 0:64]
-blob = np.exp(-((x - 32) ** 2 / 300 + (y - 24) ** 2 / 150 + (z - 8) ** 2 / 20))
-stack = np.zeros((16, 2, 48, 64), np.uint16)  # z, c, y, x
-stack[:, 0] = np.where(x < 32, 3000 * blob, 0)
-stack[:, 1] = np.where(x >= 32, 3000 * blob, 0)
-tif = os.path.join(d, "two_channels.tif")
-tifffile.imwrite(tif, stack, imagej=True, metadata={"axes": "ZCYX"})
-
-# A home of its own: no welcome dialog (it is modal and would block the GUI), no user settings.
-home = os.path.join(d, "home")
-os.makedirs(os.path.join(home, ".config", "ParaView"))
-with open(os.path.join(home, ".config", "ParaView", "ParaView-UserSettings.json"), "w") as f:
-    json.dump({"settings": {"GeneralSettings": {"ShowWelcomeDialog": 0}}}, f)
+tif = two_channel_stack(os.path.join(d, "two_channels.tif"))
+home = paraview_home(os.path.join(d, "home"))
 scene = os.path.join(os.path.dirname(os.path.abspath(__file__)), "scene_raycast.py")
 
 

@@ -1,0 +1,60 @@
+"""Shared by the GUI tests and Documentation/screenshots (not a test itself): the two-channel
+stack they open, a quiet ParaView home, and recorded-event (pqevents) building blocks."""
+import json
+import os
+
+W = "pqClientMainWindow"
+PANEL = W + "/propertiesDock/propertiesPanel"
+DISPLAY = PANEL + "/scrollArea/qt_scrollarea_viewport/scrollAreaWidgetContents/DisplayFrame/ProxyPanel"
+PROPERTIES = PANEL + "/scrollArea/qt_scrollarea_viewport/scrollAreaWidgetContents/PropertiesFrame/ProxyPanel"
+
+
+def two_channel_stack(path):
+    """A 64 x 48 x 16 ImageJ stack: one blob, channel 0 in its left half, channel 1 in its right."""
+    import numpy as np
+    import tifffile
+
+    z, y, x = np.mgrid[0:16, 0:48, 0:64]
+    blob = np.exp(-((x - 32) ** 2 / 300 + (y - 24) ** 2 / 150 + (z - 8) ** 2 / 20))
+    stack = np.zeros((16, 2, 48, 64), np.uint16)  # z, c, y, x
+    stack[:, 0] = np.where(x < 32, 3000 * blob, 0)
+    stack[:, 1] = np.where(x >= 32, 3000 * blob, 0)
+    tifffile.imwrite(path, stack, imagej=True, metadata={"axes": "ZCYX"})
+    return path
+
+
+def paraview_home(path):
+    """A home of its own: no welcome dialog (it is modal and would block the GUI), no user
+    settings. Returns the folder, for HOME."""
+    os.makedirs(os.path.join(path, ".config", "ParaView"), exist_ok=True)
+    with open(os.path.join(path, ".config", "ParaView", "ParaView-UserSettings.json"), "w") as f:
+        json.dump({"settings": {"GeneralSettings": {"ShowWelcomeDialog": 0}}}, f)
+    return path
+
+
+def ev(obj, command, arguments=""):
+    """One recorded Qt event."""
+    return '  <pqevent object="%s" command="%s" arguments="%s" />' % (obj, command, arguments)
+
+
+def open_with_voxx(path):
+    """File > Open of `path`, the Voxx TIFF Stack Reader picked in ParaView's dialog, Apply."""
+    return [ev(W + "/menubar/menu_File", "activate", "actionFileOpen"),
+            ev(W + "/FileOpenDialog", "filesSelected", path),
+            ev(W + "/pqSelectReaderDialog/listWidget", "currentChangedbyItemName", "Voxx TIFF Stack Reader"),
+            ev(W + "/pqSelectReaderDialog/okButton", "activate"),
+            ev(PANEL + "/Accept", "activate")]
+
+
+def save_screenshot(path):
+    """File > Save Screenshot to `path` with the dialog's defaults."""
+    return [ev(W + "/menubar/menu_File", "activate", "actionFileSaveScreenshot"),
+            ev(W + "/SaveScreenshotFileDialog", "filesSelected", path),
+            ev(W + "/SaveScreenshotDialog/widget/OKButton", "activate")]
+
+
+def events_file(path, events):
+    """Writes the events as a pqevents script; returns its path."""
+    with open(path, "w") as f:
+        f.write("\n".join(['<?xml version="1.0" ?>', "<pqevents>"] + events + ["</pqevents>"]) + "\n")
+    return path
