@@ -70,14 +70,33 @@
           <Entry value="0" text="Auto" />
           <Entry value="1" text="Color map" />
           <Entry value="2" text="Channel dyes" />
+          <Entry value="3" text="Color map per channel" />
         </EnumerationDomain>
         <Documentation>
           Color map: ParaView's colour and opacity maps. Channel dyes: each component (up to 4)
           gets its own dye colour (blue, green, red, magenta) and automatic contrast from its
-          0.1 and 99.9 percentiles. Auto: dyes for 2 to 4 components, the colour map for one.
-          Default: Auto.
+          0.1 and 99.9 percentiles. Color map per channel: each component its own colour map
+          and opacity (Voxx Channel Color Maps; edit one in the Color Map Editor with its Edit
+          button). Auto: dyes for 2 to 4 components, the colour map for one. Default: Auto.
         </Documentation>
       </IntVectorProperty>
+      <ProxyProperty name="VoxxChannelLookupTables" command="AddChannelLookupTable"
+                     clean_command="RemoveAllChannelLookupTables" repeatable="1"
+                     number_of_elements="0" panel_widget="voxx_channel_color_maps">
+        <ProxyGroupDomain name="groups">
+          <Group name="lookup_tables" />
+        </ProxyGroupDomain>
+        <Documentation>
+          Color map per channel: the colour maps (lookup tables, each with its opacity
+          function) of the components, in order. The panel creates one per channel (named
+          "ARRAY channel N", a dye ramp over the channel's range) when the mode is chosen;
+          a component without one is drawn with its dye.
+        </Documentation>
+        <Hints>
+          <PropertyWidgetDecorator type="GenericDecorator" mode="visibility"
+                                   property="VoxxChannelColoring" value="3" />
+        </Hints>
+      </ProxyProperty>
     </RepresentationProxy>
 
     <Extension name="UniformGridRepresentation">
@@ -101,6 +120,7 @@
             <Property name="VoxxEmptySpaceSkipping" />
             <Property name="VoxxThreads" />
             <Property name="VoxxChannelColoring" />
+            <Property name="VoxxChannelLookupTables" />
           </PropertyGroup>
         </ExposedProperties>
       </SubProxy>

@@ -1,12 +1,15 @@
 #include "vtkVoxxVolumeRepresentation.h"
 
+#include "vtkColorTransferFunction.h"
 #include "vtkDataArray.h"
+#include "vtkDiscretizableColorTransferFunction.h"
 #include "vtkFieldData.h"
 #include "vtkImageAppend.h"
 #include "vtkImageData.h"
 #include "vtkMultiProcessController.h"
 #include "vtkObjectFactory.h"
 #include "vtkPVLODVolume.h"
+#include "vtkPiecewiseFunction.h"
 #include "vtkPointData.h"
 #include "vtkVolumeProperty.h"
 #include "vtkCommunicator.h"
@@ -179,7 +182,7 @@ void vtkVoxxVolumeRepresentation::SetBackend(int backend)
 
 void vtkVoxxVolumeRepresentation::SetChannelColoring(int mode)
 {
-  mode = std::max(static_cast<int>(CHANNELS_AUTO), std::min(static_cast<int>(CHANNELS_DYES), mode));
+  mode = std::max(static_cast<int>(CHANNELS_AUTO), std::min(static_cast<int>(CHANNELS_MAPS), mode));
   if (mode != this->ChannelColoring)
   {
     this->ChannelColoring = mode;
@@ -353,27 +356,19 @@ void vtkVoxxVolumeRepresentation::UpdateMapperParameters()
   const bool dyes = scalars && comps >= 1 && comps <= 4 &&
     (noArray || this->ChannelColoring == CHANNELS_DYES ||
       (this->ChannelColoring == CHANNELS_AUTO && comps > 1));
-  if (dyes)
+  const bool maps = scalars && comps >= 1 && comps <= 4 && !noArray &&
+    this->ChannelColoring == CHANNELS_MAPS;
+  if (maps)
   {
-    if (this->DyeTime != scalars->GetMTime())
+    this->UpdateChannelMaps(scalars);
+    if (this->Actor->GetProperty() != this->ChannelMapProperty.GetPointer())
     {
-      // Under MPI (pieces rendered per rank) the contrast of the whole image, else its own.
-      auto global = scalars->GetName() ? this->GlobalDyeRanges.find(scalars->GetName())
-                                       : this->GlobalDyeRanges.end();
-      for (int c = 0; c < comps; ++c)
-      {
-        if (global != this->GlobalDyeRanges.end() && c < int(global->second.size()))
-          this->Dyes->SetChannelRange(c, global->second[std::size_t(c)][0], global->second[std::size_t(c)][1]);
-        else
-          this->Dyes->RemoveChannelRange(c);
-      }
-      if (this->Dyes->FillFromArray(scalars, this->DyeProperty))
-      {
-        this->DyeTime = scalars->GetMTime();
-      }
+      this->Actor->SetProperty(this->ChannelMapProperty);
     }
-    this->DyeProperty->SetInterpolationType(this->Property->GetInterpolationType());
-    this->DyeProperty->SetIndependentComponents(true);
+  }
+  else if (dyes)
+  {
+    this->UpdateDyes(scalars);
     if (this->Actor->GetProperty() != this->DyeProperty.GetPointer())
     {
       this->Actor->SetProperty(this->DyeProperty);
@@ -386,10 +381,118 @@ void vtkVoxxVolumeRepresentation::UpdateMapperParameters()
 }
 
 //------------------------------------------------------------------------------
+bool vtkVoxxVolumeRepresentation::UpdateDyes(vtkDataArray* scalars)
+{
+  const int comps = scalars->GetNumberOfComponents();
+  if (this->DyeTime != scalars->GetMTime())
+  {
+    // Under MPI (pieces rendered per rank) the contrast of the whole image, else its own.
+    auto global = scalars->GetName() ? this->GlobalDyeRanges.find(scalars->GetName())
+                                     : this->GlobalDyeRanges.end();
+    for (int c = 0; c < comps; ++c)
+    {
+      if (global != this->GlobalDyeRanges.end() && c < int(global->second.size()))
+        this->Dyes->SetChannelRange(c, global->second[std::size_t(c)][0], global->second[std::size_t(c)][1]);
+      else
+        this->Dyes->RemoveChannelRange(c);
+    }
+    if (!this->Dyes->FillFromArray(scalars, this->DyeProperty))
+    {
+      return false;
+    }
+    this->DyeTime = scalars->GetMTime();
+  }
+  this->DyeProperty->SetInterpolationType(this->Property->GetInterpolationType());
+  this->DyeProperty->SetIndependentComponents(true);
+  return true;
+}
+
+//------------------------------------------------------------------------------
+void vtkVoxxVolumeRepresentation::UpdateChannelMaps(vtkDataArray* scalars)
+{
+  const int comps = scalars->GetNumberOfComponents();
+  bool haveDyes = false;
+  vtkVolumeProperty* p = this->ChannelMapProperty;
+  this->ChannelRamps.resize(std::size_t(comps));
+  for (int c = 0; c < comps; ++c)
+  {
+    auto* ctf = vtkColorTransferFunction::SafeDownCast(this->GetChannelLookupTable(c));
+    if (ctf)
+    {
+      p->SetColor(c, ctf);
+      auto* dctf = vtkDiscretizableColorTransferFunction::SafeDownCast(ctf);
+      vtkPiecewiseFunction* opacity = dctf ? dctf->GetScalarOpacityFunction() : nullptr;
+      if (!opacity)
+      {
+        // No opacity function: a ramp from transparent to opaque over the table's range.
+        auto& ramp = this->ChannelRamps[std::size_t(c)];
+        if (!ramp)
+        {
+          ramp = vtkSmartPointer<vtkPiecewiseFunction>::New();
+        }
+        double range[2];
+        ctf->GetRange(range);
+        const double high = range[1] > range[0] ? range[1] : range[0] + 1;
+        const double* have = ramp->GetRange();
+        if (ramp->GetSize() != 2 || have[0] != range[0] || have[1] != high)
+        {
+          ramp->RemoveAllPoints();
+          ramp->AddPoint(range[0], 0.0);
+          ramp->AddPoint(high, 1.0);
+        }
+        opacity = ramp;
+      }
+      p->SetScalarOpacity(c, opacity);
+    }
+    else
+    {
+      if (!haveDyes)
+      {
+        haveDyes = this->UpdateDyes(scalars);
+      }
+      if (haveDyes)
+      {
+        p->SetColor(c, this->DyeProperty->GetRGBTransferFunction(c));
+        p->SetScalarOpacity(c, this->DyeProperty->GetScalarOpacity(c));
+      }
+    }
+    p->SetScalarOpacityUnitDistance(c, this->Property->GetScalarOpacityUnitDistance(0));
+    p->SetComponentWeight(c, 1.0);
+  }
+  p->SetInterpolationType(this->Property->GetInterpolationType());
+  p->SetIndependentComponents(true);
+  p->ShadeOff();
+}
+
+//------------------------------------------------------------------------------
+void vtkVoxxVolumeRepresentation::AddChannelLookupTable(vtkScalarsToColors* lut)
+{
+  this->ChannelLookupTables.emplace_back(lut);
+  this->Modified();
+}
+
+void vtkVoxxVolumeRepresentation::RemoveAllChannelLookupTables()
+{
+  if (!this->ChannelLookupTables.empty())
+  {
+    this->ChannelLookupTables.clear();
+    this->Modified();
+  }
+}
+
+vtkScalarsToColors* vtkVoxxVolumeRepresentation::GetChannelLookupTable(int c) const
+{
+  return (c >= 0 && c < int(this->ChannelLookupTables.size()))
+    ? this->ChannelLookupTables[std::size_t(c)].GetPointer()
+    : nullptr;
+}
+
+//------------------------------------------------------------------------------
 void vtkVoxxVolumeRepresentation::PrintSelf(ostream& os, vtkIndent indent)
 {
   this->Superclass::PrintSelf(os, indent);
   os << indent << "VoxxBlendMode: " << this->VoxxBlendMode << "\n";
   os << indent << "VoxxSampleDistance: " << this->VoxxSampleDistance << "\n";
   os << indent << "ChannelColoring: " << this->ChannelColoring << "\n";
+  os << indent << "ChannelLookupTables: " << this->ChannelLookupTables.size() << "\n";
 }

@@ -8,8 +8,8 @@
  * volume properties lack: the blend mode (Alpha, Maximum, Mean), the sample distance, the
  * early-termination threshold, empty-space skipping, the thread count, and channel colouring:
  * multichannel data (2–4 components, e.g. a microscopy stack) can be drawn with one dye colour
- * and automatic contrast per channel (vtkVoxxChannelTransferFunctions) instead of ParaView's
- * single colour map.
+ * and automatic contrast per channel (vtkVoxxChannelTransferFunctions), or with one ParaView
+ * colour map (colour and opacity) per channel, instead of ParaView's single colour map.
  *
  * ParaView's shared "BlendMode" (Composite / Isosurface / Slice) is ignored here: VoxxBlendMode
  * rules.
@@ -20,13 +20,17 @@
 #include "VoxxRenderingParaViewModule.h" // for export macro
 #include "vtkImageVolumeRepresentation.h"
 #include "vtkNew.h"                     // for members
+#include "vtkSmartPointer.h"            // for members
 
 #include <array>  // for GlobalDyeRanges
 #include <map>    // for GlobalDyeRanges
 #include <string> // for GlobalDyeRanges
 #include <vector> // for GlobalDyeRanges
 
+class vtkDataArray;
 class vtkMultiProcessController;
+class vtkPiecewiseFunction;
+class vtkScalarsToColors;
 class vtkVoxxChannelTransferFunctions;
 class vtkVoxxRayCastMapper;
 
@@ -83,7 +87,8 @@ public:
   {
     CHANNELS_AUTO = 0,      // dyes for 2–4 components, ParaView's colour map for one
     CHANNELS_COLOR_MAP = 1, // always ParaView's colour map and opacity
-    CHANNELS_DYES = 2       // always one dye colour and automatic contrast per component
+    CHANNELS_DYES = 2,      // always one dye colour and automatic contrast per component
+    CHANNELS_MAPS = 3       // one colour map (and its opacity function) per component
   };
 
   ///@{
@@ -92,6 +97,20 @@ public:
    */
   void SetChannelColoring(int mode);
   vtkGetMacro(ChannelColoring, int);
+  ///@}
+
+  ///@{
+  /**
+   * CHANNELS_MAPS: the colour map of each component, in component order (ParaView: the
+   * VoxxChannelLookupTables property, lookup-table proxies). Component c is coloured by the
+   * c-th table (a vtkColorTransferFunction; its opacity from the vtkPiecewiseFunction of
+   * vtkDiscretizableColorTransferFunction::GetScalarOpacityFunction(), a linear ramp over the
+   * table's range when it has none); a component without a table gets its dye.
+   */
+  void AddChannelLookupTable(vtkScalarsToColors* lut);
+  void RemoveAllChannelLookupTables();
+  int GetNumberOfChannelLookupTables() const { return int(this->ChannelLookupTables.size()); }
+  vtkScalarsToColors* GetChannelLookupTable(int c) const;
   ///@}
 
   /**
@@ -106,6 +125,10 @@ protected:
   void UpdateMapperParameters() override;
   // Under MPI with Maximum or Mean: gathers the pieces into one image on rank 0 (see .cxx).
   int RequestData(vtkInformation*, vtkInformationVector**, vtkInformationVector*) override;
+  // Fills DyeProperty from `scalars` (once per change of the array).
+  bool UpdateDyes(vtkDataArray* scalars);
+  // Fills ChannelMapProperty from ChannelLookupTables (dyes for components without one).
+  void UpdateChannelMaps(vtkDataArray* scalars);
   // Collective: fills GlobalDyeRanges from all ranks' pieces.
   void ComputeGlobalDyeRanges(vtkMultiProcessController* controller);
 
@@ -117,6 +140,10 @@ protected:
   vtkNew<vtkVolumeProperty> DyeProperty;
   vtkNew<vtkVoxxChannelTransferFunctions> Dyes;
   vtkMTimeType DyeTime = 0; // MTime of the scalars the dye property was filled from
+  std::vector<vtkSmartPointer<vtkScalarsToColors>> ChannelLookupTables;
+  vtkNew<vtkVolumeProperty> ChannelMapProperty;
+  // Opacity ramps for channel tables that carry no opacity function.
+  std::vector<vtkSmartPointer<vtkPiecewiseFunction>> ChannelRamps;
   bool Gathered = false;     // this rank renders the gathered whole image, or nothing
   // Under MPI, per point array (by name) and channel: the dyes' low/high values from the
   // percentiles of the whole image (all ranks), so that every piece gets the same contrast.

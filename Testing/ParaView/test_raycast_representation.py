@@ -9,6 +9,10 @@
   compared.
 - The three blend modes give different images; channel dyes colour a two-channel stack by
   channel; cropping hides the cropped half.
+- Color map per channel: each component through its own ParaView colour map and opacity; with
+  Maximum down z each pixel equals the sum of the two channels' colours at their column maxima
+  (numpy); editing one channel's map changes only that channel's colour; a channel without a
+  map falls back to its dye.
 - SaveAnimation of a camera orbit writes its frames (PNG series), each different.
 """
 import glob
@@ -190,6 +194,63 @@ assert np.abs(left / left.sum() - right / right.sum()).sum() > 0.3, (left, right
 r3.VoxxChannelColoring = "Color map"
 cmap = shot(v3, "dyes_off")
 assert np.abs(cmap - dyes).mean() > 1
+
+# ---- 4b. One colour map per channel -----------------------------------------------------------
+# Maximum: colour = sum over channels of opacity_c(m_c) rgb_c(m_c), divided by the summed
+# opacity when that exceeds 1 (RayCaster.md). Opacity 1, channel 0 a black-to-red ramp, channel 1
+# black-to-blue: pixel (R, G, B) = (m0, 0, m1) / 1000 / 2.
+cols2 = rng.uniform(0, 1000, (2, 16, 16))
+vol2 = np.zeros((9, 64, 64, 2), np.float32)
+for ch in range(2):
+    depth2 = rng.integers(0, 9, (16, 16))
+    for by in range(16):
+        for bx in range(16):
+            vol2[depth2[by, bx], 4 * by:4 * by + 4, 4 * bx:4 * bx + 4, ch] = cols2[ch, by, bx]
+src4 = producer(vol2, name="chan2")
+v4 = view()
+r4 = Show(src4, v4)
+r4.Representation = "Voxx Ray Cast"
+ColorBy(r4, ("POINTS", "chan2", "Magnitude"))
+r4.VoxxBlendMode = "Maximum"
+r4.VoxxChannelColoring = "Color map per channel"
+channel_luts = []
+for ch, rgb in enumerate(([1, 0, 0], [0, 0, 1])):
+    lut, _ = grey_maps("chan2 channel %d" % ch, 0, 1000, flat=True)
+    lut.RGBPoints = [0, 0, 0, 0, 1000] + rgb
+    channel_luts.append(lut)
+r4.VoxxChannelLookupTables = channel_luts
+for prop, value in (("CameraParallelProjection", 1), ("CameraPosition", [31.5, 31.5, 100]),
+                    ("CameraFocalPoint", [31.5, 31.5, 4]), ("CameraViewUp", [0, 1, 0]),
+                    ("CameraParallelScale", 32)):
+    setattr(v4, prop, value)
+
+
+def block_errors(img, want_rgb):
+    """Worst |pixel - expected| at the block centres, expected from want_rgb(by, bx)."""
+    worst = 0.0
+    for by in range(16):
+        for bx in range(16):
+            py, px = W - 1 - (16 * by + 8), 16 * bx + 8
+            got = img[py - 2:py + 2, px - 2:px + 2].reshape(-1, 3).mean(0)
+            worst = max(worst, np.abs(got - np.asarray(want_rgb(by, bx))).max())
+    return worst
+
+
+per_channel = shot(v4, "per_channel_maps")
+worst = block_errors(per_channel, lambda by, bx: (127.5 * cols2[0, by, bx] / 1000, 0,
+                                                  127.5 * cols2[1, by, bx] / 1000))
+print("per-channel maps (red, blue) vs numpy column maxima: worst %.2f / 255" % worst)
+assert worst <= 3, worst
+channel_luts[1].RGBPoints = [0, 0, 0, 0, 1000, 0, 1, 0]  # edit channel 1's map: now green
+edited = shot(v4, "per_channel_maps_edited")
+worst = block_errors(edited, lambda by, bx: (127.5 * cols2[0, by, bx] / 1000,
+                                             127.5 * cols2[1, by, bx] / 1000, 0))
+print("after editing channel 1's map to green: worst %.2f / 255" % worst)
+assert worst <= 3, worst
+r4.VoxxChannelLookupTables = channel_luts[:1]  # channel 1 without a map: its dye
+dyed = shot(v4, "per_channel_maps_dye")
+assert np.abs(dyed - edited).mean() > 1
+assert dyed[..., 1].mean() < 0.5 * edited[..., 1].mean()  # channel 1 is no longer green
 
 # Cropping planes = CroppingOrigin + data bounds x CroppingScale: x from 0 to 15.5 (the left
 # half), y and z whole; the default region is the one between the planes.
