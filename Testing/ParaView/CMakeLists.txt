@@ -16,3 +16,8 @@ if (VOXX_ENABLE_PLUGIN)
   voxx_add_python_test(paraview.gui.pqevents "${CMAKE_CURRENT_SOURCE_DIR}/GUI/test_gui_pqevents.py" XVFB)
   set_tests_properties(paraview.gui.pqevents PROPERTIES LABELS "paraview;gui")
 endif ()
+# One colour map per channel, edited in ParaView's Color Map Editor (pqevents).
+if (VOXX_ENABLE_PLUGIN)
+  voxx_add_python_test(paraview.gui.channel_maps "${CMAKE_CURRENT_SOURCE_DIR}/GUI/test_gui_channel_maps.py" XVFB)
+  set_tests_properties(paraview.gui.channel_maps PROPERTIES LABELS "paraview;gui")
+endif ()

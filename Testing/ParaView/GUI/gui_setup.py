@@ -2,6 +2,7 @@
 stack they open, a quiet ParaView home, and recorded-event (pqevents) building blocks."""
 import json
 import os
+import subprocess
 
 W = "pqClientMainWindow"
 PANEL = W + "/propertiesDock/propertiesPanel"
@@ -58,3 +59,30 @@ def events_file(path, events):
     with open(path, "w") as f:
         f.write("\n".join(['<?xml version="1.0" ?>', "<pqevents>"] + events + ["</pqevents>"]) + "\n")
     return path
+
+
+def run_events(paraview, script, home, outputs):
+    """Plays a pqevents script in the GUI (`paraview -dr --test-script=... --exit`, HOME=home);
+    exits the test with the GUI's output when it fails or an expected output file is missing."""
+    import sys
+
+    p = subprocess.run([paraview, "-dr", "--test-script=" + script, "--exit"], env=dict(os.environ, HOME=home),
+                       stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=300)
+    if p.returncode != 0 or not all(os.path.exists(o) for o in outputs):
+        print(p.stdout[-4000:])
+        sys.exit("the GUI event script failed (exit %d)" % p.returncode)
+    return p.stdout
+
+
+def load_png(path):
+    """A screenshot as an int array (rows, columns, RGB), row 0 at the top."""
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+    from vtkmodules.vtkIOImage import vtkPNGReader
+
+    r = vtkPNGReader()
+    r.SetFileName(path)
+    r.Update()
+    img = r.GetOutput()
+    w, h, _ = img.GetDimensions()
+    a = vtk_to_numpy(img.GetPointData().GetScalars()).reshape(h, w, -1)[..., :3].astype(int)
+    return a[::-1]

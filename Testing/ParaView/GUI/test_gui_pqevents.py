@@ -11,15 +11,14 @@ own earlier output.
 """
 import os
 import shutil
-import subprocess
 import sys
 
 import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Python"))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from gui_setup import (DISPLAY, W, ev, events_file, open_with_voxx, paraview_home,  # noqa: E402
-                       save_screenshot, two_channel_stack)
+from gui_setup import (DISPLAY, W, ev, events_file, load_png, open_with_voxx,  # noqa: E402
+                       paraview_home, run_events, save_screenshot, two_channel_stack)
 from voxx_testing import skip, temp_dir  # noqa: E402
 
 if not os.environ.get("DISPLAY"):
@@ -38,27 +37,8 @@ events += [ev(DISPLAY + "/VoxxBlendMode/ComboBox", "activated", "Maximum")]
 events += save_screenshot(max_png)
 script = events_file(os.path.join(d, "events.xml"), events)
 home = paraview_home(os.path.join(d, "home"))  # -dr: no registry either
-p = subprocess.run([paraview, "-dr", "--test-script=" + script, "--exit"], env=dict(os.environ, HOME=home),
-                   stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=300)
-if p.returncode != 0 or not (os.path.exists(alpha_png) and os.path.exists(max_png)):
-    print(p.stdout[-4000:])
-    sys.exit("the GUI event script failed (exit %d)" % p.returncode)
-
-
-def load(path):
-    from vtkmodules.util.numpy_support import vtk_to_numpy
-    from vtkmodules.vtkIOImage import vtkPNGReader
-
-    r = vtkPNGReader()
-    r.SetFileName(path)
-    r.Update()
-    img = r.GetOutput()
-    w, h, _ = img.GetDimensions()
-    a = vtk_to_numpy(img.GetPointData().GetScalars()).reshape(h, w, -1)[..., :3].astype(int)
-    return a[::-1]  # row 0 at the top
-
-
-a, b = load(alpha_png), load(max_png)
+run_events(paraview, script, home, [alpha_png, max_png])
+a, b = load_png(alpha_png), load_png(max_png)
 print("screenshots:", a.shape, b.shape)
 assert a.shape == b.shape
 bg = np.median(a.reshape(-1, 3), axis=0)
