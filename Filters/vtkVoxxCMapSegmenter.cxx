@@ -243,6 +243,8 @@ int vtkVoxxCMapSegmenter::RequestData(
     return this->SegmentDistributed(
       controller, whole, input, array, intensity, output, table, geometry);
   }
+  if (this->CheckAbort())
+    return 1; // aborted, or the input was (VTK marks the outputs ABORTED too): no error
   if (!this->CheckInput(input, array))
     return 0;
   if (!this->Segment(input, array, intensity, output, table, geometry))
@@ -394,7 +396,7 @@ int vtkVoxxCMapSegmenter::Segment(vtkImageData* input, vtkDataArray* array,
     o.maximumDarts = std::uint64_t(this->MaximumDarts);
     o.progress = [this, lo, hi](double f) {
       this->UpdateProgress(lo + (hi - lo) * f);
-      return !this->GetAbortExecute();
+      return !this->CheckAbort();
     };
     return o;
   };
@@ -501,7 +503,7 @@ int vtkVoxxCMapSegmenter::Segment(vtkImageData* input, vtkDataArray* array,
   }
   voxx::region_surface_areas(map.matrix(), regionImage.data(), dims, input->GetSpacing(), stats);
   const double tTopology = seconds_since(t3);
-  if (this->GetAbortExecute())
+  if (this->CheckAbort())
     return fail(voxx::MapStatus{ false, true, "aborted" }, "segmentation");
   this->UpdateProgress(0.9);
 

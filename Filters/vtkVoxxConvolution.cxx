@@ -339,6 +339,10 @@ int vtkVoxxConvolution::RequestData(
     return 0;
   }
   output->Initialize();
+  if (this->CheckAbort())
+  {
+    return 1; // aborted, or the input was (VTK marks this output ABORTED too): no error
+  }
 
   vtkDataArray* array = vtkVoxxSelectedPointArray(
     this->GetInputArrayToProcess(0, inputVector), this->GetInputArrayInformation(0), input);
@@ -435,7 +439,7 @@ int vtkVoxxConvolution::RequestData(
   run.threads = this->NumberOfThreads;
   run.progress = [this](double f) {
     this->UpdateProgress(f);
-    return !this->GetAbortExecute();
+    return !this->CheckAbort();
   };
   voxx::ConvolutionStatus status;
   if (tuples > 0)

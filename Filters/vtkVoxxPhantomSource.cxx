@@ -170,11 +170,11 @@ int vtkVoxxPhantomSource::RequestData(
     params.generateLabels ? labels->GetPointer(0) : nullptr, nuclei, warning, error,
     [this](double fraction) {
       this->UpdateProgress(fraction);
-      return !this->GetAbortExecute();
+      return !this->CheckAbort();
     });
   if (!ok)
   {
-    if (this->GetAbortExecute())
+    if (this->CheckAbort())
     {
       vtkDebugMacro(<< "aborted");
       return 1; // an abort is a request, not a failure: the output stays empty

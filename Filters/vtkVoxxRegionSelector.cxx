@@ -97,6 +97,12 @@ int vtkVoxxRegionSelector::RequestData(
   }
   output->Initialize();
   this->Selected.clear();
+  // Aborted, or the input was (VTK marks this output ABORTED too): no error. Under MPI the
+  // ranks go on together (their collective steps must all run).
+  if (!vtkVoxxDistributedController(outputVector->GetInformationObject(0)) && this->CheckAbort())
+  {
+    return 1;
+  }
   vtkDataArray* ids = this->GetInputArrayToProcess(0, inputVector);
   if (!ids)
   {
@@ -175,7 +181,7 @@ int vtkVoxxRegionSelector::RequestData(
   for (int z = 0; z < dims[2]; ++z)
   {
     this->UpdateProgress(0.8 * double(z) / double(dims[2]));
-    if (this->GetAbortExecute())
+    if (this->CheckAbort())
     {
       output->Initialize();
       return 1;

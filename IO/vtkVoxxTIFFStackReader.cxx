@@ -362,7 +362,7 @@ int vtkVoxxTIFFStackReader::RequestData(
   }
   request.progress = [this](double f) {
     this->UpdateProgress(f);
-    return !this->GetAbortExecute();
+    return !this->CheckAbort();
   };
 
   const int nc = int(in.OutputChannels.size());

@@ -305,11 +305,27 @@
       </IdTypeVectorProperty>
       <DoubleVectorProperty name="SeedPoint" command="SetSeedPoint" number_of_elements="3"
                             default_values="0 0 0">
-        <Documentation>World point whose region is kept (Seed point mode).</Documentation>
+        <BoundsDomain name="range" default_mode="mid" mode="normal">
+          <RequiredProperties>
+            <Property function="Input" name="Input" />
+          </RequiredProperties>
+        </BoundsDomain>
+        <Documentation>
+          World point whose region is kept (Seed point mode). In the GUI a handle in the render
+          view: drag it onto a region, or press P with the mouse over a surface to put it there.
+          Default: the centre of the input's bounds.
+        </Documentation>
         <Hints>
           <PropertyWidgetDecorator type="GenericDecorator" mode="visibility" property="SelectionMode" value="1" />
         </Hints>
       </DoubleVectorProperty>
+      <PropertyGroup label="Seed Point" panel_widget="InteractiveHandle">
+        <Property function="WorldPosition" name="SeedPoint" />
+        <Property function="Input" name="Input" />
+        <Hints>
+          <PropertyWidgetDecorator type="GenericDecorator" mode="visibility" property="SelectionMode" value="1" />
+        </Hints>
+      </PropertyGroup>
       <IntVectorProperty name="OutputMode" command="SetOutputMode" number_of_elements="1"
                          default_values="0">
         <EnumerationDomain name="enum">
