@@ -103,12 +103,65 @@ void pqVoxxChannelColorMapsWidget::onRepresentationModified(vtkObject*, unsigned
   {
     return;
   }
+  if (!std::strcmp(name, "Representation"))
+  {
+    QTimer::singleShot(0, this, &pqVoxxChannelColorMapsWidget::chooseColorArray);
+  }
   if (!std::strcmp(name, "VoxxChannelColoring") || !std::strcmp(name, "ColorArrayName") ||
     !std::strcmp(name, "LookupTable") || !std::strcmp(name, "Representation") ||
     !std::strcmp(name, "Input"))
   {
     // Later: the property is being changed right now (and may be changed again).
     QTimer::singleShot(0, this, &pqVoxxChannelColorMapsWidget::refresh);
+  }
+}
+
+//-----------------------------------------------------------------------------
+namespace
+{
+// The active point scalars, else the first point array with 1-4 components: the array the
+// representation shows when none is chosen.
+vtkPVArrayInformation* DefaultPointArray(vtkSMProxy* repr)
+{
+  auto* rp = vtkSMRepresentationProxy::SafeDownCast(repr);
+  vtkPVDataInformation* data = rp ? rp->GetRepresentedDataInformation() : nullptr;
+  vtkPVDataSetAttributesInformation* points = data ? data->GetPointDataInformation() : nullptr;
+  if (!points)
+  {
+    return nullptr;
+  }
+  if (vtkPVArrayInformation* scalars = points->GetAttributeInformation(vtkDataSetAttributes::SCALARS))
+  {
+    return scalars;
+  }
+  for (int i = 0; i < points->GetNumberOfArrays(); ++i)
+  {
+    vtkPVArrayInformation* a = points->GetArrayInformation(i);
+    if (a && a->GetNumberOfComponents() >= 1 && a->GetNumberOfComponents() <= 4)
+    {
+      return a;
+    }
+  }
+  return nullptr;
+}
+}
+
+void pqVoxxChannelColorMapsWidget::chooseColorArray()
+{
+  vtkSMProxy* repr = this->RepresentationProxy;
+  const char* type = repr ? vtkSMPropertyHelper(repr, "Representation", true).GetAsString() : nullptr;
+  if (!type || std::strcmp(type, "Voxx Ray Cast") != 0 ||
+    vtkSMPVRepresentationProxy::GetUsingScalarColoring(repr))
+  {
+    return;
+  }
+  vtkPVArrayInformation* array = DefaultPointArray(repr);
+  if (array && array->GetName() &&
+    vtkSMPVRepresentationProxy::SetScalarColoring(repr, array->GetName(), vtkDataObject::POINT))
+  {
+    vtkSMPVRepresentationProxy::RescaleTransferFunctionToDataRange(repr, true);
+    repr->UpdateVTKObjects();
+    pqApplicationCore::instance()->render();
   }
 }
 
@@ -141,11 +194,7 @@ void pqVoxxChannelColorMapsWidget::refresh()
   vtkPVArrayInformation* info = vtkSMPVRepresentationProxy::GetArrayInformationForColorArray(repr);
   if (!info)
   {
-    auto* rp = vtkSMRepresentationProxy::SafeDownCast(repr);
-    vtkPVDataInformation* data = rp ? rp->GetRepresentedDataInformation() : nullptr;
-    vtkPVArrayInformation* scalars = data && data->GetPointDataInformation()
-      ? data->GetPointDataInformation()->GetAttributeInformation(vtkDataSetAttributes::SCALARS)
-      : nullptr;
+    vtkPVArrayInformation* scalars = DefaultPointArray(repr);
     if (scalars && scalars->GetName() &&
       vtkSMPVRepresentationProxy::SetScalarColoring(repr, scalars->GetName(), vtkDataObject::POINT))
     {

@@ -13,6 +13,11 @@
  * Each channel's row has a swatch and an Edit button; Edit makes that channel's map the
  * representation's LookupTable, so ParaView's Color Map Editor (and its presets, rescaling,
  * colour legend) edits that channel. "Reset" gives every channel its dye ramp again.
+ *
+ * It also does for "Voxx Ray Cast" what ParaView 5.11 does only for its own Volume and Slice
+ * types (vtkSMPVRepresentationProxy::SetRepresentationType compares the type's name): when the
+ * representation becomes Voxx Ray Cast with no colour array, it colours by a point array (the
+ * active scalars first) and rescales that array's colour map to the data range.
  */
 #ifndef pqVoxxChannelColorMapsWidget_h
 #define pqVoxxChannelColorMapsWidget_h
@@ -49,6 +54,9 @@ private Q_SLOTS:
   void edit(int channel);
   // Every channel's map back to its dye ramp over the channel's range.
   void resetMaps();
+  // Voxx Ray Cast chosen with no colour array: colour by a point array, as ParaView does for
+  // its Volume representation.
+  void chooseColorArray();
   void updateSwatches();
 
 private:

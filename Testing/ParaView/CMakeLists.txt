@@ -21,3 +21,8 @@ if (VOXX_ENABLE_PLUGIN)
   voxx_add_python_test(paraview.gui.channel_maps "${CMAKE_CURRENT_SOURCE_DIR}/GUI/test_gui_channel_maps.py" XVFB)
   set_tests_properties(paraview.gui.channel_maps PROPERTIES LABELS "paraview;gui")
 endif ()
+# Voxx Ray Cast chosen in the toolbar colours by the data's array by itself (pqevents).
+if (VOXX_ENABLE_PLUGIN)
+  voxx_add_python_test(paraview.gui.auto_color "${CMAKE_CURRENT_SOURCE_DIR}/GUI/test_gui_auto_color.py" XVFB)
+  set_tests_properties(paraview.gui.auto_color PROPERTIES LABELS "paraview;gui")
+endif ()

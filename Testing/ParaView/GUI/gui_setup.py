@@ -24,6 +24,17 @@ def two_channel_stack(path):
     return path
 
 
+def one_channel_stack(path):
+    """A 64 x 48 x 16 single-channel stack holding the same blob (a plain ZYX TIFF)."""
+    import numpy as np
+    import tifffile
+
+    z, y, x = np.mgrid[0:16, 0:48, 0:64]
+    blob = np.exp(-((x - 32) ** 2 / 300 + (y - 24) ** 2 / 150 + (z - 8) ** 2 / 20))
+    tifffile.imwrite(path, (3000 * blob).astype(np.uint16), imagej=True, metadata={"axes": "ZYX"})
+    return path
+
+
 def paraview_home(path):
     """A home of its own: no welcome dialog (it is modal and would block the GUI), no user
     settings. Returns the folder, for HOME."""
