@@ -252,6 +252,9 @@
       <OutputPort name="Topological Map" index="2" />
       <Hints>
         <ShowInMenu category="Voxx" />
+        <!-- The map's faces include the image's border, a closed box around everything: shown
+             only when its eye is clicked. -->
+        <View type="None" port="2" />
       </Hints>
     </SourceProxy>
 
@@ -279,7 +282,7 @@
       </InputProperty>
       <StringVectorProperty name="SelectRegionIdArray" label="Region Id Array"
                             command="SetInputArrayToProcess" number_of_elements="5"
-                            element_types="0 0 0 0 2" default_values="0 0 0 0 RegionId" animateable="0">
+                            element_types="0 0 0 0 2" default_values="0;0;0;0;RegionId" default_values_delimiter=";" animateable="0">
         <ArrayListDomain name="array_list" attribute_type="Scalars" input_domain_name="input_array">
           <RequiredProperties>
             <Property name="Input" function="Input" />

@@ -4,6 +4,8 @@
 #include "pqEditColorMapReaction.h"
 #include "pqPipelineRepresentation.h"
 #include "pqServerManagerModel.h"
+#include "pqView.h"
+#include "vtkSMViewProxy.h"
 #include "vtkCommand.h"
 #include "vtkDataObject.h"
 #include "vtkDataSetAttributes.h"
@@ -107,6 +109,10 @@ void pqVoxxChannelColorMapsWidget::onRepresentationModified(vtkObject*, unsigned
   {
     QTimer::singleShot(0, this, &pqVoxxChannelColorMapsWidget::chooseColorArray);
   }
+  if (!std::strcmp(name, "VoxxChannelColoring") || !std::strcmp(name, "ColorArrayName"))
+  {
+    QTimer::singleShot(0, this, &pqVoxxChannelColorMapsWidget::hideLegendForDyes);
+  }
   if (!std::strcmp(name, "VoxxChannelColoring") || !std::strcmp(name, "ColorArrayName") ||
     !std::strcmp(name, "LookupTable") || !std::strcmp(name, "Representation") ||
     !std::strcmp(name, "Input"))
@@ -150,18 +156,43 @@ void pqVoxxChannelColorMapsWidget::chooseColorArray()
 {
   vtkSMProxy* repr = this->RepresentationProxy;
   const char* type = repr ? vtkSMPropertyHelper(repr, "Representation", true).GetAsString() : nullptr;
-  if (!type || std::strcmp(type, "Voxx Ray Cast") != 0 ||
-    vtkSMPVRepresentationProxy::GetUsingScalarColoring(repr))
+  if (!type || std::strcmp(type, "Voxx Ray Cast") != 0)
   {
     return;
   }
-  vtkPVArrayInformation* array = DefaultPointArray(repr);
-  if (array && array->GetName() &&
-    vtkSMPVRepresentationProxy::SetScalarColoring(repr, array->GetName(), vtkDataObject::POINT))
+  if (!vtkSMPVRepresentationProxy::GetUsingScalarColoring(repr))
   {
-    vtkSMPVRepresentationProxy::RescaleTransferFunctionToDataRange(repr, true);
-    repr->UpdateVTKObjects();
-    pqApplicationCore::instance()->render();
+    vtkPVArrayInformation* array = DefaultPointArray(repr);
+    if (array && array->GetName() &&
+      vtkSMPVRepresentationProxy::SetScalarColoring(repr, array->GetName(), vtkDataObject::POINT))
+    {
+      vtkSMPVRepresentationProxy::RescaleTransferFunctionToDataRange(repr, true);
+      repr->UpdateVTKObjects();
+    }
+  }
+  this->hideLegendForDyes();
+  pqApplicationCore::instance()->render();
+}
+
+//-----------------------------------------------------------------------------
+void pqVoxxChannelColorMapsWidget::hideLegendForDyes()
+{
+  vtkSMProxy* repr = this->RepresentationProxy;
+  pqView* pqview = this->view();
+  const char* type = repr ? vtkSMPropertyHelper(repr, "Representation", true).GetAsString() : nullptr;
+  if (!pqview || !type || std::strcmp(type, "Voxx Ray Cast") != 0 ||
+    !vtkSMPVRepresentationProxy::GetUsingScalarColoring(repr))
+  {
+    return;
+  }
+  const int mode = vtkSMPropertyHelper(repr, "VoxxChannelColoring", true).GetAsInt();
+  vtkPVArrayInformation* info = vtkSMPVRepresentationProxy::GetArrayInformationForColorArray(repr);
+  const int comps = info ? info->GetNumberOfComponents() : 0;
+  const bool dyes = mode == 2 || (mode == 0 && comps >= 2 && comps <= 4);
+  if (dyes && vtkSMPVRepresentationProxy::IsScalarBarVisible(repr, pqview->getViewProxy()))
+  {
+    vtkSMPVRepresentationProxy::SetScalarBarVisibility(repr, pqview->getViewProxy(), false);
+    pqview->render();
   }
 }
 

@@ -17,7 +17,9 @@
  * It also does for "Voxx Ray Cast" what ParaView 5.11 does only for its own Volume and Slice
  * types (vtkSMPVRepresentationProxy::SetRepresentationType compares the type's name): when the
  * representation becomes Voxx Ray Cast with no colour array, it colours by a point array (the
- * active scalars first) and rescales that array's colour map to the data range.
+ * active scalars first) and rescales that array's colour map to the data range. While the
+ * channels are drawn with dyes (which ignore the colour map), it hides the colour map's legend
+ * in the view, which would describe colours that are not shown.
  */
 #ifndef pqVoxxChannelColorMapsWidget_h
 #define pqVoxxChannelColorMapsWidget_h
@@ -57,6 +59,8 @@ private Q_SLOTS:
   // Voxx Ray Cast chosen with no colour array: colour by a point array, as ParaView does for
   // its Volume representation.
   void chooseColorArray();
+  // Dyes in use (Channel dyes, or Auto with 2-4 components): no colour-map legend.
+  void hideLegendForDyes();
   void updateSwatches();
 
 private:

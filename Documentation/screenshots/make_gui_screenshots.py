@@ -5,8 +5,10 @@ whose framebuffer is a file (Xvfb -fbdir). Each step pauses; the framebuffer is 
 GUI rests, and the distinct resting states become Documentation/figures/gui_*.png.
 
 Steps: a two-channel nuclei phantom stack opened with the Voxx TIFF Stack Reader, shown with
-Voxx Ray Cast (Alpha), then Maximum; the Voxx Topological Map Segmenter applied with intensity
-merging (threshold 400, regions of at least 100 voxels): ParaView shows its region table.
+Voxx Ray Cast (Alpha), then Maximum; one colour map per channel with channel 1's open in the
+Color Map Editor; Voxx Convolution (Gaussian) shown with Voxx Ray Cast; the Voxx Topological Map
+Segmenter applied with intensity merging (threshold 400, regions of at least 100 voxels):
+ParaView shows its region table; Voxx Region Selector with its seed handle on a nucleus.
 
 Usage (after `source build/env.sh`): /usr/bin/python3 Documentation/screenshots/make_gui_screenshots.py
 """
@@ -91,7 +93,7 @@ def shoot(work, steps, png):
 def main():
     work = tempfile.mkdtemp(prefix="voxx_gui_")
     stack = os.path.join(work, "nuclei.tif")
-    make_stack(stack, (160, 128, 40), nuclei=14)
+    labels = make_stack(stack, (160, 128, 40), nuclei=14)
     open_stack = open_with_voxx(stack) + [
         ev(W + "/representationToolbar/displayRepresentation/comboBox", "activated", "Voxx Ray Cast")]
     maximum = [ev(DISPLAY + "/VoxxBlendMode/ComboBox", "activated", "Maximum")]
@@ -100,10 +102,34 @@ def main():
                ev(PROPERTIES + "/Threshold/DoubleLineEdit0", "set_string", "400"),
                ev(PROPERTIES + "/MinimumRegionSize/LineEdit0", "set_string", "100"),
                ev(PANEL + "/Accept", "activate")]
+    channel_maps = [ev(DISPLAY + "/VoxxChannelColoring/ComboBox", "activated", "Color map per channel"),
+                    ev(DISPLAY + "/VoxxChannelLookupTables/EditChannel1", "activate")]
+    convolve = [ev(W + "/menubar/menuFilters/Alphabetical", "activate", "VoxxConvolution"),
+                ev(PANEL + "/Accept", "activate"),
+                ev(W + "/representationToolbar/displayRepresentation/comboBox", "activated", "Voxx Ray Cast")]
+    # The seed: the centre of the largest nucleus (index = world: spacing 1, origin 0).
+    ids, counts = np.unique(labels[labels > 0], return_counts=True)
+    zc, yc, xc = (c.mean() for c in np.nonzero(labels == ids[np.argmax(counts)]))
+    handle = PROPERTIES + "/InteractiveHandle/worldPosition"
+    # The segmenter's table took the right half of the layout and became the active view: a
+    # click in the render view (now the layout's Frame.1) makes it active again.
+    render_view = (W + "/centralwidget/MultiViewWidget/CoreWidget/qt_tabwidget_stackedwidget/"
+                   "MultiViewWidget1/Container/Frame.1/CentralWidgetFrame/Viewport")
+    select = [ev(render_view, "mousePress", "(0.5,0.5,1,1,0)"),
+              ev(render_view, "mouseRelease", "(0.5,0.5,1,0,0)"),
+              ev(W + "/menubar/menuFilters/Alphabetical", "activate", "VoxxRegionSelector"),
+              ev(PROPERTIES + "/SelectionMode/ComboBox", "activated", "Seed point")]
+    for axis, value in (("X", xc), ("Y", yc), ("Z", zc)):
+        select += [ev(handle + axis, "set_string", "%.1f" % value), ev(handle + axis, "key", "16777220")]
+    select += [ev(PANEL + "/Accept", "activate"),
+              ev(W + "/representationToolbar/displayRepresentation/comboBox", "activated", "Voxx Ray Cast")]
     out = os.environ.get("VOXX_GUI_SHOTS_DIR") or os.path.join(ROOT, "Documentation", "figures")
     shoot(work, open_stack, os.path.join(out, "gui_raycast_alpha.png"))
     shoot(work, open_stack + maximum, os.path.join(out, "gui_raycast_maximum.png"))
+    shoot(work, open_stack + channel_maps, os.path.join(out, "gui_channel_maps.png"))
+    shoot(work, open_stack + convolve + maximum, os.path.join(out, "gui_convolution.png"))
     shoot(work, open_stack + maximum + segment, os.path.join(out, "gui_segmenter.png"))
+    shoot(work, open_stack + maximum + segment + select, os.path.join(out, "gui_region_selector.png"))
     shutil.rmtree(work, ignore_errors=True)
 
 

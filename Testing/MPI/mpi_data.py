@@ -18,3 +18,5 @@ def make_stack(path, dims=(96, 80, 36), nuclei=12):
     s = img.GetPointData().GetScalars()
     a = vtk_to_numpy(s).reshape(nz, ny, nx, s.GetNumberOfComponents())
     tifffile.imwrite(path, np.moveaxis(a, -1, 1), imagej=True, metadata={"axes": "ZCYX"})
+    labels = img.GetPointData().GetArray("Labels")  # the nuclei's ground truth, (z, y, x)
+    return vtk_to_numpy(labels).reshape(nz, ny, nx) if labels is not None else None
