@@ -8,7 +8,8 @@ Steps: a two-channel nuclei phantom stack opened with the Voxx TIFF Stack Reader
 Voxx Ray Cast (Alpha), then Maximum; one colour map per channel with channel 1's open in the
 Color Map Editor; Voxx Convolution (Gaussian) shown with Voxx Ray Cast; the Voxx Topological Map
 Segmenter applied with intensity merging (threshold 400, regions of at least 100 voxels):
-ParaView shows its region table; Voxx Region Selector with its seed handle on a nucleus.
+ParaView shows its region table; Voxx Region Selector with its seed handle on a nucleus; File >
+Save Animation's options dialog (AVI).
 
 Usage (after `source build/env.sh`): /usr/bin/python3 Documentation/screenshots/make_gui_screenshots.py
 """
@@ -49,8 +50,15 @@ def read_xwd(path):
     return px[..., [2, 1, 0]] if byte_order == 0 else px[..., [1, 2, 3]]
 
 
-def shoot(work, steps, png):
-    """One GUI session: the events `steps`, then a rest; the last resting frame becomes `png`."""
+def same(a, b):
+    """Two framebuffer copies of one resting GUI: at most 400 pixels differ (a blinking text
+    cursor)."""
+    return a.shape == b.shape and np.count_nonzero(np.any(a != b, axis=2)) <= 400
+
+
+def shoot(work, steps, png, longest=False):
+    """One GUI session: the events `steps`, then a rest. The GUI's rests (runs of at least three
+    copies that are the same) are found; the last one (or the longest) becomes `png`."""
     # File > Save Screenshot first: it renders the view for certain (to a scratch file).
     script = events_file(os.path.join(work, "events.xml"),
                          steps + save_screenshot(os.path.join(work, "scratch.png")) + [rest()])
@@ -71,14 +79,21 @@ def shoot(work, steps, png):
             pass
     xvfb.terminate()
     xvfb.wait()
-    rested = [frames[i] for i in range(1, len(frames)) if np.array_equal(frames[i], frames[i - 1])]
-    if not rested:
+    rests, run = [], 1
+    for i in range(1, len(frames) + 1):
+        if i < len(frames) and same(frames[i], frames[i - 1]):
+            run += 1
+            continue
+        if run >= 3:
+            rests.append((run, frames[i - 1]))
+        run = 1
+    if not rests:
         sys.exit("%s: the GUI never rested" % png)
     from vtkmodules.util.numpy_support import numpy_to_vtk
     from vtkmodules.vtkCommonDataModel import vtkImageData
     from vtkmodules.vtkIOImage import vtkPNGWriter
 
-    img = rested[-1]
+    img = max(rests, key=lambda r: r[0])[1] if longest else rests[-1][1]
     h, w, _ = img.shape
     vi = vtkImageData()
     vi.SetDimensions(w, h, 1)
@@ -123,6 +138,10 @@ def main():
         select += [ev(handle + axis, "set_string", "%.1f" % value), ev(handle + axis, "key", "16777220")]
     select += [ev(PANEL + "/Accept", "activate"),
               ev(W + "/representationToolbar/displayRepresentation/comboBox", "activated", "Voxx Ray Cast")]
+    movie = [ev(W + "/menubar/menu_File", "activate", "actionFileSaveAnimation"),
+             ev(W + "/SaveAnimationFileDialog", "filesSelected", os.path.join(work, "orbit.avi")),
+             rest(), rest(),  # the longest rest of that session: the options dialog
+             ev(W + "/SaveAnimationDialog/widget/OKButton", "activate")]
     out = os.environ.get("VOXX_GUI_SHOTS_DIR") or os.path.join(ROOT, "Documentation", "figures")
     shoot(work, open_stack, os.path.join(out, "gui_raycast_alpha.png"))
     shoot(work, open_stack + maximum, os.path.join(out, "gui_raycast_maximum.png"))
@@ -130,6 +149,7 @@ def main():
     shoot(work, open_stack + convolve + maximum, os.path.join(out, "gui_convolution.png"))
     shoot(work, open_stack + maximum + segment, os.path.join(out, "gui_segmenter.png"))
     shoot(work, open_stack + maximum + segment + select, os.path.join(out, "gui_region_selector.png"))
+    shoot(work, open_stack + maximum + movie, os.path.join(out, "gui_save_animation.png"), longest=True)
     shutil.rmtree(work, ignore_errors=True)
 
 
