@@ -540,6 +540,7 @@ int vtkVoxxCMapSegmenter::Segment(vtkImageData* input, vtkDataArray* array,
   auto cMax = Column<vtkDoubleArray>(table, "MaxIntensity", rows);
   auto cStd = Column<vtkDoubleArray>(table, "StdIntensity", rows);
   auto cArea = Column<vtkDoubleArray>(table, "SurfaceArea", rows);
+  auto cFill = Column<vtkDoubleArray>(table, "EllipsoidFill", rows);
   auto cFaces = Column<vtkIntArray>(table, "BoundaryFaceCount", rows);
   auto cNAdj = Column<vtkIntArray>(table, "NumberOfAdjacentRegions", rows);
   auto cAdj = vtkSmartPointer<vtkStringArray>::New();
@@ -579,6 +580,7 @@ int vtkVoxxCMapSegmenter::Segment(vtkImageData* input, vtkDataArray* array,
     cStd->SetValue(row,
       valid > 0 ? std::sqrt(std::max(0.0, s.sumSquares / double(valid) - mean * mean)) : std::nan(""));
     cArea->SetValue(row, s.surfaceArea);
+    cFill->SetValue(row, voxx::ellipsoid_fill(s, spacing));
     cFaces->SetValue(row, t.boundaryFaces);
     cNAdj->SetValue(row, int(t.adjacent.size()) - ((!t.adjacent.empty() && t.adjacent[0] == 0) ? 1 : 0));
     std::ostringstream adj;
@@ -596,6 +598,30 @@ int vtkVoxxCMapSegmenter::Segment(vtkImageData* input, vtkDataArray* array,
     cB1->SetValue(row, int(t.betti1));
     cB2->SetValue(row, int(t.betti2));
   }
+  // Stability: merging by mean intensity cannot separate objects in contact (Segmentation.md);
+  // such a merge leaves a region that is no ellipsoid. Among the regions inside the image (not
+  // touching its border, no cavity, at least 64 voxels), those filling less than 90 % of their
+  // moment ellipsoid (two equal touching balls: 82 %) are reported (test_segmentation_touching).
+  if (this->MergeCriterion == INTENSITY_DIFFERENCE)
+  {
+    int suspects = 0, inside = 0;
+    for (vtkIdType row = 0; row < rows; ++row)
+    {
+      if (cBorder->GetValue(row) || cB2->GetValue(row) > 0 || cCount->GetValue(row) < 64)
+        continue;
+      ++inside;
+      if (cFill->GetValue(row) < 0.9)
+        ++suspects;
+    }
+    if (suspects > 0)
+    {
+      vtkWarningMacro(<< suspects << " of the " << inside << " regions inside the image fill less "
+                      << "than 90 % of their moment ellipsoid (column EllipsoidFill; two touching "
+                      << "balls fill 82 %): objects in contact were probably merged, which merging "
+                      << "by mean intensity cannot undo. Lower Threshold, or separate them first.");
+    }
+  }
+
   // Field data: the map's size at each level, its cells, and the timings.
   {
     const voxx::LevelCounts& c = map.counts();

@@ -42,7 +42,7 @@ RUNS = {
     "stability": None,  # below
 }
 STUDIES = ["Testing/Python/test_raycast_aliasing.py", "Testing/Python/test_convolution_stability.py",
-           "Testing/Python/test_segmentation_stability.py"]
+           "Testing/Python/test_segmentation_stability.py", "Testing/Python/test_segmentation_touching.py"]
 
 
 def run_studies():
@@ -62,7 +62,7 @@ def plot_studies(out):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4))
+    fig, axes = plt.subplots(1, 4, figsize=(20, 4))
     a = json.load(open(os.path.join(out, "stability_raycast_aliasing.json")))["rows"]
     d = [r["sample_distance_voxels"] for r in a]
     axes[0].plot(d, [r["worst_loss"] for r in a], "o-", label="worst ray")
@@ -93,6 +93,19 @@ def plot_studies(out):
         axes[2].set_xlabel("merge threshold (intensity units)")
         axes[2].set_title("segmentation at SNR ~5: threshold against the noise", fontsize=9)
         axes[2].legend(fontsize=7)
+    tp = os.path.join(out, "stability_segmentation_touching.json")
+    if os.path.exists(tp):
+        t = json.load(open(tp))
+        for values, y, label, colour in ((t["single_fill"], 0, "regions of one nucleus", "tab:blue"),
+                                         (t["merged_fill"], 1, "merged nuclei (reference: phantom labels)", "tab:orange")):
+            axes[3].plot(values, [y] * len(values), "o", alpha=0.6, color=colour, label=label)
+        axes[3].axvline(0.9, color="red", lw=1, label="warning below 0.9")
+        axes[3].set_yticks([0, 1])
+        axes[3].set_yticklabels(["one nucleus", "merged"])
+        axes[3].set_ylim(-0.5, 1.5)
+        axes[3].set_xlabel("EllipsoidFill (volume / moment ellipsoid)")
+        axes[3].set_title("segmentation: nuclei in contact (10-40 crowded nuclei)", fontsize=9)
+        axes[3].legend(fontsize=7, loc="center left")
     fig.tight_layout()
     fig.savefig(os.path.join(out, "stability.png"), dpi=110)
 
@@ -290,6 +303,26 @@ def report(figures, ran, last_full):
               "the count explodes. The segmenter warns when more regions were merged away by size than were "
               "found. The map benchmark's sweep (cmap_segmentation.png) has its best threshold at 400 (2.5 % "
               "count error, Dice 0.95 on 40 nuclei, 256x256x64).", ""]
+    c = load("stability/stability_segmentation_touching.json")
+    if c:
+        L += ["**Segmentation, nuclei in contact** (`Testing/Python/test_segmentation_touching.py`, in ctest): "
+              "10 to 40 nuclei allowed to touch in 160 x 160 x 48 voxels, Gaussian of one voxel, threshold 400, "
+              "minimum region size 100; the reference is the phantom's labels (a region holding a fifth or more "
+              "of two nuclei is a merge). Regions touching the image border, with cavities or under 64 voxels "
+              "are not judged.", "",
+              "| nuclei | regions found | count error | merged regions | merges flagged | single nuclei flagged | segmenter warns |",
+              "|---:|---:|---:|---:|---:|---:|---|"]
+        L += ["| %d | %d | %.2f | %d | %d | %d | %s |" % (r["placed"], r["regions"], r["count_error"], r["merged"],
+                                                       r["flagged_merges"], r["flagged_singles"],
+                                                       "yes" if r["warned"] else "no") for r in c["rows"]]
+        L += ["", "Merging by mean intensity cannot part nuclei in contact (nothing dimmer lies between them): "
+              "the count error grows with crowding. The segmenter detects such merges by shape: a region of one "
+              "nucleus fills %.3f to %.3f of its moment ellipsoid (column `EllipsoidFill`), merges %.3f to %.3f; "
+              "below 0.9 (%d of %d merges, no single nucleus) it warns. A small nucleus swallowed by a large "
+              "one stays ellipsoidal and is not caught." % (min(c["single_fill"]), max(c["single_fill"]),
+                                                          min(c["merged_fill"]), max(c["merged_fill"]),
+                                                          sum(r["flagged_merges"] for r in c["rows"]),
+                                                          sum(r["merged"] for r in c["rows"])), ""]
     L += ["![%s](figures/%s)" % (f, f) for f in figures if f.startswith("stability")] + [""]
     L += ["Other pinned boundaries (tests in ctest): segmentation of nuclei at SNR 5 found one for one "
           "(Dice >= 0.95) and the gap boundary (surfaces 0.8 um apart always separated, 0.4 um loses 8 of "
@@ -297,8 +330,7 @@ def report(figures, ran, last_full):
           "strong anisotropy in the ray caster's regression images and the convergence-order test "
           "(RayCaster.md); MPI pieces against one process (Distributed.md).", "",
           "## Not yet", "",
-          "- Contrast and SNR sweeps of the ray caster's images; a warning for touching objects (the "
-          "segmenter merges them and cannot tell).",
+          "- Contrast and SNR sweeps of the ray caster's images.",
           "- The CPU-against-GPU chart needs the CUDA run (CUDA.md).", ""]
     return "\n".join(L)
 

@@ -550,3 +550,43 @@ TEST(RegionMerging, GapBoundary)
   objects(0.4, truth, found);
   EXPECT_LT(found, truth);
 }
+
+// EllipsoidFill against shapes whose moments are known in closed form: a digitised ball and
+// an ellipsoid (anisotropic spacing) fill their moment ellipsoid; two equal touching balls fill
+// 2 / 6^(1/2) = 0.816 of theirs (variances r^2/5 across, r^2/5 + r^2 along the pair); a
+// rectangular box (variances L^2/12) fills 12^(3/2) / (4/3 pi 5^(3/2)) = 0.888 of its.
+#include "CMap/RegionStatistics.h"
+
+TEST(RegionStatistics, EllipsoidFillOfKnownShapes)
+{
+  auto fill = [](const std::vector<std::int32_t>& regions, const int dims[3], const double sp[3]) {
+    std::vector<RegionStats> stats;
+    region_statistics<float>(regions.data(), 1, dims, nullptr, 1, 0, stats);
+    return ellipsoid_fill(stats[1], sp);
+  };
+  const int dims[3] = { 64, 48, 40 };
+  const std::size_t n = std::size_t(dims[0]) * dims[1] * dims[2];
+  auto at = [&](int x, int y, int z) { return std::size_t(x) + dims[0] * (std::size_t(y) + dims[1] * std::size_t(z)); };
+  const double unit[3] = { 1, 1, 1 }, aniso[3] = { 0.2, 0.2, 0.5 };
+
+  std::vector<std::int32_t> ball(n, 0), ellipsoid(n, 0), pair(n, 0), box(n, 0);
+  for (int z = 0; z < dims[2]; ++z)
+    for (int y = 0; y < dims[1]; ++y)
+      for (int x = 0; x < dims[0]; ++x)
+      {
+        const double dx = x - 31.5, dy = y - 23.5, dz = z - 19.5;
+        ball[at(x, y, z)] = dx * dx + dy * dy + dz * dz <= 12.0 * 12.0;
+        // World semi-axes 4, 3, 6 with spacing 0.2, 0.2, 0.5: 20, 15, 12 voxels.
+        ellipsoid[at(x, y, z)] = (dx / 20) * (dx / 20) + (dy / 15) * (dy / 15) + (dz / 12) * (dz / 12) <= 1.0;
+        const double ax = x - 19.5, bx = x - 39.5; // centres 20 apart, radius 10: touching
+        pair[at(x, y, z)] = ax * ax + dy * dy + dz * dz <= 100.0 || bx * bx + dy * dy + dz * dz <= 100.0;
+        box[at(x, y, z)] = x >= 10 && x < 50 && y >= 10 && y < 30 && z >= 5 && z < 35;
+      }
+  EXPECT_NEAR(fill(ball, dims, unit), 1.0, 0.01);
+  EXPECT_NEAR(fill(ellipsoid, dims, aniso), 1.0, 0.01);
+  EXPECT_NEAR(fill(pair, dims, unit), 2.0 / std::sqrt(6.0), 0.02);
+  // A box of sides a, b, c: variances a^2/12 (the voxel correction makes the discrete ones
+  // exact): fill = abc / (4/3 pi 5^1.5 abc / 12^1.5) = 12^1.5 / (4/3 pi 5^1.5).
+  EXPECT_NEAR(fill(box, dims, unit), std::pow(12.0, 1.5) / (4.0 / 3.0 * M_PI * std::pow(5.0, 1.5)), 1e-9);
+  EXPECT_TRUE(std::isnan(ellipsoid_fill(RegionStats{}, unit)));
+}
