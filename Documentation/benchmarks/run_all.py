@@ -41,7 +41,7 @@ RUNS = {
     "scene": XVFB + [PY, "scene/run_scene_benchmark.py"],
     "stability": None,  # below
 }
-STUDIES = ["Testing/Python/test_raycast_aliasing.py", "Testing/Python/test_convolution_stability.py",
+STUDIES = ["Testing/Python/test_raycast_aliasing.py", "Testing/Python/test_raycast_contrast.py", "Testing/Python/test_convolution_stability.py",
            "Testing/Python/test_segmentation_stability.py", "Testing/Python/test_segmentation_touching.py"]
 
 
@@ -62,7 +62,8 @@ def plot_studies(out):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 4, figsize=(20, 4))
+    fig, axes = plt.subplots(2, 3, figsize=(16, 8))
+    axes = axes.ravel()
     a = json.load(open(os.path.join(out, "stability_raycast_aliasing.json")))["rows"]
     d = [r["sample_distance_voxels"] for r in a]
     axes[0].plot(d, [r["worst_loss"] for r in a], "o-", label="worst ray")
@@ -106,6 +107,19 @@ def plot_studies(out):
         axes[3].set_xlabel("EllipsoidFill (volume / moment ellipsoid)")
         axes[3].set_title("segmentation: nuclei in contact (10-40 crowded nuclei)", fontsize=9)
         axes[3].legend(fontsize=7, loc="center left")
+    cp = os.path.join(out, "stability_raycast_contrast.json")
+    if os.path.exists(cp):
+        c = json.load(open(cp))["rows"]
+        x = [r["contrast_sigma"] for r in c]
+        axes[4].loglog(x, [r["maximum"]["cnr_columns"] for r in c], "o-", label="Maximum (MIP)")
+        axes[4].loglog(x, [r["mean"]["cnr_columns"] for r in c], "s-", label="Mean")
+        axes[4].loglog(x, [r["mean"]["cnr_analytic"] for r in c], "k--", label="Mean, analytic c L / sqrt(N)")
+        axes[4].axhline(1.0, color="red", lw=1, label="CNR 1: lost in the noise")
+        axes[4].set_xlabel("ball contrast (noise sigma)")
+        axes[4].set_ylabel("contrast-to-noise ratio of the rays")
+        axes[4].set_title("ray caster: faint ball in noise, 64 samples a ray", fontsize=9)
+        axes[4].legend(fontsize=7)
+    axes[5].axis("off")
     fig.tight_layout()
     fig.savefig(os.path.join(out, "stability.png"), dpi=110)
 
@@ -269,6 +283,29 @@ def report(figures, ran, last_full):
         L += ["No GPU measurement exists yet (CUDA.md says why); no GPU figure is given.", ""]
     L += ["## Stability: where each method fails", ""]
     a = load("stability/stability_raycast_aliasing.json")
+    k = load("stability/stability_raycast_contrast.json")
+    if k:
+        L += ["**Ray caster, faint objects in noise: Maximum against Mean** "
+              "(`Testing/Python/test_raycast_contrast.py`, in ctest): a ball of radius 10 voxels and contrast c "
+              "above Gaussian noise (sigma 1) in 64^3 voxels, one ray per column; each rendering equals the "
+              "numpy column maximum or mean (within 2.5/255); the CNR is that of the ball's rays against the "
+              "background's.", "",
+              "| contrast (sigma) | MIP CNR | Mean CNR | Mean, analytic | MIP CNR on screen | Mean CNR on screen |",
+              "|---:|---:|---:|---:|---:|---:|"]
+        L += ["| %.2f | %.2f | %.2f | %.2f | %.2f | %.2f |" % (
+            r["contrast_sigma"], r["maximum"]["cnr_columns"], r["mean"]["cnr_columns"], r["mean"]["cnr_analytic"],
+            r["maximum"]["cnr_render"], r["mean"]["cnr_render"]) for r in k["rows"]]
+        dev = max(abs(r["mean"]["cnr_columns"] / r["mean"]["cnr_analytic"] - 1) for r in k["rows"])
+        L += ["", "The maximum of %d noisy samples is already %.2f sigma above the background level, so a ball "
+              "fainter than about one sigma hardly raises its rays' maxima: MIP's CNR stays below 1 up to about "
+              "c = 1 sigma, while the mean (noise averaged down by sqrt(N)) shows the ball from about 0.4 sigma, as "
+              "the analytic c L / (sigma sqrt(N)) predicts (within %.0f %%). For this ball (a chord of about a "
+              "third of each ray) the mean's CNR stays above MIP's at every contrast measured; the gap closes as "
+              "the ball brightens. The mean's CNR scales with the chord L and MIP's does not, so objects much "
+              "shorter than the ray favour MIP once bright (from the formula; not measured here). For faint "
+              "objects in noisy stacks use Mean, or smooth first. The display's texture blends neighbouring "
+              "rays (the on-screen CNR is higher). No warning: the mapper is not told the noise." % (
+                  k["samples_per_ray"], k["noise_column_max_sigma"], 100 * dev), ""]
     g = load("stability/stability_gaussian_width.json")
     if a:
         L += ["**Ray caster, structures thinner than the sample distance** "
@@ -330,7 +367,6 @@ def report(figures, ran, last_full):
           "strong anisotropy in the ray caster's regression images and the convergence-order test "
           "(RayCaster.md); MPI pieces against one process (Distributed.md).", "",
           "## Not yet", "",
-          "- Contrast and SNR sweeps of the ray caster's images.",
           "- The CPU-against-GPU chart needs the CUDA run (CUDA.md).", ""]
     return "\n".join(L)
 
