@@ -28,6 +28,7 @@
 
 #include "CMap/MinimalMap.h"
 #include "CMap/RegionMerging.h"
+#include "CMap/RegionSplitting.h"
 #include "CMap/RegionStatistics.h"
 
 #include <algorithm>
@@ -156,6 +157,7 @@ void vtkVoxxCMapSegmenter::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "MergeCriterion: "
      << (this->MergeCriterion == LABEL_EQUALITY ? "LabelEquality" : "IntensityDifference") << "\n";
   os << indent << "Threshold: " << this->Threshold << "\n";
+  os << indent << "SplitTouching: " << this->SplitTouching << "\n";
   os << indent << "MinimumRegionSize: " << this->MinimumRegionSize << "\n";
   os << indent << "GenerateMapGeometry: " << this->GenerateMapGeometry << "\n";
   os << indent << "MaximumDarts: " << this->MaximumDarts << "\n";
@@ -476,11 +478,22 @@ int vtkVoxxCMapSegmenter::Segment(vtkImageData* input, vtkDataArray* array,
   }
   if (!st.ok)
     return fail(st, "segmentation");
+  voxx::SplitReport split;
+  if (this->MergeCriterion == INTENSITY_DIFFERENCE && this->SplitTouching)
+  {
+    voxx::SplitSettings ss;
+    ss.minimumPieceSize = std::max<std::int64_t>(64, this->MinimumRegionSize);
+    for (int a = 0; a < 3; ++a)
+      ss.spacing[a] = input->GetSpacing()[a];
+    st = voxx::split_touching_regions(regions, N, dims, ss, stage(0.3, 0.32), split);
+    if (!st.ok)
+      return fail(st, "splitting of touching regions");
+  }
   const double tLabel = seconds_since(t0);
 
   const auto t1 = std::chrono::steady_clock::now();
   std::vector<std::uint8_t> matrix;
-  st = voxx::compute_intervoxel_matrix(regions.data(), dims, matrix, stage(0.3, 0.4));
+  st = voxx::compute_intervoxel_matrix(regions.data(), dims, matrix, stage(0.32, 0.4));
   if (!st.ok)
     return fail(st, "intervoxel matrix");
   const double tMatrix = seconds_since(t1);
@@ -618,7 +631,11 @@ int vtkVoxxCMapSegmenter::Segment(vtkImageData* input, vtkDataArray* array,
       vtkWarningMacro(<< suspects << " of the " << inside << " regions inside the image fill less "
                       << "than 90 % of their moment ellipsoid (column EllipsoidFill; two touching "
                       << "balls fill 82 %): objects in contact were probably merged, which merging "
-                      << "by mean intensity cannot undo. Lower Threshold, or separate them first.");
+                      << "by mean intensity cannot undo. "
+                      << (this->SplitTouching
+                             ? "SplitTouching found no two cores deep enough (or pieces too small) in them."
+                             : "Turn on SplitTouching to split them at their necks (or lower Threshold "
+                               "where a dimmer seam parts them)."));
     }
   }
 
@@ -655,6 +672,14 @@ int vtkVoxxCMapSegmenter::Segment(vtkImageData* input, vtkDataArray* array,
              std::int64_t(merge.finalDarts) })
         m->InsertNextValue(vtkIdType(v));
       table->GetFieldData()->AddArray(m);
+      if (this->SplitTouching)
+      {
+        auto sp = vtkSmartPointer<vtkIdTypeArray>::New();
+        sp->SetName("Splits"); // regions examined (not ellipsoids), regions split, pieces added
+        for (std::int32_t v : { split.examined, split.split, split.piecesAdded })
+          sp->InsertNextValue(vtkIdType(v));
+        table->GetFieldData()->AddArray(sp);
+      }
     }
   }
 

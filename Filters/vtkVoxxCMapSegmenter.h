@@ -19,6 +19,10 @@
  *   edges and vertices left of degree 2), and the adjacency of later merges is read from it.
  *   The outputs describe the final partition (its map is rebuilt for the geometry; field data
  *   "Merges" gives the merge counts and the darts of the initial map before and after merging).
+ *   Objects in contact merge (nothing dimmer parts them); a region inside the image that fills
+ *   less than 90 % of its moment ellipsoid (table column EllipsoidFill) is reported with a
+ *   warning, and with SplitTouching on such regions are split at the necks of their distance
+ *   transform (voxx::split_touching_regions; field data "Splits").
  *
  * Outputs:
  * - port 0: the input image (arrays passed through) with an int32 point array "RegionId"
@@ -27,7 +31,8 @@
  *   VoxelCount, Volume (world units), XMin..ZMax (structured index bounds of the whole extent),
  *   CentroidX/Y/Z (world), MeanIntensity, MinIntensity, MaxIntensity, StdIntensity (of the
  *   intensity array: SetInputArrayToProcess(1, ...), default the processed array),
- *   SurfaceArea (world units squared), BoundaryFaceCount (faces of the minimal map around the
+ *   SurfaceArea (world units squared), EllipsoidFill (volume over that of the moment
+ *   ellipsoid: 1 for an ellipsoid, 0.82 for two touching balls), BoundaryFaceCount (faces of the minimal map around the
  *   region), NumberOfAdjacentRegions, AdjacentRegions (space-separated ids; 0 = outside the
  *   image), TouchesBorder, ParentRegionId (inclusion tree; 0 = not enclosed),
  *   EulerCharacteristic, Betti0, Betti1, Betti2;
@@ -89,6 +94,14 @@ public:
   vtkSetClampMacro(MinimumRegionSize, int, 1, VTK_INT_MAX);
   vtkGetMacro(MinimumRegionSize, int);
 
+  /// IntensityDifference: split regions inside the image that are no ellipsoid (fill below 0.9)
+  /// into one piece per core of their distance transform (deeper than 0.6 of the deepest),
+  /// when every piece keeps at least max(MinimumRegionSize, 64) voxels: parts nuclei in
+  /// contact. Default off.
+  vtkSetMacro(SplitTouching, bool);
+  vtkGetMacro(SplitTouching, bool);
+  vtkBooleanMacro(SplitTouching, bool);
+
   /// Output 2 (the map's faces, edges and vertices). Default on.
   vtkSetMacro(GenerateMapGeometry, bool);
   vtkGetMacro(GenerateMapGeometry, bool);
@@ -121,6 +134,7 @@ protected:
   int MergeCriterion = LABEL_EQUALITY;
   double Threshold = 1.0;
   int MinimumRegionSize = 1;
+  bool SplitTouching = false;
   bool GenerateMapGeometry = true;
   vtkIdType MaximumDarts = vtkIdType(1) << 25;
   int NumberOfThreads = 0;

@@ -347,16 +347,21 @@ def report(figures, ran, last_full):
               "minimum region size 100; the reference is the phantom's labels (a region holding a fifth or more "
               "of two nuclei is a merge). Regions touching the image border, with cavities or under 64 voxels "
               "are not judged.", "",
-              "| nuclei | regions found | count error | merged regions | merges flagged | single nuclei flagged | segmenter warns |",
-              "|---:|---:|---:|---:|---:|---:|---|"]
-        L += ["| %d | %d | %.2f | %d | %d | %d | %s |" % (r["placed"], r["regions"], r["count_error"], r["merged"],
-                                                       r["flagged_merges"], r["flagged_singles"],
-                                                       "yes" if r["warned"] else "no") for r in c["rows"]]
+              "| nuclei | regions found | count error | merged regions | merges flagged | single nuclei flagged | "
+              "segmenter warns | SplitTouching: regions | count error |",
+              "|---:|---:|---:|---:|---:|---:|---|---:|---:|"]
+        L += ["| %d | %d | %.2f | %d | %d | %d | %s | %s | %s |" % (
+            r["placed"], r["regions"], r["count_error"], r["merged"], r["flagged_merges"], r["flagged_singles"],
+            "yes" if r["warned"] else "no", r.get("regions_split", "-"),
+            ("%.2f" % r["count_error_split"]) if "count_error_split" in r else "-") for r in c["rows"]]
         L += ["", "Merging by mean intensity cannot part nuclei in contact (nothing dimmer lies between them): "
               "the count error grows with crowding. The segmenter detects such merges by shape: a region of one "
               "nucleus fills %.3f to %.3f of its moment ellipsoid (column `EllipsoidFill`), merges %.3f to %.3f; "
               "below 0.9 (%d of %d merges, no single nucleus) it warns. A small nucleus swallowed by a large "
-              "one stays ellipsoidal and is not caught." % (min(c["single_fill"]), max(c["single_fill"]),
+              "one stays ellipsoidal and is not caught. SplitTouching splits the flagged regions at the necks "
+              "of their distance transform: the count error falls in every scene, nothing is over-split; "
+              "clusters cut by the image border are not judged, which is most of what the densest scene "
+              "keeps merged." % (min(c["single_fill"]), max(c["single_fill"]),
                                                           min(c["merged_fill"]), max(c["merged_fill"]),
                                                           sum(r["flagged_merges"] for r in c["rows"]),
                                                           sum(r["merged"] for r in c["rows"])), ""]

@@ -12,6 +12,8 @@ add_library(voxx_filters_core STATIC
   CMap/MinimalMap.cxx
   CMap/RegionMerging.h
   CMap/RegionMerging.cxx
+  CMap/RegionSplitting.h
+  CMap/RegionSplitting.cxx
   CMap/RegionStatistics.h
   Phantom/NucleiPhantom.h
   Phantom/NucleiPhantom.cxx

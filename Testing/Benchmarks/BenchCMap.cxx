@@ -7,6 +7,7 @@
 //                   [--seeds 1000] [--seed 1] [--write-labels PATH] [--max-darts auto|D] [--no-cells]
 //   voxx-bench-cmap segment [--dims 256,256,64] [--nuclei 40] [--touching 0|1] [--snr S|inf]
 //                   [--threshold T] [--sigma 1] [--min-size 100] [--seed 1] [--max-darts auto|D]
+//                   [--split 0|1]  (then voxx::split_touching_regions, timed with the segmentation)
 //
 // labels: an N^3 uint16 label volume made in the process (untimed):
 //   few          8 axis-aligned ellipsoids painted in order (later ones overwrite), three nested
@@ -47,6 +48,7 @@
 // Prints one JSON object on stdout.
 #include "CMap/MinimalMap.h"
 #include "CMap/RegionMerging.h"
+#include "CMap/RegionSplitting.h"
 #include "CMap/RegionStatistics.h"
 #include "Convolution/Convolution.h"
 #include "Phantom/NucleiPhantom.h"
@@ -665,7 +667,17 @@ int run_segment(const Args& a)
   std::int32_t N = 0;
   voxx::MergeReport rep;
   t0 = now();
-  const voxx::MapStatus st = voxx::segment_by_intensity(values.data(), dims, ms, opt, regions, N, rep);
+  voxx::MapStatus st = voxx::segment_by_intensity(values.data(), dims, ms, opt, regions, N, rep);
+  const bool split = a.num("split", 0) != 0;
+  voxx::SplitReport splitReport;
+  if (st.ok && split)
+  {
+    voxx::SplitSettings ss;
+    ss.minimumPieceSize = std::max<std::int64_t>(64, ms.minimumRegionSize);
+    for (int k = 0; k < 3; ++k)
+      ss.spacing[k] = ph.spacing[k];
+    st = voxx::split_touching_regions(regions, N, dims, ss, opt, splitReport);
+  }
   const double tSeg = now() - t0;
   const double peakMiB = (status_kib("VmHWM") - baseKiB) / 1024.0;
 
@@ -753,6 +765,8 @@ int run_segment(const Args& a)
     rep.finalRegions, (long long)rep.thresholdMerges, (long long)rep.sizeMerges,
     (unsigned long long)rep.initialDarts, peakMiB, peakOk ? "true" : "false",
     (unsigned long long)opt.maximumDarts);
+  std::printf(" \"split\": %s, \"splits\": [%d, %d, %d],\n", split ? "true" : "false",
+    splitReport.examined, splitReport.split, splitReport.piecesAdded);
   std::printf(" \"objects\": %lld, \"count_error\": %.4f, \"dice\": %.4f, \"mean_object_dice\": %.4f, "
               "\"matched\": %lld, \"foreground_true\": %lld, \"foreground_pred\": %lld}\n",
     (long long)predObjects, countError, dice, meanObjDice, (long long)matched, (long long)fgTrue,
@@ -791,7 +805,8 @@ int main(int argc, char** argv)
       "       %s labels --scene few|voronoi1000|noise --n N [--repeats 3] [--alphabet 4] [--seeds 1000]\n"
       "              [--seed 1] [--write-labels PATH] [--max-darts auto|D] [--no-cells]\n"
       "       %s segment [--dims 256,256,64] [--nuclei 40] [--touching 0|1] [--snr S|inf]\n"
-      "              [--threshold T] [--sigma 1] [--min-size 100] [--seed 1] [--max-darts auto|D]\n",
+      "              [--threshold T] [--sigma 1] [--min-size 100] [--seed 1] [--max-darts auto|D]\n"
+      "              [--split 0|1]\n",
       argv[0], argv[0], argv[0]);
     return 2;
   }

@@ -13,7 +13,9 @@ two equal touching balls) and a warning when regions inside the image fill less 
 
 Pinned: the count error grows with crowding (the failure, measured); every region that holds
 one nucleus fills at least 0.9 (no false alarm); at least 3 in 4 merges fill less (detected);
-the warning appears exactly when such a region exists.
+the warning appears exactly when such a region exists. With SplitTouching (split at the necks of
+the distance transform) the count error falls at every crowding where merges were flagged, and
+no scene gets more objects than nuclei (nothing over-split).
 """
 import os
 import sys
@@ -32,7 +34,8 @@ log = vtkStringOutputWindow()
 vtkOutputWindow.SetInstance(log)
 rows, failures = [], []
 singles_fill, merged_fill = [], []
-print("nuclei | placed | regions found | count error | merged regions | flagged merges | flagged singles | warned")
+print("nuclei | placed | regions found | count error | merged regions | flagged merges | flagged singles | warned"
+      " | with SplitTouching: regions, count error")
 for nuclei in (10, 20, 30, 40):
     p = vtkVoxxPhantomSource()
     p.SetDimensions(160, 160, 48)
@@ -81,11 +84,22 @@ for nuclei in (10, 20, 30, 40):
             flagged_singles += fill < 0.9
     found = s.GetNumberOfRegions() - 1  # less the background
     err = abs(found - placed) / placed
+    s.SetSplitTouching(True)
+    s.Update()
+    found_split = s.GetNumberOfRegions() - 1
+    err_split = abs(found_split - placed) / placed
+    s.SetSplitTouching(False)
     rows.append({"nuclei": nuclei, "placed": placed, "regions": found, "count_error": err,
+                 "regions_split": found_split, "count_error_split": err_split,
                  "considered": considered, "merged": merged, "flagged_merges": int(flagged_merges),
                  "flagged_singles": int(flagged_singles), "warned": warned})
-    print("%d | %d | %d | %.2f | %d | %d | %d | %s" % (nuclei, placed, found, err, merged,
-                                                      flagged_merges, flagged_singles, warned))
+    print("%d | %d | %d | %.2f | %d | %d | %d | %s | %d, %.2f" % (nuclei, placed, found, err, merged,
+                                                                flagged_merges, flagged_singles, warned,
+                                                                found_split, err_split))
+    if found_split > placed:
+        failures.append("%d nuclei: SplitTouching made %d objects (over-split)" % (nuclei, found_split))
+    if flagged_merges and not err_split < err:
+        failures.append("%d nuclei: SplitTouching left the count error at %.2f (was %.2f)" % (nuclei, err_split, err))
     if flagged_singles:
         failures.append("%d nuclei: %d single nuclei flagged" % (nuclei, flagged_singles))
     if warned != bool(flagged_merges + flagged_singles):

@@ -163,10 +163,10 @@ def label_case(binary, scene, n, repeats, use_scipy, tmpdir):
     return r
 
 
-def seg_case(binary, a, snr, threshold, touching):
+def seg_case(binary, a, snr, threshold, touching, split=False):
     return run_json([binary, "segment", "--dims", a.seg_dims, "--nuclei", str(a.seg_nuclei),
                      "--touching", "1" if touching else "0", "--snr", str(snr),
-                     "--threshold", "%g" % threshold])
+                     "--threshold", "%g" % threshold, "--split", "1" if split else "0"])
 
 
 def fmt_snr(s):
@@ -277,8 +277,12 @@ def plot(doc, out_dir):
     for row, (key, xlab) in enumerate((("snr", "SNR (peak / noise sd at the peak)"), ("threshold", "merge threshold (grey levels)"))):
         cases = [c for c in seg if c["sweep"] == key]
         ticks = {}
-        for touching, color in ((False, "#1b9e77"), (True, "#d95f02")):
-            cs = [c for c in cases if c["touching"] == touching]
+        variants = [(t, sp) for sp in (False, True) for t in (False, True)
+                    if any(c["touching"] == t and bool(c.get("split")) == sp for c in cases)]
+        for touching, split in variants:
+            color = {(False, False): "#1b9e77", (True, False): "#d95f02",
+                     (False, True): "#7570b3", (True, True): "#e7298a"}[(touching, split)]
+            cs = [c for c in cases if c["touching"] == touching and bool(c.get("split")) == split]
             if key == "snr":
                 big = max([c["snr"] for c in cs if c["snr"] is not None] or [1]) * 2
                 xs = [c["snr"] if c["snr"] is not None else big for c in cs]
@@ -289,7 +293,7 @@ def plot(doc, out_dir):
             cs = [cs[i] for i in order]
             for x, c in zip(xs, cs):
                 ticks[x] = "noiseless" if key == "snr" and c["snr"] is None else "%g" % x
-            tag = "touching" if touching else "separate"
+            tag = ("touching" if touching else "separate") + (", SplitTouching" if split else "")
             axes[row][0].plot(xs, [c["dice"] for c in cs], "-o", color=color, label="foreground Dice, " + tag)
             axes[row][0].plot(xs, [c["mean_object_dice"] for c in cs], "--s", color=color, label="mean object Dice, " + tag)
             axes[row][1].plot(xs, [100 * c["count_error"] for c in cs], "-o", color=color, label=tag)
@@ -381,14 +385,16 @@ def verdicts(doc):
                            ", ".join("%s %d^3 %.1f" % (r["scene"], r["n"], r["memory"][key]) for r in rows2)))
     seg = doc["segmentation"]
     hi = [c for c in seg if c["sweep"] == "snr" and (c["snr"] is None or c["snr"] >= 5)]
-    for touching in (False, True):
-        cs = [c for c in hi if c["touching"] == touching]
+    for split in (False, True):
+      for touching in (False, True):
+        cs = [c for c in hi if c["touching"] == touching and bool(c.get("split")) == split]
         if not cs:
             continue
         ok = [c for c in cs if c["dice"] >= TARGET_DICE and c["count_error"] <= TARGET_COUNT_ERROR]
-        out.append("- Segmentation at SNR >= 5 (%s nuclei, threshold %g): Dice >= %g and count error <= %g %%: "
+        out.append("- Segmentation at SNR >= 5 (%s nuclei%s, threshold %g): Dice >= %g and count error <= %g %%: "
                    "**%s** in %d of %d cases (Dice %s; count error %s)." % (
-                       "touching" if touching else "separate", doc["settings"]["seg_threshold"], TARGET_DICE,
+                       "touching" if touching else "separate", ", SplitTouching" if split else "",
+                       doc["settings"]["seg_threshold"], TARGET_DICE,
                        100 * TARGET_COUNT_ERROR, "met" if len(ok) == len(cs) else "not met", len(ok), len(cs),
                        ", ".join("%.3f" % c["dice"] for c in cs),
                        ", ".join("%.1f %%" % (100 * c["count_error"]) for c in cs)))
@@ -526,18 +532,20 @@ def write_markdown(doc, path):
             "nuclei; mean object Dice = per true nucleus the Dice with the foreground region overlapping it "
             "most (0 if none), averaged; matched = nuclei whose best region has Dice > 0.5 and is no other "
             "nucleus's best region. Time = `segment_by_intensity` (initial partition, its map, merging), "
-            "smoothing apart. With `allowTouching` nuclei may touch and overlap: two equally bright "
-            "nuclei in contact form one blob that no mean-intensity criterion splits (there is no shape "
-            "or seed criterion), so the count error of those cases measures that limit of the method." % (sd["seg_dims"].replace(",", " x "), "x".join("%g" % s for s in seg[0]["spacing"]),
+            "plus `split_touching_regions` with SplitTouching, smoothing apart. With `allowTouching` nuclei "
+            "may touch and overlap: two equally bright nuclei in contact form one blob that no "
+            "mean-intensity criterion splits; SplitTouching splits regions that are no ellipsoid at the "
+            "necks of their distance transform (Segmentation.md)." % (sd["seg_dims"].replace(",", " x "), "x".join("%g" % s for s in seg[0]["spacing"]),
                                   sd["seg_nuclei"], seg[0]["sigma_voxels"], seg[0]["min_size"], seg[0]["midpoint"]),
             "",
-            "| sweep | touching | SNR | threshold | nuclei | objects | count error | Dice | mean object Dice | "
+            "| sweep | touching | SplitTouching | SNR | threshold | nuclei | objects | count error | Dice | mean object Dice | "
             "matched | initial / final regions | segment s | smooth s | peak MiB |",
-            "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|",
+            "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|",
         ]
         for c in seg:
-            lines.append("| %s | %s | %s | %g | %d | %d | %.1f %% | %.3f | %.3f | %d | %d / %d | %.3f | %.3f | %.0f |" % (
-                c["sweep"], "yes" if c["touching"] else "no", fmt_snr(c["snr"]), c["threshold"], c["nuclei"],
+            lines.append("| %s | %s | %s | %s | %g | %d | %d | %.1f %% | %.3f | %.3f | %d | %d / %d | %.3f | %.3f | %.0f |" % (
+                c["sweep"], "yes" if c["touching"] else "no", "yes" if c.get("split") else "no",
+                fmt_snr(c["snr"]), c["threshold"], c["nuclei"],
                 c["objects"], 100 * c["count_error"], c["dice"], c["mean_object_dice"], c["matched"],
                 c["initial_regions"], c["final_regions"], c["segment_seconds"], c["smooth_seconds"],
                 c["peak_extra_mib"]))
@@ -617,14 +625,17 @@ def main():
                           if sp else ""), flush=True)
                 labels.append(r)
     seg = []
-    cases = [("snr", s, a.seg_threshold) for s in snrs] + [("threshold", a.seg_snr, t) for t in thresholds]
-    for sweep, snr, thr in cases:
+    # The SNR sweep also with SplitTouching (split_touching_regions after the merging).
+    cases = ([("snr", s, a.seg_threshold, split) for split in (False, True) for s in snrs] +
+             [("threshold", a.seg_snr, t, False) for t in thresholds])
+    for sweep, snr, thr, split in cases:
         for touching in (False, True):
-            c = seg_case(a.bin, a, snr, thr, touching)
+            c = seg_case(a.bin, a, snr, thr, touching, split)
             c["sweep"] = sweep
-            print("segment %-9s touching %-5s SNR %-4s T %4g: objects %3d/%3d Dice %.3f object Dice %.3f  %.2f s%s" % (
-                sweep, touching, snr, thr, c["objects"], c["nuclei"], c["dice"], c["mean_object_dice"],
-                c["segment_seconds"], "" if c["ok"] else "  FAILED: " + c["error"]), flush=True)
+            print("segment %-9s touching %-5s split %-5s SNR %-4s T %4g: objects %3d/%3d Dice %.3f object Dice %.3f  "
+                  "%.2f s%s" % (sweep, touching, split, snr, thr, c["objects"], c["nuclei"], c["dice"],
+                                c["mean_object_dice"], c["segment_seconds"], "" if c["ok"] else "  FAILED: " + c["error"]),
+                  flush=True)
             seg.append(c)
 
     cmd = "/usr/bin/python3 Documentation/benchmarks/cmap/run_cmap_benchmark.py"

@@ -590,3 +590,116 @@ TEST(RegionStatistics, EllipsoidFillOfKnownShapes)
   EXPECT_NEAR(fill(box, dims, unit), std::pow(12.0, 1.5) / (4.0 / 3.0 * M_PI * std::pow(5.0, 1.5)), 1e-9);
   EXPECT_TRUE(std::isnan(ellipsoid_fill(RegionStats{}, unit)));
 }
+
+// The distance transform against brute force (every voxel against every outside voxel,
+// anisotropic spacing) on random masks; splitting against the shapes' own truth.
+#include "CMap/RegionSplitting.h"
+
+TEST(RegionSplitting, DistanceTransformEqualsBruteForce)
+{
+  std::mt19937 rng(5);
+  for (int trial = 0; trial < 20; ++trial)
+  {
+    const int dims[3] = { 3 + int(rng() % 6), 3 + int(rng() % 6), 2 + int(rng() % 5) };
+    const double sp[3] = { 0.5 + (rng() % 4) * 0.25, 1.0, 0.3 + (rng() % 5) * 0.3 };
+    const std::size_t n = std::size_t(dims[0]) * dims[1] * dims[2];
+    std::vector<std::uint8_t> mask(n);
+    for (auto& m : mask)
+      m = (rng() % 10) < 8;
+    std::vector<double> d;
+    squared_distance_transform(mask, dims, sp, d);
+    for (int z = 0; z < dims[2]; ++z)
+      for (int y = 0; y < dims[1]; ++y)
+        for (int x = 0; x < dims[0]; ++x)
+        {
+          const std::size_t i = std::size_t(x) + dims[0] * (std::size_t(y) + dims[1] * std::size_t(z));
+          double best = std::numeric_limits<double>::infinity();
+          if (mask[i])
+            for (int Z = -1; Z <= dims[2]; ++Z)
+              for (int Y = -1; Y <= dims[1]; ++Y)
+                for (int X = -1; X <= dims[0]; ++X)
+                {
+                  const bool out = X < 0 || Y < 0 || Z < 0 || X >= dims[0] || Y >= dims[1] || Z >= dims[2] ||
+                    !mask[std::size_t(X) + dims[0] * (std::size_t(Y) + dims[1] * std::size_t(Z))];
+                  if (out)
+                  {
+                    const double dx = (X - x) * sp[0], dy = (Y - y) * sp[1], dz = (Z - z) * sp[2];
+                    best = std::min(best, dx * dx + dy * dy + dz * dz);
+                  }
+                }
+          else
+            best = 0;
+          ASSERT_NEAR(d[i], best, 1e-9) << "trial " << trial << " voxel " << x << " " << y << " " << z;
+        }
+  }
+}
+
+TEST(RegionSplitting, TouchingBallsSplitAnEllipsoidDoesNot)
+{
+  const int dims[3] = { 70, 40, 40 };
+  const std::size_t n = std::size_t(dims[0]) * dims[1] * dims[2];
+  std::vector<std::int32_t> labels(n, 0), truth(n, 0);
+  for (int z = 0; z < dims[2]; ++z)
+    for (int y = 0; y < dims[1]; ++y)
+      for (int x = 0; x < dims[0]; ++x)
+      {
+        const std::size_t i = std::size_t(x) + dims[0] * (std::size_t(y) + dims[1] * std::size_t(z));
+        const double dy = y - 19.5, dz = z - 19.5;
+        // Two balls of radius 10 and 8 in contact (centres 17 apart): one label, as merging by
+        // intensity leaves them.
+        const double a = (x - 20) * (x - 20) + dy * dy + dz * dz, b = (x - 37) * (x - 37) + dy * dy + dz * dz;
+        if (a <= 100 || b <= 64)
+        {
+          labels[i] = 1;
+          truth[i] = a <= 100 ? 1 : 2;
+        }
+      }
+  std::vector<std::int32_t> regions;
+  std::int32_t count = 0;
+  ASSERT_TRUE(label_regions(labels.data(), dims, regions, count).ok);
+  ASSERT_EQ(count, 2); // background + the pair
+  SplitSettings settings;
+  SplitReport report;
+  ASSERT_TRUE(split_touching_regions(regions, count, dims, settings, MapOptions{}, report).ok);
+  EXPECT_EQ(report.examined, 1);
+  EXPECT_EQ(report.split, 1);
+  ASSERT_EQ(count, 3);
+  // Each ball is (nearly) one piece: Dice of the best matching piece.
+  for (int ball = 1; ball <= 2; ++ball)
+  {
+    std::vector<std::int64_t> overlap(std::size_t(count) + 1, 0);
+    std::int64_t size = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      if (truth[i] == ball)
+      {
+        ++size;
+        ++overlap[std::size_t(regions[i])];
+      }
+    const auto best = std::max_element(overlap.begin() + 1, overlap.end()) - overlap.begin();
+    std::int64_t pieceSize = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      pieceSize += regions[i] == best;
+    const double dice = 2.0 * double(overlap[std::size_t(best)]) / double(size + pieceSize);
+    EXPECT_GT(dice, 0.95) << "ball " << ball;
+  }
+
+  // An elongated ellipsoid (fill 1) is left alone, and so is the pair when its pieces would be
+  // smaller than the minimum.
+  std::vector<std::int32_t> ell(n, 0);
+  for (int z = 0; z < dims[2]; ++z)
+    for (int y = 0; y < dims[1]; ++y)
+      for (int x = 0; x < dims[0]; ++x)
+      {
+        const double ex = (x - 35) / 24.0, ey = (y - 19.5) / 8.0, ez = (z - 19.5) / 8.0;
+        ell[std::size_t(x) + dims[0] * (std::size_t(y) + dims[1] * std::size_t(z))] = ex * ex + ey * ey + ez * ez <= 1;
+      }
+  ASSERT_TRUE(label_regions(ell.data(), dims, regions, count).ok);
+  ASSERT_TRUE(split_touching_regions(regions, count, dims, settings, MapOptions{}, report).ok);
+  EXPECT_EQ(report.examined, 0);
+  EXPECT_EQ(count, 2);
+  ASSERT_TRUE(label_regions(labels.data(), dims, regions, count).ok);
+  settings.minimumPieceSize = 3000; // the smaller ball has about 2100 voxels
+  ASSERT_TRUE(split_touching_regions(regions, count, dims, settings, MapOptions{}, report).ok);
+  EXPECT_EQ(report.split, 0);
+  EXPECT_EQ(count, 2);
+}

@@ -1,0 +1,57 @@
+// Splitting regions that are objects in contact, merged (plain C++17, no VTK).
+//
+// Merging by mean intensity cannot part two nuclei that touch: nothing dimmer lies between
+// them. Such a merged region is no ellipsoid (RegionStatistics.h, ellipsoid_fill: two equal
+// touching balls fill 0.82 of their moment ellipsoid, a lone ellipsoid 1), and its distance
+// transform has one core per object: deep inside each ball, shallow at the neck between them.
+//
+// For every region inside the image (not touching its border) of at least
+// `minimumPieceSize` voxels per expected piece whose fill is below `fillBelow`:
+//   1. the exact Euclidean distance transform of the region (to its complement, in world units:
+//      anisotropic spacing), by separable lower envelopes of parabolas (Felzenszwalb and
+//      Huttenlocher, "Distance transforms of sampled functions", Theory of Computing 8, 2012);
+//   2. cores: the 26-connected components of the voxels deeper than `coreFraction` of the
+//      region's largest depth;
+//   3. with two or more cores, each voxel of the region goes to the core it is reached from
+//      first by flooding the distance transform from the top down (a watershed of -distance
+//      seeded at the cores, 6-connected);
+//   4. the split stands only if every piece has at least `minimumPieceSize` voxels.
+// The pieces get new ids; the result is renumbered as label_regions numbers (1..N, first
+// appearance, each region 6-connected).
+#ifndef voxx_RegionSplitting_h
+#define voxx_RegionSplitting_h
+
+#include "CMap/MinimalMap.h"
+
+namespace voxx
+{
+
+struct SplitSettings
+{
+  double fillBelow = 0.9;           // examine regions filling less of their moment ellipsoid
+  double coreFraction = 0.6;        // cores: deeper than this fraction of the deepest voxel
+  std::int64_t minimumPieceSize = 64; // voxels
+  double spacing[3] = { 1, 1, 1 };
+};
+
+struct SplitReport
+{
+  std::int32_t examined = 0; // regions below fillBelow, inside the image
+  std::int32_t split = 0;    // of those, split
+  std::int32_t piecesAdded = 0;
+};
+
+// `regions` (1..numberOfRegions, as label_regions numbers them) is changed in place and
+// renumbered; numberOfRegions updated.
+MapStatus split_touching_regions(std::vector<std::int32_t>& regions, std::int32_t& numberOfRegions,
+  const int dims[3], const SplitSettings& settings, const MapOptions& options, SplitReport& report);
+
+// The exact squared Euclidean distance from every voxel of `mask` (non-zero) to the nearest
+// voxel outside it, in world units squared (`spacing`); voxels beyond the box count as outside.
+// 0 outside the mask.
+void squared_distance_transform(const std::vector<std::uint8_t>& mask, const int dims[3],
+  const double spacing[3], std::vector<double>& distance);
+
+} // namespace voxx
+
+#endif
