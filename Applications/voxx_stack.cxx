@@ -13,6 +13,8 @@
 
 #include "vtkDataArray.h"
 #include "vtkErrorCode.h"
+#include "vtkFieldData.h"
+#include "vtkIdTypeArray.h"
 #include "vtkImageData.h"
 #include "vtkNew.h"
 #include "vtkPointData.h"
@@ -44,6 +46,7 @@ void usage()
        "                  [--no-render] [--size N] [--frames N] [--fps N]\n"
        "                  [--blend composite|maximum|average|all] [--movie auto|mp4|avi|none]\n"
        "                  [--segment-channel C|none] [--threshold T] [--min-region N]\n"
+       "                  [--no-split]\n"
        "Reads a TIFF stack (multipage TIFF or folder of TIFFs), prints a summary and writes\n"
        "DIR/summary.json and DIR/stack.vti (DIR defaults to ./out). Without STACK, generates\n"
        "the built-in sample stack DIR/sample_stack.tif first.\n"
@@ -56,7 +59,9 @@ void usage()
        "Segmentation (before rendering): channel C (default 0) Gaussian-smoothed (sigma 1 voxel),\n"
        "then vtkVoxxCMapSegmenter by intensity difference with threshold T (default: 45% of\n"
        "the smoothed channel's range above its median) and regions of at least N voxels\n"
-       "(default 100): DIR/regions.csv (the region table: size, intensity, Euler characteristic,\n"
+       "(default 100), regions that are no ellipsoid (objects in contact) split at the necks of\n"
+       "their distance transform (SplitTouching; --no-split keeps them merged):\n"
+       "DIR/regions.csv (the region table: size, intensity, ellipsoid fill, Euler characteristic,\n"
        "Betti numbers, parent) and DIR/regions.vti (RegionId). --segment-channel none skips it.\n"
        "--no-render stops after reading and segmenting.\n";
 }
@@ -139,7 +144,7 @@ bool write_sample(const std::string& path, std::string& error)
 
 // Smooths one channel (Gaussian, sigma 1 voxel) and segments it on the topological map; writes
 // DIR/regions.csv and DIR/regions.vti (through temporary names).
-bool segment(vtkImageData* img, int channel, double threshold, int minimum, const std::string& outDir)
+bool segment(vtkImageData* img, int channel, double threshold, int minimum, bool split, const std::string& outDir)
 {
   vtkDataArray* s = img->GetPointData()->GetScalars();
   if (!s || channel >= s->GetNumberOfComponents())
@@ -189,6 +194,7 @@ bool segment(vtkImageData* img, int channel, double threshold, int minimum, cons
   seg->SetMergeCriterionToIntensityDifference();
   seg->SetThreshold(threshold);
   seg->SetMinimumRegionSize(minimum);
+  seg->SetSplitTouching(split);
   seg->SetGenerateMapGeometry(false);
   seg->Update();
   vtkTable* table = seg->GetRegionTable();
@@ -234,8 +240,13 @@ bool segment(vtkImageData* img, int channel, double threshold, int minimum, cons
     fs::remove(tmpVti, ec);
     return false;
   }
+  vtkIdTypeArray* splits = vtkIdTypeArray::SafeDownCast(table->GetFieldData()->GetArray("Splits"));
   std::cout << "Segmented  channel " << channel << " (threshold " << threshold << ", regions of >= "
-            << minimum << " voxels): " << table->GetNumberOfRows() << " regions, " << objects
+            << minimum << " voxels";
+  if (splits && splits->GetNumberOfTuples() >= 3)
+    std::cout << ", " << splits->GetValue(1) << " of " << splits->GetValue(0)
+              << " non-ellipsoidal regions split";
+  std::cout << "): " << table->GetNumberOfRows() << " regions, " << objects
             << " brighter than the background, in " << seconds << " s\n"
             << "Wrote      " << csv.string() << " and " << rvti.string() << "\n";
   return true;
@@ -250,6 +261,7 @@ int main(int argc, char* argv[])
   int segmentChannel = 0;       // -1: no segmentation
   double segmentThreshold = 0; // 0: automatic
   int segmentMinimum = 100;
+  bool segmentSplit = true;
   voxx_app::RenderOptions ro;
   std::string blend = "all";
   auto int_option = [](const std::string& v, int lo, int hi, int& out) {
@@ -319,6 +331,8 @@ int main(int argc, char* argv[])
         return 2;
       }
     }
+    else if (a == "--no-split")
+      segmentSplit = false;
     else if (a == "--min-region")
     {
       if (!int_option(value("--min-region"), 1, 1 << 30, segmentMinimum))
@@ -510,7 +524,7 @@ int main(int argc, char* argv[])
     return 1;
   }
   std::cout << "Wrote      " << summary.string() << " and " << vti.string() << "\n";
-  if (segmentChannel >= 0 && !segment(img, segmentChannel, segmentThreshold, segmentMinimum, outDir))
+  if (segmentChannel >= 0 && !segment(img, segmentChannel, segmentThreshold, segmentMinimum, segmentSplit, outDir))
     return 1;
   if (!render)
     return 0;
