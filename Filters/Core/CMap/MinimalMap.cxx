@@ -1,6 +1,8 @@
 #include "CMap/MinimalMap.h"
 
 #include <algorithm>
+#include <memory>
+#include <cstdlib>
 #include <atomic>
 #include <numeric>
 #include <thread>
@@ -371,21 +373,25 @@ void close_vertexless_loops(const Geo& g, std::uint8_t* vflags, std::uint8_t ver
 {
   auto is_vertex = [&](const int v[3]) { return (vflags[g.pidx(v)] & vertexBit) != 0; };
   auto visited = [&](const int p[3], int a) { return (scratch[g.pidx(p)] >> (3 + a)) & 1u; };
+  std::vector<std::size_t> touched;
   auto visit = [&](const int p[3], int a) {
-    scratch[g.pidx(p)] = std::uint8_t(scratch[g.pidx(p)] | (1u << (3 + a)));
+    const std::size_t k = g.pidx(p);
+    if (!(scratch[k] & 0x38u))
+      touched.push_back(k);
+    scratch[k] = std::uint8_t(scratch[k] | (1u << (3 + a)));
   };
   auto same = [](const LinelRef& x, const LinelRef& y) {
     return x.a == y.a && x.p[0] == y.p[0] && x.p[1] == y.p[1] && x.p[2] == y.p[2];
   };
-  const int P0 = g.P[0], P1 = g.P[1], P2 = g.P[2];
-  for (int z = 0; z < P2; ++z)
-    for (int y = 0; y < P1; ++y)
-      for (int x = 0; x < P0; ++x)
+  const std::size_t P = std::size_t(g.P[0]) * std::size_t(g.P[1]) * std::size_t(g.P[2]);
+  for (std::size_t i = 0; i < P; ++i) // scan order, x fastest
       {
-        const int v0[3] = { x, y, z };
-        const std::size_t i = g.pidx(v0);
-        if (!((g.M[i] & (kEdgeX | kEdgeY | kEdgeZ)) || (g.A && (g.A[i] & 7u))) || is_vertex(v0))
+        // Most pointels bear no edge: a byte test before any coordinate is computed.
+        if (!((g.M[i] & (kEdgeX | kEdgeY | kEdgeZ)) || (g.A && (g.A[i] & 7u))) || (vflags[i] & vertexBit))
           continue;
+        int v0[3];
+        g.coords(i, v0);
+        const int x = v0[0], y = v0[1], z = v0[2];
         for (int a = 0; a < 3; ++a)
         {
           if (!g.remaining(v0, a) || visited(v0, a))
@@ -429,8 +435,7 @@ void close_vertexless_loops(const Geo& g, std::uint8_t* vflags, std::uint8_t ver
             vflags[i] = std::uint8_t(vflags[i] | vertexBit);
         }
       }
-  const std::size_t P = std::size_t(P0) * std::size_t(P1) * std::size_t(P2);
-  for (std::size_t k = 0; k < P; ++k)
+  for (std::size_t k : touched) // only the linels visited: no second pass over every pointel
     scratch[k] = std::uint8_t(scratch[k] & ~0x38u);
 }
 
@@ -461,6 +466,43 @@ VOXX_INSTANTIATE(long long)
 VOXX_INSTANTIATE(unsigned long long)
 #undef VOXX_INSTANTIATE
 
+namespace
+{
+// One pointel row of the intervoxel matrix, branch-free (the compiler vectorises it): face bits,
+// edge bits (a linel is an edge where at least three of the four voxel pairs around it differ)
+// and the pointel's edge degree over its six linels (three leaving along +x, +y, +z, three
+// arriving), the vertex bit where that degree is neither 0 nor 2 and `two` set where it is 2.
+// A, B, C, D: voxel rows (y, z), (y - 1, z), (y, z - 1), (y - 1, z - 1), each padded with one
+// zero before (x = -1) and after (x = nx); pointel x reads their entries x and x + 1.
+void matrix_row(const std::int32_t* __restrict A, const std::int32_t* __restrict B,
+  const std::int32_t* __restrict C, const std::int32_t* __restrict D, std::uint8_t* __restrict out,
+  std::uint8_t* __restrict two, int PX)
+{
+  static_assert(kFaceX == 1 && kFaceY == 2 && kFaceZ == 4 && kEdgeX == 8 && kEdgeY == 16 &&
+      kEdgeZ == 32 && kVertex == 64,
+    "matrix_row packs the bits in this order");
+  for (int x = 0; x < PX; ++x)
+  {
+    const std::int32_t a = A[x + 1], a0 = A[x], b = B[x + 1], b0 = B[x];
+    const std::int32_t c = C[x + 1], c0 = C[x], d = D[x + 1], d0 = D[x];
+    const std::int32_t ab = a != b, bd = b != d, dc = d != c, ca = c != a;
+    const std::int32_t cc = c != c0, c0a0 = c0 != a0, aa = a0 != a;
+    const std::int32_t a0b0 = a0 != b0, bb = b0 != b, dd = d != d0;
+    const std::int32_t b0d0 = b0 != d0, d0c0 = d0 != c0;
+    const std::int32_t ex = ab + bd + dc + ca >= 3;
+    const std::int32_t ey = ca + cc + c0a0 + aa >= 3;
+    const std::int32_t ez = aa + a0b0 + bb + ab >= 3;
+    const std::int32_t mx = a0b0 + b0d0 + d0c0 + c0a0 >= 3;
+    const std::int32_t my = bd + dd + b0d0 + bb >= 3;
+    const std::int32_t mz = cc + d0c0 + dd + dc >= 3;
+    const std::int32_t deg = ex + ey + ez + mx + my + mz;
+    const std::int32_t vertex = (deg != 0) & (deg != 2);
+    out[x] = std::uint8_t(aa | (ab << 1) | (ca << 2) | (ex << 3) | (ey << 4) | (ez << 5) | (vertex << 6));
+    two[x] = std::uint8_t(deg == 2);
+  }
+}
+} // namespace
+
 MapStatus compute_intervoxel_matrix(const std::int32_t* regions, const int dims[3],
   std::vector<std::uint8_t>& matrix, const MapOptions& options)
 {
@@ -482,11 +524,13 @@ MapStatus compute_intervoxel_matrix(const std::int32_t* regions, const int dims[
   std::atomic<bool> abort{ false };
   auto worker = [&](int t) {
     std::vector<std::uint32_t>& two = degreeTwo[std::size_t(t)];
-    const std::vector<std::int32_t> zeros(std::size_t(nx) + 1, 0);
-    std::vector<std::int32_t> padded[2][2];
-    for (auto& r2 : padded)
-      for (auto& r : r2)
-        r.assign(std::size_t(nx) + 1, 0);
+    // Voxel rows padded with one zero before (x = -1) and after (x = nx): pointel x reads
+    // voxels x - 1 and x of each of the four rows around its pointel row.
+    const std::vector<std::int32_t> zeros(std::size_t(nx) + 2, 0);
+    std::vector<std::int32_t> padded[4];
+    for (auto& r : padded)
+      r.assign(std::size_t(nx) + 2, 0);
+    std::vector<std::uint8_t> degree2(std::size_t(PX), 0);
     for (;;)
     {
       const int z = nextPlane.fetch_add(1);
@@ -494,69 +538,31 @@ MapStatus compute_intervoxel_matrix(const std::int32_t* regions, const int dims[
         return;
       for (int y = 0; y < PY; ++y)
       {
-        // The four voxel rows around this pointel row: [dz][dy] (zeros outside the image).
-        // Rows are read up to index nx: real rows are copied into a buffer with a zero there.
-        const std::int32_t* row[2][2];
-        for (int dz = 0; dz < 2; ++dz)
-          for (int dy = 0; dy < 2; ++dy)
-          {
-            const int vz = z - 1 + dz, vy = y - 1 + dy;
-            row[dz][dy] = (vz >= 0 && vz < nz && vy >= 0 && vy < ny)
-              ? regions + std::size_t(nx) * (std::size_t(vy) + std::size_t(ny) * std::size_t(vz))
-              : zeros.data();
-          }
-        for (int dz = 0; dz < 2; ++dz)
-          for (int dy = 0; dy < 2; ++dy)
-            if (row[dz][dy] != zeros.data())
-            {
-              std::copy(row[dz][dy], row[dz][dy] + nx, padded[dz][dy].begin());
-              row[dz][dy] = padded[dz][dy].data();
-            }
-        std::uint8_t* out = M + std::size_t(PX) * (std::size_t(y) + std::size_t(PY) * std::size_t(z));
-        // V[dz][dy][dx]: voxel (x - 1 + dx, y - 1 + dy, z - 1 + dz).
-        std::int32_t V[2][2][2];
-        for (int dz = 0; dz < 2; ++dz)
-          for (int dy = 0; dy < 2; ++dy)
-            V[dz][dy][1] = 0;
-        for (int x = 0; x < PX; ++x)
+        // A: voxel row (y, z); B: (y - 1, z); C: (y, z - 1); D: (y - 1, z - 1); zeros outside.
+        const std::int32_t* rows[4];
+        const int vy[4] = { y, y - 1, y, y - 1 }, vz[4] = { z, z, z - 1, z - 1 };
+        for (int k = 0; k < 4; ++k)
         {
-          for (int dz = 0; dz < 2; ++dz)
-            for (int dy = 0; dy < 2; ++dy)
-            {
-              V[dz][dy][0] = V[dz][dy][1];
-              V[dz][dy][1] = row[dz][dy][x]; // rows carry one padding zero at nx
-            }
-          std::uint8_t bits = 0;
-          const std::int32_t c = V[1][1][1];
-          if (V[1][1][0] != c)
-            bits |= kFaceX;
-          if (V[1][0][1] != c)
-            bits |= kFaceY;
-          if (V[0][1][1] != c)
-            bits |= kFaceZ;
-          auto degree = [](std::int32_t q0, std::int32_t q1, std::int32_t q2, std::int32_t q3) {
-            return int(q0 != q1) + int(q1 != q2) + int(q2 != q3) + int(q3 != q0);
-          };
-          // Linels leaving p along +x, +y, +z and arriving from -x, -y, -z.
-          const bool ex = degree(c, V[1][0][1], V[0][0][1], V[0][1][1]) >= 3;
-          const bool ey = degree(c, V[0][1][1], V[0][1][0], V[1][1][0]) >= 3;
-          const bool ez = degree(c, V[1][1][0], V[1][0][0], V[1][0][1]) >= 3;
-          const bool mx = degree(V[1][1][0], V[1][0][0], V[0][0][0], V[0][1][0]) >= 3;
-          const bool my = degree(V[1][0][1], V[0][0][1], V[0][0][0], V[1][0][0]) >= 3;
-          const bool mz = degree(V[0][1][1], V[0][1][0], V[0][0][0], V[0][0][1]) >= 3;
-          if (ex)
-            bits |= kEdgeX;
-          if (ey)
-            bits |= kEdgeY;
-          if (ez)
-            bits |= kEdgeZ;
-          const int deg = int(ex) + int(ey) + int(ez) + int(mx) + int(my) + int(mz);
-          if (deg == 2)
-            two.push_back(std::uint32_t(std::size_t(x) + std::size_t(PX) * (std::size_t(y) + std::size_t(PY) * std::size_t(z))));
-          else if (deg != 0)
-            bits |= kVertex;
-          out[x] = bits;
+          if (vz[k] >= 0 && vz[k] < nz && vy[k] >= 0 && vy[k] < ny)
+          {
+            const std::int32_t* src = regions + std::size_t(nx) * (std::size_t(vy[k]) + std::size_t(ny) * std::size_t(vz[k]));
+            std::copy(src, src + nx, padded[k].begin() + 1);
+            rows[k] = padded[k].data();
+          }
+          else
+            rows[k] = zeros.data();
         }
+        const std::int32_t* __restrict A = rows[0];
+        const std::int32_t* __restrict B = rows[1];
+        const std::int32_t* __restrict C = rows[2];
+        const std::int32_t* __restrict D = rows[3];
+        std::uint8_t* __restrict out = M + std::size_t(PX) * (std::size_t(y) + std::size_t(PY) * std::size_t(z));
+        std::uint8_t* __restrict two2 = degree2.data();
+        matrix_row(A, B, C, D, out, two2, PX);
+        const std::size_t rowStart = std::size_t(PX) * (std::size_t(y) + std::size_t(PY) * std::size_t(z));
+        for (int x = 0; x < PX; ++x)
+          if (two2[x])
+            two.push_back(std::uint32_t(rowStart + std::size_t(x)));
       }
       const int done = ++planesDone;
       if (t == 0 && options.progress && !options.progress(0.8 * double(done) / double(PZ)))
@@ -599,8 +605,12 @@ MapStatus compute_intervoxel_matrix(const std::int32_t* regions, const int dims[
         M[i] |= kVertex;
   }
   // Loops: use a scratch byte array (bits 3-5) for "visited".
-  std::vector<std::uint8_t> scratch(P, 0);
-  close_vertexless_loops(g, M, kVertex, scratch.data());
+  // calloc: large blocks come as lazily zeroed pages, so only the pages the walks touch cost.
+  std::unique_ptr<std::uint8_t, decltype(&std::free)> scratch(
+    static_cast<std::uint8_t*>(std::calloc(P, 1)), &std::free);
+  if (!scratch)
+    return MapStatus::failure("out of memory for the loop scratch (" + std::to_string(P) + " bytes)");
+  close_vertexless_loops(g, M, kVertex, scratch.get());
   if (options.progress)
     options.progress(1.0);
   return {};
