@@ -439,6 +439,86 @@ void close_vertexless_loops(const Geo& g, std::uint8_t* vflags, std::uint8_t ver
     scratch[k] = std::uint8_t(scratch[k] & ~0x38u);
 }
 
+// close_vertexless_loops for the matrix alone (no fictive bits), on linear indices: the same
+// walks in the same scan order, so the same vertices. A walk only passes through pointels that
+// are not vertices, which carry exactly two edge linels, so its next linel is the other one.
+void close_vertexless_loops_matrix(const Geo& g, std::uint8_t* M, std::uint8_t* scratch)
+{
+  constexpr std::uint8_t edges = kEdgeX | kEdgeY | kEdgeZ;
+  const std::size_t stride[3] = { 1, std::size_t(g.P[0]), std::size_t(g.P[0]) * std::size_t(g.P[1]) };
+  const std::size_t P = stride[2] * std::size_t(g.P[2]);
+  std::vector<std::size_t> touched;
+  auto visited = [&](std::size_t p, int a) { return (scratch[p] >> (3 + a)) & 1u; };
+  auto visit = [&](std::size_t p, int a) {
+    if (!(scratch[p] & 0x38u))
+      touched.push_back(p);
+    scratch[p] = std::uint8_t(scratch[p] | (1u << (3 + a)));
+  };
+  for (std::size_t i = 0; i < P; ++i)
+  {
+    if (!(M[i] & edges) || (M[i] & kVertex))
+      continue;
+    for (int a = 0; a < 3; ++a)
+    {
+      if (!(M[i] & (kEdgeX << a)) || visited(i, a))
+        continue;
+      std::size_t v = i + stride[a];
+      if (M[v] & kVertex)
+        continue;
+      int vc[3];
+      g.coords(v, vc);
+      const std::size_t startP = i;
+      const int startA = a;
+      visit(i, a);
+      std::size_t lp = i; // current linel: (lp, la)
+      int la = a;
+      bool loop = false;
+      for (;;)
+      {
+        // The edge linel at v other than (lp, la): leaving v along +b, or arriving from -b.
+        std::size_t np = 0;
+        int na = -1;
+        for (int b = 0; b < 3 && na < 0; ++b)
+        {
+          if ((M[v] & (kEdgeX << b)) && !(v == lp && b == la))
+          {
+            np = v;
+            na = b;
+          }
+          else if (vc[b] > 0 && (M[v - stride[b]] & (kEdgeX << b)) && !(v - stride[b] == lp && b == la))
+          {
+            np = v - stride[b];
+            na = b;
+          }
+        }
+        if (na < 0)
+          break;
+        if (np == startP && na == startA)
+        {
+          loop = true;
+          break;
+        }
+        if (visited(np, na))
+          break;
+        visit(np, na);
+        // Its other end.
+        const bool forward = np == v;
+        const std::size_t w = forward ? v + stride[na] : np;
+        if (M[w] & kVertex)
+          break;
+        vc[na] += forward ? 1 : -1;
+        lp = np;
+        la = na;
+        v = w;
+      }
+      if (loop)
+        M[i] = std::uint8_t(M[i] | kVertex);
+    }
+  }
+  for (std::size_t k : touched)
+    scratch[k] = std::uint8_t(scratch[k] & ~0x38u);
+}
+
 } // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -471,7 +551,8 @@ namespace
 // One pointel row of the intervoxel matrix, branch-free (the compiler vectorises it): face bits,
 // edge bits (a linel is an edge where at least three of the four voxel pairs around it differ)
 // and the pointel's edge degree over its six linels (three leaving along +x, +y, +z, three
-// arriving), the vertex bit where that degree is neither 0 nor 2 and `two` set where it is 2.
+// arriving), the vertex bit where that degree is neither 0 nor 2 and `two` set where it is 2
+// and the pointel is not inside a straight run of one edge.
 // A, B, C, D: voxel rows (y, z), (y - 1, z), (y, z - 1), (y - 1, z - 1), each padded with one
 // zero before (x = -1) and after (x = nx); pointel x reads their entries x and x + 1.
 void matrix_row(const std::int32_t* __restrict A, const std::int32_t* __restrict B,
@@ -497,8 +578,14 @@ void matrix_row(const std::int32_t* __restrict A, const std::int32_t* __restrict
     const std::int32_t mz = cc + d0c0 + dd + dc >= 3;
     const std::int32_t deg = ex + ey + ez + mx + my + mz;
     const std::int32_t vertex = (deg != 0) & (deg != 2);
+    // A straight run: the two edge linels on one axis with the same four voxels around each, so
+    // every face through the pointel goes straight on and it needs no vertex; only the other
+    // degree-2 pointels (corners, and faces that turn) get the exact test.
+    const std::int32_t straight = (ex & mx & (a == a0) & (b == b0) & (c == c0) & (d == d0)) |
+      (ey & my & (a == b) & (c == d) & (c0 == d0) & (a0 == b0)) |
+      (ez & mz & (a == c) & (a0 == c0) & (b0 == d0) & (b == d));
     out[x] = std::uint8_t(aa | (ab << 1) | (ca << 2) | (ex << 3) | (ey << 4) | (ez << 5) | (vertex << 6));
-    two[x] = std::uint8_t(deg == 2);
+    two[x] = std::uint8_t((deg == 2) & !straight);
   }
 }
 } // namespace
@@ -610,7 +697,7 @@ MapStatus compute_intervoxel_matrix(const std::int32_t* regions, const int dims[
     static_cast<std::uint8_t*>(std::calloc(P, 1)), &std::free);
   if (!scratch)
     return MapStatus::failure("out of memory for the loop scratch (" + std::to_string(P) + " bytes)");
-  close_vertexless_loops(g, M, kVertex, scratch.get());
+  close_vertexless_loops_matrix(g, M, scratch.get());
   if (options.progress)
     options.progress(1.0);
   return {};
