@@ -70,15 +70,24 @@ MapStatus components(const int dims[3], std::vector<std::int32_t>& out, std::int
     for (std::int64_t y = 0; y < ny; ++y)
     {
       const std::int64_t row = nx * (y + ny * z);
+      // Along a run, a union with the row (plane) below is already known when the voxel before
+      // was joined to its own lower neighbour and the two lower neighbours are joined too:
+      // i ~ i-1 ~ (i-1 below) ~ (i below). Only run starts and changes cost a find.
+      bool prevY = false, prevZ = false;
       for (std::int64_t x = 0; x < nx; ++x)
       {
         const std::int64_t i = row + x;
-        if (x > 0 && joined(i, i - 1, 0))
+        const bool jx = x > 0 && joined(i, i - 1, 0);
+        if (jx)
           uf.unite(std::int32_t(i), std::int32_t(i - 1));
-        if (y > 0 && joined(i, i - nx, 1))
+        const bool jy = y > 0 && joined(i, i - nx, 1);
+        if (jy && !(jx && prevY && joined(i - nx, i - nx - 1, 0)))
           uf.unite(std::int32_t(i), std::int32_t(i - nx));
-        if (z > 0 && joined(i, i - nx * ny, 2))
+        const bool jz = z > 0 && joined(i, i - nx * ny, 2);
+        if (jz && !(jx && prevZ && joined(i - nx * ny, i - nx * ny - 1, 0)))
           uf.unite(std::int32_t(i), std::int32_t(i - nx * ny));
+        prevY = jy;
+        prevZ = jz;
       }
     }
   }
