@@ -13,16 +13,17 @@ The scenes are analytic (Gaussian blobs, no random numbers), the camera fixed.
 import os
 import shutil
 
+import sys
+
 import numpy as np
-from paraview.simple import (ColorBy, CreateRenderView, GetColorTransferFunction,
-                             GetOpacityTransferFunction, LoadDistributedPlugin, Render,
-                             SaveScreenshot, Show, TrivialProducer)
+from paraview.simple import (ColorBy, GetColorTransferFunction, GetOpacityTransferFunction,
+                             LoadDistributedPlugin, Render, SaveScreenshot, Show)
 from vtkmodules.test import Testing
-from vtkmodules.util.numpy_support import numpy_to_vtk
-from vtkmodules.vtkCommonDataModel import vtkImageData
 from vtkmodules.vtkIOImage import vtkPNGReader
 
 LoadDistributedPlugin("VoxxPlugin", remote=False, ns=globals())
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import pv_testing  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 BASELINES = os.path.normpath(os.path.join(HERE, "..", "Data", "Baseline"))
@@ -41,29 +42,11 @@ def blobs(shape, centres, widths):
 
 
 def producer(a, name):
-    img = vtkImageData()
-    img.SetDimensions(a.shape[2], a.shape[1], a.shape[0])
-    img.SetSpacing(1, 1, 1.5)  # anisotropic, as microscopy stacks are
-    comps = a.shape[3] if a.ndim == 4 else 1
-    arr = numpy_to_vtk(np.ascontiguousarray(a).reshape(-1, comps), deep=True)
-    arr.SetName(name)
-    img.GetPointData().SetScalars(arr)
-    src = TrivialProducer()
-    src.GetClientSideObject().SetOutput(img)
-    src.UpdatePipeline()
-    return src
+    return pv_testing.producer(a, spacing=(1, 1, 1.5), name=name)  # anisotropic, as stacks are
 
 
 def view():
-    v = CreateRenderView()
-    v.ViewSize = [W, W]
-    v.OrientationAxesVisibility = 0
-    v.Background = [0, 0, 0]
-    try:
-        v.UseColorPaletteForBackground = 0
-    except AttributeError:
-        pass
-    return v
+    return pv_testing.view(W)
 
 
 def place_camera(v):

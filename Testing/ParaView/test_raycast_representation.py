@@ -17,60 +17,35 @@
 """
 import glob
 import os
+import sys
 
 import numpy as np
-from paraview import servermanager
-from paraview.simple import (CameraKeyFrame, ColorBy, CreateRenderView, GetAnimationScene,
-                             GetCameraTrack, GetColorTransferFunction,
-                             GetOpacityTransferFunction, LoadDistributedPlugin, Render,
-                             SaveAnimation, SaveScreenshot, Show, TrivialProducer)
-from vtkmodules.util.numpy_support import numpy_to_vtk
-from vtkmodules.vtkCommonDataModel import vtkImageData
-from vtkmodules.vtkIOImage import vtkPNGReader
-from vtkmodules.util.numpy_support import vtk_to_numpy
+from paraview.simple import (CameraKeyFrame, ColorBy, GetAnimationScene, GetCameraTrack,
+                             GetColorTransferFunction, GetOpacityTransferFunction,
+                             LoadDistributedPlugin, Render, SaveAnimation, SaveScreenshot, Show)
 
 LoadDistributedPlugin("VoxxPlugin", remote=False, ns=globals())
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import pv_testing  # noqa: E402
+from pv_testing import producer, read_png  # noqa: E402
 
 OUT = os.path.join(os.environ.get("VOXX_TEST_TMP", "/tmp"), "pv_raycast_rep")
 os.makedirs(OUT, exist_ok=True)
 W = 256
 
 
-def read_png(path):
-    r = vtkPNGReader()
-    r.SetFileName(path)
-    r.Update()
-    img = r.GetOutput()
-    nx, ny, _ = img.GetDimensions()
-    a = vtk_to_numpy(img.GetPointData().GetScalars()).reshape(ny, nx, -1)
-    return a[::-1, :, :3].astype(np.float64)  # top row first
-
-
-def producer(a, spacing=(1, 1, 1), name="values"):
-    """numpy (z, y, x[, c]) -> a pipeline source holding it."""
-    img = vtkImageData()
-    img.SetDimensions(a.shape[2], a.shape[1], a.shape[0])
-    img.SetSpacing(*spacing)
-    comps = a.shape[3] if a.ndim == 4 else 1
-    arr = numpy_to_vtk(np.ascontiguousarray(a).reshape(-1, comps), deep=True)
-    arr.SetName(name)
-    img.GetPointData().SetScalars(arr)
-    src = TrivialProducer()
-    src.GetClientSideObject().SetOutput(img)
-    src.UpdatePipeline()
-    return src
-
-
 def view():
-    v = CreateRenderView()
-    v.ViewSize = [W, W]
-    v.OrientationAxesVisibility = 0
-    v.Background = [0, 0, 0]
-    try:
-        v.UseColorPaletteForBackground = 0
-    except AttributeError:
-        pass
-    return v
+    return pv_testing.view(W)
+
+
+def down_z(v):
+    """Parallel camera down -z over a 64 x 64 volume, its voxels filling the view (4 x 4 pixels
+    a voxel column)."""
+    v.CameraParallelProjection = 1
+    v.CameraPosition = [31.5, 31.5, 100]
+    v.CameraFocalPoint = [31.5, 31.5, 4]
+    v.CameraViewUp = [0, 1, 0]
+    v.CameraParallelScale = 32
 
 
 def shot(v, name):
@@ -148,11 +123,7 @@ r2.Representation = "Voxx Ray Cast"
 ColorBy(r2, ("POINTS", "mip"))
 grey_maps("mip", 0, 1000, flat=True)  # opaque: a pixel shows the colour of its maximum
 r2.VoxxBlendMode = "Maximum"
-v2.CameraParallelProjection = 1
-v2.CameraPosition = [31.5, 31.5, 100]
-v2.CameraFocalPoint = [31.5, 31.5, 4]
-v2.CameraViewUp = [0, 1, 0]
-v2.CameraParallelScale = 32
+down_z(v2)
 mip = shot(v2, "maximum_columns")
 worst = 0.0
 for by in range(16):
@@ -219,10 +190,7 @@ for ch, rgb in enumerate(([1, 0, 0], [0, 0, 1])):
     lut.RGBPoints = [0, 0, 0, 0, 1000] + rgb
     channel_luts.append(lut)
 r4.VoxxChannelLookupTables = channel_luts
-for prop, value in (("CameraParallelProjection", 1), ("CameraPosition", [31.5, 31.5, 100]),
-                    ("CameraFocalPoint", [31.5, 31.5, 4]), ("CameraViewUp", [0, 1, 0]),
-                    ("CameraParallelScale", 32)):
-    setattr(v4, prop, value)
+down_z(v4)
 
 
 def block_errors(img, want_rgb):

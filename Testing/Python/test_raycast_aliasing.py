@@ -20,15 +20,14 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from voxx_testing import offscreen_volume, skip, texture_filter_matrix  # noqa: E402
+from voxx_testing import grab_rgb, offscreen_volume, skip, texture_filter_matrix  # noqa: E402
 
 if not os.environ.get("DISPLAY"):
     skip("no X display (run under xvfb-run)")
 
-from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy  # noqa: E402
+from vtkmodules.util.numpy_support import numpy_to_vtk  # noqa: E402
 from vtkmodules.vtkCommonCore import vtkOutputWindow, vtkStringOutputWindow  # noqa: E402
 from vtkmodules.vtkCommonDataModel import vtkImageData  # noqa: E402
-from vtkmodules.vtkRenderingCore import vtkWindowToImageFilter  # noqa: E402
 
 W = H = 48
 NZ = 40
@@ -68,13 +67,7 @@ for d in (0.3, 0.7, 1.0, 1.3, 2.5, 3.7):
     mapper.SetSampleDistance(d)
     win.Render()
     warned = "aliasing" in log.GetOutput()[len(before):]
-    grab = vtkWindowToImageFilter()
-    grab.SetInput(win)
-    grab.SetInputBufferTypeToRGB()
-    grab.ReadFrontBufferOff()
-    grab.ShouldRerenderOff()
-    grab.Update()
-    got = vtk_to_numpy(grab.GetOutput().GetPointData().GetScalars()).reshape(H, W, 3)[..., 0].astype(float)
+    got = grab_rgb(win)[..., 0].astype(float)
     loss = (want - got)[crossing] / 255.0
     worst, mean = loss.max(), loss.mean()
     print("%5.1f | %.3f | %.3f | %.2f | %s" % (d, worst, mean, d / 2, warned))

@@ -30,14 +30,13 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from voxx_testing import offscreen_volume, skip, texture_filter_matrix  # noqa: E402
+from voxx_testing import grab_rgb, offscreen_volume, skip, texture_filter_matrix  # noqa: E402
 
 if not os.environ.get("DISPLAY"):
     skip("no X display (run under xvfb-run)")
 
-from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy  # noqa: E402
+from vtkmodules.util.numpy_support import numpy_to_vtk  # noqa: E402
 from vtkmodules.vtkCommonDataModel import vtkImageData  # noqa: E402
-from vtkmodules.vtkRenderingCore import vtkWindowToImageFilter  # noqa: E402
 
 N = 64
 R = 10.0
@@ -84,13 +83,7 @@ for contrast in (0.25, 0.5, 1.0, 2.0, 4.0, 8.0):
         cam.SetParallelScale(0.5 * (N - 1) * (1 - 1e-6))
         ren.ResetCameraClippingRange()
         win.Render()
-        grab = vtkWindowToImageFilter()
-        grab.SetInput(win)
-        grab.SetInputBufferTypeToRGB()
-        grab.ReadFrontBufferOff()
-        grab.ShouldRerenderOff()
-        grab.Update()
-        got8 = vtk_to_numpy(grab.GetOutput().GetPointData().GetScalars()).reshape(N, N, 3)[..., 0]
+        got8 = grab_rgb(win)[..., 0]
         got = lo + (hi - lo) * got8.astype(float) / 255.0
         err = float(np.abs(got - want).max() / (hi - lo))
         row[mode] = {"cnr_render": float(cnr(got)), "cnr_columns": float(cnr(stat)), "worst_error": err}

@@ -13,14 +13,14 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from voxx_testing import skip, texture_filter_matrix  # noqa: E402
+from voxx_testing import grab_rgb, skip, texture_filter_matrix  # noqa: E402
 
 if not os.environ.get("DISPLAY"):
     skip("no X display (run under xvfb-run)")
 
 import vtkmodules.vtkRenderingOpenGL2  # noqa: E402,F401  (render window factory)
 import vtkmodules.vtkRenderingVolumeOpenGL2  # noqa: E402,F401  (display helper factory)
-from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy  # noqa: E402
+from vtkmodules.util.numpy_support import numpy_to_vtk  # noqa: E402
 from vtkmodules.vtkCommonDataModel import vtkImageData, vtkPiecewiseFunction  # noqa: E402
 from vtkmodules.vtkRenderingCore import (  # noqa: E402
     vtkColorTransferFunction,
@@ -28,7 +28,6 @@ from vtkmodules.vtkRenderingCore import (  # noqa: E402
     vtkRenderWindow,
     vtkVolume,
     vtkVolumeProperty,
-    vtkWindowToImageFilter,
 )
 
 from voxx import vtkVoxxRayCastMapper  # noqa: E402
@@ -84,13 +83,7 @@ cam.SetParallelScale(0.5 * (H - 1) * 0.7 * (1 - 1e-6))
 ren.ResetCameraClippingRange()
 win.Render()
 
-grab = vtkWindowToImageFilter()
-grab.SetInput(win)
-grab.SetInputBufferTypeToRGB()
-grab.ReadFrontBufferOff()
-grab.ShouldRerenderOff()
-grab.Update()
-got = vtk_to_numpy(grab.GetOutput().GetPointData().GetScalars()).reshape(H, W, 3).astype(float)
+got = grab_rgb(win).astype(float)
 
 # Expected: numpy max through the transfer functions (premultiplied), then the texture filter.
 mx = vol.max(axis=0).astype(float)

@@ -97,3 +97,19 @@ def offscreen_volume(image, colors, opacities, size):
     # keep the Python wrappers of what the pipeline holds alive with the window
     win._voxx_keep = (ctf, otf, prop, volume)
     return mapper, ren, win
+
+
+def grab_rgb(win):
+    """The window's back buffer (already rendered) as a uint8 numpy array (rows, columns, 3),
+    row 0 at the bottom as VTK stores it."""
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+    from vtkmodules.vtkRenderingCore import vtkWindowToImageFilter
+
+    grab = vtkWindowToImageFilter()
+    grab.SetInput(win)
+    grab.SetInputBufferTypeToRGB()
+    grab.ReadFrontBufferOff()
+    grab.ShouldRerenderOff()
+    grab.Update()
+    w, h = win.GetSize()
+    return vtk_to_numpy(grab.GetOutput().GetPointData().GetScalars()).reshape(h, w, 3)

@@ -72,6 +72,23 @@ def events_file(path, events):
     return path
 
 
+def paraview_gui():
+    """The paraview program, or the test is skipped (voxx_testing.skip: ctest reports it as
+    skipped) when there is no X display or no paraview."""
+    import shutil
+    import sys
+
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Python"))
+    from voxx_testing import skip
+
+    if not os.environ.get("DISPLAY"):
+        skip("no X display (run under xvfb-run)")
+    paraview = shutil.which("paraview")
+    if not paraview:
+        skip("paraview not found")
+    return paraview
+
+
 def run_events(paraview, script, home, outputs):
     """Plays a pqevents script in the GUI (`paraview -dr --test-script=... --exit`, HOME=home);
     exits the test with the GUI's output when it fails or an expected output file is missing."""
@@ -97,3 +114,21 @@ def load_png(path):
     w, h, _ = img.GetDimensions()
     a = vtk_to_numpy(img.GetPointData().GetScalars()).reshape(h, w, -1)[..., :3].astype(int)
     return a[::-1]
+
+
+def stack_halves(a, gap=0):
+    """Where a two-channel stack (two_channel_stack) shows in screenshot `a`: the pixels that
+    differ from the background (median colour) by more than 60, split at the middle of their
+    columns into the left (channel 0) and right (channel 1) halves, `gap` columns left out on
+    each side of the middle. Fails the test when fewer than 500 pixels show. Returns the
+    (data, left, right) masks."""
+    import numpy as np
+
+    bg = np.median(a.reshape(-1, 3), axis=0)
+    data = np.abs(a - bg).sum(axis=2) > 60
+    print("pixels that differ from the background: %d of %d" % (data.sum(), data.size))
+    assert data.sum() > 500, "the stack is not visible in the GUI's screenshot"
+    xs = np.nonzero(data)[1]
+    mid = 0.5 * (xs.min() + xs.max())
+    columns = np.arange(a.shape[1])[None, :]
+    return data, data & (columns < mid - gap), data & (columns >= mid + gap)

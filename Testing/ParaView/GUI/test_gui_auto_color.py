@@ -9,7 +9,6 @@ the high end) colours it. Checked: the data's pixels are coloured, bluish at the
 rim and reddish at its bright core.
 """
 import os
-import shutil
 import sys
 
 import numpy as np
@@ -17,14 +16,10 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Python"))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from gui_setup import (W, ev, events_file, load_png, one_channel_stack, open_with_voxx,  # noqa: E402
-                       paraview_home, run_events, save_screenshot)
-from voxx_testing import skip, temp_dir  # noqa: E402
+                       paraview_gui, paraview_home, run_events, save_screenshot)
+from voxx_testing import temp_dir  # noqa: E402
 
-if not os.environ.get("DISPLAY"):
-    skip("no X display (run under xvfb-run)")
-paraview = shutil.which("paraview")
-if not paraview:
-    skip("paraview not found")
+paraview = paraview_gui()
 
 d = temp_dir("gui_auto_color")
 tif = one_channel_stack(os.path.join(d, "one_channel.tif"))

@@ -14,7 +14,6 @@ channels); the edit changes the right half (channel 1) and leaves the left half 
 as it was: the editor edited channel 1's map alone, and the edit reached the renderer.
 """
 import os
-import shutil
 import sys
 
 import numpy as np
@@ -22,14 +21,11 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Python"))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from gui_setup import (DISPLAY, W, ev, events_file, load_png, open_with_voxx,  # noqa: E402
-                       paraview_home, run_events, save_screenshot, two_channel_stack)
-from voxx_testing import skip, temp_dir  # noqa: E402
+                       paraview_gui, paraview_home, run_events, save_screenshot, stack_halves,
+                       two_channel_stack)
+from voxx_testing import temp_dir  # noqa: E402
 
-if not os.environ.get("DISPLAY"):
-    skip("no X display (run under xvfb-run)")
-paraview = shutil.which("paraview")
-if not paraview:
-    skip("paraview not found")
+paraview = paraview_gui()
 
 EDITOR = (W + "/colorMapEditorDock/colorMapEditorPanel/scrollArea/qt_scrollarea_viewport/"
           "scrollAreaWidgetContents/PropertiesFrame/Properties/ColorOpacityEditor")
@@ -50,14 +46,7 @@ run_events(paraview, script, home, [maps_png, edited_png])
 
 a, b = load_png(maps_png), load_png(edited_png)
 assert a.shape == b.shape, (a.shape, b.shape)
-bg = np.median(a.reshape(-1, 3), axis=0)
-data = np.abs(a - bg).sum(axis=2) > 60
-print("pixels that differ from the background: %d of %d" % (data.sum(), data.size))
-assert data.sum() > 500, "the stack is not visible in the GUI's screenshot"
-ys, xs = np.nonzero(data)
-mid = 0.5 * (xs.min() + xs.max())
-columns = np.arange(a.shape[1])[None, :]
-left_mask, right_mask = data & (columns < mid - 4), data & (columns >= mid + 4)
+data, left_mask, right_mask = stack_halves(a, gap=4)
 ml, mr = a[left_mask].mean(axis=0), a[right_mask].mean(axis=0)
 print("per-channel maps: mean colour left (channel 0)", ml.round(1), "right (channel 1)", mr.round(1))
 assert ml[1] > 0.6 * (ml[0] + ml[2]), "channel 0 (left) is not in its dye (green)"

@@ -10,7 +10,6 @@ second image differs from the first where the data are). Nothing is compared wit
 own earlier output.
 """
 import os
-import shutil
 import sys
 
 import numpy as np
@@ -18,14 +17,11 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Python"))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from gui_setup import (DISPLAY, W, ev, events_file, load_png, open_with_voxx,  # noqa: E402
-                       paraview_home, run_events, save_screenshot, two_channel_stack)
-from voxx_testing import skip, temp_dir  # noqa: E402
+                       paraview_gui, paraview_home, run_events, save_screenshot, stack_halves,
+                       two_channel_stack)
+from voxx_testing import temp_dir  # noqa: E402
 
-if not os.environ.get("DISPLAY"):
-    skip("no X display (run under xvfb-run)")
-paraview = shutil.which("paraview")
-if not paraview:
-    skip("paraview not found")
+paraview = paraview_gui()
 
 d = temp_dir("gui_pqevents")
 tif = two_channel_stack(os.path.join(d, "two_channels.tif"))
@@ -41,13 +37,8 @@ run_events(paraview, script, home, [alpha_png, max_png])
 a, b = load_png(alpha_png), load_png(max_png)
 print("screenshots:", a.shape, b.shape)
 assert a.shape == b.shape
-bg = np.median(a.reshape(-1, 3), axis=0)
-data = np.abs(a - bg).sum(axis=2) > 60
-print("pixels that differ from the background: %d of %d" % (data.sum(), data.size))
-assert data.sum() > 500, "the stack is not visible in the GUI's screenshot"
-ys, xs = np.nonzero(data)
-mid = 0.5 * (xs.min() + xs.max())
-left, right = a[data & (np.arange(a.shape[1])[None, :] < mid)], a[data & (np.arange(a.shape[1])[None, :] >= mid)]
+data, left_mask, right_mask = stack_halves(a)
+left, right = a[left_mask], a[right_mask]
 # Channel dyes for two channels, as documented (Rendering/Core/ChannelLut.h, RayCaster.md): green
 # for channel 0, magenta (red + blue) for channel 1.
 ml, mr = left.mean(axis=0), right.mean(axis=0)
