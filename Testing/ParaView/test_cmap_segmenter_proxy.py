@@ -2,7 +2,8 @@
 paraview.simple on a nuclei phantom: the region image equals scipy.ndimage.label's components
 of the ground-truth labels, the region table's topology is what the scene implies (each nucleus
 a ball enclosed by the background, whose cavities they are), the three output ports arrive, the
-intensity criterion finds the nuclei, and the selector keeps exactly one nucleus."""
+intensity criterion finds the nuclei, the selector keeps exactly one nucleus, and SplitTouching
+finds more of crowded, touching nuclei (never more than were placed)."""
 import numpy as np
 from paraview import servermanager
 from paraview.simple import LoadDistributedPlugin
@@ -94,5 +95,26 @@ m = servermanager.Fetch(sel)
 mask = vtk_to_numpy(m.GetPointData().GetArray("Mask"))
 assert int(mask.sum()) == int((rid == target).sum())
 assert m.GetNumberOfPoints() < nx * ny * nz
+
+# SplitTouching through the proxy: crowded nuclei allowed to touch; merged pairs (regions that
+# are no ellipsoid) are split, so more of the placed nuclei are found, never more than placed.
+crowd = VoxxNucleiPhantom(Dimensions=[160, 160, 48], NumberOfChannels=1, NumberOfNuclei=20,
+                          AllowTouching=1, Seed=7)
+crowd_smooth = VoxxConvolution(Input=crowd)
+crowd_smooth.InputArray = ["POINTS", "Intensity"]
+counts = []
+for split in (0, 1):
+    s3 = VoxxTopologicalMapSegmenter(Input=crowd_smooth, MergeCriterion="Intensity difference",
+                                     Threshold=400, MinimumRegionSize=100, SplitTouching=split)
+    s3.InputArray = ["POINTS", "Intensity"]
+    s3.UpdatePipeline()
+    t3 = servermanager.Fetch(s3, None, None, 1)
+    counts.append(t3.GetNumberOfRows() - 1)
+    assert (t3.GetFieldData().GetArray("Splits") is not None) == bool(split)
+    assert t3.GetColumnByName("EllipsoidFill") is not None
+crowd_labels = vtk_to_numpy(servermanager.Fetch(crowd).GetPointData().GetArray("Labels"))
+placed = len(np.unique(crowd_labels[crowd_labels > 0]))
+print("SplitTouching: %d -> %d objects for %d nuclei" % (counts[0], counts[1], placed))
+assert counts[0] < counts[1] <= placed, (counts, placed)
 print("cmap segmenter proxy: %d regions, %d nuclei, background cavities %d" % (
     expected_regions, nuclei, cavities))
