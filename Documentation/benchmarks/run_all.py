@@ -215,19 +215,29 @@ def report(figures, ran, last_full):
             # The default sample distance: what halving it from one voxel buys, per scene and mode.
             ours = {(c["scene"], c["size"], c["blend"], c["sd"]): c["mappers"].get("voxx", {})
                     for c in j.get("cases", [])}
+            extra = {}  # blend -> [(% more time, error at 1, error at 0.5)]
             for (scene, size, blend, sd), m in sorted(ours.items()):
                 h = ours.get((scene, size, blend, 0.5))
                 if sd != 1.0 or not h or "median_ms" not in m or "median_ms" not in h:
                     continue
                 e1, e2 = m["errors"]["voxx_ref"]["mean"], h["errors"]["voxx_ref"]["mean"]
+                more = 100.0 * (h["median_ms"] / m["median_ms"] - 1)
+                extra.setdefault(blend, []).append((more, e1, e2, scene))
                 L.append("- %s %d^2 %s: one voxel per step %.2f error (mean, 8-bit, vs the converged "
                          "reference) in %.0f ms; half a voxel %.2f in %.0f ms (%.0f %% more time)."
-                         % (scene, size, blend, e1, m["median_ms"], e2, h["median_ms"],
-                            100.0 * (h["median_ms"] / m["median_ms"] - 1)))
+                         % (scene, size, blend, e1, m["median_ms"], e2, h["median_ms"], more))
+
+            def span(blend):
+                v = [x[0] for x in extra.get(blend, [])]
+                return "%.0f-%.0f %%" % (min(v), max(v)) if v else "(not measured)"
+
+            def errors(blend):
+                return ", ".join("%s %.2f to %.2f" % (sc, e1, e2) for _, e1, e2, sc in extra.get(blend, []))
+
             L += ["", "ParaView's Voxx Ray Cast defaults to half the smallest spacing. In the run above that "
-                  "more than halves the error of the maximum for 16-38 % more time (and halves the aliasing "
-                  "bound below); composite errors change less (0.73 to 0.58 on the CT, none on the sparse "
-                  "scene) for 40-54 % more. VTK programs set SampleDistance themselves.", ""]
+                  "cuts the error of the maximum (%s) for %s more time (and halves the aliasing bound "
+                  "below); composite errors change less (%s) for %s more. VTK programs set SampleDistance "
+                  "themselves." % (errors("maximum"), span("maximum"), errors("composite"), span("composite")), ""]
         if key == "cmap":
             segs = [c for c in j.get("segmentation", []) if c.get("ok")]
             if segs:
