@@ -376,86 +376,19 @@ inline void other_end(const LinelRef& l, const int v[3], int w[3])
 // Gives every closed chain of edge linels without a vertex (bit `vertexBit` of vflags) one, at
 // the corner of its first linel in scan order. Only linels with both ends off vertices can be on
 // such a loop, so only those are walked (each once: a walk stops at a vertex or at a linel
-// already walked). `scratch` bits 3-5 mark walked linels and are cleared at the end.
+// already walked). A walk's next linel at a pointel is the first remaining one (kept edge, or
+// fictive when g.A is set) other than the linel it came by, in linels_at's order (+x, -x, +y,
+// ...). Works on linear indices (no coordinates per step). `scratch` bits 3-5 mark walked linels
+// and are cleared at the end.
 void close_vertexless_loops(const Geo& g, std::uint8_t* vflags, std::uint8_t vertexBit,
   std::uint8_t* scratch)
 {
-  auto is_vertex = [&](const int v[3]) { return (vflags[g.pidx(v)] & vertexBit) != 0; };
-  auto visited = [&](const int p[3], int a) { return (scratch[g.pidx(p)] >> (3 + a)) & 1u; };
-  std::vector<std::size_t> touched;
-  auto visit = [&](const int p[3], int a) {
-    const std::size_t k = g.pidx(p);
-    if (!(scratch[k] & 0x38u))
-      touched.push_back(k);
-    scratch[k] = std::uint8_t(scratch[k] | (1u << (3 + a)));
-  };
-  auto same = [](const LinelRef& x, const LinelRef& y) {
-    return x.a == y.a && x.p[0] == y.p[0] && x.p[1] == y.p[1] && x.p[2] == y.p[2];
-  };
-  const std::size_t P = std::size_t(g.P[0]) * std::size_t(g.P[1]) * std::size_t(g.P[2]);
-  for (std::size_t i = 0; i < P; ++i) // scan order, x fastest
-      {
-        // Most pointels bear no edge: a byte test before any coordinate is computed.
-        if (!((g.M[i] & (kEdgeX | kEdgeY | kEdgeZ)) || (g.A && (g.A[i] & 7u))) || (vflags[i] & vertexBit))
-          continue;
-        int v0[3];
-        g.coords(i, v0);
-        const int x = v0[0], y = v0[1], z = v0[2];
-        for (int a = 0; a < 3; ++a)
-        {
-          if (!g.remaining(v0, a) || visited(v0, a))
-            continue;
-          int v[3] = { x, y, z };
-          v[a] += 1;
-          if (is_vertex(v))
-            continue;
-          const LinelRef start{ { x, y, z }, a };
-          visit(v0, a);
-          LinelRef l = start;
-          bool loop = false;
-          for (;;)
-          {
-            LinelRef ls[6];
-            const int m = linels_at(g, v, [&](const int* p, int b) { return g.remaining(p, b); }, ls);
-            int k = 0;
-            while (k < m && same(ls[k], l))
-              ++k;
-            if (k == m)
-              break;
-            const LinelRef next = ls[k];
-            if (same(next, start))
-            {
-              loop = true;
-              break;
-            }
-            if (visited(next.p, next.a))
-              break;
-            visit(next.p, next.a);
-            int w[3];
-            other_end(next, v, w);
-            if (is_vertex(w))
-              break;
-            l = next;
-            v[0] = w[0];
-            v[1] = w[1];
-            v[2] = w[2];
-          }
-          if (loop)
-            vflags[i] = std::uint8_t(vflags[i] | vertexBit);
-        }
-      }
-  for (std::size_t k : touched) // only the linels visited: no second pass over every pointel
-    scratch[k] = std::uint8_t(scratch[k] & ~0x38u);
-}
-
-// close_vertexless_loops for the matrix alone (no fictive bits), on linear indices: the same
-// walks in the same scan order, so the same vertices. A walk only passes through pointels that
-// are not vertices, which carry exactly two edge linels, so its next linel is the other one.
-void close_vertexless_loops_matrix(const Geo& g, std::uint8_t* M, std::uint8_t* scratch)
-{
-  constexpr std::uint8_t edges = kEdgeX | kEdgeY | kEdgeZ;
   const std::size_t stride[3] = { 1, std::size_t(g.P[0]), std::size_t(g.P[0]) * std::size_t(g.P[1]) };
   const std::size_t P = stride[2] * std::size_t(g.P[2]);
+  // Linel (p, a) remains (Geo::remaining on a linear index; its start's coordinate along a is c).
+  auto remains = [&](std::size_t p, int a, int c) {
+    return c < g.n[a] && ((g.M[p] & (kEdgeX << a)) || (g.A && (g.A[p] & (1u << a))));
+  };
   std::vector<std::size_t> touched;
   auto visited = [&](std::size_t p, int a) { return (scratch[p] >> (3 + a)) & 1u; };
   auto visit = [&](std::size_t p, int a) {
@@ -463,38 +396,38 @@ void close_vertexless_loops_matrix(const Geo& g, std::uint8_t* M, std::uint8_t* 
       touched.push_back(p);
     scratch[p] = std::uint8_t(scratch[p] | (1u << (3 + a)));
   };
-  for (std::size_t i = 0; i < P; ++i)
+  for (std::size_t i = 0; i < P; ++i) // scan order, x fastest
   {
-    if (!(M[i] & edges) || (M[i] & kVertex))
+    // Most pointels bear no edge: a byte test before any coordinate is computed.
+    if (!((g.M[i] & (kEdgeX | kEdgeY | kEdgeZ)) || (g.A && (g.A[i] & 7u))) || (vflags[i] & vertexBit))
       continue;
+    int c0[3];
+    g.coords(i, c0);
     for (int a = 0; a < 3; ++a)
     {
-      if (!(M[i] & (kEdgeX << a)) || visited(i, a))
+      if (!remains(i, a, c0[a]) || visited(i, a))
         continue;
       std::size_t v = i + stride[a];
-      if (M[v] & kVertex)
+      if (vflags[v] & vertexBit)
         continue;
-      int vc[3];
-      g.coords(v, vc);
-      const std::size_t startP = i;
-      const int startA = a;
+      int vc[3] = { c0[0], c0[1], c0[2] };
+      vc[a] += 1;
       visit(i, a);
-      std::size_t lp = i; // current linel: (lp, la)
+      std::size_t lp = i; // the linel walked in by: (lp, la)
       int la = a;
       bool loop = false;
       for (;;)
       {
-        // The edge linel at v other than (lp, la): leaving v along +b, or arriving from -b.
         std::size_t np = 0;
         int na = -1;
         for (int b = 0; b < 3 && na < 0; ++b)
         {
-          if ((M[v] & (kEdgeX << b)) && !(v == lp && b == la))
+          if (remains(v, b, vc[b]) && !(v == lp && b == la))
           {
             np = v;
             na = b;
           }
-          else if (vc[b] > 0 && (M[v - stride[b]] & (kEdgeX << b)) && !(v - stride[b] == lp && b == la))
+          else if (vc[b] > 0 && remains(v - stride[b], b, vc[b] - 1) && !(v - stride[b] == lp && b == la))
           {
             np = v - stride[b];
             na = b;
@@ -502,7 +435,7 @@ void close_vertexless_loops_matrix(const Geo& g, std::uint8_t* M, std::uint8_t* 
         }
         if (na < 0)
           break;
-        if (np == startP && na == startA)
+        if (np == i && na == a)
         {
           loop = true;
           break;
@@ -510,10 +443,9 @@ void close_vertexless_loops_matrix(const Geo& g, std::uint8_t* M, std::uint8_t* 
         if (visited(np, na))
           break;
         visit(np, na);
-        // Its other end.
-        const bool forward = np == v;
+        const bool forward = np == v; // the linel leaves v: its other end is one step on
         const std::size_t w = forward ? v + stride[na] : np;
-        if (M[w] & kVertex)
+        if (vflags[w] & vertexBit)
           break;
         vc[na] += forward ? 1 : -1;
         lp = np;
@@ -521,10 +453,10 @@ void close_vertexless_loops_matrix(const Geo& g, std::uint8_t* M, std::uint8_t* 
         v = w;
       }
       if (loop)
-        M[i] = std::uint8_t(M[i] | kVertex);
+        vflags[i] = std::uint8_t(vflags[i] | vertexBit);
     }
   }
-  for (std::size_t k : touched)
+  for (std::size_t k : touched) // only the linels visited: no second pass over every pointel
     scratch[k] = std::uint8_t(scratch[k] & ~0x38u);
 }
 
@@ -706,7 +638,7 @@ MapStatus compute_intervoxel_matrix(const std::int32_t* regions, const int dims[
     static_cast<std::uint8_t*>(std::calloc(P, 1)), &std::free);
   if (!scratch)
     return MapStatus::failure("out of memory for the loop scratch (" + std::to_string(P) + " bytes)");
-  close_vertexless_loops_matrix(g, M, scratch.get());
+  close_vertexless_loops(g, M, kVertex, scratch.get());
   if (options.progress)
     options.progress(1.0);
   return {};
