@@ -481,10 +481,7 @@ int vtkVoxxCMapSegmenter::Segment(vtkImageData* input, vtkDataArray* array,
   voxx::SplitReport split;
   if (this->MergeCriterion == INTENSITY_DIFFERENCE && this->SplitTouching)
   {
-    voxx::SplitSettings ss;
-    ss.minimumPieceSize = std::max<std::int64_t>(64, this->MinimumRegionSize);
-    for (int a = 0; a < 3; ++a)
-      ss.spacing[a] = input->GetSpacing()[a];
+    const voxx::SplitSettings ss = voxx::split_settings_for(this->MinimumRegionSize, input->GetSpacing());
     st = voxx::split_touching_regions(regions, N, dims, ss, stage(0.3, 0.32), split);
     if (!st.ok)
       return fail(st, "splitting of touching regions");

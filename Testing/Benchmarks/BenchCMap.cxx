@@ -672,10 +672,7 @@ int run_segment(const Args& a)
   voxx::SplitReport splitReport;
   if (st.ok && split)
   {
-    voxx::SplitSettings ss;
-    ss.minimumPieceSize = std::max<std::int64_t>(64, ms.minimumRegionSize);
-    for (int k = 0; k < 3; ++k)
-      ss.spacing[k] = ph.spacing[k];
+    const voxx::SplitSettings ss = voxx::split_settings_for(ms.minimumRegionSize, ph.spacing);
     st = voxx::split_touching_regions(regions, N, dims, ss, opt, splitReport);
   }
   const double tSeg = now() - t0;

@@ -107,6 +107,15 @@ void squared_distance_transform(const std::vector<std::uint8_t>& mask, const int
           g[std::size_t(x + 1) + std::size_t(n[0]) * (std::size_t(y + 1) + std::size_t(n[1]) * (z + 1))];
 }
 
+SplitSettings split_settings_for(std::int64_t minimumRegionSize, const double spacing[3])
+{
+  SplitSettings s;
+  s.minimumPieceSize = std::max<std::int64_t>(64, minimumRegionSize);
+  for (int a = 0; a < 3; ++a)
+    s.spacing[a] = spacing[a];
+  return s;
+}
+
 MapStatus split_touching_regions(std::vector<std::int32_t>& regions, std::int32_t& numberOfRegions,
   const int dims[3], const SplitSettings& settings, const MapOptions& options, SplitReport& report)
 {

@@ -41,6 +41,10 @@ struct SplitReport
   std::int32_t piecesAdded = 0;
 };
 
+// The settings the segmenter uses: pieces of at least max(minimumRegionSize, 64) voxels, the
+// image's spacing, the other defaults.
+SplitSettings split_settings_for(std::int64_t minimumRegionSize, const double spacing[3]);
+
 // `regions` (1..numberOfRegions, as label_regions numbers them) is changed in place and
 // renumbered; numberOfRegions updated.
 MapStatus split_touching_regions(std::vector<std::int32_t>& regions, std::int32_t& numberOfRegions,
