@@ -18,7 +18,7 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from voxx_testing import skip  # noqa: E402
+from voxx_testing import finish_study, skip  # noqa: E402
 
 try:
     from scipy import ndimage
@@ -78,11 +78,5 @@ print("sigma %d voxels: output %s; %s" % (2 * N, "none" if out is None else "pre
 if out is not None or "along x" not in text or "only 40" not in text:
     failures.append("a kernel larger than the image must be an error naming the axis and the size")
 vtkOutputWindow.SetInstance(None)
-if os.environ.get("VOXX_STUDY_OUT"):  # the benchmark report (Documentation/benchmarks/run_all.py)
-    import json
-    with open(os.path.join(os.environ["VOXX_STUDY_OUT"], "stability_gaussian_width.json"), "w") as f:
-        json.dump({"study": "Gaussian width against the grid", "rows": rows}, f, indent=1)
-if failures:
-    print("\n".join(failures))
-    raise SystemExit(1)
-print("ok")
+finish_study("stability_gaussian_width.json", {"study": "Gaussian width against the grid", "rows": rows},
+             failures)

@@ -20,7 +20,7 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from voxx_testing import grab_rgb, offscreen_volume, skip, texture_filter_matrix  # noqa: E402
+from voxx_testing import finish_study, grab_rgb, offscreen_volume, skip, texture_filter_matrix  # noqa: E402
 
 if not os.environ.get("DISPLAY"):
     skip("no X display (run under xvfb-run)")
@@ -84,11 +84,5 @@ for d in (0.3, 0.7, 1.0, 1.3, 2.5, 3.7):
         if not warned:
             failures.append("d=%.1f (bad side): the mapper gave no aliasing warning" % d)
 vtkOutputWindow.SetInstance(None)
-if os.environ.get("VOXX_STUDY_OUT"):  # the benchmark report (Documentation/benchmarks/run_all.py)
-    import json
-    with open(os.path.join(os.environ["VOXX_STUDY_OUT"], "stability_raycast_aliasing.json"), "w") as f:
-        json.dump({"study": "ray caster aliasing: MIP of a 1.5-voxel slab", "rows": rows}, f, indent=1)
-if failures:
-    print("\n".join(failures))
-    raise SystemExit(1)
-print("ok")
+finish_study("stability_raycast_aliasing.json",
+             {"study": "ray caster aliasing: MIP of a 1.5-voxel slab", "rows": rows}, failures)

@@ -30,7 +30,7 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from voxx_testing import grab_rgb, offscreen_volume, skip, texture_filter_matrix  # noqa: E402
+from voxx_testing import finish_study, grab_rgb, offscreen_volume, skip, texture_filter_matrix  # noqa: E402
 
 if not os.environ.get("DISPLAY"):
     skip("no X display (run under xvfb-run)")
@@ -105,12 +105,6 @@ for contrast in (0.25, 0.5, 1.0, 2.0, 4.0, 8.0):
         failures.append("c=%.2f: CNR MIP %.2f, Mean %.2f (want both > 5)" % (contrast, m["cnr_columns"], a["cnr_columns"]))
 noise_max = float(noise.max(axis=0).mean())
 print("background: mean of the column maxima %.2f sigma" % noise_max)
-if os.environ.get("VOXX_STUDY_OUT"):  # the benchmark report (Documentation/benchmarks/run_all.py)
-    import json
-    with open(os.path.join(os.environ["VOXX_STUDY_OUT"], "stability_raycast_contrast.json"), "w") as fh:
-        json.dump({"study": "ray caster: a faint ball in noise, Maximum against Mean", "samples_per_ray": N,
-                   "ball_radius_voxels": R, "noise_column_max_sigma": noise_max, "rows": rows}, fh, indent=1)
-if failures:
-    print("\n".join(failures))
-    raise SystemExit(1)
-print("ok")
+finish_study("stability_raycast_contrast.json",
+             {"study": "ray caster: a faint ball in noise, Maximum against Mean", "samples_per_ray": N,
+              "ball_radius_voxels": R, "noise_column_max_sigma": noise_max, "rows": rows}, failures)

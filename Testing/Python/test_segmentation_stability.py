@@ -14,7 +14,7 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from voxx_testing import skip  # noqa: E402,F401
+from voxx_testing import finish_study  # noqa: E402
 
 from vtkmodules.vtkCommonCore import vtkOutputWindow, vtkStringOutputWindow  # noqa: E402
 
@@ -61,11 +61,5 @@ for t in (100, 200, 300, 400, 500):
     if t <= 200 and (not warned or found < 2 * placed):
         failures.append("threshold %d (bad side): warned %s, %d objects for %d nuclei" % (t, warned, found, placed))
 vtkOutputWindow.SetInstance(None)
-if os.environ.get("VOXX_STUDY_OUT"):  # the benchmark report (Documentation/benchmarks/run_all.py)
-    import json
-    with open(os.path.join(os.environ["VOXX_STUDY_OUT"], "stability_segmentation_threshold.json"), "w") as f:
-        json.dump({"study": "segmentation threshold against the noise", "nuclei": placed, "rows": rows}, f, indent=1)
-if failures:
-    print("\n".join(failures))
-    raise SystemExit(1)
-print("ok")
+finish_study("stability_segmentation_threshold.json",
+             {"study": "segmentation threshold against the noise", "nuclei": placed, "rows": rows}, failures)

@@ -23,7 +23,7 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from voxx_testing import skip  # noqa: E402,F401
+from voxx_testing import finish_study  # noqa: E402
 
 from vtkmodules.util.numpy_support import vtk_to_numpy  # noqa: E402
 from vtkmodules.vtkCommonCore import vtkOutputWindow, vtkStringOutputWindow  # noqa: E402
@@ -116,12 +116,6 @@ if total_flagged < 0.75 * total_merged:
     failures.append("%d of %d merges detected (want at least 3 in 4)" % (total_flagged, total_merged))
 if not rows[-1]["count_error"] > rows[0]["count_error"]:
     failures.append("crowding did not raise the count error: %s" % [r["count_error"] for r in rows])
-if os.environ.get("VOXX_STUDY_OUT"):  # the benchmark report (Documentation/benchmarks/run_all.py)
-    import json
-    with open(os.path.join(os.environ["VOXX_STUDY_OUT"], "stability_segmentation_touching.json"), "w") as f:
-        json.dump({"study": "segmentation of nuclei in contact", "rows": rows,
-                   "single_fill": sorted(singles_fill), "merged_fill": sorted(merged_fill)}, f, indent=1)
-if failures:
-    print("\n".join(failures))
-    raise SystemExit(1)
-print("ok")
+finish_study("stability_segmentation_touching.json",
+             {"study": "segmentation of nuclei in contact", "rows": rows,
+              "single_fill": sorted(singles_fill), "merged_fill": sorted(merged_fill)}, failures)

@@ -113,3 +113,18 @@ def grab_rgb(win):
     grab.Update()
     w, h = win.GetSize()
     return vtk_to_numpy(grab.GetOutput().GetPointData().GetScalars()).reshape(h, w, 3)
+
+
+def finish_study(filename, doc, failures):
+    """Ends a stability study: writes `doc` as JSON to $VOXX_STUDY_OUT/filename when the benchmark
+    report asks for it (Documentation/benchmarks/run_all.py), then fails with the failures
+    listed, or prints ok."""
+    import json
+
+    if os.environ.get("VOXX_STUDY_OUT"):
+        with open(os.path.join(os.environ["VOXX_STUDY_OUT"], filename), "w") as f:
+            json.dump(doc, f, indent=1)
+    if failures:
+        print("\n".join(failures))
+        raise SystemExit(1)
+    print("ok")
