@@ -1,10 +1,15 @@
 """Shared by the pvpython tests (not a test itself): a pipeline source holding a numpy volume,
-a bare render view, and screenshots read back as numpy."""
+a bare render view, and (from voxx_testing) screenshots read back as numpy."""
+import os
+import sys
+
 import numpy as np
 from paraview.simple import CreateRenderView, TrivialProducer
-from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
+from vtkmodules.util.numpy_support import numpy_to_vtk
 from vtkmodules.vtkCommonDataModel import vtkImageData
-from vtkmodules.vtkIOImage import vtkPNGReader
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "Python"))
+from voxx_testing import read_png  # noqa: E402,F401  (the pvpython tests' screenshot reader)
 
 
 def producer(a, spacing=(1, 1, 1), name="values"):
@@ -33,14 +38,3 @@ def view(size):
     except AttributeError:
         pass
     return v
-
-
-def read_png(path):
-    """A PNG as float (rows, columns, RGB), row 0 at the top."""
-    r = vtkPNGReader()
-    r.SetFileName(path)
-    r.Update()
-    img = r.GetOutput()
-    nx, ny, _ = img.GetDimensions()
-    a = vtk_to_numpy(img.GetPointData().GetScalars()).reshape(ny, nx, -1)
-    return a[::-1, :, :3].astype(np.float64)

@@ -128,3 +128,18 @@ def finish_study(filename, doc, failures):
         print("\n".join(failures))
         raise SystemExit(1)
     print("ok")
+
+
+def read_png(path):
+    """A PNG (a screenshot) as a float64 numpy array (rows, columns, RGB), row 0 at the top."""
+    import numpy as np
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+    from vtkmodules.vtkIOImage import vtkPNGReader
+
+    r = vtkPNGReader()
+    r.SetFileName(path)
+    r.Update()
+    img = r.GetOutput()
+    nx, ny, _ = img.GetDimensions()
+    a = vtk_to_numpy(img.GetPointData().GetScalars()).reshape(ny, nx, -1)
+    return a[::-1, :, :3].astype(np.float64)

@@ -102,20 +102,6 @@ def run_events(paraview, script, home, outputs):
     return p.stdout
 
 
-def load_png(path):
-    """A screenshot as an int array (rows, columns, RGB), row 0 at the top."""
-    from vtkmodules.util.numpy_support import vtk_to_numpy
-    from vtkmodules.vtkIOImage import vtkPNGReader
-
-    r = vtkPNGReader()
-    r.SetFileName(path)
-    r.Update()
-    img = r.GetOutput()
-    w, h, _ = img.GetDimensions()
-    a = vtk_to_numpy(img.GetPointData().GetScalars()).reshape(h, w, -1)[..., :3].astype(int)
-    return a[::-1]
-
-
 def stack_halves(a, gap=0):
     """Where a two-channel stack (two_channel_stack) shows in screenshot `a`: the pixels that
     differ from the background (median colour) by more than 60, split at the middle of their

@@ -15,9 +15,9 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Python"))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from gui_setup import (W, ev, events_file, load_png, one_channel_stack, open_with_voxx,  # noqa: E402
+from gui_setup import (W, ev, events_file, one_channel_stack, open_with_voxx,  # noqa: E402
                        paraview_gui, paraview_home, run_events, save_screenshot)
-from voxx_testing import temp_dir  # noqa: E402
+from voxx_testing import read_png, temp_dir  # noqa: E402
 
 paraview = paraview_gui()
 
@@ -29,7 +29,7 @@ events = open_with_voxx(tif) + [
 events += save_screenshot(png)
 run_events(paraview, events_file(os.path.join(d, "events.xml"), events), paraview_home(os.path.join(d, "home")), [png])
 
-a = load_png(png)
+a = read_png(png)
 bg = np.median(a.reshape(-1, 3), axis=0)
 data = np.abs(a - bg).sum(axis=2) > 60
 print("pixels that differ from the background: %d of %d" % (data.sum(), data.size))

@@ -16,10 +16,10 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Python"))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from gui_setup import (DISPLAY, W, ev, events_file, load_png, open_with_voxx,  # noqa: E402
+from gui_setup import (DISPLAY, W, ev, events_file, open_with_voxx,  # noqa: E402
                        paraview_gui, paraview_home, run_events, save_screenshot, stack_halves,
                        two_channel_stack)
-from voxx_testing import temp_dir  # noqa: E402
+from voxx_testing import read_png, temp_dir  # noqa: E402
 
 paraview = paraview_gui()
 
@@ -34,7 +34,7 @@ events += save_screenshot(max_png)
 script = events_file(os.path.join(d, "events.xml"), events)
 home = paraview_home(os.path.join(d, "home"))  # -dr: no registry either
 run_events(paraview, script, home, [alpha_png, max_png])
-a, b = load_png(alpha_png), load_png(max_png)
+a, b = read_png(alpha_png), read_png(max_png)
 print("screenshots:", a.shape, b.shape)
 assert a.shape == b.shape
 data, left_mask, right_mask = stack_halves(a)
