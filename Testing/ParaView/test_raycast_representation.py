@@ -48,6 +48,27 @@ def down_z(v):
     v.CameraParallelScale = 32
 
 
+def show_voxx(src, v, *color):
+    """Shows `src` in `v` as Voxx Ray Cast coloured by ("POINTS", array[, component])."""
+    r = Show(src, v)
+    r.Representation = "Voxx Ray Cast"
+    ColorBy(r, ("POINTS",) + color)
+    return r
+
+
+def block_errors(img, want):
+    """Worst |pixel - expected| over the 16 x 16 block centres (4 x 4 pixels each) of a down_z
+    image, per channel of `img` (rows, columns, channels); want(by, bx) gives the expected
+    values of those channels."""
+    worst = 0.0
+    for by in range(16):
+        for bx in range(16):
+            py, px = W - 1 - (16 * by + 8), 16 * bx + 8  # image rows run down, y up
+            got = img[py - 2:py + 2, px - 2:px + 2].reshape(-1, img.shape[2]).mean(0)
+            worst = max(worst, np.abs(got - np.asarray(want(by, bx))).max())
+    return worst
+
+
 def shot(v, name):
     p = os.path.join(OUT, name + ".png")
     Render(v)
@@ -118,21 +139,12 @@ for by in range(16):
         vol[depth[by, bx], 4 * by:4 * by + 4, 4 * bx:4 * bx + 4] = cols[by, bx]
 src2 = producer(vol, name="mip")
 v2 = view()
-r2 = Show(src2, v2)
-r2.Representation = "Voxx Ray Cast"
-ColorBy(r2, ("POINTS", "mip"))
+r2 = show_voxx(src2, v2, "mip")
 grey_maps("mip", 0, 1000, flat=True)  # opaque: a pixel shows the colour of its maximum
 r2.VoxxBlendMode = "Maximum"
 down_z(v2)
 mip = shot(v2, "maximum_columns")
-worst = 0.0
-for by in range(16):
-    for bx in range(16):
-        py = W - 1 - (16 * by + 8)  # image rows run down, y up
-        px = 16 * bx + 8
-        got = mip[py - 2:py + 2, px - 2:px + 2, 0].mean()
-        want = 255 * cols[by, bx] / 1000
-        worst = max(worst, abs(got - want))
+worst = block_errors(mip[..., :1], lambda by, bx: (255 * cols[by, bx] / 1000,))
 print("maximum vs numpy column max: worst block centre %.2f / 255" % worst)
 assert worst <= 3, worst
 
@@ -152,9 +164,7 @@ two[:, :, 16:, 0] = 0  # channel 0 only on the left half, channel 1 only on the 
 two[:, :, 16:, 1] = blob[:, :, 16:]
 src3 = producer(two, name="channels")
 v3 = view()
-r3 = Show(src3, v3)
-r3.Representation = "Voxx Ray Cast"
-ColorBy(r3, ("POINTS", "channels", "Magnitude"))
+r3 = show_voxx(src3, v3, "channels", "Magnitude")
 r3.VoxxBlendMode = "Maximum"
 v3.ResetCamera()
 dyes = shot(v3, "dyes")
@@ -179,9 +189,7 @@ for ch in range(2):
             vol2[depth2[by, bx], 4 * by:4 * by + 4, 4 * bx:4 * bx + 4, ch] = cols2[ch, by, bx]
 src4 = producer(vol2, name="chan2")
 v4 = view()
-r4 = Show(src4, v4)
-r4.Representation = "Voxx Ray Cast"
-ColorBy(r4, ("POINTS", "chan2", "Magnitude"))
+r4 = show_voxx(src4, v4, "chan2", "Magnitude")
 r4.VoxxBlendMode = "Maximum"
 r4.VoxxChannelColoring = "Color map per channel"
 channel_luts = []
@@ -191,17 +199,6 @@ for ch, rgb in enumerate(([1, 0, 0], [0, 0, 1])):
     channel_luts.append(lut)
 r4.VoxxChannelLookupTables = channel_luts
 down_z(v4)
-
-
-def block_errors(img, want_rgb):
-    """Worst |pixel - expected| at the block centres, expected from want_rgb(by, bx)."""
-    worst = 0.0
-    for by in range(16):
-        for bx in range(16):
-            py, px = W - 1 - (16 * by + 8), 16 * bx + 8
-            got = img[py - 2:py + 2, px - 2:px + 2].reshape(-1, 3).mean(0)
-            worst = max(worst, np.abs(got - np.asarray(want_rgb(by, bx))).max())
-    return worst
 
 
 per_channel = shot(v4, "per_channel_maps")
