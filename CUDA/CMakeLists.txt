@@ -53,12 +53,20 @@ message(STATUS "VoxxCUDA: architectures ${_voxx_cuda_archs} (${CMAKE_CUDA_COMPIL
 find_package(Threads REQUIRED)
 
 add_library(voxx_cuda STATIC
+  Convolution.cu
   Internal.cuh
+  Matrix.cu
   RayCast.cu
   VoxxCuda.cu
   VoxxCuda.h)
 target_include_directories(voxx_cuda PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
-target_include_directories(voxx_cuda PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/../Rendering/Core")
+# Header-only, VTK-free algorithms shared with the CPU cores: Rendering/Core/ChessboardDistance.h,
+# Filters/Core/Convolution/ConvolutionArithmetic.h, Filters/Core/CMap/IntervoxelGeometry.h.
+target_include_directories(voxx_cuda PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/../Rendering/Core"
+  "${CMAKE_CURRENT_SOURCE_DIR}/../Filters/Core")
+# The convolution repeats the CPU core's float/double operations in their order: no a * b + c may
+# become a fused multiply-add (the CPU core is compiled with -ffp-contract=off likewise).
+set_source_files_properties(Convolution.cu PROPERTIES COMPILE_OPTIONS "$<$<COMPILE_LANGUAGE:CUDA>:--fmad=false>")
 target_compile_features(voxx_cuda PUBLIC cxx_std_17)
 set_target_properties(voxx_cuda PROPERTIES
   POSITION_INDEPENDENT_CODE ON
@@ -133,6 +141,18 @@ if (BUILD_TESTING)
     TEST_PREFIX "VoxxCudaRayCastTests."
     PROPERTIES LABELS unit ${_voxx_skip_property}
     DISCOVERY_TIMEOUT 60)
+
+  # The GPU convolution and intervoxel matrix against the CPU core (Filters/Core, plain C++17).
+  if (NOT TARGET voxx_filters_core AND VOXX_CUDA_STANDALONE)
+    add_subdirectory("${CMAKE_CURRENT_SOURCE_DIR}/../Filters/Core" "${CMAKE_CURRENT_BINARY_DIR}/filters_core")
+  endif ()
+  add_executable(VoxxCudaFilterTests Testing/TestVoxxCudaConvolution.cxx Testing/TestVoxxCudaMatrix.cxx)
+  target_link_libraries(VoxxCudaFilterTests PRIVATE voxx_cuda voxx_filters_core GTest::gtest GTest::gtest_main
+    Threads::Threads)
+  gtest_discover_tests(VoxxCudaFilterTests
+    TEST_PREFIX "VoxxCudaFilterTests."
+    PROPERTIES LABELS unit ${_voxx_skip_property}
+    DISCOVERY_TIMEOUT 60)
 endif ()
 
 # ---- benchmark (not a test: it times, and asserts nothing about time) -------------------------
@@ -141,6 +161,17 @@ if (VOXX_CUDA_BUILD_BENCHMARKS)
   add_executable(voxx-cuda-bench-raycast Benchmarks/BenchRayCast.cu)
   target_link_libraries(voxx-cuda-bench-raycast PRIVATE voxx_cuda Threads::Threads)
   set_target_properties(voxx-cuda-bench-raycast PROPERTIES
+    CUDA_STANDARD 17
+    CUDA_STANDARD_REQUIRED ON
+    CUDA_ARCHITECTURES "${_voxx_cuda_archs}"
+    CUDA_RUNTIME_LIBRARY Static)
+  # The filters' benchmark times the CPU core beside the GPU on the same machine.
+  if (NOT TARGET voxx_filters_core AND VOXX_CUDA_STANDALONE)
+    add_subdirectory("${CMAKE_CURRENT_SOURCE_DIR}/../Filters/Core" "${CMAKE_CURRENT_BINARY_DIR}/filters_core")
+  endif ()
+  add_executable(voxx-cuda-bench-filters Benchmarks/BenchFilters.cu Benchmarks/BenchMatrix.cu)
+  target_link_libraries(voxx-cuda-bench-filters PRIVATE voxx_cuda voxx_filters_core Threads::Threads)
+  set_target_properties(voxx-cuda-bench-filters PROPERTIES
     CUDA_STANDARD 17
     CUDA_STANDARD_REQUIRED ON
     CUDA_ARCHITECTURES "${_voxx_cuda_archs}"

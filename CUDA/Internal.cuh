@@ -92,6 +92,10 @@ struct Context::Impl
   std::size_t pinnedCapacity = 0;
   cudaEvent_t evStart = nullptr, evStop = nullptr;
 
+  // ---- filters (Convolution.cu, Matrix.cu) ---------------------------------------------------
+  detail::DeviceBuffer convIn, convOut, convTmp, convWeights; // convolve()
+  detail::DeviceBuffer matRegions, matMatrix, matWork;         // intervoxel_matrix()
+
   Status reserve(detail::DeviceBuffer& b, std::size_t bytes)
   {
     if (b.capacity >= bytes)
@@ -162,7 +166,8 @@ struct Context::Impl
   {
     Status first = this->free_volume();
     for (detail::DeviceBuffer* b : { &this->input, &this->mins, &this->maxs, &this->lut, &this->dist,
-           &this->tLimit, &this->outF, &this->out8, &this->counters })
+           &this->tLimit, &this->outF, &this->out8, &this->counters, &this->convIn, &this->convOut,
+           &this->convTmp, &this->convWeights, &this->matRegions, &this->matMatrix, &this->matWork })
     {
       free_into(*b, first);
     }

@@ -180,6 +180,23 @@ Status device_info(int device, DeviceInfo& info)
   return Status::success();
 }
 
+std::string device_description(int device)
+{
+  std::string reason;
+  if (device_count(&reason) == 0)
+  {
+    return reason;
+  }
+  DeviceInfo info;
+  const Status s = device_info(device, info);
+  if (!s.ok)
+  {
+    return s.message;
+  }
+  return info.name + ", compute " + std::to_string(info.computeMajor) + "." + std::to_string(info.computeMinor) + ", " +
+    std::to_string(info.totalMemory >> 20) + " MiB";
+}
+
 Context::Context()
   : P(new Impl)
 {

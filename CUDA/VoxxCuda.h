@@ -77,6 +77,8 @@ struct DeviceInfo
   std::size_t totalMemory = 0; // bytes
 };
 Status device_info(int device, DeviceInfo& info);
+// One line for users: "NVIDIA H100 80GB HBM3, compute 9.0, 81559 MiB", or why there is no device.
+std::string device_description(int device = 0);
 
 // An interleaved volume in host memory: x fastest, then y, then z; `components` per voxel.
 struct VolumeDesc
@@ -196,6 +198,84 @@ struct UploadOptions
   bool downsampleToFit = false;
 };
 
+// ---- Convolution (Convolution.cu) -----------------------------------------------------------
+// The GPU twin of voxx::convolve (Filters/Core/Convolution/Convolution.h) for its linear kernels:
+// the separable path (Gaussian, box, sharpen, custom kernels that factor) and the general path
+// (Laplacian, Sobel, custom kernels that do not), with its four boundary policies, on the same
+// extents (global voxel indices, the policies acting at the whole extent's faces). The kernel is
+// the one voxx::build_kernel makes (the caller builds it and copies it here), and the arithmetic
+// is the CPU core's operation for operation in its order (float for 8/16-bit samples, double
+// for float32; no fused multiply-add), so integer outputs are identical and float outputs equal
+// to the last bit. The median is not done here (the CPU runs it).
+enum class ConvolutionBoundary
+{
+  Zero,   // as voxx::BoundaryMode, in the same order
+  Clamp,
+  Mirror,
+  Wrap
+};
+
+enum class ConvolutionPost
+{
+  None,      // the linear result
+  Sharpen,   // (1 + a) in − a·blur, as in + a (in − blur)
+  Magnitude  // the Euclidean norm of the general path's kernels (Sobel)
+};
+
+// As voxx::BuiltKernel: separable: factors[a] holds 2 radius[a] + 1 weights; general: full holds
+// 1–3 kernels of (2 rx + 1)(2 ry + 1)(2 rz + 1) weights, x fastest.
+struct ConvolutionKernel
+{
+  int radius[3] = { 0, 0, 0 };
+  bool separable = true;
+  std::vector<double> factors[3];
+  std::vector<std::vector<double>> full;
+  ConvolutionPost post = ConvolutionPost::None;
+  double sharpenAmount = 0;
+  ConvolutionBoundary boundary = ConvolutionBoundary::Clamp;
+};
+
+// Extents are inclusive {x0, x1, y0, y1, z0, z1}; `input` holds the voxel at the input extent's
+// first corner (x fastest, components interleaved) and must cover the output extent grown by the
+// radius as voxx::required_input_extent says; `output` receives the output extent. The output
+// type is the input type or Float32.
+struct ConvolutionImage
+{
+  const void* input = nullptr;
+  SampleType inputType = SampleType::UInt16;
+  std::int64_t inputExtent[6] = { 0, -1, 0, -1, 0, -1 };
+  void* output = nullptr;
+  SampleType outputType = SampleType::UInt16;
+  std::int64_t outputExtent[6] = { 0, -1, 0, -1, 0, -1 };
+  std::int64_t wholeExtent[6] = { 0, -1, 0, -1, 0, -1 };
+  int components = 1;
+};
+
+struct ConvolutionStats
+{
+  double uploadMilliseconds = 0;   // host → device (CUDA events)
+  double kernelMilliseconds = 0;   // the filter's kernels alone
+  double downloadMilliseconds = 0; // device → host
+  std::size_t deviceBytes = 0;     // input, output and intermediate buffers
+  int passes = 0;                  // kernels launched per component
+};
+
+// ---- Intervoxel matrix (Matrix.cu) ------------------------------------------------------------
+// The GPU twin of voxx::compute_intervoxel_matrix (Filters/Core/CMap/MinimalMap.h): one thread
+// per pointel of the (nx+1)(ny+1)(nz+1) grid computes its face, edge and vertex bits (the exact
+// face test of degree-2 pointels included, shared with the CPU through
+// Filters/Core/CMap/IntervoxelGeometry.h), then closed chains of edges without a vertex get one
+// at their first pointel in scan order, as the CPU does. The result is bit-identical to the CPU's.
+struct MatrixStats
+{
+  double uploadMilliseconds = 0;
+  double kernelMilliseconds = 0; // every kernel of the pass (bits, exact tests, loops)
+  double downloadMilliseconds = 0;
+  std::uint64_t degreeTwoTests = 0; // pointels that took the exact test
+  std::uint64_t loopsClosed = 0;    // vertices added to closed chains
+  std::size_t deviceBytes = 0;
+};
+
 class Context
 {
 public:
@@ -247,6 +327,16 @@ public:
   // VTK mapper's conversion), converted on the device and copied to pinned host memory owned by
   // the context; `*rgba8` stays valid until the next call or release().
   Status ray_cast_rgba8(const RayCastParams& params, const unsigned char** rgba8, RayCastStats* stats = nullptr);
+
+  // Convolution (see ConvolutionImage). Arguments are checked before any CUDA call; device
+  // buffers are kept for the next call and grown when needed.
+  Status convolve(const ConvolutionKernel& kernel, const ConvolutionImage& image,
+    ConvolutionStats* stats = nullptr);
+
+  // The intervoxel matrix of a region image (int32, nx·ny·nz, as voxx::label_regions makes it)
+  // into `matrix` ((nx+1)(ny+1)(nz+1) bytes, host memory).
+  Status intervoxel_matrix(const std::int32_t* regions, const int dims[3], std::uint8_t* matrix,
+    MatrixStats* stats = nullptr);
 
   // Frees device buffers and the volume (the stream stays). Returns the first error met.
   Status release();

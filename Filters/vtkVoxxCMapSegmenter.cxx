@@ -15,6 +15,7 @@
 #include "vtkMultiProcessController.h"
 #include "vtkNew.h"
 #include "vtkObjectFactory.h"
+#include "vtkVoxxCudaSupport.h"
 #include "vtkVoxxFilterUtilities.h"
 #include "vtkVoxxPieceExchange.h"
 #include "vtkPointData.h"
@@ -31,7 +32,12 @@
 #include "CMap/RegionSplitting.h"
 #include "CMap/RegionStatistics.h"
 
+#ifdef VOXX_HAVE_CUDA
+#include "VoxxCuda.h"
+#endif
+
 #include <algorithm>
+#include <new>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -130,15 +136,27 @@ struct vtkVoxxCMapSegmenter::DistributedCache
 vtkVoxxCMapSegmenter::~vtkVoxxCMapSegmenter()
 {
   delete this->Cache;
+  delete this->Cuda;
 }
 
 vtkVoxxCMapSegmenter::vtkVoxxCMapSegmenter()
   : Cache(new DistributedCache)
+  , Cuda(new vtkVoxxCudaSupport)
 {
   this->SetNumberOfInputPorts(1);
   this->SetNumberOfOutputPorts(3);
   this->SetInputArrayToProcess(
     0, 0, 0, vtkDataObject::FIELD_ASSOCIATION_POINTS, vtkDataSetAttributes::SCALARS);
+}
+
+const char* vtkVoxxCMapSegmenter::GetBackendAsString()
+{
+  return vtkVoxxCudaSupport::BackendName(this->Backend);
+}
+
+bool vtkVoxxCMapSegmenter::IsCUDAAvailable()
+{
+  return vtkVoxxCudaSupport::Available();
 }
 
 vtkTable* vtkVoxxCMapSegmenter::GetRegionTable()
@@ -162,6 +180,8 @@ void vtkVoxxCMapSegmenter::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "GenerateMapGeometry: " << this->GenerateMapGeometry << "\n";
   os << indent << "MaximumDarts: " << this->MaximumDarts << "\n";
   os << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";
+  os << indent << "Backend: " << this->GetBackendAsString() << "\n";
+  os << indent << "LastBackend: " << (this->LastBackend == BACKEND_AUTO ? "(none)" : vtkVoxxCudaSupport::BackendName(this->LastBackend)) << "\n";
   os << indent << "NumberOfRegions: " << this->NumberOfRegions << "\n";
 }
 
@@ -490,9 +510,32 @@ int vtkVoxxCMapSegmenter::Segment(vtkImageData* input, vtkDataArray* array,
 
   const auto t1 = std::chrono::steady_clock::now();
   std::vector<std::uint8_t> matrix;
-  st = voxx::compute_intervoxel_matrix(regions.data(), dims, matrix, stage(0.32, 0.4));
-  if (!st.ok)
-    return fail(st, "intervoxel matrix");
+  bool gpuMatrix = false;
+  if (this->Cuda->Wanted(this, this->Backend))
+  {
+#ifdef VOXX_HAVE_CUDA
+    try
+    {
+      matrix.resize((std::size_t(dims[0]) + 1) * (std::size_t(dims[1]) + 1) * (std::size_t(dims[2]) + 1));
+      const voxx::cuda::Status gs = this->Cuda->Context().intervoxel_matrix(regions.data(), dims, matrix.data());
+      gpuMatrix = gs.ok;
+      if (!gs.ok)
+        this->Cuda->Warn(this, "CUDA backend: " + gs.message + "; computing the intervoxel matrix on the CPU.");
+    }
+    catch (const std::bad_alloc&)
+    {
+      this->Cuda->Warn(this, "CUDA backend: no host memory for the matrix; computing it on the CPU.");
+    }
+    this->UpdateProgress(0.4);
+#endif
+  }
+  this->LastBackend = gpuMatrix ? BACKEND_CUDA : BACKEND_CPU;
+  if (!gpuMatrix)
+  {
+    st = voxx::compute_intervoxel_matrix(regions.data(), dims, matrix, stage(0.32, 0.4));
+    if (!st.ok)
+      return fail(st, "intervoxel matrix");
+  }
   const double tMatrix = seconds_since(t1);
   const auto t2 = std::chrono::steady_clock::now();
   voxx::MinimalMap map;

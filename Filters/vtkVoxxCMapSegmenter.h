@@ -61,6 +61,8 @@
 #include "VoxxFiltersModule.h" // for export macro
 #include "vtkImageAlgorithm.h"
 
+class vtkVoxxCudaSupport;
+
 class vtkDataArray;
 class vtkImageData;
 class vtkMultiProcessController;
@@ -115,6 +117,26 @@ public:
   vtkSetClampMacro(NumberOfThreads, int, 0, 1024);
   vtkGetMacro(NumberOfThreads, int);
 
+  enum BackendType
+  {
+    BACKEND_AUTO = 0, // CUDA when a CUDA device is present, else the CPU
+    BACKEND_CPU = 1,
+    BACKEND_CUDA = 2  // CUDA, falling back to the CPU (with a warning) when it cannot run
+  };
+  /// Where the intervoxel matrix of the final partition is computed: the CPU, or the GPU
+  /// (CUDA/Matrix.cu, bit-identical to the CPU's matrix; the map is then built from it on the
+  /// CPU). The initial map of the intensity merge keeps its CPU matrix. Default BACKEND_CPU.
+  vtkSetClampMacro(Backend, int, BACKEND_AUTO, BACKEND_CUDA);
+  vtkGetMacro(Backend, int);
+  void SetBackendToAuto() { this->SetBackend(BACKEND_AUTO); }
+  void SetBackendToCPU() { this->SetBackend(BACKEND_CPU); }
+  void SetBackendToCUDA() { this->SetBackend(BACKEND_CUDA); }
+  const char* GetBackendAsString();
+  /// Where the last run computed the matrix: BACKEND_CPU or BACKEND_CUDA (BACKEND_AUTO before any).
+  vtkGetMacro(LastBackend, int);
+  /// Whether this build has the CUDA backend and a device is present.
+  static bool IsCUDAAvailable();
+
   /// Outputs 1 and 2 (GetOutput() is the region image).
   vtkTable* GetRegionTable();
   vtkPolyData* GetMapGeometry();
@@ -139,12 +161,15 @@ protected:
   vtkIdType MaximumDarts = vtkIdType(1) << 25;
   int NumberOfThreads = 0;
   int NumberOfRegions = 0;
+  int Backend = BACKEND_CPU;
+  int LastBackend = BACKEND_AUTO;
 
 private:
   // Under MPI: the last distributed result, reused when ParaView asks again for the same piece
   // through another output port (it would otherwise gather and segment again).
   struct DistributedCache;
   DistributedCache* Cache;
+  vtkVoxxCudaSupport* Cuda;
 
   bool CheckInput(vtkImageData* input, vtkDataArray* array);
   // The serial segmentation of `input` into the three outputs (the image: input + RegionId).

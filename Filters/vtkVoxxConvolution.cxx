@@ -8,12 +8,18 @@
 #include "vtkInformation.h"
 #include "vtkInformationVector.h"
 #include "vtkObjectFactory.h"
+#include "vtkVoxxCudaSupport.h"
 #include "vtkVoxxFilterUtilities.h"
 #include "vtkPointData.h"
 #include "vtkSmartPointer.h"
 #include "vtkStreamingDemandDrivenPipeline.h"
 
 #include "Convolution/Convolution.h"
+
+#ifdef VOXX_HAVE_CUDA
+#include "CpuConvolution.h"
+#include "VoxxCuda.h"
+#endif
 
 #include <cmath>
 #include <cstdint>
@@ -139,6 +145,26 @@ voxx::ConvolutionStatus Dispatch(const voxx::ConvolutionSettings& s, vtkDataArra
   }
   return Run<In, float>(s, in, inExt, whole, out, outExt, run);
 }
+
+#ifdef VOXX_HAVE_CUDA
+// The same call on the GPU (CUDA/CpuConvolution.h): fails, with the reason, for what it does not
+// run (the median, scalar types other than uint8, uint16, int16 and float32).
+template <class In>
+voxx::cuda::Status CudaDispatch(voxx::cuda::Context& ctx, const voxx::ConvolutionSettings& s, vtkDataArray* in,
+  const int inExt[6], const int whole[6], vtkDataArray* out, const int outExt[6])
+{
+  using FIn = typename FixedOf<In>::type;
+  const int comps = in->GetNumberOfComponents();
+  voxx::ImageSpan<const FIn> is{ reinterpret_cast<const FIn*>(in->GetVoidPointer(0)), ToExtent(inExt), comps };
+  if (out->GetDataType() == in->GetDataType())
+  {
+    voxx::ImageSpan<FIn> os{ reinterpret_cast<FIn*>(out->GetVoidPointer(0)), ToExtent(outExt), comps };
+    return voxx::cuda::convolve_like_cpu<FIn, FIn>(ctx, s, is, ToExtent(whole), os);
+  }
+  voxx::ImageSpan<float> os{ reinterpret_cast<float*>(out->GetVoidPointer(0)), ToExtent(outExt), comps };
+  return voxx::cuda::convolve_like_cpu<FIn, float>(ctx, s, is, ToExtent(whole), os);
+}
+#endif
 } // namespace
 
 //------------------------------------------------------------------------------
@@ -157,6 +183,9 @@ vtkVoxxConvolution::vtkVoxxConvolution()
   this->BoundaryMode = BOUNDARY_CLAMP;
   this->OutputScalarType = OUTPUT_AUTO;
   this->NumberOfThreads = 0;
+  this->Backend = BACKEND_CPU;
+  this->LastBackend = BACKEND_AUTO;
+  this->Cuda.reset(new vtkVoxxCudaSupport);
   this->SetNumberOfInputPorts(2);
   // Default: the active point scalars.
   this->SetInputArrayToProcess(
@@ -164,6 +193,22 @@ vtkVoxxConvolution::vtkVoxxConvolution()
 }
 
 vtkVoxxConvolution::~vtkVoxxConvolution() = default;
+
+//------------------------------------------------------------------------------
+const char* vtkVoxxConvolution::GetBackendAsString()
+{
+  return vtkVoxxCudaSupport::BackendName(this->Backend);
+}
+
+bool vtkVoxxConvolution::IsCUDAAvailable()
+{
+  return vtkVoxxCudaSupport::Available();
+}
+
+std::string vtkVoxxConvolution::GetCUDADeviceDescription()
+{
+  return vtkVoxxCudaSupport::DeviceDescription();
+}
 
 //------------------------------------------------------------------------------
 const char* vtkVoxxConvolution::GetKernelTypeAsString()
@@ -442,8 +487,33 @@ int vtkVoxxConvolution::RequestData(
     return !this->CheckAbort();
   };
   voxx::ConvolutionStatus status;
-  if (tuples > 0)
+  bool done = false;
+  if (tuples > 0 && this->Cuda->Wanted(this, this->Backend))
   {
+#ifdef VOXX_HAVE_CUDA
+    // One call: the GPU's time is mostly the copies, so there is no progress to report inside.
+    this->UpdateProgress(0.05);
+    voxx::cuda::Status gs = voxx::cuda::Status::failure("unsupported scalar type");
+    switch (array->GetDataType())
+    {
+      vtkTemplateMacro(gs = CudaDispatch<VTK_TT>(this->Cuda->Context(), s, array, inExt, whole, result, outExt));
+    }
+    if (gs.ok)
+    {
+      done = true;
+      status.ok = true;
+      this->LastBackend = BACKEND_CUDA;
+    }
+    else if (gs.message.rfind("voxx::cuda", 0) == 0)
+    {
+      this->Cuda->Warn(this, "CUDA backend: " + gs.message + "; filtering on the CPU.");
+    }
+    // Otherwise a settings error from the kernel builder: the CPU path reports it below.
+#endif
+  }
+  if (!done && tuples > 0)
+  {
+    this->LastBackend = BACKEND_CPU;
     switch (array->GetDataType())
     {
       vtkTemplateMacro(status = Dispatch<VTK_TT>(s, array, inExt, whole, result, outExt, run));
@@ -452,7 +522,7 @@ int vtkVoxxConvolution::RequestData(
         return 0;
     }
   }
-  else
+  else if (!done)
   {
     status.ok = true;
   }
@@ -492,5 +562,7 @@ void vtkVoxxConvolution::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "BoundaryMode: " << this->GetBoundaryModeAsString() << "\n";
   os << indent << "OutputScalarType: " << this->OutputScalarType << "\n";
   os << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";
+  os << indent << "Backend: " << this->GetBackendAsString() << "\n";
+  os << indent << "LastBackend: " << (this->LastBackend == BACKEND_AUTO ? "(none)" : this->GetBackendAsString()) << "\n";
   os << indent << "KernelCoefficients: " << this->Coefficients.size() << "\n";
 }

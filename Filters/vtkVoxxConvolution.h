@@ -41,9 +41,12 @@
 #include "VoxxFiltersModule.h" // for export macro
 #include "vtkImageAlgorithm.h"
 
+#include <memory> // for the CUDA state
+#include <string> // for GetCUDADeviceDescription
 #include <vector> // for the coefficients
 
 class vtkImageData;
+class vtkVoxxCudaSupport;
 
 class VOXXFILTERS_EXPORT vtkVoxxConvolution : public vtkImageAlgorithm
 {
@@ -198,6 +201,43 @@ public:
   vtkGetMacro(NumberOfThreads, int);
   ///@}
 
+  enum BackendType
+  {
+    BACKEND_AUTO = 0, // CUDA when a CUDA device is present, else the CPU
+    BACKEND_CPU = 1,
+    BACKEND_CUDA = 2 // CUDA, falling back to the CPU (with a warning) when it cannot run
+  };
+
+  ///@{
+  /**
+   * Where the filter runs. The GPU (CUDA/Convolution.cu) runs the linear kernels (all but
+   * Median) on uint8, uint16, int16 and float32 arrays with the CPU core's arithmetic operation
+   * for operation, so its output is the CPU's to the bit (tested on random images of every
+   * kernel and boundary); the median, other scalar types, a build without CUDA or a machine
+   * without a device run on the CPU (a CUDA request says why, once). Default BACKEND_CPU.
+   */
+  vtkSetClampMacro(Backend, int, BACKEND_AUTO, BACKEND_CUDA);
+  vtkGetMacro(Backend, int);
+  void SetBackendToAuto() { this->SetBackend(BACKEND_AUTO); }
+  void SetBackendToCPU() { this->SetBackend(BACKEND_CPU); }
+  void SetBackendToCUDA() { this->SetBackend(BACKEND_CUDA); }
+  const char* GetBackendAsString();
+  ///@}
+
+  /**
+   * Where the last update ran: BACKEND_CPU or BACKEND_CUDA (BACKEND_AUTO before any).
+   */
+  vtkGetMacro(LastBackend, int);
+
+  ///@{
+  /**
+   * Whether this build has the CUDA backend and a device is present; the device Auto would use
+   * (or why there is none).
+   */
+  static bool IsCUDAAvailable();
+  static std::string GetCUDADeviceDescription();
+  ///@}
+
 protected:
   vtkVoxxConvolution();
   ~vtkVoxxConvolution() override;
@@ -217,6 +257,8 @@ protected:
   int OutputScalarType;
   int NumberOfThreads;
   std::vector<double> Coefficients;
+  int Backend;
+  int LastBackend;
 
 private:
   vtkVoxxConvolution(const vtkVoxxConvolution&) = delete;
@@ -224,6 +266,8 @@ private:
 
   // The output scalar type for an input of type inType.
   int OutputTypeFor(int inType) const;
+
+  std::unique_ptr<vtkVoxxCudaSupport> Cuda;
 };
 
 #endif

@@ -156,6 +156,20 @@
         <IntRangeDomain name="range" min="0" max="256" />
         <Documentation>Threads; 0 uses every core. Default: 0.</Documentation>
       </IntVectorProperty>
+      <IntVectorProperty name="Backend" command="SetBackend" number_of_elements="1"
+                         default_values="1" panel_visibility="advanced">
+        <EnumerationDomain name="enum">
+          <Entry value="0" text="Auto" />
+          <Entry value="1" text="CPU" />
+          <Entry value="2" text="CUDA" />
+        </EnumerationDomain>
+        <Documentation>
+          Where the filter runs. Auto: on the GPU (CUDA) when this build has the CUDA backend and
+          a device is present, else on the CPU. CUDA: on the GPU, falling back to the CPU with a
+          warning when it cannot (the median, 32/64-bit and int8 arrays always run on the CPU).
+          The GPU's output is the CPU's to the bit. Default: CPU.
+        </Documentation>
+      </IntVectorProperty>
       <Hints>
         <ShowInMenu category="Voxx" />
       </Hints>
@@ -254,6 +268,20 @@
                          number_of_elements="1" default_values="0" panel_visibility="advanced">
         <IntRangeDomain name="range" min="0" max="256" />
         <Documentation>Threads of the matrix pass; 0 uses every core. Default: 0.</Documentation>
+      </IntVectorProperty>
+      <IntVectorProperty name="Backend" command="SetBackend" number_of_elements="1"
+                         default_values="1" panel_visibility="advanced">
+        <EnumerationDomain name="enum">
+          <Entry value="0" text="Auto" />
+          <Entry value="1" text="CPU" />
+          <Entry value="2" text="CUDA" />
+        </EnumerationDomain>
+        <Documentation>
+          Where the intervoxel matrix of the final partition is computed. Auto: on the GPU (CUDA)
+          when this build has the CUDA backend and a device is present, else on the CPU. CUDA: on
+          the GPU, falling back to the CPU with a warning when it cannot. The GPU's matrix is the
+          CPU's bit for bit; the map is built from it on the CPU. Default: CPU.
+        </Documentation>
       </IntVectorProperty>
       <OutputPort name="Regions" index="0" />
       <OutputPort name="Region Table" index="1" />

@@ -270,19 +270,7 @@ bool vtkVoxxRayCastMapper::IsCUDAAvailable()
 std::string vtkVoxxRayCastMapper::GetCUDADeviceDescription()
 {
 #ifdef VOXX_HAVE_CUDA
-  std::string reason;
-  if (voxx::cuda::device_count(&reason) == 0)
-  {
-    return reason;
-  }
-  voxx::cuda::DeviceInfo info;
-  const voxx::cuda::Status s = voxx::cuda::device_info(0, info);
-  if (!s.ok)
-  {
-    return s.message;
-  }
-  return info.name + ", compute " + std::to_string(info.computeMajor) + "." + std::to_string(info.computeMinor) +
-    ", " + std::to_string(info.totalMemory >> 20) + " MiB";
+  return voxx::cuda::device_description(0);
 #else
   return "built without CUDA (no nvcc when Voxx was configured)";
 #endif

@@ -1,10 +1,12 @@
 #!/bin/sh
 # One call on a GPU machine (nvcc, CMake, ninja; no VTK needed): build CUDA/ standalone, run its
 # tests under ctest (GPU tests pass or fail there; Skipped only without a device) and the
-# ray-casting benchmark. Everything it writes goes to OUTDIR (default ./cuda-results):
-#   ctest.log (ctest -V: every scene's "[ compare ]" line), bench.json, bench.log.
+# benchmarks (ray casting; convolution and intervoxel matrix). Everything it writes goes to
+# OUTDIR (default ./cuda-results): ctest.log (ctest -V: every "[ compare ]" line), bench.json and
+# bench.log (ray casting), filters.json and filters.log (convolution and matrix against the CPU).
 # Then, on a machine with matplotlib:
 #   /usr/bin/python3 Documentation/benchmarks/cuda/plot_cuda_benchmark.py OUTDIR/bench.json
+#   /usr/bin/python3 Documentation/benchmarks/cuda/plot_cuda_filters.py OUTDIR/filters.json
 # Needs CUDA/third_party/googletest (or Debian's /usr/src/googletest) and Rendering/Core beside CUDA/.
 set -eu
 ROOT=$(cd "$(dirname "$0")/../.." && pwd)
@@ -18,3 +20,5 @@ ninja -C "$BUILD" > "$OUTDIR/build.log" 2>&1
 grep -E "tests passed|tests failed" "$OUTDIR/ctest.log" || true
 "$BUILD/voxx-cuda-bench-raycast" --frames "${FRAMES:-20}" --json "$OUTDIR/bench.json" > "$OUTDIR/bench.log" 2>&1
 tail -24 "$OUTDIR/bench.log"
+"$BUILD/voxx-cuda-bench-filters" --json "$OUTDIR/filters.json" ${FILTER_ARGS:-} > "$OUTDIR/filters.log" 2>&1
+tail -30 "$OUTDIR/filters.log"

@@ -8,6 +8,7 @@ add_library(voxx_filters_core STATIC
   Convolution/Kernel.cxx
   CMap/CombinatorialMap.h
   CMap/CombinatorialMap.cxx
+  CMap/IntervoxelGeometry.h
   CMap/MinimalMap.h
   CMap/MinimalMap.cxx
   CMap/RegionMerging.h
@@ -24,6 +25,15 @@ target_compile_features(voxx_filters_core PUBLIC cxx_std_17)
 set_target_properties(voxx_filters_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 find_package(Threads REQUIRED)
 target_link_libraries(voxx_filters_core PUBLIC Threads::Threads)
-# The shared module links this archive privately; CMake still needs it in the export set.
-install(TARGETS voxx_filters_core EXPORT VoxxTargets
-  ARCHIVE DESTINATION "${CMAKE_INSTALL_LIBDIR}")
+# The convolution's float arithmetic is mirrored by the CUDA backend (CUDA/Convolution.cu):
+# neither may contract a * b + c into a fused multiply-add (baseline x86-64 has no FMA, but
+# other targets and -march flags do).
+if (CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  set_source_files_properties(Convolution/Convolution.cxx PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+endif ()
+# The shared module links this archive privately; CMake still needs it in the export set. (The
+# standalone CUDA build compiles this folder for its tests and installs nothing.)
+if (NOT VOXX_CUDA_STANDALONE)
+  install(TARGETS voxx_filters_core EXPORT VoxxTargets
+    ARCHIVE DESTINATION "${CMAKE_INSTALL_LIBDIR}")
+endif ()

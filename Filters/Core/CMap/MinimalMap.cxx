@@ -113,254 +113,27 @@ MapStatus components(const int dims[3], std::vector<std::int32_t>& out, std::int
 }
 
 // ---------------------------------------------------------------------------------------------
-// Intervoxel geometry shared by the matrix pass and the builder.
-struct Geo
-{
-  int n[3];
-  int P[3];
-  const std::int32_t* R;
-  const std::uint8_t* M; // matrix
-  const std::uint8_t* A; // aux (fictive bits), may be null
-
-  std::int32_t region(int x, int y, int z) const
-  {
-    if (x < 0 || y < 0 || z < 0 || x >= n[0] || y >= n[1] || z >= n[2])
-      return 0;
-    return R[std::size_t(x) + std::size_t(n[0]) * (std::size_t(y) + std::size_t(n[1]) * std::size_t(z))];
-  }
-  std::int32_t region(const int v[3]) const { return region(v[0], v[1], v[2]); }
-  bool pointel_ok(const int p[3]) const
-  {
-    return p[0] >= 0 && p[1] >= 0 && p[2] >= 0 && p[0] < P[0] && p[1] < P[1] && p[2] < P[2];
-  }
-  void coords(std::size_t i, int v[3]) const
-  {
-    v[0] = int(i % std::size_t(P[0]));
-    v[1] = int((i / std::size_t(P[0])) % std::size_t(P[1]));
-    v[2] = int(i / (std::size_t(P[0]) * std::size_t(P[1])));
-  }
-  std::size_t pidx(const int p[3]) const
-  {
-    return std::size_t(p[0]) + std::size_t(P[0]) * (std::size_t(p[1]) + std::size_t(P[1]) * std::size_t(p[2]));
-  }
-  bool linel_ok(const int p[3], int a) const { return pointel_ok(p) && p[a] < n[a]; }
-  bool kept(const int p[3], int a) const { return linel_ok(p, a) && (M[pidx(p)] & (kEdgeX << a)); }
-  bool fictive(const int p[3], int a) const
-  {
-    return A && linel_ok(p, a) && (A[pidx(p)] & (1u << a));
-  }
-  bool remaining(const int p[3], int a) const
-  {
-    if (!linel_ok(p, a))
-      return false;
-    const std::size_t i = pidx(p);
-    return (M[i] & (kEdgeX << a)) || (A && (A[i] & (1u << a)));
-  }
-  bool surfel_present(const int q[3], int nrm) const
-  {
-    return pointel_ok(q) && (M[pidx(q)] & (kFaceX << nrm));
-  }
-};
-
-// A dart "slot": the linel (p, a), the surfel k around it (k = 0..3 counter-clockwise about +a)
-// and the side (1: the quadrant after the surfel, traversed along +a; 0: the one before, -a).
-struct Slot
-{
-  int p[3];
-  int a, k, side;
-};
+// Intervoxel geometry shared by the matrix pass and the builder: CMap/IntervoxelGeometry.h, also
+// compiled into the CUDA twin of the matrix pass (CUDA/Matrix.cu).
+using intervoxel::Geo;
+using intervoxel::LinelRef;
+using intervoxel::Slot;
+using intervoxel::linels_at;
+using intervoxel::needs_vertex;
+using intervoxel::pointel_bits;
+using intervoxel::present;
+using intervoxel::quadrant;
+using intervoxel::rotate;
+using intervoxel::slot_end;
+using intervoxel::slot_start;
+using intervoxel::surfel_direction;
+using intervoxel::surfel_of;
+using intervoxel::wedge_partner;
 
 inline std::uint64_t slot_key(const Geo& g, const Slot& s)
 {
   return ((std::uint64_t(g.pidx(s.p)) * 3u + std::uint64_t(s.a)) << 3) | (std::uint64_t(s.k) << 1) |
     std::uint64_t(s.side);
-}
-
-inline void quadrant(const int p[3], int a, int k, int out[3])
-{
-  const int b = (a + 1) % 3, c = (a + 2) % 3;
-  out[0] = p[0];
-  out[1] = p[1];
-  out[2] = p[2];
-  if (k == 1 || k == 2)
-    out[b] -= 1;
-  if (k == 2 || k == 3)
-    out[c] -= 1;
-}
-
-// Surfel k around linel (p, a): its corner pointel q and normal axis.
-inline void surfel_of(const int p[3], int a, int k, int q[3], int& nrm)
-{
-  const int b = (a + 1) % 3, c = (a + 2) % 3;
-  q[0] = p[0];
-  q[1] = p[1];
-  q[2] = p[2];
-  switch (k)
-  {
-    case 0: nrm = b; break;
-    case 1: q[b] -= 1; nrm = c; break;
-    case 2: q[c] -= 1; nrm = b; break;
-    default: nrm = c; break;
-  }
-}
-
-// Direction from the linel into surfel k: axis and sign.
-inline void surfel_direction(int a, int k, int& axis, int& sign)
-{
-  const int b = (a + 1) % 3, c = (a + 2) % 3;
-  switch (k)
-  {
-    case 0: axis = c; sign = +1; break;
-    case 1: axis = b; sign = -1; break;
-    case 2: axis = c; sign = -1; break;
-    default: axis = b; sign = +1; break;
-  }
-}
-
-inline bool present(const Geo& g, const int p[3], int a, int k)
-{
-  int q[3], nrm;
-  surfel_of(p, a, k, q, nrm);
-  return g.surfel_present(q, nrm);
-}
-
-inline void slot_start(const Slot& s, int v[3])
-{
-  v[0] = s.p[0];
-  v[1] = s.p[1];
-  v[2] = s.p[2];
-  if (s.side == 0)
-    v[s.a] += 1;
-}
-inline void slot_end(const Slot& s, int v[3])
-{
-  v[0] = s.p[0];
-  v[1] = s.p[1];
-  v[2] = s.p[2];
-  if (s.side == 1)
-    v[s.a] += 1;
-}
-
-// The next slot of the same region around the linel (the beta2 partner of a dart on it).
-inline Slot wedge_partner(const Geo& g, const Slot& s)
-{
-  Slot t = s;
-  for (int j = 1; j < 4; ++j)
-  {
-    const int kk = s.side == 1 ? (s.k + j) & 3 : (s.k - j + 4) & 3;
-    if (present(g, s.p, s.a, kk))
-    {
-      t.k = kk;
-      t.side = 1 - s.side;
-      return t;
-    }
-  }
-  t.k = -1; // cannot happen around a linel with a present surfel (degree >= 2)
-  return t;
-}
-
-// From a slot arriving at its end pointel v, turn around v inside the face (crossing linels
-// that are not map edges) to the slot that leaves v along the face's boundary. ok = false on
-// an inconsistent configuration (a bug; reported, never looped on).
-Slot rotate(const Geo& g, Slot s, bool& ok)
-{
-  ok = true;
-  for (int guard = 0; guard < 64; ++guard)
-  {
-    int v[3], W[3], q[3], nrm, axis, sign;
-    slot_end(s, v);
-    quadrant(s.p, s.a, (s.k + s.side) & 3, W);
-    surfel_of(s.p, s.a, s.k, q, nrm);
-    surfel_direction(s.a, s.k, axis, sign);
-    Slot t;
-    t.p[0] = v[0];
-    t.p[1] = v[1];
-    t.p[2] = v[2];
-    if (sign < 0)
-      t.p[axis] -= 1;
-    t.a = axis;
-    {
-      // The surfel spans axis s.a and this linel's axis; its normal is one of the linel's
-      // two other axes b', c' (see surfel_of).
-      const int b2 = (axis + 1) % 3, c2 = (axis + 2) % 3;
-      if (nrm == b2)
-        t.k = q[c2] == t.p[c2] ? 0 : 2;
-      else if (nrm == c2)
-        t.k = q[b2] == t.p[b2] ? 3 : 1;
-      else
-        break;
-    }
-    int Q[3];
-    quadrant(t.p, t.a, t.k, Q);
-    t.side = (Q[0] == W[0] && Q[1] == W[1] && Q[2] == W[2]) ? 0 : 1;
-    if (g.remaining(t.p, t.a))
-      return t;
-    s = wedge_partner(g, t);
-    if (s.k < 0)
-      break;
-  }
-  ok = false;
-  return s;
-}
-
-// Linels at pointel v that pass `test`: up to 6, as (linel corner, axis).
-struct LinelRef
-{
-  int p[3];
-  int a;
-};
-template <class Test>
-int linels_at(const Geo& g, const int v[3], Test test, LinelRef out[6])
-{
-  int m = 0;
-  for (int a = 0; a < 3; ++a)
-  {
-    if (test(v, a))
-    {
-      out[m] = LinelRef{ { v[0], v[1], v[2] }, a };
-      ++m;
-    }
-    int w[3] = { v[0], v[1], v[2] };
-    w[a] -= 1;
-    if (w[a] >= 0 && test(w, a))
-    {
-      out[m] = LinelRef{ { w[0], w[1], w[2] }, a };
-      ++m;
-    }
-  }
-  (void)g;
-  return m;
-}
-
-// Whether pointel v must be a vertex given the current map edges (kept, plus fictive when aux is
-// set): any number of edge linels but 2, or 2 linels not joined by every face passing through.
-bool needs_vertex(const Geo& g, const int v[3])
-{
-  LinelRef l[6];
-  const int m = linels_at(g, v, [&](const int* p, int a) { return g.remaining(p, a); }, l);
-  if (m == 0)
-    return false;
-  if (m != 2)
-    return true;
-  for (int i = 0; i < 2; ++i)
-    for (int k = 0; k < 4; ++k)
-    {
-      if (!present(g, l[i].p, l[i].a, k))
-        continue;
-      for (int side = 0; side < 2; ++side)
-      {
-        Slot s{ { l[i].p[0], l[i].p[1], l[i].p[2] }, l[i].a, k, side };
-        int e[3];
-        slot_end(s, e);
-        if (e[0] != v[0] || e[1] != v[1] || e[2] != v[2])
-          continue;
-        bool ok = true;
-        const Slot t = rotate(g, s, ok);
-        if (!ok || (t.a == l[i].a && t.p[0] == l[i].p[0] && t.p[1] == l[i].p[1] && t.p[2] == l[i].p[2]))
-          return true;
-      }
-    }
-  return false;
 }
 
 // The other endpoint of linel (p, a) seen from v.
@@ -489,44 +262,24 @@ VOXX_INSTANTIATE(unsigned long long)
 
 namespace
 {
-// One pointel row of the intervoxel matrix, branch-free (the compiler vectorises it): face bits,
-// edge bits (a linel is an edge where at least three of the four voxel pairs around it differ)
-// and the pointel's edge degree over its six linels (three leaving along +x, +y, +z, three
-// arriving), the vertex bit where that degree is neither 0 nor 2 and `two` set where it is 2
-// and the pointel is not inside a straight run of one edge.
+// One pointel row of the intervoxel matrix: intervoxel::pointel_bits (face bits, edge bits, the
+// vertex bit where the local edge degree is neither 0 nor 2, and `two` where it is 2 and the
+// pointel is not inside a straight run of one edge) for every pointel x of the row. The function
+// is inlined and branch-free, so the compiler vectorises this loop (checked: the matrix pass is
+// as fast as with the arithmetic written out here); the GPU twin calls the same function.
 // A, B, C, D: voxel rows (y, z), (y - 1, z), (y, z - 1), (y - 1, z - 1), each padded with one
 // zero before (x = -1) and after (x = nx); pointel x reads their entries x and x + 1.
 void matrix_row(const std::int32_t* __restrict A, const std::int32_t* __restrict B,
   const std::int32_t* __restrict C, const std::int32_t* __restrict D, std::uint8_t* __restrict out,
   std::uint8_t* __restrict two, int PX)
 {
-  static_assert(kFaceX == 1 && kFaceY == 2 && kFaceZ == 4 && kEdgeX == 8 && kEdgeY == 16 &&
-      kEdgeZ == 32 && kVertex == 64,
-    "matrix_row packs the bits in this order");
   for (int x = 0; x < PX; ++x)
   {
     const std::int32_t a = A[x + 1], a0 = A[x], b = B[x + 1], b0 = B[x];
     const std::int32_t c = C[x + 1], c0 = C[x], d = D[x + 1], d0 = D[x];
-    const std::int32_t ab = a != b, bd = b != d, dc = d != c, ca = c != a;
-    const std::int32_t cc = c != c0, c0a0 = c0 != a0, aa = a0 != a;
-    const std::int32_t a0b0 = a0 != b0, bb = b0 != b, dd = d != d0;
-    const std::int32_t b0d0 = b0 != d0, d0c0 = d0 != c0;
-    const std::int32_t ex = ab + bd + dc + ca >= 3;
-    const std::int32_t ey = ca + cc + c0a0 + aa >= 3;
-    const std::int32_t ez = aa + a0b0 + bb + ab >= 3;
-    const std::int32_t mx = a0b0 + b0d0 + d0c0 + c0a0 >= 3;
-    const std::int32_t my = bd + dd + b0d0 + bb >= 3;
-    const std::int32_t mz = cc + d0c0 + dd + dc >= 3;
-    const std::int32_t deg = ex + ey + ez + mx + my + mz;
-    const std::int32_t vertex = (deg != 0) & (deg != 2);
-    // A straight run: the two edge linels on one axis with the same four voxels around each, so
-    // every face through the pointel goes straight on and it needs no vertex; only the other
-    // degree-2 pointels (corners, and faces that turn) get the exact test.
-    const std::int32_t straight = (ex & mx & (a == a0) & (b == b0) & (c == c0) & (d == d0)) |
-      (ey & my & (a == b) & (c == d) & (c0 == d0) & (a0 == b0)) |
-      (ez & mz & (a == c) & (a0 == c0) & (b0 == d0) & (b == d));
-    out[x] = std::uint8_t(aa | (ab << 1) | (ca << 2) | (ex << 3) | (ey << 4) | (ez << 5) | (vertex << 6));
-    two[x] = std::uint8_t((deg == 2) & !straight);
+    std::int32_t t, degree;
+    out[x] = pointel_bits(a, a0, b, b0, c, c0, d, d0, t, degree);
+    two[x] = std::uint8_t(t);
   }
 }
 } // namespace

@@ -20,6 +20,7 @@
 #define voxx_MinimalMap_h
 
 #include "CMap/CombinatorialMap.h"
+#include "CMap/IntervoxelGeometry.h"
 
 #include <array>
 #include <cstdint>
@@ -31,17 +32,8 @@
 namespace voxx
 {
 
-// Bits of one intervoxel-matrix entry (one per pointel).
-enum MatrixBits : std::uint8_t
-{
-  kFaceX = 1u << 0, // surfel (p, x) separates two regions
-  kFaceY = 1u << 1,
-  kFaceZ = 1u << 2,
-  kEdgeX = 1u << 3, // linel (p, x) is an edge of the minimal map (degree >= 3; fictive excluded)
-  kEdgeY = 1u << 4,
-  kEdgeZ = 1u << 5,
-  kVertex = 1u << 6 // pointel p is a vertex of the minimal map (fictive edges excluded)
-};
+// The bits of one intervoxel-matrix entry (MatrixBits: kFaceX..kVertex) are defined in
+// CMap/IntervoxelGeometry.h, with the per-pointel geometry that the CUDA twin shares.
 
 struct MapStatus
 {

@@ -11,6 +11,7 @@
 // Threads are std::threads (ParaView's vtkSMPTools default backend is sequential); the calling
 // thread only reports progress and relays an abort.
 #include "Convolution/Convolution.h"
+#include "Convolution/ConvolutionArithmetic.h"
 
 #include <algorithm>
 #include <atomic>
@@ -42,18 +43,7 @@ inline Out store_value(Acc v)
   }
   else if constexpr (sizeof(Out) <= 4)
   {
-    // The type's range is exact in Acc (float holds every 16-bit value, double every 32-bit
-    // one): clamp first, then floor(v + 0.5) through an integer conversion (no libm call).
-    constexpr Acc lo = static_cast<Acc>(std::numeric_limits<Out>::lowest());
-    constexpr Acc hi = static_cast<Acc>(std::numeric_limits<Out>::max());
-    if (!(v == v))
-    {
-      return Out(0);
-    }
-    const Acc t = std::min(hi, std::max(lo, v)) + Acc(0.5);
-    std::int64_t i = static_cast<std::int64_t>(t); // truncates toward zero
-    i -= static_cast<Acc>(i) > t;                  // floor for negative t
-    return static_cast<Out>(std::min<std::int64_t>(i, static_cast<std::int64_t>(hi)));
+    return conv::round_to_integer<Out>(v); // shared with the CUDA twin
   }
   else
   {

@@ -1,5 +1,6 @@
 // Kernel construction and validation for voxx::convolve (see Convolution.h).
 #include "Convolution/Convolution.h"
+#include "Convolution/ConvolutionArithmetic.h"
 
 #include <algorithm>
 #include <cmath>
@@ -48,37 +49,10 @@ const char* boundary_mode_name(BoundaryMode b)
 
 std::int64_t boundary_index(std::int64_t i, std::int64_t n, BoundaryMode b)
 {
-  if (i >= 0 && i < n)
-  {
-    return i;
-  }
-  switch (b)
-  {
-    case BoundaryMode::Zero:
-      return -1;
-    case BoundaryMode::Clamp:
-      return i < 0 ? 0 : n - 1;
-    case BoundaryMode::Mirror:
-    {
-      if (n == 1)
-      {
-        return 0;
-      }
-      const std::int64_t period = 2 * (n - 1);
-      std::int64_t m = i % period;
-      if (m < 0)
-      {
-        m += period;
-      }
-      return m < n ? m : period - m;
-    }
-    case BoundaryMode::Wrap:
-    {
-      std::int64_t m = i % n;
-      return m < 0 ? m + n : m;
-    }
-  }
-  return -1;
+  static_assert(int(BoundaryMode::Zero) == conv::PolicyZero && int(BoundaryMode::Clamp) == conv::PolicyClamp &&
+      int(BoundaryMode::Mirror) == conv::PolicyMirror && int(BoundaryMode::Wrap) == conv::PolicyWrap,
+    "the shared policy numbers follow BoundaryMode");
+  return conv::boundary_map(i, n, static_cast<int>(b)); // shared with the CUDA twin
 }
 
 Extent6 required_input_extent(

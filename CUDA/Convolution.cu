@@ -1,0 +1,684 @@
+// Context::convolve: the GPU twin of voxx::convolve's linear paths (see VoxxCuda.h). Every value
+// is computed with the CPU core's operations in the CPU core's order (Filters/Core/Convolution/
+// Convolution.cxx), this file being compiled without fused multiply-add (--fmad=false), so the
+// results are the CPU's to the bit:
+// - separable: the x pass of one row (convolve_line: symmetric kernels pair their taps), the y
+//   pass summing the x-filtered rows in tap order (rows outside under the Zero policy skipped),
+//   the z pass summing the xy-filtered slices in tap order (slices outside skipped), then the
+//   post-operation (sharpen) and the rounding (ConvolutionArithmetic.h). One kernel does all
+//   three: a block owns a TX × TY tile of output columns and a run of output slices, keeps the
+//   2 rz + 1 latest xy-filtered slices in a ring in shared memory and marches along z, so the
+//   input is read about once and the output written once.
+// - general (Laplacian, Sobel, non-separable custom): one thread per output voxel sums its
+//   kernel rows in the CPU's order (z, y, then the kernel's taps along x; zero weights skipped),
+//   then the Sobel magnitude.
+#include "Internal.cuh"
+
+#include "Convolution/ConvolutionArithmetic.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <string>
+#include <vector>
+
+namespace voxx
+{
+namespace cuda
+{
+namespace
+{
+
+using detail::cuda_failure;
+
+template <class T>
+struct AccOf
+{
+  using type = float; // 8- and 16-bit samples (as the CPU core)
+};
+template <>
+struct AccOf<float>
+{
+  using type = double;
+};
+
+template <class Out, class Acc>
+__device__ inline Out store_value(Acc v)
+{
+  if constexpr (std::is_same<Out, float>::value)
+  {
+    return static_cast<float>(v);
+  }
+  else
+  {
+    return conv::round_to_integer<Out>(v);
+  }
+}
+
+// The geometry of one call, by value into the kernels.
+struct Geometry
+{
+  long long whole0[3];    // first global index of the whole extent per axis
+  long long wholeDims[3];
+  long long in0[3];       // first global index of the input
+  long long inDims[3];
+  long long out0[3];      // first global index of the output
+  long long outDims[3];
+  int comps;
+  int policy;
+  int radius[3];
+
+  // Global index g along axis a mapped into the input's local index; -1: zero.
+  __device__ long long map(int a, long long g) const
+  {
+    const long long m = conv::boundary_map(g - whole0[a], wholeDims[a], policy);
+    return m < 0 ? -1 : m + whole0[a] - in0[a];
+  }
+};
+
+// Weights in the arithmetic type: x taps, y taps, z taps (separable) or the full kernels.
+template <class Acc>
+struct Weights
+{
+  const Acc* wx;
+  const Acc* wy;
+  const Acc* wz;
+  int xSymmetric; // the x taps read the same from both ends (the CPU pairs them then)
+  int zIdentity;  // rz == 0 and wz[0] == 1: the z pass passes the slice through
+  int post;       // ConvolutionPost
+  Acc sharpen;
+};
+
+constexpr int TileX = 32;
+
+// Separable: the block (TileX × tileY threads) owns output columns [bx·TileX, +TileX) ×
+// [by·tileY, +tileY) and slices [z0, z1]; blockIdx.z = zChunk + zChunks · component.
+// Shared memory: P (rows × (TileX + 2 rx)) loaded input, T (rows × TileX) the x pass, R the ring
+// (2 rz + 1 slices of tileY × TileX), then two flags arrays.
+template <class In, class Out, class Acc>
+__global__ void separable_kernel(const In* __restrict__ in, Out* __restrict__ out, Geometry g,
+  Weights<Acc> w, int tileY, int zChunk, int zChunks)
+{
+  extern __shared__ unsigned char smem[];
+  const int rx = g.radius[0], ry = g.radius[1], rz = g.radius[2];
+  const int rows = tileY + 2 * ry;
+  const int px = TileX + 2 * rx;
+  const int ringN = 2 * rz + 1;
+  Acc* P = reinterpret_cast<Acc*>(smem);
+  Acc* T = P + rows * px;
+  Acc* R = T + rows * TileX;
+  unsigned char* rowZero = reinterpret_cast<unsigned char*>(R + ringN * tileY * TileX);
+  unsigned char* sliceZero = rowZero + rows;
+
+  const int c = blockIdx.z / zChunks;
+  const long long z0 = static_cast<long long>(blockIdx.z % zChunks) * zChunk;
+  const long long z1 = min(z0 + zChunk, g.outDims[2]) - 1;
+  const long long tx0 = static_cast<long long>(blockIdx.x) * TileX;
+  const long long ty0 = static_cast<long long>(blockIdx.y) * tileY;
+  const int tid = threadIdx.y * TileX + threadIdx.x;
+  const int nthreads = TileX * tileY;
+  const long long ox = tx0 + threadIdx.x, oy = ty0 + threadIdx.y;
+  const bool active = ox < g.outDims[0] && oy < g.outDims[1];
+  const long long sx = g.comps, sy = g.inDims[0] * g.comps, sz = g.inDims[1] * g.inDims[0] * g.comps;
+
+  for (long long pos = z0 - rz; pos <= z1 + rz; ++pos)
+  {
+    const int slot = static_cast<int>((pos - (z0 - rz)) % ringN);
+    const long long lz = g.map(2, g.out0[2] + pos);
+    // All threads read the flags of the previous step before they change: sync first.
+    __syncthreads();
+    if (tid == 0)
+    {
+      sliceZero[slot] = lz < 0;
+    }
+    if (lz >= 0)
+    {
+      // Load: row j is output row ty0 - ry + j, column i output column tx0 - rx + i (only the
+      // columns and rows some output of the image needs are read; the rest are never used).
+      for (int j = tid; j < rows; j += nthreads)
+      {
+        const long long gy = ty0 - ry + j;
+        rowZero[j] = (gy < -ry || gy >= g.outDims[1] + ry) ? 1 : (g.map(1, g.out0[1] + gy) < 0);
+      }
+      for (int e = tid; e < rows * px; e += nthreads)
+      {
+        const int j = e / px, i = e - j * px;
+        const long long gy = ty0 - ry + j, gx = tx0 - rx + i;
+        Acc v = Acc(0);
+        if (gy >= -ry && gy < g.outDims[1] + ry && gx >= -rx && gx < g.outDims[0] + rx)
+        {
+          const long long ly = g.map(1, g.out0[1] + gy);
+          const long long lx = g.map(0, g.out0[0] + gx);
+          if (ly >= 0 && lx >= 0)
+          {
+            v = static_cast<Acc>(in[lz * sz + ly * sy + lx * sx + c]);
+          }
+        }
+        P[e] = v;
+      }
+      __syncthreads();
+      // x pass (convolve_line): T[j][i] from P[j][i .. i + 2 rx].
+      for (int e = tid; e < rows * TileX; e += nthreads)
+      {
+        const int j = e / TileX, i = e - j * TileX;
+        const Acc* src = P + j * px + i;
+        Acc d;
+        if (rx == 0)
+        {
+          d = w.wx[0] * src[0];
+        }
+        else if (w.xSymmetric)
+        {
+          d = w.wx[rx] * src[rx];
+          for (int k = 0; k < rx; ++k)
+          {
+            d += w.wx[k] * (src[2 * rx - k] + src[k]);
+          }
+        }
+        else
+        {
+          d = Acc(0);
+          for (int k = 0; k <= 2 * rx; ++k)
+          {
+            const Acc wv = w.wx[k];
+            if (wv != Acc(0))
+            {
+              d += wv * src[2 * rx - k];
+            }
+          }
+        }
+        T[e] = d;
+      }
+      __syncthreads();
+      // y pass into the ring: slice row y from T rows y .. y + 2 ry.
+      {
+        Acc d = Acc(0);
+        for (int k = 0; k <= 2 * ry; ++k)
+        {
+          const int j = threadIdx.y + 2 * ry - k;
+          if (!rowZero[j])
+          {
+            d += w.wy[k] * T[j * TileX + threadIdx.x];
+          }
+        }
+        R[(slot * tileY + threadIdx.y) * TileX + threadIdx.x] = d;
+      }
+    }
+    __syncthreads();
+    if (pos < z0 + rz)
+    {
+      continue; // the ring is not full yet
+    }
+    // z pass: output slice oz = pos − rz from ring positions oz + rz − k.
+    const long long oz = pos - rz;
+    if (active)
+    {
+      Acc v;
+      if (w.zIdentity)
+      {
+        const int sl = static_cast<int>((oz - (z0 - rz)) % ringN);
+        v = sliceZero[sl] ? Acc(0) : R[(sl * tileY + threadIdx.y) * TileX + threadIdx.x];
+      }
+      else
+      {
+        v = Acc(0);
+        for (int k = 0; k <= 2 * rz; ++k)
+        {
+          const int sl = static_cast<int>((oz + rz - k - (z0 - rz)) % ringN);
+          if (!sliceZero[sl])
+          {
+            v += w.wz[k] * R[(sl * tileY + threadIdx.y) * TileX + threadIdx.x];
+          }
+        }
+      }
+      const long long o = ((oz * g.outDims[1] + oy) * g.outDims[0] + ox) * g.comps + c;
+      if (w.post == static_cast<int>(ConvolutionPost::Sharpen))
+      {
+        const long long lz0 = oz + g.out0[2] - g.in0[2], ly0 = oy + g.out0[1] - g.in0[1],
+                        lx0 = ox + g.out0[0] - g.in0[0];
+        const Acc orig = static_cast<Acc>(in[lz0 * sz + ly0 * sy + lx0 * sx + c]);
+        out[o] = store_value<Out>(orig + w.sharpen * (orig - v));
+      }
+      else
+      {
+        out[o] = store_value<Out>(v);
+      }
+    }
+  }
+}
+
+// General: one thread per output voxel and component. K holds `kernels` full kernels, rowUsed
+// marks the (cz, cy) rows where any of them is non-zero.
+template <class In, class Out, class Acc>
+__global__ void general_kernel(const In* __restrict__ in, Out* __restrict__ out, Geometry g,
+  const Acc* __restrict__ K, const unsigned char* __restrict__ rowUsed, int kernels, int post,
+  Acc sharpen)
+{
+  const long long n = g.outDims[0] * g.outDims[1] * g.outDims[2] * g.comps;
+  const long long id = static_cast<long long>(blockIdx.x) * blockDim.x + threadIdx.x;
+  if (id >= n)
+  {
+    return;
+  }
+  const int c = static_cast<int>(id % g.comps);
+  const long long voxel = id / g.comps;
+  const long long ox = voxel % g.outDims[0];
+  const long long oy = (voxel / g.outDims[0]) % g.outDims[1];
+  const long long oz = voxel / (g.outDims[0] * g.outDims[1]);
+  const int rx = g.radius[0], ry = g.radius[1], rz = g.radius[2];
+  const int kx = 2 * rx + 1, ky = 2 * ry + 1, kz = 2 * rz + 1;
+  const long long sx = g.comps, sy = g.inDims[0] * g.comps, sz = g.inDims[1] * g.inDims[0] * g.comps;
+  Acc acc[3] = { Acc(0), Acc(0), Acc(0) };
+  for (int cz = 0; cz < kz; ++cz)
+  {
+    const long long lz = g.map(2, g.out0[2] + oz + rz - cz);
+    if (lz < 0)
+    {
+      continue;
+    }
+    for (int cy = 0; cy < ky; ++cy)
+    {
+      const int r = cz * ky + cy;
+      if (!rowUsed[r])
+      {
+        continue;
+      }
+      const long long ly = g.map(1, g.out0[1] + oy + ry - cy);
+      if (ly < 0)
+      {
+        continue;
+      }
+      const In* row = in + lz * sz + ly * sy + c;
+      for (int m = 0; m < kernels; ++m)
+      {
+        const Acc* Km = K + static_cast<long long>(m) * kx * ky * kz + r * kx;
+        for (int cx = 0; cx < kx; ++cx)
+        {
+          const Acc wv = Km[cx];
+          if (wv == Acc(0))
+          {
+            continue;
+          }
+          const long long lx = g.map(0, g.out0[0] + ox + rx - cx);
+          const Acc v = lx < 0 ? Acc(0) : static_cast<Acc>(row[lx * sx]);
+          acc[m] += wv * v;
+        }
+      }
+    }
+  }
+  Acc v = acc[0];
+  if (post == static_cast<int>(ConvolutionPost::Magnitude))
+  {
+    Acc sum = acc[0] * acc[0];
+    for (int m = 1; m < kernels; ++m)
+    {
+      sum += acc[m] * acc[m];
+    }
+    v = sqrt(sum);
+  }
+  const long long o = voxel * g.comps + c;
+  if (post == static_cast<int>(ConvolutionPost::Sharpen))
+  {
+    const long long lz0 = oz + g.out0[2] - g.in0[2], ly0 = oy + g.out0[1] - g.in0[1], lx0 = ox + g.out0[0] - g.in0[0];
+    const Acc orig = static_cast<Acc>(in[lz0 * sz + ly0 * sy + lx0 * sx + c]);
+    out[o] = store_value<Out>(orig + sharpen * (orig - v));
+  }
+  else
+  {
+    out[o] = store_value<Out>(v);
+  }
+}
+
+std::string extent_text(const std::int64_t e[6])
+{
+  std::string s = "[";
+  for (int i = 0; i < 6; ++i)
+  {
+    s += std::to_string(e[i]) + (i < 5 ? " " : "]");
+  }
+  return s;
+}
+
+Status bad(const std::string& what)
+{
+  return Status::failure("voxx::cuda::convolve: " + what);
+}
+
+// Checks the call; fills g.
+Status check(const ConvolutionKernel& k, const ConvolutionImage& im, Geometry& g)
+{
+  if (!im.input || !im.output)
+  {
+    return bad("missing input or output buffer");
+  }
+  if (im.components < 1)
+  {
+    return bad("the number of components must be at least 1, got " + std::to_string(im.components));
+  }
+  if (im.outputType != im.inputType && im.outputType != SampleType::Float32)
+  {
+    return bad(std::string("the output type must be the input type or float32, got ") +
+      sample_type_name(im.outputType) + " for " + sample_type_name(im.inputType));
+  }
+  if (static_cast<int>(k.boundary) < 0 || static_cast<int>(k.boundary) > 3)
+  {
+    return bad("unknown boundary policy");
+  }
+  for (int a = 0; a < 3; ++a)
+  {
+    if (k.radius[a] < 0 || k.radius[a] > 4096)
+    {
+      return bad("kernel radius " + std::to_string(k.radius[a]) + " along axis " + std::to_string(a) + " is out of range");
+    }
+    if (im.wholeExtent[2 * a + 1] < im.wholeExtent[2 * a] || im.inputExtent[2 * a + 1] < im.inputExtent[2 * a] ||
+      im.outputExtent[2 * a + 1] < im.outputExtent[2 * a])
+    {
+      return bad("empty extent (whole " + extent_text(im.wholeExtent) + ", input " + extent_text(im.inputExtent) +
+        ", output " + extent_text(im.outputExtent) + ")");
+    }
+    if (im.outputExtent[2 * a] < im.wholeExtent[2 * a] || im.outputExtent[2 * a + 1] > im.wholeExtent[2 * a + 1] ||
+      im.inputExtent[2 * a] < im.wholeExtent[2 * a] || im.inputExtent[2 * a + 1] > im.wholeExtent[2 * a + 1])
+    {
+      return bad("the input " + extent_text(im.inputExtent) + " and output " + extent_text(im.outputExtent) +
+        " extents must lie inside the whole extent " + extent_text(im.wholeExtent));
+    }
+    g.whole0[a] = im.wholeExtent[2 * a];
+    g.wholeDims[a] = im.wholeExtent[2 * a + 1] - im.wholeExtent[2 * a] + 1;
+    g.in0[a] = im.inputExtent[2 * a];
+    g.inDims[a] = im.inputExtent[2 * a + 1] - im.inputExtent[2 * a] + 1;
+    g.out0[a] = im.outputExtent[2 * a];
+    g.outDims[a] = im.outputExtent[2 * a + 1] - im.outputExtent[2 * a] + 1;
+    g.radius[a] = k.radius[a];
+    // Every input index an output voxel reads must lie in the input (exactly as the kernels map
+    // them): one pass over the reach of the axis.
+    const long long lo = g.out0[a] - k.radius[a], hi = g.out0[a] + g.outDims[a] - 1 + k.radius[a];
+    for (long long x = lo; x <= hi; ++x)
+    {
+      const long long m = conv::boundary_map(x - g.whole0[a], g.wholeDims[a], static_cast<int>(k.boundary));
+      const long long local = m < 0 ? 0 : m + g.whole0[a] - g.in0[a];
+      if (local < 0 || local >= g.inDims[a])
+      {
+        return bad("the input extent " + extent_text(im.inputExtent) + " does not cover what the output extent " +
+          extent_text(im.outputExtent) + " reads (global index " + std::to_string(m + g.whole0[a]) + " along axis " +
+          std::to_string(a) + ")");
+      }
+    }
+  }
+  g.comps = im.components;
+  g.policy = static_cast<int>(k.boundary);
+  const std::size_t kx = 2 * k.radius[0] + 1, ky = 2 * k.radius[1] + 1, kz = 2 * k.radius[2] + 1;
+  if (k.separable)
+  {
+    for (int a = 0; a < 3; ++a)
+    {
+      if (k.factors[a].size() != std::size_t(2 * k.radius[a] + 1))
+      {
+        return bad("separable kernel: axis " + std::to_string(a) + " has " + std::to_string(k.factors[a].size()) +
+          " weights for radius " + std::to_string(k.radius[a]));
+      }
+    }
+    if (k.post == ConvolutionPost::Magnitude)
+    {
+      return bad("the magnitude post-operation needs the general path");
+    }
+  }
+  else
+  {
+    if (k.full.empty() || k.full.size() > 3)
+    {
+      return bad("general kernel: 1 to 3 full kernels, got " + std::to_string(k.full.size()));
+    }
+    for (const auto& f : k.full)
+    {
+      if (f.size() != kx * ky * kz)
+      {
+        return bad("general kernel: " + std::to_string(f.size()) + " weights for a " + std::to_string(kx) + "x" +
+          std::to_string(ky) + "x" + std::to_string(kz) + " kernel");
+      }
+    }
+  }
+  return Status::success();
+}
+
+template <class T>
+T* typed(void* p)
+{
+  return static_cast<T*>(p);
+}
+
+// Runs the kernels for one (In, Out) pair.
+template <class In, class Out>
+Status run_convolution(Context::Impl& p, const ConvolutionKernel& k, const ConvolutionImage& im, const Geometry& g,
+  ConvolutionStats& st)
+{
+  using Acc = typename AccOf<In>::type;
+  const std::size_t inCount = std::size_t(g.inDims[0]) * g.inDims[1] * g.inDims[2] * g.comps;
+  const std::size_t outCount = std::size_t(g.outDims[0]) * g.outDims[1] * g.outDims[2] * g.comps;
+  // Weights in the arithmetic type, converted as the CPU converts them.
+  std::vector<Acc> weights;
+  std::vector<unsigned char> rowUsed;
+  const int kx = 2 * g.radius[0] + 1, ky = 2 * g.radius[1] + 1, kz = 2 * g.radius[2] + 1;
+  bool xSymmetric = false, zIdentity = false;
+  if (k.separable)
+  {
+    for (int a = 0; a < 3; ++a)
+    {
+      for (double v : k.factors[a])
+      {
+        weights.push_back(static_cast<Acc>(v));
+      }
+    }
+    // Taps<Acc> in the CPU core: symmetric when the converted taps read the same both ways.
+    xSymmetric = true;
+    for (int c = 0; c < kx / 2; ++c)
+    {
+      xSymmetric = xSymmetric && weights[c] == weights[kx - 1 - c];
+    }
+    zIdentity = g.radius[2] == 0 && weights[kx + ky] == Acc(1);
+  }
+  else
+  {
+    rowUsed.assign(std::size_t(ky) * kz, 0);
+    for (const auto& f : k.full)
+    {
+      for (std::size_t i = 0; i < f.size(); ++i)
+      {
+        const Acc v = static_cast<Acc>(f[i]);
+        weights.push_back(v);
+        rowUsed[i / kx] = rowUsed[i / kx] || v != Acc(0);
+      }
+    }
+  }
+  const std::size_t weightBytes = weights.size() * sizeof(Acc) + rowUsed.size();
+
+  // Launch shape of the separable kernel: the tallest tile whose shared memory fits.
+  int tileY = 0;
+  std::size_t smemBytes = 0;
+  int zChunk = 1, zChunks = 1;
+  dim3 grid, block;
+  if (k.separable)
+  {
+    int optin = 0, sms = 1;
+    VOXX_CUDA_CHECK(cudaDeviceGetAttribute(&optin, cudaDevAttrMaxSharedMemoryPerBlockOptin, p.device));
+    VOXX_CUDA_CHECK(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, p.device));
+    const int rx = g.radius[0], ry = g.radius[1], rz = g.radius[2];
+    for (int ty : { 16, 8, 4, 2, 1 })
+    {
+      const std::size_t rows = ty + 2 * ry;
+      const std::size_t bytes = (rows * (TileX + 2 * rx) + rows * TileX + std::size_t(2 * rz + 1) * ty * TileX) * sizeof(Acc) +
+        rows + (2 * rz + 1);
+      if (bytes <= std::size_t(optin))
+      {
+        tileY = ty;
+        smemBytes = bytes;
+        break;
+      }
+    }
+    if (tileY == 0)
+    {
+      return bad("the kernel (radius " + std::to_string(rx) + ", " + std::to_string(ry) + ", " + std::to_string(rz) +
+        ") needs more shared memory than the device has per block (" + std::to_string(optin) + " bytes)");
+    }
+    const long long bx = (g.outDims[0] + TileX - 1) / TileX, by = (g.outDims[1] + tileY - 1) / tileY;
+    if (by > 65535)
+    {
+      return bad("the output is too tall for one launch (" + std::to_string(g.outDims[1]) + " rows)");
+    }
+    // Enough blocks for the card (8 per multiprocessor), but runs of slices long enough that the
+    // 2 rz halo slices each recomputes stay a small part of its work.
+    const long long target = 8LL * sms;
+    const long long perSlab = bx * by * g.comps;
+    long long chunks = std::max<long long>(1, (target + perSlab - 1) / perSlab);
+    long long chunk = (g.outDims[2] + chunks - 1) / chunks;
+    chunk = std::max<long long>(chunk, std::min<long long>(g.outDims[2], std::max<long long>(16, 4LL * rz)));
+    zChunk = static_cast<int>(chunk);
+    zChunks = static_cast<int>((g.outDims[2] + chunk - 1) / chunk);
+    if (static_cast<long long>(zChunks) * g.comps > 65535)
+    {
+      return bad("too many slices for one launch");
+    }
+    grid = dim3(static_cast<unsigned>(bx), static_cast<unsigned>(by), static_cast<unsigned>(zChunks * g.comps));
+    block = dim3(TileX, tileY, 1);
+    VOXX_CUDA_CHECK(cudaFuncSetAttribute(separable_kernel<In, Out, Acc>, cudaFuncAttributeMaxDynamicSharedMemorySize,
+      static_cast<int>(smemBytes)));
+  }
+
+  Status s = p.reserve(p.convIn, inCount * sizeof(In));
+  if (s.ok)
+  {
+    s = p.reserve(p.convOut, outCount * sizeof(Out));
+  }
+  if (s.ok)
+  {
+    s = p.reserve(p.convWeights, weightBytes);
+  }
+  if (!s.ok)
+  {
+    return s;
+  }
+  st.deviceBytes = inCount * sizeof(In) + outCount * sizeof(Out) + weightBytes;
+  Acc* dW = typed<Acc>(p.convWeights.ptr);
+  unsigned char* dRows = reinterpret_cast<unsigned char*>(dW + weights.size());
+
+  cudaEvent_t ev[4] = { nullptr, nullptr, nullptr, nullptr };
+  struct EventGuard
+  {
+    cudaEvent_t* e;
+    ~EventGuard()
+    {
+      for (int i = 0; i < 4; ++i)
+      {
+        if (e[i])
+        {
+          cudaEventDestroy(e[i]);
+        }
+      }
+    }
+  } guard{ ev };
+  for (auto& e : ev)
+  {
+    VOXX_CUDA_CHECK(cudaEventCreate(&e));
+  }
+  VOXX_CUDA_CHECK(cudaEventRecord(ev[0], p.stream));
+  VOXX_CUDA_CHECK(cudaMemcpyAsync(p.convIn.ptr, im.input, inCount * sizeof(In), cudaMemcpyHostToDevice, p.stream));
+  VOXX_CUDA_CHECK(cudaMemcpyAsync(dW, weights.data(), weights.size() * sizeof(Acc), cudaMemcpyHostToDevice, p.stream));
+  if (!rowUsed.empty())
+  {
+    VOXX_CUDA_CHECK(cudaMemcpyAsync(dRows, rowUsed.data(), rowUsed.size(), cudaMemcpyHostToDevice, p.stream));
+  }
+  VOXX_CUDA_CHECK(cudaEventRecord(ev[1], p.stream));
+  const In* dIn = typed<const In>(p.convIn.ptr);
+  Out* dOut = typed<Out>(p.convOut.ptr);
+  const Acc sharpen = static_cast<Acc>(k.sharpenAmount);
+  if (k.separable)
+  {
+    Weights<Acc> w;
+    w.wx = dW;
+    w.wy = dW + kx;
+    w.wz = dW + kx + ky;
+    w.xSymmetric = xSymmetric;
+    w.zIdentity = zIdentity;
+    w.post = static_cast<int>(k.post);
+    w.sharpen = sharpen;
+    separable_kernel<In, Out, Acc><<<grid, block, smemBytes, p.stream>>>(dIn, dOut, g, w, tileY, zChunk, zChunks);
+    st.passes = 1;
+  }
+  else
+  {
+    const long long n = static_cast<long long>(outCount);
+    const int threads = 256;
+    const long long blocks = (n + threads - 1) / threads;
+    if (blocks > 0x7fffffffLL)
+    {
+      return bad("the output is too large for one launch");
+    }
+    general_kernel<In, Out, Acc><<<static_cast<unsigned>(blocks), threads, 0, p.stream>>>(dIn, dOut, g, dW, dRows,
+      static_cast<int>(k.full.size()), static_cast<int>(k.post), sharpen);
+    st.passes = 1;
+  }
+  VOXX_CUDA_CHECK(cudaGetLastError());
+  VOXX_CUDA_CHECK(cudaEventRecord(ev[2], p.stream));
+  VOXX_CUDA_CHECK(cudaMemcpyAsync(im.output, dOut, outCount * sizeof(Out), cudaMemcpyDeviceToHost, p.stream));
+  VOXX_CUDA_CHECK(cudaEventRecord(ev[3], p.stream));
+  VOXX_CUDA_CHECK(cudaStreamSynchronize(p.stream)); // kernel faults surface here
+  float ms = 0;
+  VOXX_CUDA_CHECK(cudaEventElapsedTime(&ms, ev[0], ev[1]));
+  st.uploadMilliseconds = ms;
+  VOXX_CUDA_CHECK(cudaEventElapsedTime(&ms, ev[1], ev[2]));
+  st.kernelMilliseconds = ms;
+  VOXX_CUDA_CHECK(cudaEventElapsedTime(&ms, ev[2], ev[3]));
+  st.downloadMilliseconds = ms;
+  return Status::success();
+}
+
+} // namespace
+
+Status Context::convolve(const ConvolutionKernel& kernel, const ConvolutionImage& image, ConvolutionStats* stats)
+{
+  Geometry g;
+  Status s = check(kernel, image, g);
+  if (!s.ok)
+  {
+    return s;
+  }
+  if (!this->initialized())
+  {
+    s = this->initialize(0);
+    if (!s.ok)
+    {
+      return s;
+    }
+  }
+  Impl& p = *this->P;
+  VOXX_CUDA_CHECK(cudaSetDevice(p.device));
+  ConvolutionStats st;
+  const bool toFloat = image.outputType == SampleType::Float32;
+  switch (image.inputType)
+  {
+    case SampleType::UInt8:
+      s = toFloat ? run_convolution<std::uint8_t, float>(p, kernel, image, g, st)
+                  : run_convolution<std::uint8_t, std::uint8_t>(p, kernel, image, g, st);
+      break;
+    case SampleType::UInt16:
+      s = toFloat ? run_convolution<std::uint16_t, float>(p, kernel, image, g, st)
+                  : run_convolution<std::uint16_t, std::uint16_t>(p, kernel, image, g, st);
+      break;
+    case SampleType::Int16:
+      s = toFloat ? run_convolution<std::int16_t, float>(p, kernel, image, g, st)
+                  : run_convolution<std::int16_t, std::int16_t>(p, kernel, image, g, st);
+      break;
+    case SampleType::Float32:
+      s = run_convolution<float, float>(p, kernel, image, g, st);
+      break;
+    default:
+      s = bad("unknown sample type");
+  }
+  if (s.ok && stats)
+  {
+    *stats = st;
+  }
+  return s;
+}
+
+} // namespace cuda
+} // namespace voxx

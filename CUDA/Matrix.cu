@@ -1,0 +1,430 @@
+// Context::intervoxel_matrix: the GPU twin of voxx::compute_intervoxel_matrix
+// (Filters/Core/CMap/MinimalMap.cxx), byte for byte.
+//
+// The CPU makes the matrix in three passes: (1) per pointel, the face and edge bits and the
+// vertex bit where the local edge degree is neither 0 nor 2; (2) the exact test needs_vertex for
+// the degree-2 pointels that are not inside a straight run; (3) close_vertexless_loops: every
+// closed chain of edge linels without a vertex gets one at its first pointel in scan order. Here:
+//
+// Kernel 1 (matrix_bits_kernel) does passes 1 and 2 in one read of the region image. A warp holds
+// 32 consecutive pointels of one row and marches up z, keeping the voxel plane below in registers
+// and taking the x - 1 neighbours from the next lane down (shuffles), so each label is loaded
+// about once. The bits are intervoxel::pointel_bits, the CPU's own function; the exact test is
+// intervoxel::needs_vertex_local, the CPU's needs_vertex on the eight voxels around the pointel
+// (everything that test reads: see intervoxel::Neighbourhood), so it needs no matrix and no
+// second pass. Every pointel with an edge also gets parent[p] = p for the loop pass.
+//
+// The loop pass. A pointel with edges and no vertex bit has exactly two edge linels (its degree is
+// 2), so the edge linels whose ends are not both vertices form chains; the chains are joined at
+// vertex pointels, and a chain with no vertex at all is a closed loop. On the CPU the walk from
+// the first pointel of such a loop in scan order comes back to its start and marks it; that
+// pointel is the loop's smallest index (an earlier scan position on the loop would have been
+// that start), and also the only one whose two linels both leave it (the other end of a linel
+// arriving at it would have a smaller index). So here: kernel 2 (loop_union_kernel) unites the
+// two ends of every edge linel that has a non-vertex end, with a lock-free union-find whose root
+// is always the set's first element in the order "vertices first, then by pointel index" (a root
+// is hooked, by compare-and-swap, only under one that precedes it). A set's root is therefore a
+// vertex whenever the set touches one, and otherwise the smallest index of a vertexless loop.
+// Kernel 3 (loop_close_kernel) gives every non-vertex root the vertex bit: the CPU's choice.
+//
+// Device memory: the region image (4 bytes a voxel), the matrix (1 byte a pointel) and the
+// work buffer (two counters, then the union-find's parent per pointel: 4 bytes a pointel, written
+// only where a pointel has an edge).
+#include "Internal.cuh"
+
+#include "CMap/IntervoxelGeometry.h"
+
+#include <algorithm>
+#include <cstdint>
+#include <string>
+
+namespace voxx
+{
+namespace cuda
+{
+
+namespace
+{
+
+namespace iv = voxx::intervoxel;
+
+constexpr unsigned FullMask = 0xffffffffu;
+constexpr int RowsPerBlock = 8;       // kernel 1: warps per block, one pointel row each
+constexpr int MaxChunk = 32;          // kernel 1: pointels along z per thread, at most
+constexpr int LoopThreads = 256;      // kernels 2 and 3: threads per block (4 pointels each)
+constexpr std::size_t CountersBytes = 256; // the counters' slot at the start of the work buffer
+constexpr std::uint32_t EdgeBits4 = 0x38383838u; // kEdgeX | kEdgeY | kEdgeZ in each byte of a word
+
+struct MatrixCounters
+{
+  unsigned long long degreeTwoTests;
+  unsigned long long loopsClosed;
+};
+
+// ---- kernel 1: face, edge and vertex bits, the exact test -------------------------------------
+// One block: 32 x RowsPerBlock pointels of one z slab (`chunk` planes); blockIdx.x names the tile
+// (x fastest). Threads past the row's end (x > nx) still load (zeros) and shuffle, but store
+// nothing; a warp is one row, so a row past the end (y > ny) leaves as a whole.
+__global__ void __launch_bounds__(32 * RowsPerBlock) matrix_bits_kernel(
+  const std::int32_t* __restrict__ regions, int nx, int ny, int nz, int chunk,
+  unsigned long long tilesX, unsigned long long tilesY, std::uint8_t* __restrict__ matrix,
+  std::uint32_t* __restrict__ parent, MatrixCounters* __restrict__ counters)
+{
+  const unsigned long long tile = blockIdx.x;
+  const int tx = static_cast<int>(tile % tilesX);
+  const int ty = static_cast<int>((tile / tilesX) % tilesY);
+  const int tz = static_cast<int>(tile / (tilesX * tilesY));
+  const int lane = static_cast<int>(threadIdx.x);
+  const int x = tx * 32 + lane;
+  const int y = ty * RowsPerBlock + static_cast<int>(threadIdx.y);
+  const int PX = nx + 1, PY = ny + 1, PZ = nz + 1;
+  if (y >= PY)
+  {
+    return;
+  }
+  const int z0 = tz * chunk;
+  const int z1 = min(z0 + chunk, PZ);
+  const bool active = x < PX;
+
+  // The voxel (vx, vy, vz), region 0 outside the image.
+  auto label = [&](int vx, int vy, int vz) -> std::int32_t {
+    if (vx < 0 || vy < 0 || vz < 0 || vx >= nx || vy >= ny || vz >= nz)
+    {
+      return 0;
+    }
+    return __ldg(regions + static_cast<std::size_t>(vx) +
+      static_cast<std::size_t>(nx) * (static_cast<std::size_t>(vy) + static_cast<std::size_t>(ny) * vz));
+  };
+
+  // Names as intervoxel::pointel_bits: a (x, y, z), b (x, y - 1, z), c (x, y, z - 1),
+  // d (x, y - 1, z - 1); a0 .. d0 the same at x - 1 (from lane - 1; lane 0 loads its own).
+  std::int32_t c = label(x, y, z0 - 1), d = label(x, y - 1, z0 - 1);
+  std::int32_t c0 = __shfl_up_sync(FullMask, c, 1), d0 = __shfl_up_sync(FullMask, d, 1);
+  if (lane == 0)
+  {
+    c0 = label(x - 1, y, z0 - 1);
+    d0 = label(x - 1, y - 1, z0 - 1);
+  }
+  const std::size_t plane = static_cast<std::size_t>(PX) * PY;
+  std::size_t p = static_cast<std::size_t>(x) +
+    static_cast<std::size_t>(PX) * (static_cast<std::size_t>(y) + static_cast<std::size_t>(PY) * z0);
+  unsigned long long tests = 0;
+  for (int z = z0; z < z1; ++z, p += plane)
+  {
+    const std::int32_t a = label(x, y, z), b = label(x, y - 1, z);
+    std::int32_t a0 = __shfl_up_sync(FullMask, a, 1), b0 = __shfl_up_sync(FullMask, b, 1);
+    if (lane == 0)
+    {
+      a0 = label(x - 1, y, z);
+      b0 = label(x - 1, y - 1, z);
+    }
+    std::int32_t two = 0, degree = 0;
+    std::uint8_t bits = iv::pointel_bits(a, a0, b, b0, c, c0, d, d0, two, degree);
+    if (active)
+    {
+      if (two)
+      {
+        ++tests;
+        if (iv::needs_vertex_local(a, a0, b, b0, c, c0, d, d0))
+        {
+          bits = static_cast<std::uint8_t>(bits | kVertex);
+        }
+      }
+      matrix[p] = bits;
+      if (degree != 0)
+      {
+        parent[p] = static_cast<std::uint32_t>(p);
+      }
+    }
+    c = a;
+    c0 = a0;
+    d = b;
+    d0 = b0;
+  }
+  for (int offset = 16; offset > 0; offset >>= 1)
+  {
+    tests += __shfl_down_sync(FullMask, tests, offset);
+  }
+  if (lane == 0 && tests)
+  {
+    atomicAdd(&counters->degreeTwoTests, tests);
+  }
+}
+
+// ---- kernels 2 and 3: vertexless loops ----------------------------------------------------------
+// Four matrix bytes at p0 (a multiple of 4; the buffer is 256-byte aligned), zeros past the end.
+__device__ __forceinline__ std::uint32_t load_word(const std::uint8_t* matrix, unsigned long long p0,
+  unsigned long long P)
+{
+  if (p0 + 4 <= P)
+  {
+    return *reinterpret_cast<const std::uint32_t*>(matrix + p0);
+  }
+  std::uint32_t w = 0;
+  for (unsigned long long j = 0; p0 + j < P; ++j)
+  {
+    w |= static_cast<std::uint32_t>(matrix[p0 + j]) << (8 * j);
+  }
+  return w;
+}
+
+// The union-find's order: vertex pointels first, then by index. Roots only ever get hooked under
+// a pointel that precedes them, so a set's root is its first element in this order.
+__device__ __forceinline__ bool precedes(const std::uint8_t* __restrict__ matrix, std::uint32_t u,
+  std::uint32_t v)
+{
+  const bool vu = (__ldg(matrix + u) & kVertex) != 0;
+  const bool vv = (__ldg(matrix + v) & kVertex) != 0;
+  return vu != vv ? vu : u < v;
+}
+
+// The root of u's set, with path splitting (each node on the way is pointed at its grandparent:
+// always one of its ancestors, so concurrent splits and hooks keep every path valid; a node that
+// is not a root never becomes one again, so these plain stores never meet the CAS on a root).
+// Loads bypass L1 (__ldcg) to see other blocks' hooks soon; a stale value is still an ancestor.
+__device__ __forceinline__ std::uint32_t find_root(std::uint32_t* parent, std::uint32_t u)
+{
+  std::uint32_t pu = __ldcg(parent + u);
+  while (pu != u)
+  {
+    const std::uint32_t gu = __ldcg(parent + pu);
+    if (gu != pu)
+    {
+      parent[u] = gu;
+    }
+    u = pu;
+    pu = gu;
+  }
+  return u;
+}
+
+__device__ void unite(std::uint32_t* parent, const std::uint8_t* __restrict__ matrix, std::uint32_t u,
+  std::uint32_t v)
+{
+  for (;;)
+  {
+    u = find_root(parent, u);
+    v = find_root(parent, v);
+    if (u == v)
+    {
+      return;
+    }
+    if (precedes(matrix, v, u))
+    {
+      const std::uint32_t t = u;
+      u = v;
+      v = t;
+    }
+    // Hook v (the later root) under u, unless v stopped being a root meanwhile: then retry.
+    if (atomicCAS(parent + v, v, u) == v)
+    {
+      return;
+    }
+  }
+}
+
+// Unites the two ends of every edge linel (p, a) -> p + stride[a] that has a non-vertex end. An
+// edge bit is never set on a linel leaving the image (its four voxels are all outside), so
+// p + stride[a] is a pointel. Each thread takes four pointels (one 32-bit load of the matrix).
+__global__ void loop_union_kernel(const std::uint8_t* __restrict__ matrix, std::uint32_t* parent,
+  unsigned long long P, std::uint32_t strideY, std::uint32_t strideZ)
+{
+  const unsigned long long p0 = (static_cast<unsigned long long>(blockIdx.x) * blockDim.x + threadIdx.x) * 4;
+  if (p0 >= P)
+  {
+    return;
+  }
+  const std::uint32_t word = load_word(matrix, p0, P);
+  if (!(word & EdgeBits4))
+  {
+    return;
+  }
+  const std::uint32_t stride[3] = { 1u, strideY, strideZ };
+  for (int j = 0; j < 4; ++j)
+  {
+    const std::uint32_t m = (word >> (8 * j)) & 0xffu;
+    if (!(m & (kEdgeX | kEdgeY | kEdgeZ)))
+    {
+      continue;
+    }
+    const std::uint32_t p = static_cast<std::uint32_t>(p0) + j;
+    for (int a = 0; a < 3; ++a)
+    {
+      if (m & (kEdgeX << a))
+      {
+        const std::uint32_t q = p + stride[a];
+        if (!(m & kVertex) || !(__ldg(matrix + q) & kVertex))
+        {
+          unite(parent, matrix, p, q);
+        }
+      }
+    }
+  }
+}
+
+// A pointel with edges, no vertex bit and itself as root is the first pointel of a vertexless
+// loop: it gets the vertex bit. (Such a root has only edge linels leaving it, so the test on its
+// own edge bits finds it.) Each thread writes only bytes of its own word.
+__global__ void loop_close_kernel(std::uint8_t* __restrict__ matrix, const std::uint32_t* __restrict__ parent,
+  unsigned long long P, MatrixCounters* __restrict__ counters)
+{
+  const unsigned long long p0 = (static_cast<unsigned long long>(blockIdx.x) * blockDim.x + threadIdx.x) * 4;
+  if (p0 >= P)
+  {
+    return;
+  }
+  const std::uint32_t word = load_word(matrix, p0, P);
+  if (!(word & EdgeBits4))
+  {
+    return;
+  }
+  unsigned long long closed = 0;
+  for (int j = 0; j < 4 && p0 + j < P; ++j)
+  {
+    const std::uint32_t m = (word >> (8 * j)) & 0xffu;
+    const std::uint32_t p = static_cast<std::uint32_t>(p0) + j;
+    if ((m & (kEdgeX | kEdgeY | kEdgeZ)) && !(m & kVertex) && parent[p] == p)
+    {
+      matrix[p] = static_cast<std::uint8_t>(m | kVertex);
+      ++closed;
+    }
+  }
+  if (closed)
+  {
+    atomicAdd(&counters->loopsClosed, closed);
+  }
+}
+
+} // namespace
+
+Status Context::intervoxel_matrix(const std::int32_t* regions, const int dims[3], std::uint8_t* matrix,
+  MatrixStats* stats)
+{
+  if (stats)
+  {
+    *stats = MatrixStats();
+  }
+  // Arguments first: these errors need no device.
+  if (!dims)
+  {
+    return Status::failure("voxx::cuda::intervoxel_matrix: no dimensions (dims is null)");
+  }
+  if (dims[0] < 1 || dims[1] < 1 || dims[2] < 1)
+  {
+    return Status::failure("voxx::cuda::intervoxel_matrix: the image is empty (dimensions " +
+      std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" + std::to_string(dims[2]) +
+      "; each must be at least 1)");
+  }
+  if (!regions)
+  {
+    return Status::failure("voxx::cuda::intervoxel_matrix: no region image (regions is null)");
+  }
+  if (!matrix)
+  {
+    return Status::failure("voxx::cuda::intervoxel_matrix: no output (matrix is null)");
+  }
+  const int nx = dims[0], ny = dims[1], nz = dims[2];
+  const unsigned long long PX = nx + 1ull, PY = ny + 1ull, PZ = nz + 1ull;
+  // Each factor is at most 2^31, so PX PY fits 64 bits, and (PX PY) PZ does once PX PY < 2^32.
+  if (PX * PY >= (1ull << 32) || PX * PY * PZ >= (1ull << 32))
+  {
+    return Status::failure("voxx::cuda::intervoxel_matrix: the image is too large for 32-bit pointel "
+                           "indices (" + std::to_string(nx) + "x" + std::to_string(ny) + "x" +
+      std::to_string(nz) + " voxels: (nx+1)(ny+1)(nz+1) must be below 2^32, as on the CPU)");
+  }
+  const unsigned long long P = PX * PY * PZ;
+  const std::size_t voxels = static_cast<std::size_t>(nx) * ny * nz;
+  const std::size_t regionBytes = voxels * sizeof(std::int32_t);
+  const std::size_t workBytes = CountersBytes + P * sizeof(std::uint32_t);
+
+  if (!this->initialized())
+  {
+    const Status s = this->initialize(0);
+    if (!s.ok)
+    {
+      return s;
+    }
+  }
+  Impl& p = *this->P;
+  VOXX_CUDA_CHECK(cudaSetDevice(p.device));
+  Status s = p.reserve(p.matRegions, regionBytes);
+  if (s.ok)
+  {
+    s = p.reserve(p.matMatrix, P);
+  }
+  if (s.ok)
+  {
+    s = p.reserve(p.matWork, workBytes);
+  }
+  if (!s.ok)
+  {
+    return s;
+  }
+  std::int32_t* dRegions = static_cast<std::int32_t*>(p.matRegions.ptr);
+  std::uint8_t* dMatrix = static_cast<std::uint8_t*>(p.matMatrix.ptr);
+  MatrixCounters* dCounters = static_cast<MatrixCounters*>(p.matWork.ptr);
+  std::uint32_t* dParent = reinterpret_cast<std::uint32_t*>(static_cast<char*>(p.matWork.ptr) + CountersBytes);
+
+  // Kernel 1's tiles: enough z slabs to fill the GPU a few times over, at most MaxChunk planes each.
+  int sms = 0;
+  VOXX_CUDA_CHECK(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, p.device));
+  const unsigned long long tilesX = (PX + 31) / 32, tilesY = (PY + RowsPerBlock - 1) / RowsPerBlock;
+  const double threadsPerSlab = double(tilesX) * 32 * double(tilesY) * RowsPerBlock;
+  const double wanted = double(std::max(sms, 1)) * 2048.0 * 4.0; // resident threads x 4
+  const int chunk = static_cast<int>(std::max(1.0, std::min(double(MaxChunk), threadsPerSlab * double(PZ) / wanted)));
+  const unsigned long long tilesZ = (PZ + chunk - 1) / chunk;
+  const unsigned long long tiles = tilesX * tilesY * tilesZ; // <= P / 4 (nx, ny >= 1)
+  const unsigned long long loopBlocks = ((P + 3) / 4 + LoopThreads - 1) / LoopThreads;
+  if (tiles > 0x7fffffffull || loopBlocks > 0x7fffffffull)
+  {
+    return Status::failure("voxx::cuda::intervoxel_matrix: too many thread blocks for the image (" +
+      std::to_string(nx) + "x" + std::to_string(ny) + "x" + std::to_string(nz) + ")");
+  }
+
+  // Upload.
+  float uploadMs = 0, kernelMs = 0, downloadMs = 0;
+  VOXX_CUDA_CHECK(cudaEventRecord(p.evStart, p.stream));
+  VOXX_CUDA_CHECK(cudaMemcpyAsync(dRegions, regions, regionBytes, cudaMemcpyHostToDevice, p.stream));
+  VOXX_CUDA_CHECK(cudaEventRecord(p.evStop, p.stream));
+  VOXX_CUDA_CHECK(cudaEventSynchronize(p.evStop));
+  VOXX_CUDA_CHECK(cudaEventElapsedTime(&uploadMs, p.evStart, p.evStop));
+
+  // The three kernels.
+  VOXX_CUDA_CHECK(cudaEventRecord(p.evStart, p.stream));
+  VOXX_CUDA_CHECK(cudaMemsetAsync(dCounters, 0, sizeof(MatrixCounters), p.stream));
+  matrix_bits_kernel<<<static_cast<unsigned int>(tiles), dim3(32, RowsPerBlock), 0, p.stream>>>(
+    dRegions, nx, ny, nz, chunk, tilesX, tilesY, dMatrix, dParent, dCounters);
+  VOXX_CUDA_CHECK(cudaGetLastError());
+  loop_union_kernel<<<static_cast<unsigned int>(loopBlocks), LoopThreads, 0, p.stream>>>(
+    dMatrix, dParent, P, static_cast<std::uint32_t>(PX), static_cast<std::uint32_t>(PX * PY));
+  VOXX_CUDA_CHECK(cudaGetLastError());
+  loop_close_kernel<<<static_cast<unsigned int>(loopBlocks), LoopThreads, 0, p.stream>>>(
+    dMatrix, dParent, P, dCounters);
+  VOXX_CUDA_CHECK(cudaGetLastError());
+  VOXX_CUDA_CHECK(cudaEventRecord(p.evStop, p.stream));
+  MatrixCounters counters{ 0, 0 };
+  VOXX_CUDA_CHECK(cudaMemcpyAsync(&counters, dCounters, sizeof(counters), cudaMemcpyDeviceToHost, p.stream));
+  VOXX_CUDA_CHECK(cudaStreamSynchronize(p.stream)); // kernel faults surface here
+  VOXX_CUDA_CHECK(cudaEventElapsedTime(&kernelMs, p.evStart, p.evStop));
+
+  // Download.
+  VOXX_CUDA_CHECK(cudaEventRecord(p.evStart, p.stream));
+  VOXX_CUDA_CHECK(cudaMemcpyAsync(matrix, dMatrix, P, cudaMemcpyDeviceToHost, p.stream));
+  VOXX_CUDA_CHECK(cudaEventRecord(p.evStop, p.stream));
+  VOXX_CUDA_CHECK(cudaStreamSynchronize(p.stream));
+  VOXX_CUDA_CHECK(cudaEventElapsedTime(&downloadMs, p.evStart, p.evStop));
+
+  if (stats)
+  {
+    stats->uploadMilliseconds = uploadMs;
+    stats->kernelMilliseconds = kernelMs;
+    stats->downloadMilliseconds = downloadMs;
+    stats->degreeTwoTests = counters.degreeTwoTests;
+    stats->loopsClosed = counters.loopsClosed;
+    stats->deviceBytes = regionBytes + P + workBytes;
+  }
+  return Status::success();
+}
+
+} // namespace cuda
+} // namespace voxx
