@@ -19,8 +19,8 @@
 // vertex pointels, and a chain with no vertex at all is a closed loop. On the CPU the walk from
 // the first pointel of such a loop in scan order comes back to its start and marks it; that
 // pointel is the loop's smallest index (an earlier scan position on the loop would have been
-// that start), and also the only one whose two linels both leave it (the other end of a linel
-// arriving at it would have a smaller index). So here: kernel 2 (loop_union_kernel) unites the
+// that start), and both its linels leave it (the other end of a linel arriving at it would have
+// a smaller index), so its own edge bits show it. So here: kernel 2 (loop_union_kernel) unites the
 // two ends of every edge linel that has a non-vertex end, with a lock-free union-find whose root
 // is always the set's first element in the order "vertices first, then by pointel index" (a root
 // is hooked, by compare-and-swap, only under one that precedes it). A set's root is therefore a

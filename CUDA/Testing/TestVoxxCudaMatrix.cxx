@@ -622,7 +622,7 @@ void compare_on_gpu(vc::Context& ctx, const Case& c, vc::MatrixStats* statsOut =
 TEST(CudaMatrix, RandomSmallVolumes)
 {
   VOXX_REQUIRE_GPU();
-  vc::Context ctx; // one context: its buffers grow and shrink back across sizes
+  vc::Context ctx; // one context: its buffers grow once and are reused across sizes
   std::mt19937 rng(kSeed);
   for (int i = 0; i < 400; ++i)
   {
