@@ -600,6 +600,12 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
         const int p[3] = { x, y, z };
         const std::size_t pi = row * std::size_t(PX) + std::size_t(x);
         const std::uint8_t mp = matrix_[pi];
+        // The surfels around the linels at p are face bits of p, p - e_x, p - e_y and p - e_z:
+        // most pointels (inside regions) have none, and are passed over at once.
+        const std::uint8_t around = std::uint8_t(mp | (x > 0 ? matrix_[pi - 1] : 0) |
+          (y > 0 ? matrix_[pi - stride[1]] : 0) | (z > 0 ? matrix_[pi - stride[2]] : 0));
+        if (!(around & (kFaceX | kFaceY | kFaceZ)))
+          continue;
         for (int a = 0; a < 3; ++a)
         {
           if (p[a] >= dims[a] || (mp & (kEdgeX << a)))
