@@ -171,6 +171,8 @@ if (VOXX_CUDA_BUILD_BENCHMARKS)
   endif ()
   add_executable(voxx-cuda-bench-filters Benchmarks/BenchFilters.cu Benchmarks/BenchMatrix.cu)
   target_link_libraries(voxx-cuda-bench-filters PRIVATE voxx_cuda voxx_filters_core Threads::Threads)
+  # The label volumes and helpers of the CPU benchmarks (header-only, VTK-free).
+  target_include_directories(voxx-cuda-bench-filters PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/../Testing/Benchmarks")
   set_target_properties(voxx-cuda-bench-filters PROPERTIES
     CUDA_STANDARD 17
     CUDA_STANDARD_REQUIRED ON

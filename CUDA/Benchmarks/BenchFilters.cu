@@ -13,6 +13,7 @@
 //   voxx-cuda-bench-filters [--sizes 128,256,512,1024] [--matrix-sizes 128,256,512,1024]
 //                           [--repeats 10] [--cpu-threads 0] [--json results.json]
 #include "BenchMatrix.h"
+#include "BenchUtil.h" // Testing/Benchmarks
 #include "CpuConvolution.h"
 #include "VoxxCuda.h"
 
@@ -50,11 +51,7 @@ namespace vc = voxx::cuda;
 namespace
 {
 
-double median(std::vector<double> v)
-{
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0.0 : v[v.size() / 2];
-}
+using voxx_bench::median;
 
 double seconds_since(std::chrono::steady_clock::time_point t0)
 {
@@ -132,17 +129,7 @@ std::vector<int> parse_list(const std::string& s)
   return v;
 }
 
-std::string json_escape(const std::string& s)
-{
-  std::string o;
-  for (char c : s)
-  {
-    if (c == '"' || c == '\\')
-      o += '\\';
-    o += c;
-  }
-  return o;
-}
+using voxx_bench::json_escape;
 
 } // namespace
 

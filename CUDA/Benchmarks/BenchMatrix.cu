@@ -21,6 +21,7 @@
 #include "VoxxCuda.h"
 
 #include "CMap/MinimalMap.h"
+#include "CMapScenes.h" // Testing/Benchmarks
 
 #include <cuda_runtime.h>
 
@@ -45,177 +46,20 @@ namespace vc = voxx::cuda;
 // Noise volumes stop here: above it the CPU's label_regions and matrix take minutes.
 constexpr int MaxNoiseSize = 512;
 
-double median(std::vector<double> v)
-{
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0.0 : v[v.size() / 2];
-}
+using voxx_bench::median;
 
 double ms_since(std::chrono::steady_clock::time_point t0)
 {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// ---- the label volumes of BenchCMap.cxx (same formulas) ---------------------------------------
-std::uint32_t hash32(std::uint32_t x) // Testing/Benchmarks/BenchUtil.h's
-{
-  x ^= x >> 16;
-  x *= 0x7feb352dU;
-  x ^= x >> 15;
-  x *= 0x846ca68bU;
-  x ^= x >> 16;
-  return x;
-}
-
-double unit(std::uint32_t h)
-{
-  return double(h) / 4294967296.0; // [0, 1)
-}
-
-template <class F>
-void parallel_z(int nz, F f)
-{
-  const int threads = std::max(1, std::min(nz, int(std::thread::hardware_concurrency())));
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t)
-    pool.emplace_back([=, &f] {
-      for (int z = t; z < nz; z += threads)
-        f(z);
-    });
-  for (auto& th : pool)
-    th.join();
-}
-
-void scene_few(int n, std::vector<std::uint16_t>& L)
-{
-  struct E
-  {
-    double c[3], r[3];
-  };
-  const E es[8] = {
-    { { 0.50, 0.50, 0.50 }, { 0.40, 0.36, 0.33 } },
-    { { 0.45, 0.50, 0.50 }, { 0.20, 0.18, 0.16 } },
-    { { 0.45, 0.50, 0.50 }, { 0.08, 0.07, 0.06 } },
-    { { 0.86, 0.22, 0.30 }, { 0.16, 0.14, 0.20 } },
-    { { 0.20, 0.80, 0.72 }, { 0.15, 0.20, 0.12 } },
-    { { 0.68, 0.62, 0.58 }, { 0.12, 0.10, 0.14 } },
-    { { 0.30, 0.25, 0.80 }, { 0.10, 0.24, 0.12 } },
-    { { 0.80, 0.80, 0.16 }, { 0.14, 0.12, 0.10 } },
-  };
-  parallel_z(n, [&](int z) {
-    for (int y = 0; y < n; ++y)
-      for (int x = 0; x < n; ++x)
-      {
-        const double u[3] = { (x + 0.5) / n, (y + 0.5) / n, (z + 0.5) / n };
-        std::uint16_t l = 0;
-        for (int e = 0; e < 8; ++e)
-        {
-          double s = 0;
-          for (int a = 0; a < 3; ++a)
-          {
-            const double d = (u[a] - es[e].c[a]) / es[e].r[a];
-            s += d * d;
-          }
-          if (s <= 1.0)
-            l = std::uint16_t(e + 1);
-        }
-        L[std::size_t(x) + std::size_t(n) * (std::size_t(y) + std::size_t(n) * std::size_t(z))] = l;
-      }
-  });
-}
-
+// The label volumes: Testing/Benchmarks/CMapScenes.h, the same as voxx-bench-cmap's.
+using voxx_bench::scene_few;
+using voxx_bench::scene_noise;
 void scene_voronoi(int n, int seeds, std::uint32_t seed, std::vector<std::uint16_t>& L)
 {
-  const int s = std::max(1, int(std::lround(std::cbrt(double(seeds)))));
-  const int seedsUsed = s * s * s;
-  const double c = double(n) / s;
-  std::vector<std::array<double, 3>> P(static_cast<std::size_t>(seedsUsed));
-  for (int k = 0; k < s; ++k)
-    for (int j = 0; j < s; ++j)
-      for (int i = 0; i < s; ++i)
-      {
-        const std::uint32_t id = std::uint32_t(i + s * (j + s * k));
-        const int g[3] = { i, j, k };
-        for (int a = 0; a < 3; ++a)
-          P[id][std::size_t(a)] =
-            (g[a] + 0.15 + 0.7 * unit(hash32(hash32(seed * 0x9e3779b9u + id) + std::uint32_t(a)))) * c;
-      }
-  // Candidates per grid cell (exact: see BenchCMap.cxx).
-  std::vector<std::vector<std::uint16_t>> cand(static_cast<std::size_t>(seedsUsed));
-  for (int k = 0; k < s; ++k)
-    for (int j = 0; j < s; ++j)
-      for (int i = 0; i < s; ++i)
-      {
-        const int g[3] = { i, j, k };
-        double lo[3], hi[3];
-        for (int a = 0; a < 3; ++a)
-        {
-          lo[a] = g[a] * c;
-          hi[a] = (g[a] + 1) * c;
-        }
-        std::vector<std::pair<int, double>> near;
-        double U = 1e300;
-        for (int kk = std::max(0, k - 2); kk <= std::min(s - 1, k + 2); ++kk)
-          for (int jj = std::max(0, j - 2); jj <= std::min(s - 1, j + 2); ++jj)
-            for (int ii = std::max(0, i - 2); ii <= std::min(s - 1, i + 2); ++ii)
-            {
-              const int id = ii + s * (jj + s * kk);
-              double dmin = 0, dmax = 0;
-              for (int a = 0; a < 3; ++a)
-              {
-                const double p = P[std::size_t(id)][std::size_t(a)];
-                const double e = p < lo[a] ? lo[a] - p : (p > hi[a] ? p - hi[a] : 0.0);
-                const double f = std::max(std::abs(p - lo[a]), std::abs(p - hi[a]));
-                dmin += e * e;
-                dmax += f * f;
-              }
-              U = std::min(U, dmax);
-              near.emplace_back(id, dmin);
-            }
-        std::vector<std::uint16_t>& C = cand[std::size_t(i + s * (j + s * k))];
-        for (const auto& q : near)
-          if (q.second <= U + 1e-9)
-            C.push_back(std::uint16_t(q.first));
-        std::sort(C.begin(), C.end());
-      }
-  parallel_z(n, [&](int z) {
-    const int gz = std::min(s - 1, int((z + 0.5) / c));
-    for (int y = 0; y < n; ++y)
-    {
-      const int gy = std::min(s - 1, int((y + 0.5) / c));
-      for (int x = 0; x < n; ++x)
-      {
-        const int gx = std::min(s - 1, int((x + 0.5) / c));
-        const std::vector<std::uint16_t>& C = cand[std::size_t(gx + s * (gy + s * gz))];
-        double best = 1e300;
-        int arg = 0;
-        for (std::uint16_t id : C)
-        {
-          const auto& p = P[id];
-          const double dx = x + 0.5 - p[0], dy = y + 0.5 - p[1], dz = z + 0.5 - p[2];
-          const double d = dx * dx + dy * dy + dz * dz;
-          if (d < best)
-          {
-            best = d;
-            arg = id;
-          }
-        }
-        L[std::size_t(x) + std::size_t(n) * (std::size_t(y) + std::size_t(n) * std::size_t(z))] =
-          std::uint16_t(arg + 1);
-      }
-    }
-  });
-}
-
-void scene_noise(int n, int alphabet, std::uint32_t seed, std::vector<std::uint16_t>& L)
-{
-  const std::uint32_t base = hash32(seed ^ 0x5bd1e995u);
-  parallel_z(n, [&](int z) {
-    std::size_t i = std::size_t(n) * std::size_t(n) * std::size_t(z);
-    for (int y = 0; y < n; ++y)
-      for (int x = 0; x < n; ++x, ++i)
-        L[i] = std::uint16_t(hash32(std::uint32_t(i) * 0x9e3779b1u ^ base) % std::uint32_t(alphabet));
-  });
+  int used = 0;
+  voxx_bench::scene_voronoi(n, seeds, seed, L, used);
 }
 
 // ---- the floor ----------------------------------------------------------------------------------
@@ -267,15 +111,7 @@ double copy_ms(std::size_t bytes, int repeats, std::string& error)
 
 std::string json_string(const std::string& s)
 {
-  std::string o = "\"";
-  for (char ch : s)
-  {
-    if (ch == '"' || ch == '\\')
-      o += '\\';
-    if (static_cast<unsigned char>(ch) >= 0x20)
-      o += ch;
-  }
-  return o + "\"";
+  return "\"" + voxx_bench::json_escape(s) + "\"";
 }
 
 std::string num(double v, int digits = 4)

@@ -1,6 +1,7 @@
 // GPU block_min_max against a brute-force CPU reference written here. Tests that need a GPU
 // call GTEST_SKIP() when there is none (ctest shows them as skipped); argument checks and
 // device errors need no GPU and run everywhere.
+#include "CudaTestSupport.h"
 #include "VoxxCuda.h"
 
 #include <gtest/gtest.h>
@@ -21,16 +22,6 @@ using voxx::cuda::BlockMinMaxResult;
 using voxx::cuda::Context;
 using voxx::cuda::SampleType;
 using voxx::cuda::VolumeDesc;
-
-#define VOXX_REQUIRE_GPU()                                                                         \
-  do                                                                                               \
-  {                                                                                                \
-    std::string reason_;                                                                           \
-    if (voxx::cuda::device_count(&reason_) == 0)                                                   \
-    {                                                                                              \
-      GTEST_SKIP() << "no CUDA device: " << reason_;                                               \
-    }                                                                                              \
-  } while (0)
 
 template <typename T>
 constexpr SampleType sample_type_of()

@@ -6,6 +6,7 @@
 // Integer outputs must be identical; float outputs within 2 ulp (the GPU repeats the CPU's
 // operations in order, so they are expected identical too; the printed worst case says so).
 // Without a GPU the device tests report Skipped; the argument checks run everywhere.
+#include "CudaTestSupport.h"
 #include "CpuConvolution.h"
 #include "VoxxCuda.h"
 
@@ -28,16 +29,6 @@ namespace
 {
 
 namespace vc = voxx::cuda;
-
-#define VOXX_REQUIRE_GPU()                                                                         \
-  do                                                                                               \
-  {                                                                                                \
-    std::string reason_;                                                                           \
-    if (vc::device_count(&reason_) == 0)                                                           \
-    {                                                                                              \
-      GTEST_SKIP() << "no CUDA device: " << reason_;                                               \
-    }                                                                                              \
-  } while (0)
 
 // Distance in units in the last place between two floats of one sign (inf when NaN-ness or
 // sign differ, 0 for +0/-0).

@@ -11,6 +11,7 @@
 // about nothing but the pointel's own linels and surfels; and a host model of the GPU's passes
 // (bits and exact test per pointel, then the loop pass as a union-find whose roots are vertices
 // first, then the smallest index) against the CPU's matrix.
+#include "CudaTestSupport.h"
 #include "VoxxCuda.h"
 
 #include "CMap/IntervoxelGeometry.h"
@@ -33,16 +34,6 @@ namespace
 
 namespace vc = voxx::cuda;
 namespace iv = voxx::intervoxel;
-
-#define VOXX_REQUIRE_GPU()                                                                         \
-  do                                                                                               \
-  {                                                                                                \
-    std::string reason_;                                                                           \
-    if (vc::device_count(&reason_) == 0)                                                           \
-    {                                                                                              \
-      GTEST_SKIP() << "no CUDA device: " << reason_;                                               \
-    }                                                                                              \
-  } while (0)
 
 constexpr std::uint8_t kEdges = voxx::kEdgeX | voxx::kEdgeY | voxx::kEdgeZ;
 

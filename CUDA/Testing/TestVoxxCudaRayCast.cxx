@@ -3,6 +3,7 @@
 // rebuilt here): every image is compared with the CPU core's image of the same scene, at most
 // 1/255 per channel, for the texture unit's trilinear filtering and for the exact one. Without a
 // GPU these tests report Skipped (GTEST_SKIP); the argument checks and the no-device path run.
+#include "CudaTestSupport.h"
 #include "CpuParams.h"
 #include "VoxxCuda.h"
 
@@ -26,16 +27,6 @@ namespace
 {
 
 namespace vc = voxx::cuda;
-
-#define VOXX_REQUIRE_GPU()                                                                         \
-  do                                                                                               \
-  {                                                                                                \
-    std::string reason_;                                                                           \
-    if (vc::device_count(&reason_) == 0)                                                           \
-    {                                                                                              \
-      GTEST_SKIP() << "no CUDA device: " << reason_;                                               \
-    }                                                                                              \
-  } while (0)
 
 constexpr double Tolerance = 1.0 / 255.0;
 // The texture unit's trilinear weights have 8 fractional bits: a hardware sample may differ from

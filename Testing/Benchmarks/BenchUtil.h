@@ -1,14 +1,17 @@
-// Helpers shared by the benchmark programs: process memory from /proc and getrusage, JSON string
-// escaping, and the integer hash behind their deterministic synthetic data.
+// Helpers shared by the benchmark programs (here and in CUDA/Benchmarks): process memory from
+// /proc and getrusage, JSON string escaping, the median, and the integer hash behind their
+// deterministic synthetic data.
 #pragma once
 
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <string>
+#include <vector>
 
 namespace voxx_bench
 {
@@ -62,6 +65,13 @@ inline std::string json_escape(const std::string& s)
     o += ch;
   }
   return o;
+}
+
+// The median of some timings (the upper one of an even count; 0 for none).
+inline double median(std::vector<double> v)
+{
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0.0 : v[v.size() / 2];
 }
 
 // A 32-bit integer hash (the same bytes on every machine).
