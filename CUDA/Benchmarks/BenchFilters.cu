@@ -12,6 +12,7 @@
 //
 //   voxx-cuda-bench-filters [--sizes 128,256,512,1024] [--matrix-sizes 128,256,512,1024]
 //                           [--repeats 10] [--cpu-threads 0] [--json results.json]
+#include "BenchCheck.h"
 #include "BenchMatrix.h"
 #include "BenchUtil.h" // Testing/Benchmarks
 #include "CpuConvolution.h"
@@ -36,17 +37,6 @@
 #include <vector>
 
 namespace vc = voxx::cuda;
-
-#define CHECK(call)                                                                                \
-  do                                                                                               \
-  {                                                                                                \
-    const cudaError_t e_ = (call);                                                                 \
-    if (e_ != cudaSuccess)                                                                         \
-    {                                                                                              \
-      std::fprintf(stderr, "%s failed: %s at %s:%d\n", #call, cudaGetErrorString(e_), __FILE__, __LINE__); \
-      std::exit(2);                                                                                \
-    }                                                                                              \
-  } while (0)
 
 namespace
 {

@@ -8,6 +8,7 @@
 //
 //   voxx-cuda-bench-raycast [--nx 512 --ny 512 --nz 1000] [--size 1024] [--frames 30]
 //                           [--json results.json]
+#include "BenchCheck.h"
 #include "VoxxCuda.h"
 
 #include <cuda_runtime.h>
@@ -29,17 +30,6 @@
 #include <vector>
 
 namespace vc = voxx::cuda;
-
-#define CHECK(call)                                                                                \
-  do                                                                                               \
-  {                                                                                                \
-    const cudaError_t e_ = (call);                                                                 \
-    if (e_ != cudaSuccess)                                                                         \
-    {                                                                                              \
-      std::fprintf(stderr, "%s failed: %s at %s:%d\n", #call, cudaGetErrorString(e_), __FILE__, __LINE__); \
-      std::exit(2);                                                                                \
-    }                                                                                              \
-  } while (0)
 
 namespace
 {

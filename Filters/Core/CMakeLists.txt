@@ -4,6 +4,7 @@
 # directly into the unit tests.
 add_library(voxx_filters_core STATIC
   Convolution/Convolution.h
+  Convolution/ConvolutionArithmetic.h
   Convolution/Convolution.cxx
   Convolution/Kernel.cxx
   CMap/CombinatorialMap.h
@@ -18,7 +19,8 @@ add_library(voxx_filters_core STATIC
   CMap/RegionStatistics.h
   Phantom/NucleiPhantom.h
   Phantom/NucleiPhantom.cxx
-  Phantom/PhantomRandom.h)
+  Phantom/PhantomRandom.h
+  VoxxHostDevice.h)
 # Code includes "Phantom/NucleiPhantom.h", "Convolution/Convolution.h".
 target_include_directories(voxx_filters_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)
 target_compile_features(voxx_filters_core PUBLIC cxx_std_17)

@@ -7,13 +7,7 @@
 
 #include <cstdint>
 
-#ifndef VOXX_HOST_DEVICE
-#if defined(__CUDACC__)
-#define VOXX_HOST_DEVICE __host__ __device__
-#else
-#define VOXX_HOST_DEVICE
-#endif
-#endif
+#include "VoxxHostDevice.h"
 
 namespace voxx
 {
