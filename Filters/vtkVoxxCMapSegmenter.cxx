@@ -37,10 +37,10 @@
 #endif
 
 #include <algorithm>
-#include <new>
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <new>
 #include <sstream>
 #include <unordered_map>
 

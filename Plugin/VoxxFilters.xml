@@ -167,7 +167,8 @@
           Where the filter runs. Auto: on the GPU (CUDA) when this build has the CUDA backend and
           a device is present, else on the CPU. CUDA: on the GPU, falling back to the CPU with a
           warning when it cannot (the median, 32/64-bit and int8 arrays always run on the CPU).
-          The GPU's output is the CPU's to the bit. Default: CPU.
+          The GPU repeats the CPU's arithmetic in order, so its output is meant to be the CPU's
+          to the bit (the GPU tests comparing them await their first run on a GPU). Default: CPU.
         </Documentation>
       </IntVectorProperty>
       <Hints>
@@ -279,8 +280,9 @@
         <Documentation>
           Where the intervoxel matrix of the final partition is computed. Auto: on the GPU (CUDA)
           when this build has the CUDA backend and a device is present, else on the CPU. CUDA: on
-          the GPU, falling back to the CPU with a warning when it cannot. The GPU's matrix is the
-          CPU's bit for bit; the map is built from it on the CPU. Default: CPU.
+          the GPU, falling back to the CPU with a warning when it cannot. The GPU's matrix is meant
+          to be the CPU's bit for bit (its tests await their first run on a GPU); the map is built
+          from it on the CPU. Default: CPU.
         </Documentation>
       </IntVectorProperty>
       <OutputPort name="Regions" index="0" />
