@@ -329,15 +329,7 @@ __global__ void general_kernel(const In* __restrict__ in, Out* __restrict__ out,
   }
 }
 
-std::string extent_text(const std::int64_t e[6])
-{
-  std::string s = "[";
-  for (int i = 0; i < 6; ++i)
-  {
-    s += std::to_string(e[i]) + (i < 5 ? " " : "]");
-  }
-  return s;
-}
+using conv::extent_text;
 
 Status bad(const std::string& what)
 {
@@ -641,16 +633,12 @@ Status Context::convolve(const ConvolutionKernel& kernel, const ConvolutionImage
   {
     return s;
   }
-  if (!this->initialized())
+  s = this->make_current();
+  if (!s.ok)
   {
-    s = this->initialize(0);
-    if (!s.ok)
-    {
-      return s;
-    }
+    return s;
   }
   Impl& p = *this->P;
-  VOXX_CUDA_CHECK(cudaSetDevice(p.device));
   ConvolutionStats st;
   const bool toFloat = image.outputType == SampleType::Float32;
   switch (image.inputType)

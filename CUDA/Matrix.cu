@@ -337,17 +337,13 @@ Status Context::intervoxel_matrix(const std::int32_t* regions, const int dims[3]
   const std::size_t regionBytes = voxels * sizeof(std::int32_t);
   const std::size_t workBytes = CountersBytes + P * sizeof(std::uint32_t);
 
-  if (!this->initialized())
+  Status s = this->make_current();
+  if (!s.ok)
   {
-    const Status s = this->initialize(0);
-    if (!s.ok)
-    {
-      return s;
-    }
+    return s;
   }
   Impl& p = *this->P;
-  VOXX_CUDA_CHECK(cudaSetDevice(p.device));
-  Status s = p.reserve(p.matRegions, regionBytes);
+  s = p.reserve(p.matRegions, regionBytes);
   if (s.ok)
   {
     s = p.reserve(p.matMatrix, P);

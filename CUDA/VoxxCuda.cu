@@ -264,6 +264,16 @@ Status Context::initialize(int device)
   return Status::success();
 }
 
+Status Context::make_current()
+{
+  if (!this->initialized())
+  {
+    return this->initialize(0); // binds and makes the device current
+  }
+  VOXX_CUDA_CHECK(cudaSetDevice(this->P->device));
+  return Status::success();
+}
+
 Status Context::release()
 {
   if (!this->initialized())
@@ -317,17 +327,13 @@ Status Context::block_min_max(const VolumeDesc& v, int blockSize, BlockMinMaxRes
     v.components * elementSize;
   const std::size_t resultBytes = bricks * v.components * sizeof(float);
 
-  if (!this->initialized())
+  Status s = this->make_current();
+  if (!s.ok)
   {
-    const Status s = this->initialize(0);
-    if (!s.ok)
-    {
-      return s;
-    }
+    return s;
   }
   Impl& p = *this->P;
-  VOXX_CUDA_CHECK(cudaSetDevice(p.device));
-  Status s = p.reserve(p.input, bytes);
+  s = p.reserve(p.input, bytes);
   if (s.ok)
   {
     s = p.reserve(p.mins, resultBytes);

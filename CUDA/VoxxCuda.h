@@ -344,6 +344,10 @@ public:
   struct Impl;
 
 private:
+  // Binds the context to device 0 if it is not bound yet, then makes its device current: what
+  // every operation does after checking its arguments.
+  Status make_current();
+
   std::unique_ptr<Impl> P;
 };
 

@@ -641,12 +641,7 @@ bool inside(const Extent6& a, const Extent6& b) // a inside b
 
 std::string extent_text(const Extent6& e)
 {
-  std::string s = "[";
-  for (int i = 0; i < 6; ++i)
-  {
-    s += std::to_string(e[i]) + (i < 5 ? " " : "]");
-  }
-  return s;
+  return conv::extent_text(e.data());
 }
 
 } // namespace

@@ -1,11 +1,13 @@
 // The convolution's per-voxel rules that the CPU core (Convolution.cxx, Kernel.cxx) and its CUDA
 // twin (CUDA/Convolution.cu) must apply identically: where an index outside the image reads
-// from (the boundary policies), and how a filtered value becomes an integer. Header-only and
-// host/device (plain C++17 without nvcc), so both compile the same lines.
+// from (the boundary policies), and how a filtered value becomes an integer; and the extent text
+// of both sides' error messages. Header-only; the rules are host/device (plain C++17 without
+// nvcc), so both compile the same lines.
 #ifndef voxx_ConvolutionArithmetic_h
 #define voxx_ConvolutionArithmetic_h
 
 #include <cstdint>
+#include <string>
 
 #include "VoxxHostDevice.h"
 
@@ -109,6 +111,18 @@ VOXX_HOST_DEVICE inline Out round_to_integer(Acc v)
   std::int64_t i = static_cast<std::int64_t>(t); // truncates toward zero
   i -= static_cast<Acc>(i) > t;                  // floor for negative t
   return static_cast<Out>(i < IntegerRange<Out>::hi ? i : IntegerRange<Out>::hi);
+}
+
+// An inclusive extent {x0, x1, y0, y1, z0, z1} as "[x0 x1 y0 y1 z0 z1]", for error messages
+// (host only).
+inline std::string extent_text(const std::int64_t e[6])
+{
+  std::string s = "[";
+  for (int i = 0; i < 6; ++i)
+  {
+    s += std::to_string(e[i]) + (i < 5 ? " " : "]");
+  }
+  return s;
 }
 
 } // namespace conv
