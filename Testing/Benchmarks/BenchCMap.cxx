@@ -20,8 +20,8 @@
 // Then, on the same data in this one process, each stage `repeats` times (outputs allocated
 // afresh each run, as a caller would; the first run of each stage is the one whose memory is
 // measured): label_regions (6-connected components), compute_intervoxel_matrix with 1 thread and
-// with threads = 0 (all cores), MinimalMap::build (on a moved matrix: no copy inside the timing),
-// region_topology, and once the cell counts (CombinatorialMap3::count_cells, 0..3).
+// with threads = 0 (all cores), MinimalMap::build (taking over the region image and the matrix,
+// as vtkVoxxCMapSegmenter does: no copy inside the timing), region_topology, and once the cell counts (CombinatorialMap3::count_cells, 0..3).
 // Memory: VmRSS after the input exists is the baseline; before each stage's first run the peak
 // (VmHWM) is reset (clear_refs 5); the pipeline peak is the largest stage peak, and "beyond the
 // input" is that minus the baseline, per voxel. The timing repeats of the build keep a second
@@ -332,7 +332,7 @@ int run_labels(const Args& a)
   if (ok)
   {
     run_stage(sBuild, 1, [&](int) {
-      const voxx::MapStatus s = map.build(regions.data(), N, dims, std::move(matrix), opt);
+      const voxx::MapStatus s = map.build(std::move(regions), N, dims, std::move(matrix), opt);
       mapOk = s.ok;
       mapError = s.message;
       return s.ok;
@@ -349,8 +349,9 @@ int run_labels(const Args& a)
     {
       voxx::MinimalMap other;
       std::vector<std::uint8_t> m = matrixKeep;
+      std::vector<std::int32_t> rr = map.regions();
       const double t = now();
-      other.build(regions.data(), N, dims, std::move(m), opt);
+      other.build(std::move(rr), N, dims, std::move(m), opt);
       sBuild.seconds.push_back(now() - t);
     }
     std::vector<std::uint8_t>().swap(matrixKeep);

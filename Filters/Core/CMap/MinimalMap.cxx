@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <memory>
 #include <cstdlib>
+#include <cstring>
 #include <atomic>
 #include <numeric>
 #include <thread>
@@ -469,24 +470,53 @@ private:
 };
 
 constexpr std::uint8_t kPopcount3[8] = { 0, 1, 1, 2, 1, 2, 2, 3 };
+constexpr std::size_t kSurfelBlock = 16; // pointels per entry of MinimalMap::surfelBlockBase_
+
+// Face bits (bits 0-2) of the `count` <= 16 matrix bytes from `m` on, counted.
+inline std::uint32_t face_bits_in(const std::uint8_t* m, std::size_t count)
+{
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+  constexpr std::uint64_t kFaces = 0x0707070707070707ull;
+  std::uint64_t w[2] = { 0, 0 };
+  std::memcpy(w, m, count); // only the bytes asked for are read
+  return std::uint32_t(__builtin_popcountll(w[0] & kFaces) + __builtin_popcountll(w[1] & kFaces));
+#else
+  std::uint32_t c = 0;
+  for (std::size_t k = 0; k < count; ++k)
+    c += kPopcount3[m[k] & 7u];
+  return c;
+#endif
+}
 
 struct MapBuilder
 {
   MinimalMap& m;
   Geo g;
 
-  // The index of present surfel (pointel i, normal nrm); `row` is i's pointel row
-  // (y + (ny + 1) z), which a caller walking the grid already knows.
-  std::uint32_t surfel_id_at(std::size_t i, std::size_t row, int nrm) const
+  // The index of present surfel (pointel i, normal nrm) in scan order (pointel, then normal).
+  std::uint32_t surfel_id_at(std::size_t i, int nrm) const
   {
-    return std::uint32_t(m.rowBase_[row] + m.rowOffset_[i] + kPopcount3[m.matrix_[i] & ((1u << nrm) - 1u) & 7u]);
+    const std::size_t start = i & ~(kSurfelBlock - 1), k = i - start;
+    const std::uint8_t* M = m.matrix_.data();
+    std::uint32_t before;
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+    if (start + kSurfelBlock <= m.matrix_.size())
+    {
+      // Two fixed-size loads (inlined), the bytes at and after i masked off.
+      constexpr std::uint64_t kFaces = 0x0707070707070707ull;
+      std::uint64_t w0, w1;
+      std::memcpy(&w0, M + start, 8);
+      std::memcpy(&w1, M + start + 8, 8);
+      const std::uint64_t m0 = k >= 8 ? ~0ull : (1ull << (8 * k)) - 1;
+      const std::uint64_t m1 = k > 8 ? (1ull << (8 * (k - 8))) - 1 : 0ull;
+      before = std::uint32_t(__builtin_popcountll(w0 & m0 & kFaces) + __builtin_popcountll(w1 & m1 & kFaces));
+    }
+    else
+#endif
+      before = face_bits_in(M + start, k);
+    return m.surfelBlockBase_[i / kSurfelBlock] + before + kPopcount3[M[i] & ((1u << nrm) - 1u) & 7u];
   }
-  std::uint32_t surfel_id(const int q[3], int nrm) const
-  {
-    return surfel_id_at(g.pidx(q), std::size_t(q[1]) + std::size_t(g.P[1]) * std::size_t(q[2]), nrm);
-  }
-  // How the pointel row changes one step down `axis`.
-  std::size_t row_step(int axis) const { return axis == 0 ? 0 : (axis == 1 ? 1 : std::size_t(g.P[1])); }
+  std::uint32_t surfel_id(const int q[3], int nrm) const { return surfel_id_at(g.pidx(q), nrm); }
 };
 
 MapStatus MinimalMap::build(const std::int32_t* regions, std::int32_t numberOfRegions,
@@ -548,27 +578,21 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
   MapBuilder B{ *this, Geo{ { nx, ny, nz }, { PX, PY, PZ }, regions_.data(), matrix_.data(), aux_.data() } };
   Geo& g = B.g;
 
-  // ---- surfel numbering: a base per pointel row and a 16-bit offset per pointel ----
-  rowBase_.assign(std::size_t(PY) * PZ + 1, 0);
-  rowOffset_.assign(P, 0);
+  // ---- surfel numbering: surfels in scan order, a base count per block of 16 pointels ----
+  surfelBlockBase_.assign((P + kSurfelBlock - 1) / kSurfelBlock, 0);
   std::uint64_t surfels = 0;
-  for (std::size_t row = 0; row < std::size_t(PY) * PZ; ++row)
+  for (std::size_t b = 0; b < surfelBlockBase_.size(); ++b)
   {
-    rowBase_[row] = surfels;
-    std::uint32_t off = 0;
-    for (int x = 0; x < PX; ++x)
-    {
-      const std::size_t i = row * std::size_t(PX) + std::size_t(x);
-      rowOffset_[i] = std::uint16_t(off);
-      off += kPopcount3[matrix_[i] & 7u];
-    }
-    surfels += off;
+    if (surfels >= 0x7FFFFFFFull)
+      return MapStatus::failure("too many boundary surfels for this build");
+    surfelBlockBase_[b] = std::uint32_t(surfels);
+    const std::size_t start = b * kSurfelBlock;
+    surfels += face_bits_in(matrix_.data() + start, std::min(kSurfelBlock, P - start));
   }
-  rowBase_.back() = surfels;
   counts_.surfels = surfels;
   counts_.level0 = 24ull * n;
   counts_.level1 = 8ull * surfels;
-  if (surfels >= 0xFFFFFFFFull)
+  if (surfels >= 0x7FFFFFFFull)
     return MapStatus::failure("too many boundary surfels for this build");
   if (!progress(0.05))
     return MapStatus{ false, true, "aborted" };
@@ -576,15 +600,18 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
   // ---- faces: union-find over surfels across linels of degree 2; a union that finds both
   // surfels already joined marks the linel as a candidate fictive edge ----
   const std::size_t stride[3] = { 1, std::size_t(PX), std::size_t(PX) * std::size_t(PY) };
-  std::vector<std::uint32_t> parent(surfels);
-  std::iota(parent.begin(), parent.end(), 0u);
+  // The union-find lives in surfelFace_ itself (a parent always has the smaller index, so the
+  // face ids can be written over it in one ascending pass afterwards).
+  surfelFace_.resize(surfels);
+  std::iota(surfelFace_.begin(), surfelFace_.end(), 0);
+  std::int32_t* parent = surfelFace_.data();
   // One surfel of each candidate fictive linel (for the faces' candidate counts).
   std::vector<std::uint32_t> candidateSurfel;
   auto find = [&](std::uint32_t i) {
-    while (parent[i] != i)
+    while (std::uint32_t(parent[i]) != i)
     {
       parent[i] = parent[parent[i]];
-      i = parent[i];
+      i = std::uint32_t(parent[i]);
     }
     return i;
   };
@@ -621,13 +648,13 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
           std::uint32_t sid[2];
           int cnt = 0;
           if (has0)
-            sid[cnt++] = B.surfel_id_at(pi, row, b);
+            sid[cnt++] = B.surfel_id_at(pi, b);
           if (has1)
-            sid[cnt++] = B.surfel_id_at(pi - stride[b], row - B.row_step(b), c);
+            sid[cnt++] = B.surfel_id_at(pi - stride[b], c);
           if (has2 && cnt < 2)
-            sid[cnt++] = B.surfel_id_at(pi - stride[c], row - B.row_step(c), b);
+            sid[cnt++] = B.surfel_id_at(pi - stride[c], b);
           if (has3 && cnt < 2)
-            sid[cnt++] = B.surfel_id_at(pi, row, c);
+            sid[cnt++] = B.surfel_id_at(pi, c);
           const std::uint32_t r0 = find(sid[0]), r1 = find(sid[1]);
           if (r0 == r1)
           {
@@ -635,29 +662,28 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
             candidateSurfel.push_back(sid[0]);
           }
           else if (r0 < r1)
-            parent[r1] = r0;
+            parent[r1] = std::int32_t(r0);
           else
-            parent[r0] = r1;
+            parent[r0] = std::int32_t(r1);
         }
       }
     }
   }
   // Compact face ids (in surfel order) and the faces' region pairs.
-  surfelFace_.assign(surfels, -1);
+  // Ascending: a root (its own parent) opens a face; any other surfel takes the face id already
+  // written over its parent, which has a smaller index and the same root.
   for (std::uint64_t s = 0; s < surfels; ++s)
   {
-    const std::uint32_t r = find(std::uint32_t(s));
-    if (r == s)
+    const std::int32_t up = parent[s];
+    if (std::uint64_t(up) == s)
     {
-      surfelFace_[s] = std::int32_t(faces_.size());
+      parent[s] = std::int32_t(faces_.size());
       faces_.emplace_back();
     }
     else
-      surfelFace_[s] = surfelFace_[r]; // r < s: already numbered
-    faces_[std::size_t(surfelFace_[s])].surfels++;
+      parent[s] = parent[up];
+    faces_[std::size_t(parent[s])].surfels++;
   }
-  parent.clear();
-  parent.shrink_to_fit();
   for (int z = 0; z < PZ; ++z)
     for (int y = 0; y < PY; ++y)
       for (int x = 0; x < PX; ++x)
@@ -723,17 +749,18 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
   // union-find pass: s0 = (p, b), s1 = (p - e_b, c); a degree-2 linel has s0 or s1 or s2).
   auto candidate_face = [&](std::size_t li, int a) {
     const int b = (a + 1) % 3, c = (a + 2) % 3;
-    const std::size_t row = li / std::size_t(PX);
     if ((matrix_[li] >> b) & 1u)
-      return surfelFace_[B.surfel_id_at(li, row, b)];
+      return surfelFace_[B.surfel_id_at(li, b)];
     if ((matrix_[li] >> c) & 1u)
-      return surfelFace_[B.surfel_id_at(li, row, c)];
+      return surfelFace_[B.surfel_id_at(li, c)];
     // Neither surfel at the corner: both others are present (degree 2).
-    return surfelFace_[B.surfel_id_at(li - stride[b], row - B.row_step(b), c)];
+    return surfelFace_[B.surfel_id_at(li - stride[b], c)];
   };
   {
-    // Edge degree of every pointel (kept + candidate linels), then peel degree-1 ends.
-    std::vector<std::uint8_t> degree(P, 0);
+    // Edge degree of every pointel (kept + candidate linels, at most 6) in bits 3-5 of aux_
+    // (free until the loop pass below), then peel degree-1 ends.
+    auto degree = [&](std::size_t i) { return (aux_[i] >> 3) & 7u; };
+    auto add_degree = [&](std::size_t i, int delta) { aux_[i] = std::uint8_t(int(aux_[i]) + 8 * delta); };
     std::vector<std::uint32_t> stack;
     for (std::size_t i = 0; i < P; ++i)
     {
@@ -743,8 +770,8 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
       for (int a = 0; a < 3; ++a)
         if (bits & (1u << a))
         {
-          degree[i]++;
-          degree[i + stride[a]]++;
+          add_degree(i, 1);
+          add_degree(i + stride[a], 1);
         }
     }
     for (std::size_t i = 0; i < P; ++i)
@@ -752,16 +779,16 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
         for (int a = 0; a < 3; ++a)
           if (aux_[i] & (1u << a))
           {
-            if (degree[i] == 1)
+            if (degree(i) == 1)
               stack.push_back(std::uint32_t(i));
-            if (degree[i + stride[a]] == 1)
+            if (degree(i + stride[a]) == 1)
               stack.push_back(std::uint32_t(i + stride[a]));
           }
     while (!stack.empty())
     {
       const std::size_t vi = stack.back();
       stack.pop_back();
-      if (degree[vi] != 1)
+      if (degree(vi) != 1)
         continue;
       // The one edge linel at vi: leaving it (bits of vi) or arriving (bits of vi - e_a).
       int v[3];
@@ -789,10 +816,13 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
       aux_[li] = std::uint8_t(aux_[li] & ~(1u << la));
       candidates[std::size_t(f)]--;
       const std::size_t wi = li == vi ? li + stride[la] : li;
-      degree[vi]--;
-      if (--degree[wi] == 1)
+      add_degree(vi, -1);
+      add_degree(wi, -1);
+      if (degree(wi) == 1)
         stack.push_back(std::uint32_t(wi));
     }
+    for (std::size_t i = 0; i < P; ++i)
+      aux_[i] = std::uint8_t(aux_[i] & ~0x38u);
   }
   if (!progress(0.45))
     return MapStatus{ false, true, "aborted" };

@@ -98,7 +98,7 @@ class MinimalMap
 {
 public:
   // Builds the minimal map of `regions` (from label_regions) whose intervoxel matrix is
-  // `matrix` (from compute_intervoxel_matrix). Keeps copies of both.
+  // `matrix` (from compute_intervoxel_matrix). Keeps a copy of the regions and takes the matrix.
   MapStatus build(const std::int32_t* regions, std::int32_t numberOfRegions, const int dims[3],
     std::vector<std::uint8_t> matrix, const MapOptions& options = {});
   // The same, taking over the region image (no copy).
@@ -109,6 +109,10 @@ public:
   CombinatorialMap3& map() { return map_; }
   const std::vector<std::uint8_t>& matrix() const { return matrix_; }
   const std::vector<std::int32_t>& regions() const { return regions_; }
+  // Hands the region image back to the caller (moved out, no copy). Afterwards the map answers
+  // only what needs no voxel: merging, find_region/find_face, faces(), the darts; region_topology,
+  // for_each_surfel and edge_chains need the image and must not be called.
+  std::vector<std::int32_t> release_regions() { return std::move(regions_); }
   std::int32_t number_of_regions() const { return numberOfRegions_; }
   const std::vector<MapFace>& faces() const { return faces_; }
   const LevelCounts& counts() const { return counts_; }
@@ -169,9 +173,10 @@ private:
   std::vector<std::uint8_t> aux_; // per pointel: bits 0-2 fictive linel, bit 6 final vertex
   std::vector<std::int32_t> regions_;
   std::vector<MapFace> faces_;
-  std::vector<std::int32_t> surfelFace_; // face id per present surfel (index via the row tables)
-  std::vector<std::uint64_t> rowBase_;   // first surfel index of each pointel row
-  std::vector<std::uint16_t> rowOffset_; // surfel index offset of each pointel inside its row
+  std::vector<std::int32_t> surfelFace_; // face id per present surfel (surfels numbered in scan order)
+  // Surfels before each block of kSurfelBlock pointels (a rank index over the matrix's face
+  // bits: 4 bytes per 16 pointels; the rest of a block is counted with popcounts).
+  std::vector<std::uint32_t> surfelBlockBase_;
   std::int32_t numberOfRegions_ = 0;
   int dims_[3] = { 0, 0, 0 };
   LevelCounts counts_;

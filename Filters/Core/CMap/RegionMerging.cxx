@@ -57,7 +57,7 @@ MapStatus segment_by_intensity(const float* values, const int dims[3], const Mer
     st = compute_intervoxel_matrix(initial.data(), dims, matrix, stage(0.1, 0.2));
     if (!st.ok)
       return st;
-    st = map.build(initial.data(), N, dims, std::move(matrix), stage(0.2, 0.6));
+    st = map.build(std::move(initial), N, dims, std::move(matrix), stage(0.2, 0.6));
     if (!st.ok)
       return st;
     report.initialDarts = map.map().number_of_darts();
@@ -67,14 +67,17 @@ MapStatus segment_by_intensity(const float* values, const int dims[3], const Mer
   std::vector<std::int64_t> count(static_cast<std::size_t>(N) + 1, 0);
   std::vector<double> sum(static_cast<std::size_t>(N) + 1, 0.0);
   std::vector<std::int64_t> valid(static_cast<std::size_t>(N) + 1, 0);
-  for (std::size_t i = 0; i < n; ++i)
   {
-    const double v = double(values[i]);
-    count[std::size_t(initial[i])]++;
-    if (!std::isnan(v))
+    const std::vector<std::int32_t>& region = map.regions(); // the initial partition, now the map's
+    for (std::size_t i = 0; i < n; ++i)
     {
-      sum[std::size_t(initial[i])] += v;
-      valid[std::size_t(initial[i])]++;
+      const double v = double(values[i]);
+      count[std::size_t(region[i])]++;
+      if (!std::isnan(v))
+      {
+        sum[std::size_t(region[i])] += v;
+        valid[std::size_t(region[i])]++;
+      }
     }
   }
   // NaN regions have no mean: they never merge by threshold.
@@ -194,6 +197,7 @@ MapStatus segment_by_intensity(const float* values, const int dims[3], const Mer
     report.mapCheck = map.check_valid();
 
   // 5. Canonical numbering of the merged partition.
+  initial = map.release_regions();
   for (std::size_t i = 0; i < n; ++i)
     initial[i] = find(initial[i]);
   st = label_regions(initial.data(), dims, regions, numberOfRegions, stage(0.8, 1.0));
