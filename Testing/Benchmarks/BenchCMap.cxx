@@ -22,7 +22,8 @@
 // measured): label_regions (6-connected components), compute_intervoxel_matrix with 1 thread and
 // with threads = 0 (all cores), MinimalMap::build (taking over the region image and the matrix,
 // as vtkVoxxCMapSegmenter does: no copy inside the timing), region_topology, and once the cell counts (CombinatorialMap3::count_cells, 0..3).
-// Memory: VmRSS after the input exists is the baseline; before each stage's first run the peak
+// Memory (blocks of 1 MiB and more mapped on their own, so that a freed one leaves the resident
+// size): VmRSS after the input exists is the baseline; before each stage's first run the peak
 // (VmHWM) is reset (clear_refs 5); the pipeline peak is the largest stage peak, and "beyond the
 // input" is that minus the baseline, per voxel. The timing repeats of the build keep a second
 // map alive and are not part of any memory figure. "beyond_region_image" is the same from the
@@ -67,6 +68,8 @@
 #include <thread>
 #include <unordered_map>
 #include <vector>
+
+#include <malloc.h> // mallopt (glibc)
 
 #include "BenchUtil.h"
 #include "CMapScenes.h"
@@ -624,6 +627,10 @@ int run_segment(const Args& a)
 
 int main(int argc, char** argv)
 {
+  // Every block of 1 MiB or more is its own mapping, given back when freed: glibc's dynamic
+  // threshold would otherwise keep a freed large block (an earlier repeat's output) in the heap,
+  // and the resident size would count it in the next stage's peak.
+  mallopt(M_MMAP_THRESHOLD, 1 << 20);
   const std::string mode = argc > 1 ? argv[1] : "";
   Args a;
   if (mode == "versions")

@@ -137,6 +137,18 @@ inline std::uint64_t slot_key(const Geo& g, const Slot& s)
     std::uint64_t(s.side);
 }
 
+// The slot of a key (slot_key's inverse). Flipping the side of a key is key ^ 1.
+inline Slot slot_of_key(const Geo& g, std::uint64_t key)
+{
+  Slot s;
+  s.side = int(key & 1u);
+  s.k = int((key >> 1) & 3u);
+  const std::uint64_t linel = key >> 3;
+  s.a = int(linel % 3u);
+  g.coords(std::size_t(linel / 3u), s.p);
+  return s;
+}
+
 // The other endpoint of linel (p, a) seen from v.
 inline void other_end(const LinelRef& l, const int v[3], int w[3])
 {
@@ -148,14 +160,17 @@ inline void other_end(const LinelRef& l, const int v[3], int w[3])
 }
 
 // Gives every closed chain of edge linels without a vertex (bit `vertexBit` of vflags) one, at
-// the corner of its first linel in scan order. Only linels with both ends off vertices can be on
-// such a loop, so only those are walked (each once: a walk stops at a vertex or at a linel
-// already walked). A walk's next linel at a pointel is the first remaining one (kept edge, or
-// fictive when g.A is set) other than the linel it came by, in linels_at's order (+x, -x, +y,
-// ...). Works on linear indices (no coordinates per step). `scratch` bits 3-5 mark walked linels
-// and are cleared at the end.
+// its smallest pointel (the corner of its first linel in scan order). A pointel off the vertices
+// has exactly two remaining linels (kept edges, or fictive ones when g.A is set; any other
+// number makes a vertex), so the chains through such pointels are disjoint paths or loops: the
+// scan starts a walk at each pointel not yet walked that is the lower corner of a remaining
+// linel, and the walk follows the chain until a vertex, a pointel already walked, or its start
+// (a loop: the first walk on a loop starts at its smallest pointel, as no other walk enters it).
+// The next linel at a pointel is the first remaining one other than the linel it came by, in
+// linels_at's order (+x, -x, +y, ...). Works on linear indices. Bit `markBit` of `marks` (zero
+// on entry) marks walked pointels and is cleared at the end: one bit a pointel, no list.
 void close_vertexless_loops(const Geo& g, std::uint8_t* vflags, std::uint8_t vertexBit,
-  std::uint8_t* scratch)
+  std::uint8_t* marks, std::uint8_t markBit)
 {
   const std::size_t stride[3] = { 1, std::size_t(g.P[0]), std::size_t(g.P[0]) * std::size_t(g.P[1]) };
   const std::size_t P = stride[2] * std::size_t(g.P[2]);
@@ -163,75 +178,71 @@ void close_vertexless_loops(const Geo& g, std::uint8_t* vflags, std::uint8_t ver
   auto remains = [&](std::size_t p, int a, int c) {
     return c < g.n[a] && ((g.M[p] & (kEdgeX << a)) || (g.A && (g.A[p] & (1u << a))));
   };
-  std::vector<std::size_t> touched;
-  auto visited = [&](std::size_t p, int a) { return (scratch[p] >> (3 + a)) & 1u; };
-  auto visit = [&](std::size_t p, int a) {
-    if (!(scratch[p] & 0x38u))
-      touched.push_back(p);
-    scratch[p] = std::uint8_t(scratch[p] | (1u << (3 + a)));
-  };
+  auto walked = [&](std::size_t p) { return (marks[p] & markBit) != 0; };
+  auto mark = [&](std::size_t p) { marks[p] = std::uint8_t(marks[p] | markBit); };
   for (std::size_t i = 0; i < P; ++i) // scan order, x fastest
   {
     // Most pointels bear no edge: a byte test before any coordinate is computed.
-    if (!((g.M[i] & (kEdgeX | kEdgeY | kEdgeZ)) || (g.A && (g.A[i] & 7u))) || (vflags[i] & vertexBit))
+    if (!((g.M[i] & (kEdgeX | kEdgeY | kEdgeZ)) || (g.A && (g.A[i] & 7u))) || (vflags[i] & vertexBit) ||
+      walked(i))
       continue;
     int c0[3];
     g.coords(i, c0);
-    for (int a = 0; a < 3; ++a)
+    int a = 0;
+    while (a < 3 && !remains(i, a, c0[a]))
+      ++a;
+    if (a == 3)
+      continue; // its linels all end here (it is their upper corner)
+    mark(i);
+    std::size_t v = i + stride[a];
+    if ((vflags[v] & vertexBit) || walked(v))
+      continue;
+    int vc[3] = { c0[0], c0[1], c0[2] };
+    vc[a] += 1;
+    mark(v);
+    std::size_t lp = i; // the linel walked in by: (lp, la)
+    int la = a;
+    bool loop = false;
+    for (;;)
     {
-      if (!remains(i, a, c0[a]) || visited(i, a))
-        continue;
-      std::size_t v = i + stride[a];
-      if (vflags[v] & vertexBit)
-        continue;
-      int vc[3] = { c0[0], c0[1], c0[2] };
-      vc[a] += 1;
-      visit(i, a);
-      std::size_t lp = i; // the linel walked in by: (lp, la)
-      int la = a;
-      bool loop = false;
-      for (;;)
+      std::size_t np = 0;
+      int na = -1;
+      for (int b = 0; b < 3 && na < 0; ++b)
       {
-        std::size_t np = 0;
-        int na = -1;
-        for (int b = 0; b < 3 && na < 0; ++b)
+        if (remains(v, b, vc[b]) && !(v == lp && b == la))
         {
-          if (remains(v, b, vc[b]) && !(v == lp && b == la))
-          {
-            np = v;
-            na = b;
-          }
-          else if (vc[b] > 0 && remains(v - stride[b], b, vc[b] - 1) && !(v - stride[b] == lp && b == la))
-          {
-            np = v - stride[b];
-            na = b;
-          }
+          np = v;
+          na = b;
         }
-        if (na < 0)
-          break;
-        if (np == i && na == a)
+        else if (vc[b] > 0 && remains(v - stride[b], b, vc[b] - 1) && !(v - stride[b] == lp && b == la))
         {
-          loop = true;
-          break;
+          np = v - stride[b];
+          na = b;
         }
-        if (visited(np, na))
-          break;
-        visit(np, na);
-        const bool forward = np == v; // the linel leaves v: its other end is one step on
-        const std::size_t w = forward ? v + stride[na] : np;
-        if (vflags[w] & vertexBit)
-          break;
-        vc[na] += forward ? 1 : -1;
-        lp = np;
-        la = na;
-        v = w;
       }
-      if (loop)
-        vflags[i] = std::uint8_t(vflags[i] | vertexBit);
+      if (na < 0)
+        break;
+      const bool forward = np == v; // the linel leaves v: its other end is one step on
+      const std::size_t w = forward ? v + stride[na] : np;
+      if (w == i)
+      {
+        loop = true;
+        break;
+      }
+      if ((vflags[w] & vertexBit) || walked(w))
+        break;
+      mark(w);
+      vc[na] += forward ? 1 : -1;
+      lp = np;
+      la = na;
+      v = w;
     }
+    if (loop)
+      vflags[i] = std::uint8_t(vflags[i] | vertexBit);
   }
-  for (std::size_t k : touched) // only the linels visited: no second pass over every pointel
-    scratch[k] = std::uint8_t(scratch[k] & ~0x38u);
+  const std::uint8_t keep = std::uint8_t(~markBit);
+  for (std::size_t k = 0; k < P; ++k)
+    marks[k] &= keep;
 }
 
 } // namespace
@@ -263,8 +274,12 @@ VOXX_INSTANTIATE(unsigned long long)
 
 namespace
 {
+// Bit 7 of a matrix byte while the matrix pass runs: a degree-2 pointel whose vertex bit awaits
+// the exact test (cleared by the pass; the finished matrix uses bits 0-6 only).
+constexpr std::uint8_t kPending = 0x80u;
+
 // One pointel row of the intervoxel matrix: intervoxel::pointel_bits (face bits, edge bits, the
-// vertex bit where the local edge degree is neither 0 nor 2, and `two` where it is 2 and the
+// vertex bit where the local edge degree is neither 0 nor 2, and kPending where it is 2 and the
 // pointel is not inside a straight run of one edge) for every pointel x of the row. The function
 // is inlined and branch-free, so the compiler vectorises this loop (checked: the matrix pass is
 // as fast as with the arithmetic written out here); the GPU twin calls the same function.
@@ -272,15 +287,14 @@ namespace
 // zero before (x = -1) and after (x = nx); pointel x reads their entries x and x + 1.
 void matrix_row(const std::int32_t* __restrict A, const std::int32_t* __restrict B,
   const std::int32_t* __restrict C, const std::int32_t* __restrict D, std::uint8_t* __restrict out,
-  std::uint8_t* __restrict two, int PX)
+  int PX)
 {
   for (int x = 0; x < PX; ++x)
   {
     const std::int32_t a = A[x + 1], a0 = A[x], b = B[x + 1], b0 = B[x];
     const std::int32_t c = C[x + 1], c0 = C[x], d = D[x + 1], d0 = D[x];
     std::int32_t t, degree;
-    out[x] = pointel_bits(a, a0, b, b0, c, c0, d, d0, t, degree);
-    two[x] = std::uint8_t(t);
+    out[x] = std::uint8_t(pointel_bits(a, a0, b, b0, c, c0, d, d0, t, degree) | (t ? kPending : 0u));
   }
 }
 } // namespace
@@ -300,19 +314,16 @@ MapStatus compute_intervoxel_matrix(const std::int32_t* regions, const int dims[
   // Pass 1 (threads over pointel planes): face and edge bits, and the vertex bit wherever the
   // local edge degree decides it (!= 2); degree-2 pointels are listed for the exact test.
   const int threads = std::max(1, std::min(thread_count(options.numberOfThreads), PZ));
-  std::vector<std::vector<std::uint32_t>> degreeTwo(static_cast<std::size_t>(threads));
   std::atomic<int> nextPlane{ 0 };
   std::atomic<int> planesDone{ 0 };
   std::atomic<bool> abort{ false };
   auto worker = [&](int t) {
-    std::vector<std::uint32_t>& two = degreeTwo[std::size_t(t)];
     // Voxel rows padded with one zero before (x = -1) and after (x = nx): pointel x reads
     // voxels x - 1 and x of each of the four rows around its pointel row.
     const std::vector<std::int32_t> zeros(std::size_t(nx) + 2, 0);
     std::vector<std::int32_t> padded[4];
     for (auto& r : padded)
       r.assign(std::size_t(nx) + 2, 0);
-    std::vector<std::uint8_t> degree2(std::size_t(PX), 0);
     for (;;)
     {
       const int z = nextPlane.fetch_add(1);
@@ -339,12 +350,7 @@ MapStatus compute_intervoxel_matrix(const std::int32_t* regions, const int dims[
         const std::int32_t* __restrict C = rows[2];
         const std::int32_t* __restrict D = rows[3];
         std::uint8_t* __restrict out = M + std::size_t(PX) * (std::size_t(y) + std::size_t(PY) * std::size_t(z));
-        std::uint8_t* __restrict two2 = degree2.data();
-        matrix_row(A, B, C, D, out, two2, PX);
-        const std::size_t rowStart = std::size_t(PX) * (std::size_t(y) + std::size_t(PY) * std::size_t(z));
-        for (int x = 0; x < PX; ++x)
-          if (two2[x])
-            two.push_back(std::uint32_t(rowStart + std::size_t(x)));
+        matrix_row(A, B, C, D, out, PX);
       }
       const int done = ++planesDone;
       if (t == 0 && options.progress && !options.progress(0.8 * double(done) / double(PZ)))
@@ -361,38 +367,41 @@ MapStatus compute_intervoxel_matrix(const std::int32_t* regions, const int dims[
   }
   if (abort)
     return MapStatus{ false, true, "aborted" };
-  // Pass 2: degree-2 pointels need the face-by-face test (rare, local), then closed chains
-  // without a vertex get one at their first pointel in scan order.
+  // Pass 2: degree-2 pointels (kPending) need the face-by-face test (rare, local), then closed
+  // chains without a vertex get one at their first pointel in scan order. The test at a pointel
+  // reads face and edge bits of its own plane and the two beside it, never vertex or pending
+  // bits; a pointel's byte is written only by the thread deciding it. Even planes first, then
+  // odd ones: no thread writes a plane that another reads.
   Geo g{ { nx, ny, nz }, { PX, PY, PZ }, regions, M, nullptr };
+  const std::size_t planeSize = std::size_t(PX) * std::size_t(PY);
+  for (int parity = 0; parity < 2; ++parity)
   {
-    // The test only reads the matrix: each thread decides its own list, the bits are set after.
-    std::vector<std::vector<std::uint32_t>> decided(degreeTwo.size());
-    auto decide = [&](std::size_t t) {
-      for (std::uint32_t i : degreeTwo[t])
+    std::atomic<int> next{ 0 };
+    auto decide = [&]() {
+      for (;;)
       {
-          int v[3];
-        g.coords(i, v);
-        if (needs_vertex(g, v))
-          decided[t].push_back(i);
+        const int z = parity + 2 * next.fetch_add(1);
+        if (z >= PZ)
+          return;
+        std::uint8_t* plane = M + planeSize * std::size_t(z);
+        for (std::size_t k = 0; k < planeSize; ++k)
+          if (plane[k] & kPending)
+          {
+            const int v[3] = { int(k % std::size_t(PX)), int(k / std::size_t(PX)), z };
+            const bool vertex = needs_vertex(g, v);
+            plane[k] = std::uint8_t((plane[k] & ~kPending) | (vertex ? kVertex : 0u));
+          }
       }
     };
     std::vector<std::thread> pool;
-    for (std::size_t t = 1; t < degreeTwo.size(); ++t)
-      pool.emplace_back(decide, t);
-    decide(0);
+    for (int t = 1; t < threads; ++t)
+      pool.emplace_back(decide);
+    decide();
     for (auto& th : pool)
       th.join();
-    for (const auto& list : decided)
-      for (std::uint32_t i : list)
-        M[i] |= kVertex;
   }
-  // Loops: use a scratch byte array (bits 3-5) for "visited".
-  // calloc: large blocks come as lazily zeroed pages, so only the pages the walks touch cost.
-  std::unique_ptr<std::uint8_t, decltype(&std::free)> scratch(
-    static_cast<std::uint8_t*>(std::calloc(P, 1)), &std::free);
-  if (!scratch)
-    return MapStatus::failure("out of memory for the loop scratch (" + std::to_string(P) + " bytes)");
-  close_vertexless_loops(g, M, kVertex, scratch.get());
+  // Loops: bit 7, free again, marks the walked pointels.
+  close_vertexless_loops(g, M, kVertex, M, kPending);
   if (options.progress)
     options.progress(1.0);
   return {};
@@ -420,43 +429,42 @@ std::array<int, 3> MinimalMap::pointel_coords(std::uint32_t p) const
 }
 
 // ---------------------------------------------------------------------------------------------
-// Open-addressing hash map from slot keys to darts (linear probing, power-of-two capacity at
+// Open-addressing hash index of the darts by slot key (linear probing, power-of-two capacity at
 // least twice the size): one or two cache misses a lookup where a binary search over millions
-// of sorted keys takes twenty.
+// of sorted keys takes twenty. It stores dart ids only (4 bytes an entry) and reads the keys
+// from `keys`, the darts' key array, which must outlive it and stay unchanged.
 class SlotTable
 {
 public:
-  explicit SlotTable(std::size_t n)
+  explicit SlotTable(const std::vector<std::uint64_t>& keys)
+    : keys_(keys)
   {
     std::size_t cap = 16;
-    while (cap < 2 * n)
+    while (cap < 2 * keys.size())
       cap <<= 1;
-    keys_.assign(cap, kEmpty);
-    values_.assign(cap, kNullDart);
+    darts_.assign(cap, kNullDart);
     mask_ = cap - 1;
-  }
-  void insert(std::uint64_t key, Dart d)
-  {
-    std::size_t i = hash(key) & mask_;
-    while (keys_[i] != kEmpty)
-      i = (i + 1) & mask_;
-    keys_[i] = key;
-    values_[i] = d;
+    for (std::size_t d = 0; d < keys.size(); ++d)
+    {
+      std::size_t i = hash(keys[d]) & mask_;
+      while (darts_[i] != kNullDart)
+        i = (i + 1) & mask_;
+      darts_[i] = Dart(d);
+    }
   }
   Dart find(std::uint64_t key) const
   {
     std::size_t i = hash(key) & mask_;
-    while (keys_[i] != kEmpty)
+    while (darts_[i] != kNullDart)
     {
-      if (keys_[i] == key)
-        return values_[i];
+      if (keys_[darts_[i]] == key)
+        return darts_[i];
       i = (i + 1) & mask_;
     }
     return kNullDart;
   }
 
 private:
-  static constexpr std::uint64_t kEmpty = ~std::uint64_t(0);
   static std::size_t hash(std::uint64_t k)
   {
     k ^= k >> 33;
@@ -464,22 +472,31 @@ private:
     k ^= k >> 33;
     return std::size_t(k);
   }
-  std::vector<std::uint64_t> keys_;
-  std::vector<Dart> values_;
+  const std::vector<std::uint64_t>& keys_;
+  std::vector<Dart> darts_;
   std::size_t mask_ = 0;
 };
 
 constexpr std::uint8_t kPopcount3[8] = { 0, 1, 1, 2, 1, 2, 2, 3 };
 constexpr std::size_t kSurfelBlock = 16; // pointels per entry of MinimalMap::surfelBlockBase_
 
+// The face bits (bits 0-2 of each byte) set in the eight matrix bytes packed in w: per-byte sums
+// of the three bits, then the bytes added by one multiplication (no popcount instruction needed;
+// the x86-64 baseline has none, and __builtin_popcountll would call libgcc).
+inline std::uint32_t face_bits_of_word(std::uint64_t w)
+{
+  constexpr std::uint64_t kOnes = 0x0101010101010101ull;
+  const std::uint64_t perByte = (w & kOnes) + ((w >> 1) & kOnes) + ((w >> 2) & kOnes);
+  return std::uint32_t((perByte * kOnes) >> 56);
+}
+
 // Face bits (bits 0-2) of the `count` <= 16 matrix bytes from `m` on, counted.
 inline std::uint32_t face_bits_in(const std::uint8_t* m, std::size_t count)
 {
 #if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
-  constexpr std::uint64_t kFaces = 0x0707070707070707ull;
   std::uint64_t w[2] = { 0, 0 };
   std::memcpy(w, m, count); // only the bytes asked for are read
-  return std::uint32_t(__builtin_popcountll(w[0] & kFaces) + __builtin_popcountll(w[1] & kFaces));
+  return face_bits_of_word(w[0]) + face_bits_of_word(w[1]);
 #else
   std::uint32_t c = 0;
   for (std::size_t k = 0; k < count; ++k)
@@ -494,6 +511,9 @@ struct MapBuilder
   Geo g;
 
   // The index of present surfel (pointel i, normal nrm) in scan order (pointel, then normal).
+#if defined(__GNUC__)
+  __attribute__((always_inline))
+#endif
   std::uint32_t surfel_id_at(std::size_t i, int nrm) const
   {
     const std::size_t start = i & ~(kSurfelBlock - 1), k = i - start;
@@ -503,19 +523,21 @@ struct MapBuilder
     if (start + kSurfelBlock <= m.matrix_.size())
     {
       // Two fixed-size loads (inlined), the bytes at and after i masked off.
-      constexpr std::uint64_t kFaces = 0x0707070707070707ull;
       std::uint64_t w0, w1;
       std::memcpy(&w0, M + start, 8);
       std::memcpy(&w1, M + start + 8, 8);
       const std::uint64_t m0 = k >= 8 ? ~0ull : (1ull << (8 * k)) - 1;
       const std::uint64_t m1 = k > 8 ? (1ull << (8 * (k - 8))) - 1 : 0ull;
-      before = std::uint32_t(__builtin_popcountll(w0 & m0 & kFaces) + __builtin_popcountll(w1 & m1 & kFaces));
+      before = face_bits_of_word(w0 & m0) + face_bits_of_word(w1 & m1);
     }
     else
 #endif
       before = face_bits_in(M + start, k);
     return m.surfelBlockBase_[i / kSurfelBlock] + before + kPopcount3[M[i] & ((1u << nrm) - 1u) & 7u];
   }
+#if defined(__GNUC__)
+  __attribute__((always_inline))
+#endif
   std::uint32_t surfel_id(const int q[3], int nrm) const { return surfel_id_at(g.pidx(q), nrm); }
 };
 
@@ -605,8 +627,6 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
   surfelFace_.resize(surfels);
   std::iota(surfelFace_.begin(), surfelFace_.end(), 0);
   std::int32_t* parent = surfelFace_.data();
-  // One surfel of each candidate fictive linel (for the faces' candidate counts).
-  std::vector<std::uint32_t> candidateSurfel;
   auto find = [&](std::uint32_t i) {
     while (std::uint32_t(parent[i]) != i)
     {
@@ -659,7 +679,6 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
           if (r0 == r1)
           {
             aux_[pi] = std::uint8_t(aux_[pi] | (1u << a));
-            candidateSurfel.push_back(sid[0]);
           }
           else if (r0 < r1)
             parent[r1] = std::int32_t(r0);
@@ -741,10 +760,6 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
             }
         }
       }
-  for (std::uint32_t sid : candidateSurfel)
-    candidates[std::size_t(surfelFace_[sid])]++;
-  candidateSurfel.clear();
-  candidateSurfel.shrink_to_fit();
   // The face of a candidate linel from one of its two surfels, named directly (as in the
   // union-find pass: s0 = (p, b), s1 = (p - e_b, c); a degree-2 linel has s0 or s1 or s2).
   auto candidate_face = [&](std::size_t li, int a) {
@@ -756,6 +771,19 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
     // Neither surfel at the corner: both others are present (degree 2).
     return surfelFace_[B.surfel_id_at(li - stride[b], c)];
   };
+  // Candidates per face, needed only on faces without a kept edge (closed surfaces: the count
+  // keeps their last candidate); about one per surfel on flat faces, so counted from the marks
+  // rather than listed, and only when such a face exists.
+  if (std::find(bounded.begin(), bounded.end(), std::uint8_t(0)) != bounded.end())
+    for (std::size_t i = 0; i < P; ++i)
+      if (aux_[i] & 7u)
+        for (int a = 0; a < 3; ++a)
+          if (aux_[i] & (1u << a))
+          {
+            const std::int32_t f = candidate_face(i, a);
+            if (!bounded[std::size_t(f)])
+              candidates[std::size_t(f)]++;
+          }
   {
     // Edge degree of every pointel (kept + candidate linels, at most 6) in bits 3-5 of aux_
     // (free until the loop pass below), then peel degree-1 ends.
@@ -814,7 +842,8 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
       if (!bounded[std::size_t(f)] && candidates[std::size_t(f)] <= 1)
         continue; // the last edge of a face without a boundary (a closed surface) stays
       aux_[li] = std::uint8_t(aux_[li] & ~(1u << la));
-      candidates[std::size_t(f)]--;
+      if (!bounded[std::size_t(f)])
+        candidates[std::size_t(f)]--;
       const std::size_t wi = li == vi ? li + stride[la] : li;
       add_degree(vi, -1);
       add_degree(wi, -1);
@@ -879,12 +908,13 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
             decide(w);
           }
       }
-  close_vertexless_loops(g, aux_.data(), 0x40u, aux_.data());
+  close_vertexless_loops(g, aux_.data(), 0x40u, aux_.data(), 0x08u);
   if (!progress(0.55))
     return MapStatus{ false, true, "aborted" };
 
   // ---- darts: one per slot leaving a vertex ----
-  std::vector<Slot> departing;
+  // Darts as slot keys (8 bytes each; slot_of_key gives the slot back).
+  std::vector<std::uint64_t> departing;
   std::uint64_t dartCount = 0;
   for (int pass = 0; pass < 2; ++pass)
   {
@@ -910,7 +940,7 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
               if (pass == 0)
                 ++dartCount;
               else
-                departing.push_back(Slot{ { l[j].p[0], l[j].p[1], l[j].p[2] }, l[j].a, k, side });
+                departing.push_back(slot_key(g, Slot{ { l[j].p[0], l[j].p[1], l[j].p[2] }, l[j].a, k, side }));
             }
         }
     if (pass == 0)
@@ -924,21 +954,18 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
   }
   const std::size_t D = departing.size();
   counts_.level3 = D;
-  SlotTable depKeys(D), arrKeys(D);
-  for (std::size_t d = 0; d < D; ++d)
-    depKeys.insert(slot_key(g, departing[d]), Dart(d));
-  auto lookup = [](const SlotTable& keys, std::uint64_t k) { return keys.find(k); };
+  const SlotTable depKeys(departing);
   // Trace each dart along its edge to the next vertex. The dart of the same edge and face in
   // the other volume runs the same path backwards, so it is filled in without tracing.
-  std::vector<Slot> arriving(D);
-  std::vector<std::uint8_t> traced(D, 0);
+  constexpr std::uint64_t kUntraced = ~std::uint64_t(0);
+  std::vector<std::uint64_t> arriving(D, kUntraced);
   for (std::size_t d = 0; d < D; ++d)
   {
     if ((d & 0xFFFF) == 0 && !progress(0.55 + 0.3 * double(d) / double(D)))
       return MapStatus{ false, true, "aborted" };
-    if (traced[d])
+    if (arriving[d] != kUntraced)
       continue;
-    Slot s = departing[d];
+    Slot s = slot_of_key(g, departing[d]);
     for (std::size_t guard = 0;; ++guard)
     {
       int e[3];
@@ -950,33 +977,25 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
       if (!ok || guard > 4 * P)
         return MapStatus::failure("internal error: inconsistent boundary while tracing a dart");
     }
-    arriving[d] = s;
-    traced[d] = 1;
-    Slot back = s;
-    back.side = 1 - s.side;
-    const Dart twin = lookup(depKeys, slot_key(g, back));
+    arriving[d] = slot_key(g, s);
+    const Dart twin = depKeys.find(arriving[d] ^ 1u); // the same slot, other side
     if (twin == kNullDart)
       return MapStatus::failure("internal error: a dart has no twin in the other volume");
-    arriving[twin] = departing[d];
-    arriving[twin].side = 1 - departing[d].side;
-    traced[twin] = 1;
+    arriving[twin] = departing[d] ^ 1u;
   }
-  for (std::size_t d = 0; d < D; ++d)
-    arrKeys.insert(slot_key(g, arriving[d]), Dart(d));
+  const SlotTable arrKeys(arriving);
   map_.reserve(D);
   for (std::size_t d = 0; d < D; ++d)
     map_.create_dart();
   for (std::size_t d = 0; d < D; ++d)
   {
-    const Slot& s = departing[d];
+    const Slot s = slot_of_key(g, departing[d]);
     bool ok = true;
-    const Slot next = rotate(g, arriving[d], ok);
-    Slot flip = s;
-    flip.side = 1 - s.side;
+    const Slot next = rotate(g, slot_of_key(g, arriving[d]), ok);
     const Slot partner = wedge_partner(g, s);
-    const Dart d1 = ok ? lookup(depKeys, slot_key(g, next)) : kNullDart;
-    const Dart d3 = lookup(arrKeys, slot_key(g, flip));
-    const Dart d2 = partner.k >= 0 ? lookup(arrKeys, slot_key(g, partner)) : kNullDart;
+    const Dart d1 = ok ? depKeys.find(slot_key(g, next)) : kNullDart;
+    const Dart d3 = arrKeys.find(departing[d] ^ 1u); // the same slot, other side
+    const Dart d2 = partner.k >= 0 ? arrKeys.find(slot_key(g, partner)) : kNullDart;
     if (d1 == kNullDart || d2 == kNullDart || d3 == kNullDart)
       return MapStatus::failure("internal error: a dart has no beta1/beta2/beta3 partner");
     map_.link_beta1(Dart(d), d1);
