@@ -93,8 +93,18 @@ constexpr int TileX = 32;
 
 // Separable: the block (TileX × tileY threads) owns output columns [bx·TileX, +TileX) ×
 // [by·tileY, +tileY) and slices [z0, z1]; blockIdx.z = zChunk + zChunks · component.
-// Shared memory: P (rows × (TileX + 2 rx)) loaded input, T (rows × TileX) the x pass, R the ring
-// (2 rz + 1 slices of tileY × TileX), then two flags arrays.
+// Shared memory: the tile's row and column offsets into the input (-1: a zero; mapped once,
+// they do not change along z), the weights, P (rows × (TileX + 2 rx)) loaded input, T (rows ×
+// TileX) the x pass, R the ring (2 rz + 1 slices of tileY × TileX), then two flags arrays.
+// separable_smem_bytes gives its size.
+__host__ __device__ inline std::size_t separable_smem_bytes(int tileY, const int r[3], std::size_t accSize)
+{
+  const std::size_t rows = std::size_t(tileY) + 2 * r[1], px = std::size_t(TileX) + 2 * r[0];
+  const std::size_t nw = std::size_t(2 * r[0] + 1) + std::size_t(2 * r[1] + 1) + std::size_t(2 * r[2] + 1);
+  return (rows + px) * sizeof(long long) +
+    (nw + rows * px + rows * TileX + std::size_t(2 * r[2] + 1) * tileY * TileX) * accSize + rows + (2 * r[2] + 1);
+}
+
 template <class In, class Out, class Acc>
 __global__ void separable_kernel(const In* __restrict__ in, Out* __restrict__ out, Geometry g,
   Weights<Acc> w, int tileY, int zChunk, int zChunks)
@@ -104,7 +114,12 @@ __global__ void separable_kernel(const In* __restrict__ in, Out* __restrict__ ou
   const int rows = tileY + 2 * ry;
   const int px = TileX + 2 * rx;
   const int ringN = 2 * rz + 1;
-  Acc* P = reinterpret_cast<Acc*>(smem);
+  long long* rowOff = reinterpret_cast<long long*>(smem);
+  long long* colOff = rowOff + rows;
+  Acc* wx = reinterpret_cast<Acc*>(colOff + px);
+  Acc* wy = wx + (2 * rx + 1);
+  Acc* wz = wy + (2 * ry + 1);
+  Acc* P = wz + (2 * rz + 1);
   Acc* T = P + rows * px;
   Acc* R = T + rows * TileX;
   unsigned char* rowZero = reinterpret_cast<unsigned char*>(R + ringN * tileY * TileX);
@@ -121,6 +136,29 @@ __global__ void separable_kernel(const In* __restrict__ in, Out* __restrict__ ou
   const bool active = ox < g.outDims[0] && oy < g.outDims[1];
   const long long sx = g.comps, sy = g.inDims[0] * g.comps, sz = g.inDims[1] * g.inDims[0] * g.comps;
 
+  // Once per block: row j is output row ty0 - ry + j, column i output column tx0 - rx + i; only
+  // the rows and columns some output of the image needs are read (the others, and those the
+  // boundary policy makes zero, are -1), and the weights.
+  for (int j = tid; j < rows; j += nthreads)
+  {
+    const long long gy = ty0 - ry + j;
+    const long long ly = (gy < -ry || gy >= g.outDims[1] + ry) ? -1 : g.map(1, g.out0[1] + gy);
+    rowOff[j] = ly < 0 ? -1 : ly * sy;
+    rowZero[j] = (gy < -ry || gy >= g.outDims[1] + ry) ? 1 : (g.map(1, g.out0[1] + gy) < 0);
+  }
+  for (int i = tid; i < px; i += nthreads)
+  {
+    const long long gx = tx0 - rx + i;
+    const long long lx = (gx < -rx || gx >= g.outDims[0] + rx) ? -1 : g.map(0, g.out0[0] + gx);
+    colOff[i] = lx < 0 ? -1 : lx * sx + c;
+  }
+  for (int k = tid; k < 2 * rx + 1; k += nthreads)
+    wx[k] = w.wx[k];
+  for (int k = tid; k < 2 * ry + 1; k += nthreads)
+    wy[k] = w.wy[k];
+  for (int k = tid; k < 2 * rz + 1; k += nthreads)
+    wz[k] = w.wz[k];
+
   for (long long pos = z0 - rz; pos <= z1 + rz; ++pos)
   {
     const int slot = static_cast<int>((pos - (z0 - rz)) % ringN);
@@ -133,28 +171,17 @@ __global__ void separable_kernel(const In* __restrict__ in, Out* __restrict__ ou
     }
     if (lz >= 0)
     {
-      // Load: row j is output row ty0 - ry + j, column i output column tx0 - rx + i (only the
-      // columns and rows some output of the image needs are read; the rest are never used).
-      for (int j = tid; j < rows; j += nthreads)
+      // Load the slice's tile from the offsets mapped above.
+      const In* slice = in + lz * sz;
+      for (int j = threadIdx.y; j < rows; j += tileY)
       {
-        const long long gy = ty0 - ry + j;
-        rowZero[j] = (gy < -ry || gy >= g.outDims[1] + ry) ? 1 : (g.map(1, g.out0[1] + gy) < 0);
-      }
-      for (int e = tid; e < rows * px; e += nthreads)
-      {
-        const int j = e / px, i = e - j * px;
-        const long long gy = ty0 - ry + j, gx = tx0 - rx + i;
-        Acc v = Acc(0);
-        if (gy >= -ry && gy < g.outDims[1] + ry && gx >= -rx && gx < g.outDims[0] + rx)
+        const long long ro = rowOff[j];
+        Acc* dst = P + j * px;
+        for (int i = threadIdx.x; i < px; i += TileX)
         {
-          const long long ly = g.map(1, g.out0[1] + gy);
-          const long long lx = g.map(0, g.out0[0] + gx);
-          if (ly >= 0 && lx >= 0)
-          {
-            v = static_cast<Acc>(in[lz * sz + ly * sy + lx * sx + c]);
-          }
+          const long long co = colOff[i];
+          dst[i] = (ro >= 0 && co >= 0) ? static_cast<Acc>(slice[ro + co]) : Acc(0);
         }
-        P[e] = v;
       }
       __syncthreads();
       // x pass (convolve_line): T[j][i] from P[j][i .. i + 2 rx].
@@ -165,14 +192,14 @@ __global__ void separable_kernel(const In* __restrict__ in, Out* __restrict__ ou
         Acc d;
         if (rx == 0)
         {
-          d = w.wx[0] * src[0];
+          d = wx[0] * src[0];
         }
         else if (w.xSymmetric)
         {
-          d = w.wx[rx] * src[rx];
+          d = wx[rx] * src[rx];
           for (int k = 0; k < rx; ++k)
           {
-            d += w.wx[k] * (src[2 * rx - k] + src[k]);
+            d += wx[k] * (src[2 * rx - k] + src[k]);
           }
         }
         else
@@ -180,7 +207,7 @@ __global__ void separable_kernel(const In* __restrict__ in, Out* __restrict__ ou
           d = Acc(0);
           for (int k = 0; k <= 2 * rx; ++k)
           {
-            const Acc wv = w.wx[k];
+            const Acc wv = wx[k];
             if (wv != Acc(0))
             {
               d += wv * src[2 * rx - k];
@@ -198,7 +225,7 @@ __global__ void separable_kernel(const In* __restrict__ in, Out* __restrict__ ou
           const int j = threadIdx.y + 2 * ry - k;
           if (!rowZero[j])
           {
-            d += w.wy[k] * T[j * TileX + threadIdx.x];
+            d += wy[k] * T[j * TileX + threadIdx.x];
           }
         }
         R[(slot * tileY + threadIdx.y) * TileX + threadIdx.x] = d;
@@ -227,7 +254,7 @@ __global__ void separable_kernel(const In* __restrict__ in, Out* __restrict__ ou
           const int sl = static_cast<int>((oz + rz - k - (z0 - rz)) % ringN);
           if (!sliceZero[sl])
           {
-            v += w.wz[k] * R[(sl * tileY + threadIdx.y) * TileX + threadIdx.x];
+            v += wz[k] * R[(sl * tileY + threadIdx.y) * TileX + threadIdx.x];
           }
         }
       }
@@ -496,9 +523,7 @@ Status run_convolution(Context::Impl& p, const ConvolutionKernel& k, const Convo
     const int rx = g.radius[0], ry = g.radius[1], rz = g.radius[2];
     for (int ty : { 16, 8, 4, 2, 1 })
     {
-      const std::size_t rows = ty + 2 * ry;
-      const std::size_t bytes = (rows * (TileX + 2 * rx) + rows * TileX + std::size_t(2 * rz + 1) * ty * TileX) * sizeof(Acc) +
-        rows + (2 * rz + 1);
+      const std::size_t bytes = separable_smem_bytes(ty, g.radius, sizeof(Acc));
       if (bytes <= std::size_t(optin))
       {
         tileY = ty;

@@ -64,7 +64,7 @@ struct DevParams
   int nx, ny, nz;
   float xmax, ymax, zmax;
   int imax, jmax, kmax;
-  cudaTextureObject_t texLinear, texPoint;
+  cudaTextureObject_t texLinear, texPoint, texQuad; // texQuad: 0 when there is none
   int type; // SampleType
   float valueScale;
   int nch;
@@ -179,6 +179,33 @@ __device__ inline float clampf_cpu(float p, float pmax)
   return f < pmax ? f : pmax;
 }
 
+// The quad texel (i, j, k) of a one-component volume (see Context::Impl::texQuad): voxels
+// (i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1) of layer k, as floats (exact values).
+__device__ inline float4 quad_texel(const DevParams& P, int i, int j, int k)
+{
+  const float x = i + 0.5f, y = j + 0.5f, z = k + 0.5f;
+  switch (P.type)
+  {
+    case int(SampleType::UInt8):
+    {
+      const uchar4 v = tex3D<uchar4>(P.texQuad, x, y, z);
+      return make_float4(v.x, v.y, v.z, v.w);
+    }
+    case int(SampleType::UInt16):
+    {
+      const ushort4 v = tex3D<ushort4>(P.texQuad, x, y, z);
+      return make_float4(v.x, v.y, v.z, v.w);
+    }
+    case int(SampleType::Int16):
+    {
+      const short4 v = tex3D<short4>(P.texQuad, x, y, z);
+      return make_float4(v.x, v.y, v.z, v.w);
+    }
+    default:
+      return tex3D<float4>(P.texQuad, x, y, z);
+  }
+}
+
 // The CPU fast kernel's trilinear interpolation (RayCasterKernel.h interpolate8), exactly.
 template <int C>
 __device__ inline float4 exact_linear(const DevParams& P, float px, float py, float pz)
@@ -188,6 +215,18 @@ __device__ inline float4 exact_linear(const DevParams& P, float px, float py, fl
   fx = __fsub_rn(fx, float(i));
   fy = __fsub_rn(fy, float(j));
   fz = __fsub_rn(fz, float(k));
+  if (C == 1 && P.texQuad)
+  {
+    // The same eight values from two fetches, interpolated in the same order.
+    const float4 q0 = quad_texel(P, i, j, k), q1 = quad_texel(P, i, j, k + 1);
+    const float c00 = lerp_rn(q0.x, q0.y, fx);
+    const float c10 = lerp_rn(q0.z, q0.w, fx);
+    const float c01 = lerp_rn(q1.x, q1.y, fx);
+    const float c11 = lerp_rn(q1.z, q1.w, fx);
+    const float c0 = lerp_rn(c00, c10, fy);
+    const float c1 = lerp_rn(c01, c11, fy);
+    return make_float4(lerp_rn(c0, c1, fz), 0.f, 0.f, 0.f);
+  }
   const float4 v000 = texel<C>(P, i, j, k), v100 = texel<C>(P, i + 1, j, k);
   const float4 v010 = texel<C>(P, i, j + 1, k), v110 = texel<C>(P, i + 1, j + 1, k);
   const float4 v001 = texel<C>(P, i, j, k + 1), v101 = texel<C>(P, i + 1, j, k + 1);
@@ -662,6 +701,27 @@ cudaError_t launch_comps(const DevParams& P, int mode, int interp, dim3 grid, di
   }
 }
 
+// ---- the quad texture of a one-component volume (Context::Impl::texQuad) -----------------------
+
+template <typename T4, typename T>
+__global__ void quad_kernel(cudaTextureObject_t point, cudaSurfaceObject_t quad, int nx, int ny, int nz)
+{
+  const int i = blockIdx.x * blockDim.x + threadIdx.x, j = blockIdx.y * blockDim.y + threadIdx.y;
+  if (i >= nx || j >= ny)
+    return;
+  const float x0 = i + 0.5f, x1 = min(i + 1, nx - 1) + 0.5f, y0 = j + 0.5f, y1 = min(j + 1, ny - 1) + 0.5f;
+  for (int k = blockIdx.z; k < nz; k += gridDim.z)
+  {
+    const float z = k + 0.5f;
+    T4 q;
+    q.x = tex3D<T>(point, x0, y0, z);
+    q.y = tex3D<T>(point, x1, y0, z);
+    q.z = tex3D<T>(point, x0, y1, z);
+    q.w = tex3D<T>(point, x1, y1, z);
+    surf3Dwrite(q, quad, i * int(sizeof(T4)), j, k);
+  }
+}
+
 // ---- the block grid on the device (from the texture: exact element values) ----------------------
 
 template <int C>
@@ -944,6 +1004,71 @@ Status Context::upload_volume(const VolumeDesc& v, UploadStats* stats, const Upl
 
 namespace
 {
+// The quad texture of a one-component volume already in p.array (texPoint made), when the card
+// has room for it and 256 MiB to spare; otherwise none (exact filtering then takes eight fetches
+// a sample). Not made under a memory limit (UploadOptions tests, the downsampled fallback).
+Status build_quad(Context::Impl& p, const VolumeDesc& v, const cudaDeviceProp& prop)
+{
+  (void)prop;
+  const std::size_t es = sample_size(v.type);
+  const std::size_t quadBytes = std::size_t(v.dims[0]) * v.dims[1] * v.dims[2] * 4 * es;
+  std::size_t freeBytes = 0, totalBytes = 0;
+  VOXX_CUDA_CHECK(cudaMemGetInfo(&freeBytes, &totalBytes));
+  if (freeBytes < quadBytes + (std::size_t(256) << 20))
+    return Status::success();
+  const cudaChannelFormatDesc desc = channel_desc(v.type, 4);
+  const cudaExtent extent = make_cudaExtent(std::size_t(v.dims[0]), std::size_t(v.dims[1]), std::size_t(v.dims[2]));
+  cudaError_t e = cudaMalloc3DArray(&p.quadArray, &desc, extent, cudaArraySurfaceLoadStore);
+  if (e == cudaErrorMemoryAllocation)
+  {
+    p.quadArray = nullptr;
+    (void)cudaGetLastError(); // not sticky; go on without the quad texture
+    return Status::success();
+  }
+  if (e != cudaSuccess)
+  {
+    p.quadArray = nullptr;
+    return cuda_failure("cudaMalloc3DArray (quad texture)", e, __FILE__, __LINE__);
+  }
+  cudaResourceDesc res = {};
+  res.resType = cudaResourceTypeArray;
+  res.res.array.array = p.quadArray;
+  cudaSurfaceObject_t surf = 0;
+  VOXX_CUDA_CHECK(cudaCreateSurfaceObject(&surf, &res));
+  const dim3 block(32, 8), grid((v.dims[0] + 31) / 32, (v.dims[1] + 7) / 8, std::min(v.dims[2], 64));
+  switch (v.type)
+  {
+    case SampleType::UInt8:
+      quad_kernel<uchar4, unsigned char><<<grid, block, 0, p.stream>>>(p.texPoint, surf, v.dims[0], v.dims[1], v.dims[2]);
+      break;
+    case SampleType::UInt16:
+      quad_kernel<ushort4, unsigned short><<<grid, block, 0, p.stream>>>(p.texPoint, surf, v.dims[0], v.dims[1], v.dims[2]);
+      break;
+    case SampleType::Int16:
+      quad_kernel<short4, short><<<grid, block, 0, p.stream>>>(p.texPoint, surf, v.dims[0], v.dims[1], v.dims[2]);
+      break;
+    default:
+      quad_kernel<float4, float><<<grid, block, 0, p.stream>>>(p.texPoint, surf, v.dims[0], v.dims[1], v.dims[2]);
+      break;
+  }
+  e = cudaGetLastError();
+  if (e == cudaSuccess)
+    e = cudaStreamSynchronize(p.stream);
+  const cudaError_t d = cudaDestroySurfaceObject(surf);
+  if (e != cudaSuccess)
+    return cuda_failure("quad_kernel", e, __FILE__, __LINE__);
+  if (d != cudaSuccess)
+    return cuda_failure("cudaDestroySurfaceObject", d, __FILE__, __LINE__);
+  cudaTextureDesc td = {};
+  for (int a = 0; a < 3; ++a)
+    td.addressMode[a] = cudaAddressModeClamp;
+  td.normalizedCoords = 0;
+  td.filterMode = cudaFilterModePoint;
+  td.readMode = cudaReadModeElementType;
+  VOXX_CUDA_CHECK(cudaCreateTextureObject(&p.texQuad, &res, &td, nullptr));
+  return Status::success();
+}
+
 Status upload_full(Context::Impl& p, const VolumeDesc& v, UploadStats* stats)
 {
   const auto start = std::chrono::steady_clock::now();
@@ -1071,6 +1196,15 @@ Status upload_full(Context::Impl& p, const VolumeDesc& v, UploadStats* stats)
     p.free_volume();
     return s;
   }
+  if (C == 1 && p.memoryLimit == 0)
+  {
+    const Status q = build_quad(p, v, prop);
+    if (!q.ok)
+    {
+      p.free_volume();
+      return q;
+    }
+  }
   p.dims[0] = v.dims[0];
   p.dims[1] = v.dims[1];
   p.dims[2] = v.dims[2];
@@ -1184,8 +1318,9 @@ Status upload_full(Context::Impl& p, const VolumeDesc& v, UploadStats* stats)
   if (stats)
   {
     stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    stats->bytes = std::size_t(v.dims[0]) * v.dims[1] * v.dims[2] * C * es;
+    stats->bytes = std::size_t(v.dims[0]) * v.dims[1] * v.dims[2] * (C + (p.quadArray ? 4 : 0)) * es;
     stats->blocks = blocks;
+    stats->quadTexture = p.quadArray != nullptr;
   }
   return Status::success();
 }
@@ -1301,6 +1436,7 @@ static Status render(Context::Impl& p, const RayCastParams& P, bool wantFloat, b
   d.kmax = std::max(d.nz - 2, 0);
   d.texLinear = p.texLinear;
   d.texPoint = p.texPoint;
+  d.texQuad = p.texQuad;
   d.type = int(p.type);
   d.valueScale = p.valueScale;
   d.nch = nch;

@@ -124,9 +124,9 @@ public:
     BACKEND_CUDA = 2  // CUDA, falling back to the CPU (with a warning) when it cannot run
   };
   /// Where the intervoxel matrix of the final partition is computed: the CPU, or the GPU
-  /// (CUDA/Matrix.cu, made to be bit-identical to the CPU's matrix; VoxxCudaFilterTests compare
-  /// them byte for byte but have not yet run on a GPU; the map is then built from it on the CPU).
-  /// The initial map of the intensity merge keeps its CPU matrix. Default BACKEND_CPU.
+  /// (CUDA/Matrix.cu, bit-identical to the CPU's matrix: VoxxCudaFilterTests compare them byte
+  /// for byte, equal on an NVIDIA H100, 2026-12-15; the map is then built from it on the CPU).
+  /// The initial map of the intensity merge keeps its CPU matrix. Default BACKEND_AUTO.
   vtkSetClampMacro(Backend, int, BACKEND_AUTO, BACKEND_CUDA);
   vtkGetMacro(Backend, int);
   void SetBackendToAuto() { this->SetBackend(BACKEND_AUTO); }
@@ -162,7 +162,7 @@ protected:
   vtkIdType MaximumDarts = vtkIdType(1) << 25;
   int NumberOfThreads = 0;
   int NumberOfRegions = 0;
-  int Backend = BACKEND_CPU;
+  int Backend = BACKEND_AUTO;
   int LastBackend = BACKEND_AUTO;
 
 private:

@@ -183,7 +183,7 @@ vtkVoxxConvolution::vtkVoxxConvolution()
   this->BoundaryMode = BOUNDARY_CLAMP;
   this->OutputScalarType = OUTPUT_AUTO;
   this->NumberOfThreads = 0;
-  this->Backend = BACKEND_CPU;
+  this->Backend = BACKEND_AUTO;
   this->LastBackend = BACKEND_AUTO;
   this->Cuda.reset(new vtkVoxxCudaSupport);
   this->SetNumberOfInputPorts(2);

@@ -213,9 +213,9 @@ public:
    * Where the filter runs. The GPU (CUDA/Convolution.cu) runs the linear kernels (all but
    * Median) on uint8, uint16, int16 and float32 arrays with the CPU core's arithmetic operation
    * for operation, so that its output is the CPU's to the bit (VoxxCudaFilterTests compare the
-   * two on random images of every kernel and boundary; they have not yet run on a GPU); the
-   * median, other scalar types, a build without CUDA or a machine without a device run on the
-   * CPU (a CUDA request says why, once). Default BACKEND_CPU.
+   * two on random images of every kernel and boundary: identical on an NVIDIA H100, 2026-12-15);
+   * the median, other scalar types, a build without CUDA or a machine without a device run on
+   * the CPU (a CUDA request says why, once; Auto says nothing). Default BACKEND_AUTO.
    */
   vtkSetClampMacro(Backend, int, BACKEND_AUTO, BACKEND_CUDA);
   vtkGetMacro(Backend, int);

@@ -157,7 +157,7 @@
         <Documentation>Threads; 0 uses every core. Default: 0.</Documentation>
       </IntVectorProperty>
       <IntVectorProperty name="Backend" command="SetBackend" number_of_elements="1"
-                         default_values="1" panel_visibility="advanced">
+                         default_values="0" panel_visibility="advanced">
         <EnumerationDomain name="enum">
           <Entry value="0" text="Auto" />
           <Entry value="1" text="CPU" />
@@ -167,8 +167,8 @@
           Where the filter runs. Auto: on the GPU (CUDA) when this build has the CUDA backend and
           a device is present, else on the CPU. CUDA: on the GPU, falling back to the CPU with a
           warning when it cannot (the median, 32/64-bit and int8 arrays always run on the CPU).
-          The GPU repeats the CPU's arithmetic in order, so its output is meant to be the CPU's
-          to the bit (the GPU tests comparing them await their first run on a GPU). Default: CPU.
+          The GPU repeats the CPU's arithmetic in order, so its output is the CPU's to the bit
+          (tested on an NVIDIA H100). Default: Auto.
         </Documentation>
       </IntVectorProperty>
       <Hints>
@@ -271,7 +271,7 @@
         <Documentation>Threads of the matrix pass; 0 uses every core. Default: 0.</Documentation>
       </IntVectorProperty>
       <IntVectorProperty name="Backend" command="SetBackend" number_of_elements="1"
-                         default_values="1" panel_visibility="advanced">
+                         default_values="0" panel_visibility="advanced">
         <EnumerationDomain name="enum">
           <Entry value="0" text="Auto" />
           <Entry value="1" text="CPU" />
@@ -280,9 +280,9 @@
         <Documentation>
           Where the intervoxel matrix of the final partition is computed. Auto: on the GPU (CUDA)
           when this build has the CUDA backend and a device is present, else on the CPU. CUDA: on
-          the GPU, falling back to the CPU with a warning when it cannot. The GPU's matrix is meant
-          to be the CPU's bit for bit (its tests await their first run on a GPU); the map is built
-          from it on the CPU. Default: CPU.
+          the GPU, falling back to the CPU with a warning when it cannot. The GPU's matrix is the
+          CPU's bit for bit (tested on an NVIDIA H100); the map is built from it on the CPU.
+          Default: Auto.
         </Documentation>
       </IntVectorProperty>
       <OutputPort name="Regions" index="0" />

@@ -52,7 +52,7 @@
         <Documentation>Ray-casting threads; 0 uses every core. Default: 0.</Documentation>
       </IntVectorProperty>
       <IntVectorProperty name="VoxxBackend" command="SetBackend" number_of_elements="1"
-                         default_values="1" panel_visibility="advanced">
+                         default_values="0" panel_visibility="advanced">
         <EnumerationDomain name="enum">
           <Entry value="0" text="Auto" />
           <Entry value="1" text="CPU" />
@@ -61,7 +61,8 @@
         <Documentation>
           Where the rays are cast. Auto: on the GPU (CUDA) when this build has the CUDA backend
           and a device is present, else on the CPU. CUDA: on the GPU, falling back to the CPU
-          with a warning when it cannot. Default: CPU (the CUDA path awaits its first GPU validation).
+          with a warning when it cannot. The GPU's images match the CPU's within 1/255 (tested on
+          an NVIDIA H100). Default: Auto.
         </Documentation>
       </IntVectorProperty>
       <IntVectorProperty name="VoxxChannelColoring" command="SetChannelColoring"

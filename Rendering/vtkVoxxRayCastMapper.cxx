@@ -882,7 +882,7 @@ void vtkVoxxRayCastMapper::Render(vtkRenderer* ren, vtkVolume* vol)
         desc.dims[2] = dims[2];
         desc.components = components;
         voxx::cuda::UploadOptions options;
-        options.downsampleToFit = true;
+        options.downsampleToFit = this->Backend == BACKEND_CUDA; // Auto: the CPU at full resolution
         voxx::cuda::UploadStats upload;
         const voxx::cuda::Status s = in.Cuda->upload_volume(desc, &upload, options);
         in.CudaUploadFailed = !s.ok;

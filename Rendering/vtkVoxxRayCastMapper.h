@@ -31,13 +31,13 @@
  *
  * Backends (Backend): the CPU core, or its CUDA twin (CUDA/, voxx::cuda::Context: the same rays,
  * samples, tables and skipping, the volume in a 3D texture), when Voxx was built with nvcc and a
- * device is present. Auto takes CUDA when a device is present, else the CPU; the default is CPU
- * until the CUDA path has been validated on a GPU. The
+ * device is present. Auto (the default) takes CUDA when a device is present, else the CPU. The
  * GPU image is converted to 8 bits on the device, read back and drawn by the same display helper.
  * Whenever the GPU cannot render a frame (no device, a sample type it does not read, more than
- * 16 clipping planes, a CUDA error) the mapper warns once and renders that frame on the CPU. A
- * volume larger than the card's free memory is uploaded as a copy reduced by the smallest integer
- * factor that fits, with a warning. One CUDA context per mapper.
+ * 16 clipping planes, a CUDA error) the mapper warns once and renders that frame on the CPU. Under
+ * BACKEND_CUDA a volume larger than the card's free memory is uploaded as a copy reduced by the
+ * smallest integer factor that fits, with a warning (under Auto it is rendered on the CPU). One
+ * CUDA context per mapper.
  */
 #ifndef vtkVoxxRayCastMapper_h
 #define vtkVoxxRayCastMapper_h
@@ -142,9 +142,11 @@ public:
 
   ///@{
   /**
-   * Where the rays are cast. Default BACKEND_CPU: the CUDA path is built and tested against the
-   * CPU core, but its tests have not yet run on a GPU here (Documentation/CUDA.md), so it is
-   * opt-in (Auto or CUDA) until they have.
+   * Where the rays are cast. Default BACKEND_AUTO: the GPU when one is present (its images match
+   * the CPU core's within 1/255 with the default exact interpolation; tested on an NVIDIA H100,
+   * Documentation/CUDA.md), else the CPU, silently. Under Auto a volume that does not fit the
+   * card is rendered on the CPU at full resolution (with a warning); under CUDA a reduced copy
+   * is rendered on the GPU.
    */
   vtkSetClampMacro(Backend, int, BACKEND_AUTO, BACKEND_CUDA);
   vtkGetMacro(Backend, int);
@@ -162,9 +164,12 @@ public:
 
   ///@{
   /**
-   * CUDA backend: interpolate with eight point fetches in single precision, as the CPU core does,
-   * instead of the texture unit's trilinear filtering (whose weights have 8 fractional bits).
-   * Slower; for comparisons. Default off.
+   * CUDA backend: interpolate exactly as the CPU core does (single precision, from the voxel
+   * values: two fetches of a quad texture for one component when the card has room, else eight
+   * point fetches), so that the GPU image matches the CPU's within 1/255. Default on. Off: the
+   * texture unit's trilinear filtering (one fetch, about 2.5x faster kernel on an H100), whose
+   * weights have 8 fractional bits: measured up to 17.7/255 from the CPU image in single pixels
+   * (mean 0.01/255) on noisy data.
    */
   vtkSetClampMacro(CUDAExactInterpolation, vtkTypeBool, 0, 1);
   vtkGetMacro(CUDAExactInterpolation, vtkTypeBool);
@@ -209,9 +214,9 @@ protected:
   double EarlyTerminationOpacity = 0.99;
   vtkTypeBool EmptySpaceSkipping = 1;
   int NumberOfThreads = 0;
-  int Backend = BACKEND_CPU;
+  int Backend = BACKEND_AUTO;
   int LastBackend = BACKEND_AUTO;
-  vtkTypeBool CUDAExactInterpolation = 0;
+  vtkTypeBool CUDAExactInterpolation = 1;
 
   vtkTypeUInt64 LastSampleCount = 0;
   vtkTypeUInt64 LastSkippedSampleCount = 0;

@@ -443,15 +443,18 @@ int main(int argc, char** argv)
         double term;
         vc::Filtering filtering;
       };
-      const Variant variants[] = { { "default", true, 0.99, vc::Filtering::Hardware },
-        { "no-skip-no-termination", false, 1.0, vc::Filtering::Hardware },
-        { "default-exact-filtering", true, 0.99, vc::Filtering::Exact } };
+      // "exact": as the mapper renders by default (exact filtering, skipping, termination);
+      // "hardware": the same with the texture unit's filtering; "no-skip-no-termination":
+      // hardware filtering and every sample taken (the floor's work).
+      const Variant variants[] = { { "exact", true, 0.99, vc::Filtering::Exact },
+        { "hardware", true, 0.99, vc::Filtering::Hardware },
+        { "no-skip-no-termination", false, 1.0, vc::Filtering::Hardware } };
       for (const Variant& v : variants)
       {
         p.emptySpaceSkipping = v.skip;
         p.earlyTerminationOpacity = v.term;
         p.filtering = v.filtering;
-        const int n = v.filtering == vc::Filtering::Exact ? std::max(5, frames / 3) : frames;
+        const int n = frames;
         // Warm-up and the sample counts (the counters cost a little, so timed frames go without).
         vc::RayCastStats st;
         const unsigned char* img = nullptr;

@@ -77,7 +77,7 @@ struct Case
 
 // Runs one case on both and compares; returns the worst float ulp difference seen.
 template <class In, class Out>
-void compare(vc::Context& ctx, const Case& c, std::mt19937& rng, double& worstUlps)
+void compare(vc::Context& ctx, const Case& c, std::mt19937& rng, double& worstUlps, int& refusals)
 {
   const voxx::Extent6 whole{ 0, c.dims[0] - 1, 0, c.dims[1] - 1, 0, c.dims[2] - 1 };
   voxx::Extent6 outExt = whole;
@@ -91,7 +91,26 @@ void compare(vc::Context& ctx, const Case& c, std::mt19937& rng, double& worstUl
     }
   }
   voxx::BuiltKernel k;
-  ASSERT_EQ(voxx::build_kernel(c.settings, { c.dims[0], c.dims[1], c.dims[2] }, k), "") << c.name;
+  const std::string refused = voxx::build_kernel(c.settings, { c.dims[0], c.dims[1], c.dims[2] }, k);
+  if (!refused.empty())
+  {
+    // A kernel longer than the image along an axis (e.g. a Gaussian on a one-voxel-thick image):
+    // the CPU refuses it, and the GPU must refuse it with the same message, writing nothing.
+    const std::vector<In> input(std::size_t(c.dims[0]) * c.dims[1] * c.dims[2] * c.components, In(1));
+    const voxx::ImageSpan<const In> is{ input.data(), whole, c.components };
+    std::vector<Out> cpu(input.size(), Out(7)), gpu(input.size(), Out(7));
+    const voxx::ConvolutionStatus cs =
+      voxx::convolve<In, Out>(c.settings, is, whole, voxx::ImageSpan<Out>{ cpu.data(), whole, c.components });
+    EXPECT_FALSE(cs.ok) << c.name;
+    EXPECT_EQ(cs.error, refused) << c.name;
+    const vc::Status gs =
+      vc::convolve_like_cpu<In, Out>(ctx, c.settings, is, whole, voxx::ImageSpan<Out>{ gpu.data(), whole, c.components });
+    EXPECT_FALSE(gs.ok) << c.name;
+    EXPECT_NE(gs.message.find(refused), std::string::npos) << c.name << ": " << gs.message;
+    EXPECT_EQ(gpu, std::vector<Out>(input.size(), Out(7))) << c.name << ": the output was written";
+    ++refusals;
+    return;
+  }
   const voxx::Extent6 inExt = voxx::required_input_extent(k.radius, c.settings.boundary, whole, outExt);
   std::size_t inN = c.components, outN = c.components;
   for (int a = 0; a < 3; ++a)
@@ -122,6 +141,27 @@ void compare(vc::Context& ctx, const Case& c, std::mt19937& rng, double& worstUl
       ASSERT_EQ(+cpu[i], +gpu[i]) << c.name << ": element " << i << " of " << outN;
     }
   }
+}
+
+// The CPU refuses a kernel longer than the image along an axis. On thin images the case is made
+// to fit as a user would: 2D filtering when the image is at most 3 voxels deep, then narrower
+// Gaussians and shorter box/sharpen kernels along the axes too short for them (a custom kernel
+// keeps its coefficients). What still does not fit stays a refusal case (both must refuse).
+void fit_to_image(voxx::ConvolutionSettings& s, const int dims[3])
+{
+  voxx::BuiltKernel k;
+  if (voxx::build_kernel(s, { dims[0], dims[1], dims[2] }, k).empty())
+    return;
+  if (dims[2] <= 3 && s.kernel != voxx::KernelType::Custom)
+    s.dimensionality = 2;
+  for (int attempt = 0; attempt < 8 && !voxx::build_kernel(s, { dims[0], dims[1], dims[2] }, k).empty(); ++attempt)
+    for (int a = 0; a < 3; ++a)
+      if (dims[a] < 15)
+      {
+        s.standardDeviation[a] *= 0.6;
+        if (s.kernel != voxx::KernelType::Custom)
+          s.kernelSize[a] = std::max(1, std::min(s.kernelSize[a], dims[a] % 2 ? dims[a] : dims[a] - 1));
+      }
 }
 
 std::vector<Case> cases()
@@ -167,6 +207,7 @@ std::vector<Case> cases()
         c.dims[0] = d[0];
         c.dims[1] = d[1];
         c.dims[2] = d[2];
+        fit_to_image(c.settings, c.dims);
         c.components = (n % 3 == 2) ? 2 : 1;
         c.piece = n % 4 == 1;
         std::ostringstream os;
@@ -200,19 +241,20 @@ void run_all(const char* label)
   vc::Context ctx;
   std::mt19937 rng(20261215);
   double worst = 0;
-  int count = 0;
+  int count = 0, refusals = 0;
   for (const Case& c : cases())
   {
     SCOPED_TRACE(c.name);
-    compare<In, Out>(ctx, c, rng, worst);
+    compare<In, Out>(ctx, c, rng, worst, refusals);
     if (::testing::Test::HasFatalFailure())
       return;
     ++count;
   }
-  std::cout << "[ compare ] " << label << ": " << count << " cases, "
+  std::cout << "[ compare ] " << label << ": " << count - refusals << " cases compared, "
             << (std::is_floating_point<Out>::value ? "worst float difference " + std::to_string(worst) + " ulp"
                                                    : std::string("integer outputs identical"))
-            << std::endl;
+            << "; " << refusals << " kernels longer than their image refused by both" << std::endl;
+  EXPECT_GE(count - refusals, count / 2) << "most cases must be compared, not refused";
 }
 
 TEST(CudaConvolution, UInt8) { VOXX_REQUIRE_GPU(); run_all<std::uint8_t, std::uint8_t>("uint8 -> uint8"); }

@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <cstdint>
 #include <iostream>
 #include <limits>
@@ -28,13 +29,16 @@ namespace
 
 namespace vc = voxx::cuda;
 
+// Exact filtering (the mapper's default) is held to the 1/255 per channel everywhere.
 constexpr double Tolerance = 1.0 / 255.0;
-// The texture unit's trilinear weights have 8 fractional bits: a hardware sample may differ from
-// the exact one by about 1/512 of the difference between neighbouring voxels. On white-noise
-// scenes (the CPU fast kernel's blobs: independent random voxels spanning the whole table) that
-// moves samples to a neighbouring table entry, so those scenes allow 3/255 with hardware
-// filtering; exact filtering and every smooth scene are held to 1/255.
-constexpr double NoisyHardwareTolerance = 3.0 / 255.0;
+// Hardware filtering is not: the texture unit's trilinear weights have 8 fractional bits, so a
+// sample may differ from the exact one by up to about 1/256 of the differences between its
+// corner voxels, which a steep table turns into a different colour, and compositing carries it
+// down the ray. Measured on an H100 (2026-12-15) over these scenes: at most 17.7/255 in one
+// pixel, mean at most 0.012/255. Held to a mean of 0.05/255 (a misplaced or mis-scaled texture
+// gives means of whole units) and, against gross errors only, 32/255 in any pixel.
+constexpr double HardwareMeanTolerance = 0.05 / 255.0;
+constexpr double HardwareMaxGuard = 32.0 / 255.0;
 
 // ---- the CPU core's scene builders (TestRayCaster.cxx) -----------------------------------------
 
@@ -229,6 +233,11 @@ Comparison compare(vc::Context& ctx, const voxx::VolumeView& view, const voxx::R
             << ": max |cpu - gpu| = " << r.maxDiff * 255 << "/255, mean " << r.meanDiff * 255
             << "/255; samples cpu " << cs.samples << " gpu " << gs.samples << " (gpu skipped " << gs.samplesSkipped
             << ")\n";
+  if (f == vc::Filtering::Hardware)
+  {
+    EXPECT_LE(r.meanDiff, HardwareMeanTolerance) << label;
+    tolerance = std::max(tolerance, HardwareMaxGuard);
+  }
   EXPECT_LE(r.maxDiff, tolerance) << label << ": pixel " << (worst / 4) % p.width << "," << (worst / 4) / p.width
                                   << " channel " << worst % 4 << " cpu " << cpu[worst] << " gpu " << gpu[worst];
   EXPECT_EQ(gs.rays, cs.rays) << label << ": the same rays meet the volume";
@@ -370,7 +379,7 @@ TEST(CudaRayCast, SparseBlobsWithAndWithoutSkippingMatchTheCpuCore)
         p.sampleDistance = 0.7;
         p.emptySpaceSkipping = skip;
         const auto r = compare(ctx, view, p, f, "sparse mode " + std::to_string(int(mode)) + " skip " + std::to_string(skip),
-          f == vc::Filtering::Hardware ? NoisyHardwareTolerance : Tolerance);
+          Tolerance);
         if (!skip)
           EXPECT_EQ(r.gpuSamples, r.cpuSamples);
         else if (mode != voxx::BlendMode::Average)
@@ -407,7 +416,7 @@ void fast_kernel_scenes(double lo, double hi, bool nonFinite, std::initializer_l
             const std::string label = std::string(vc::sample_type_name(cuda_type<T>())) + " mode " +
               std::to_string(int(mode)) + " sd " + std::to_string(sd) + " term " + std::to_string(term) + " skip " +
               std::to_string(skip);
-            const auto r = compare(ctx, view, p, f, label, f == vc::Filtering::Hardware ? NoisyHardwareTolerance : Tolerance);
+            const auto r = compare(ctx, view, p, f, label, Tolerance);
             if (!skip && term == 1.0)
               EXPECT_EQ(r.gpuSamples, r.cpuSamples) << label;
             if (skip && mode != voxx::BlendMode::Average)
@@ -582,6 +591,44 @@ TEST(CudaRayCast, EdgeCasesGiveTheCpuCoresImages)
     for (float v : im)
       ASSERT_EQ(v, 0.f);
   }
+}
+
+// Exact filtering of a one-component volume reads a quad texture (two fetches a sample) when the
+// card has room; without it (here: under a memory limit) eight point fetches. Both give the
+// same image to the bit, for every sample type.
+template <typename T>
+void quad_and_eight_fetches_agree(double lo, double hi)
+{
+  const int nx = 41, ny = 37, nz = 29;
+  const auto vol = blob_volume<T>(nx, ny, nz, lo, hi, 7, false);
+  vc::Context withQuad, without;
+  vc::UploadStats s1, s2;
+  ASSERT_TRUE(withQuad.upload_volume(desc(vol, nx, ny, nz), &s1).ok);
+  without.set_memory_limit(std::size_t(1) << 30);
+  ASSERT_TRUE(without.upload_volume(desc(vol, nx, ny, nz), &s2).ok);
+  EXPECT_TRUE(s1.quadTexture);
+  EXPECT_FALSE(s2.quadTexture);
+  for (voxx::BlendMode mode : { voxx::BlendMode::Composite, voxx::BlendMode::Maximum, voxx::BlendMode::Average })
+  {
+    voxx::RayCastParams p = oblique_perspective(nx, ny, nz, 45, 39);
+    p.blend = mode;
+    p.sampleDistance = 0.45;
+    p.channels = { ramp_above(lo, hi, 0.6) };
+    const std::size_t n = std::size_t(p.width) * p.height * 4;
+    std::vector<float> a(n, -1.f), b(n, -2.f);
+    ASSERT_TRUE(withQuad.ray_cast(to_cuda(p, vc::Filtering::Exact), a.data()).ok);
+    ASSERT_TRUE(without.ray_cast(to_cuda(p, vc::Filtering::Exact), b.data()).ok);
+    EXPECT_EQ(0, std::memcmp(a.data(), b.data(), n * sizeof(float))) << "mode " << int(mode);
+  }
+}
+
+TEST(CudaRayCast, QuadTextureGivesTheEightFetchImage)
+{
+  VOXX_REQUIRE_GPU();
+  quad_and_eight_fetches_agree<std::uint8_t>(0, 255);
+  quad_and_eight_fetches_agree<std::uint16_t>(0, 60000);
+  quad_and_eight_fetches_agree<std::int16_t>(-20000, 30000);
+  quad_and_eight_fetches_agree<float>(-1, 3);
 }
 
 // The 8-bit image is the CPU image converted as the VTK mapper converts it (within one step of 255

@@ -26,7 +26,7 @@ assert nuclei >= 3, nuclei
 seg = VoxxTopologicalMapSegmenter(Input=ph)
 assert seg.MergeCriterion == "Label equality", seg.MergeCriterion
 assert seg.GenerateMapGeometry == 1
-assert seg.Backend == "CPU", seg.Backend  # Auto / CPU / CUDA (advanced)
+assert seg.Backend == "Auto", seg.Backend  # Auto / CPU / CUDA (advanced)
 seg.InputArray = ["POINTS", "Labels"]
 seg.UpdatePipeline()
 out = servermanager.Fetch(seg, None, None, 0)

@@ -32,7 +32,7 @@ assert list(conv.KernelSize) == [3, 3, 3]
 assert conv.BoundaryMode == "Clamp"
 assert conv.Dimensionality == "3D"
 assert conv.OutputScalarType == "Auto"
-assert conv.Backend == "CPU", conv.Backend  # Auto / CPU / CUDA (advanced)
+assert conv.Backend == "Auto", conv.Backend  # Auto / CPU / CUDA (advanced)
 assert conv.GetProperty("Backend").Available == ["Auto", "CPU", "CUDA"], conv.GetProperty("Backend").Available
 
 # Gaussian of 0.2 um = 1 voxel in x, y (spacing 0.2) and 0.4 voxel in z (spacing 0.5).

@@ -6,8 +6,8 @@ Auto / CPU / CUDA are settable and read back; the CUDA query answers whatever th
 from voxx import vtkVoxxRayCastMapper
 
 m = vtkVoxxRayCastMapper()
-assert m.GetBackend() == vtkVoxxRayCastMapper.BACKEND_CPU, m.GetBackend()  # the default
-assert m.GetBackendAsString() == "CPU"
+assert m.GetBackend() == vtkVoxxRayCastMapper.BACKEND_AUTO, m.GetBackend()  # the default
+assert m.GetBackendAsString() == "Auto"
 assert m.GetLastBackend() == vtkVoxxRayCastMapper.BACKEND_AUTO
 m.SetBackendToCPU()
 assert m.GetBackend() == vtkVoxxRayCastMapper.BACKEND_CPU and m.GetBackendAsString() == "CPU"
@@ -17,9 +17,10 @@ m.SetBackend(7)  # clamped
 assert m.GetBackend() == vtkVoxxRayCastMapper.BACKEND_CUDA
 m.SetBackendToAuto()
 assert m.GetBackend() == vtkVoxxRayCastMapper.BACKEND_AUTO
+assert m.GetCUDAExactInterpolation()  # exact by default: the GPU image matches the CPU's
+m.CUDAExactInterpolationOff()
 assert not m.GetCUDAExactInterpolation()
 m.CUDAExactInterpolationOn()
-assert m.GetCUDAExactInterpolation()
 available = vtkVoxxRayCastMapper.IsCUDAAvailable()
 description = vtkVoxxRayCastMapper.GetCUDADeviceDescription()
 assert isinstance(available, bool) and isinstance(description, str) and description, (available, description)

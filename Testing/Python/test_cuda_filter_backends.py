@@ -52,7 +52,7 @@ vol16 = (rng.normal(1000, 300, size=(19, 23, 37)).clip(0, 65535)).astype(np.uint
 
 # ---- convolution --------------------------------------------------------------------------------
 f = vtkVoxxConvolution()
-assert f.GetBackend() == vtkVoxxConvolution.BACKEND_CPU and f.GetBackendAsString() == "CPU"
+assert f.GetBackend() == vtkVoxxConvolution.BACKEND_AUTO and f.GetBackendAsString() == "Auto"  # default
 assert f.GetLastBackend() == vtkVoxxConvolution.BACKEND_AUTO
 f.SetBackend(9)
 assert f.GetBackend() == vtkVoxxConvolution.BACKEND_CUDA  # clamped
@@ -116,7 +116,7 @@ for k, (cz, cy, cx, r) in enumerate([(8, 10, 9, 5), (15, 20, 18, 6), (12, 8, 21,
 labels[labels == 0] = rng.integers(0, 2, size=int((labels == 0).sum())) * 5  # rough background
 
 seg = vtkVoxxCMapSegmenter()
-assert seg.GetBackend() == vtkVoxxCMapSegmenter.BACKEND_CPU and seg.GetBackendAsString() == "CPU"
+assert seg.GetBackend() == vtkVoxxCMapSegmenter.BACKEND_AUTO and seg.GetBackendAsString() == "Auto"  # default
 outputs = {}
 for backend in ("CPU", "CUDA", "Auto"):
     seg = vtkVoxxCMapSegmenter()

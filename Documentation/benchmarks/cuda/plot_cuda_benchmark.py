@@ -31,15 +31,25 @@ def main(path, figure=None):
             cases.append(key)
     by = {(r["scene"], r["mode"], r["variant"]): r for r in res}
     labels = ["%s\n%s" % c for c in cases]
-    variants = [("default", "ours (skipping, termination)"),
-                ("no-skip-no-termination", "ours, every sample"),
-                ("default-exact-filtering", "ours, exact filtering")]
+    # Variant names: since 2026-12-15 (second run) "exact" is the mapper's default (exact
+    # filtering, skipping, termination) and "hardware" the same with the texture unit's filtering;
+    # the first run (07:59 UTC) called hardware filtering "default" and exact "default-exact-filtering".
+    names = {r["variant"] for r in res}
+    if "exact" in names:
+        variants = [("exact", "ours, exact filtering (default)"),
+                    ("hardware", "ours, hardware filtering"),
+                    ("no-skip-no-termination", "ours, hardware, every sample")]
+    else:
+        variants = [("default", "ours, hardware filtering"),
+                    ("no-skip-no-termination", "ours, hardware, every sample"),
+                    ("default-exact-filtering", "ours, exact filtering")]
+    first = variants[0][0]
 
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(13, 4.8))
     n = len(variants) + 1
     w = 0.8 / n
     xs = range(len(cases))
-    ax1.bar([x - 0.4 + w / 2 for x in xs], [by[(c[0], c[1], "default")]["floor_kernel_ms"] for c in cases],
+    ax1.bar([x - 0.4 + w / 2 for x in xs], [by[(c[0], c[1], first)]["floor_kernel_ms"] for c in cases],
             w, label="floor (texture ray marcher)", color="#888888")
     for i, (v, name) in enumerate(variants):
         ax1.bar([x - 0.4 + w / 2 + (i + 1) * w for x in xs],

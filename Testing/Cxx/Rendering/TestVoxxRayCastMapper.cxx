@@ -760,9 +760,9 @@ TEST(RayCastMapper, BackendSelectionAndCPUFallback)
   Functions f(0.8);
   Scene scene(img, f, vtkVolumeMapper::COMPOSITE_BLEND);
   Quiet q(scene.mapper);
-  EXPECT_EQ(scene.mapper->GetBackend(), vtkVoxxRayCastMapper::BACKEND_CPU); // the default
+  EXPECT_EQ(scene.mapper->GetBackend(), vtkVoxxRayCastMapper::BACKEND_AUTO); // the default
   EXPECT_EQ(scene.mapper->GetLastBackend(), vtkVoxxRayCastMapper::BACKEND_AUTO);
-  EXPECT_STREQ(scene.mapper->GetBackendAsString(), "CPU");
+  EXPECT_STREQ(scene.mapper->GetBackendAsString(), "Auto");
   const bool gpu = vtkVoxxRayCastMapper::IsCUDAAvailable();
   std::cout << "CUDA: " << (gpu ? "available, " : "not available, ")
             << vtkVoxxRayCastMapper::GetCUDADeviceDescription() << "\n";
@@ -822,7 +822,7 @@ TEST(RayCastMapper, PrintSelfAndDefaults)
   std::ostringstream os;
   m->Print(os);
   for (const char* key : { "SampleDistance", "ImageSampleDistance", "AutoAdjustSampleDistances",
-         "EarlyTerminationOpacity", "EmptySpaceSkipping", "NumberOfThreads", "Backend: CPU",
+         "EarlyTerminationOpacity", "EmptySpaceSkipping", "NumberOfThreads", "Backend: Auto",
          "LastBackend", "CUDAExactInterpolation", "LastSampleCount",
          "LastRenderTimeInSeconds", "DisplayHelper: vtkOpenGLRayCastImageDisplayHelper" })
   {
