@@ -159,9 +159,12 @@ __global__ void separable_kernel(const In* __restrict__ in, Out* __restrict__ ou
   for (int k = tid; k < 2 * rz + 1; k += nthreads)
     wz[k] = w.wz[k];
 
+  // The ring slot of slice pos is (pos - (z0 - rz)) mod ringN, kept in 32 bits and advanced by
+  // one a step (no 64-bit division in the loop); slice pos - k sits at slot - k (mod ringN).
+  int slot = -1;
   for (long long pos = z0 - rz; pos <= z1 + rz; ++pos)
   {
-    const int slot = static_cast<int>((pos - (z0 - rz)) % ringN);
+    slot = slot + 1 == ringN ? 0 : slot + 1;
     const long long lz = g.map(2, g.out0[2] + pos);
     // All threads read the flags of the previous step before they change: sync first.
     __syncthreads();
@@ -243,7 +246,7 @@ __global__ void separable_kernel(const In* __restrict__ in, Out* __restrict__ ou
       Acc v;
       if (w.zIdentity)
       {
-        const int sl = static_cast<int>((oz - (z0 - rz)) % ringN);
+        const int sl = slot; // rz == 0: the slice just filtered
         v = sliceZero[sl] ? Acc(0) : R[(sl * tileY + threadIdx.y) * TileX + threadIdx.x];
       }
       else
@@ -251,7 +254,7 @@ __global__ void separable_kernel(const In* __restrict__ in, Out* __restrict__ ou
         v = Acc(0);
         for (int k = 0; k <= 2 * rz; ++k)
         {
-          const int sl = static_cast<int>((oz + rz - k - (z0 - rz)) % ringN);
+          const int sl = slot - k < 0 ? slot - k + ringN : slot - k; // slice oz + rz - k = pos - k
           if (!sliceZero[sl])
           {
             v += wz[k] * R[(sl * tileY + threadIdx.y) * TileX + threadIdx.x];
