@@ -167,6 +167,44 @@ def when(j):
     return "%s, %s cores; %s" % (m.get("cpu", "?"), m.get("cores", "?"), m.get("date", "?"))
 
 
+def cuda_summary(raycast, filters):
+    """Tables of the newest GPU runs (the last file of each kind, names sort by date and time)."""
+    L = []
+    if raycast:
+        j = json.load(open(raycast[-1]))
+        L += ["**Ray casting** (%s, %s, `%s`): %dx%dx%d %s to %dx%d, %d samples per ray; kernel against the "
+              "floor (a minimal hardware-filtered texture ray marcher on the same card) and end-to-end frames/s "
+              "(kernel, 8-bit conversion, read-back). Targets: kernel <= 1.5x floor, >= 300 frames/s."
+              % (j["device"], j["date"], os.path.basename(raycast[-1]), j["volume"][0], j["volume"][1],
+                 j["volume"][2], j["type"], j["image"][0], j["image"][1], j["samples_per_ray"]), "",
+              "| scene | mode | variant | kernel ms | kernel / floor | frames/s |", "|---|---|---|---:|---:|---:|"]
+        for r in j["results"]:
+            L.append("| %s | %s | %s | %.2f | %.2f | %.0f |" % (r["scene"], r["mode"], r["variant"], r["kernel_ms"],
+                                                              r["kernel_over_floor"], r["fps"]))
+        L.append("")
+    if filters:
+        j = json.load(open(filters[-1]))
+        L += ["**Filters** (%s, %s, `%s`; CPU: the same host's %d threads; every GPU output identical to the CPU's):"
+              % (j.get("device", "?"), j.get("date", "?"), os.path.basename(filters[-1]), j.get("cpu_threads", 0)), ""]
+        conv = j.get("convolution", {}).get("cases", [])
+        if conv:
+            L += ["| %s, %s | GPU kernel ms | x floor | GPU end to end ms | CPU ms |" % (j["convolution"]["kernel"], j["convolution"]["type"]),
+                  "|---|---:|---:|---:|---:|"]
+            for r in conv:
+                L.append("| %d^3 | %.2f | %.1f | %.1f | %.1f |" % (r["n"], r["kernel_ms"], r["kernel_over_floor"],
+                                                                  r["end_to_end_ms"], r["cpu_ms"]))
+            L.append("")
+        mat = j.get("matrix", [])
+        if mat:
+            L += ["| matrix pass | GPU kernel ms | G voxels/s | x floor | CPU ms |", "|---|---:|---:|---:|---:|"]
+            for r in mat:
+                if "gpu_kernel_ms" in r:
+                    L.append("| %s %d^3 | %.2f | %.1f | %.1f | %.1f |" % (r["scene"], r["n"], r["gpu_kernel_ms"],
+                             r["gpu_voxels_per_s"] / 1e9, r["kernel_over_floor"], r["cpu_ms"]))
+            L.append("")
+    return L
+
+
 def report(figures, ran, last_full):
     L = ["# Speed against accuracy: every method, charted, and where each one fails", "",
          "Written by `Documentation/benchmarks/run_all.py` (run by `scripts/benchmark.sh`) on %s."
@@ -288,6 +326,8 @@ def report(figures, ran, last_full):
     cj = sorted(glob.glob(os.path.join(HERE, "cuda", "*.json")))
     if cj:
         L += ["CUDA results: %s (see [CUDA.md](CUDA.md))." % ", ".join("benchmarks/cuda/" + os.path.basename(p) for p in cj), ""]
+        L += cuda_summary(sorted(glob.glob(os.path.join(HERE, "cuda", "results_*.json"))),
+                          sorted(glob.glob(os.path.join(HERE, "cuda", "filters_*.json"))))
         L += ["![%s](figures/%s)" % (f, f) for f in figures if f.startswith("cuda")] + [""]
     else:
         L += ["No GPU measurement exists yet (CUDA.md says why); no GPU figure is given.", ""]
@@ -406,8 +446,10 @@ def main():
             ran.append("%s (%.0f s)" % (name, time.time() - t))
     elif os.path.exists(os.path.join(HERE, "stability", "stability_raycast_aliasing.json")):
         plot_studies(os.path.join(HERE, "stability"))
-    for cj in glob.glob(os.path.join(HERE, "cuda", "*.json")):
+    for cj in glob.glob(os.path.join(HERE, "cuda", "results_*.json")):
         subprocess.run([PY, os.path.join(HERE, "cuda", "plot_cuda_benchmark.py"), cj])
+    for cj in glob.glob(os.path.join(HERE, "cuda", "filters_*.json")):
+        subprocess.run([PY, os.path.join(HERE, "cuda", "plot_cuda_filters.py"), cj])
     figures = copy_figures()
     previous = load("run_all.json") or {}
     last_full = previous.get("last_full_run")
