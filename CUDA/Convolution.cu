@@ -106,7 +106,10 @@ __host__ __device__ inline std::size_t separable_smem_bytes(int tileY, const int
 }
 
 template <class In, class Out, class Acc>
-__global__ void separable_kernel(const In* __restrict__ in, Out* __restrict__ out, Geometry g,
+// Four blocks of 512 threads per multiprocessor (at most 32 registers a thread; ptxas spills
+// nothing): with the 96 registers it took unbounded, one block held the SM and each slice
+// step's loads stalled it whole.
+__global__ void __launch_bounds__(TileX * 16, 4) separable_kernel(const In* __restrict__ in, Out* __restrict__ out, Geometry g,
   Weights<Acc> w, int tileY, int zChunk, int zChunks)
 {
   extern __shared__ unsigned char smem[];
