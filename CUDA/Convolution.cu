@@ -127,6 +127,7 @@ __global__ void __launch_bounds__(TileX * 16, 4) separable_kernel(const In* __re
   Acc* R = T + rows * TileX;
   unsigned char* rowZero = reinterpret_cast<unsigned char*>(R + ringN * tileY * TileX);
   unsigned char* sliceZero = rowZero + rows;
+  Acc* Rcol = R + threadIdx.y * TileX + threadIdx.x;
 
   const int c = blockIdx.z / zChunks;
   const long long z0 = static_cast<long long>(blockIdx.z % zChunks) * zChunk;
@@ -138,6 +139,23 @@ __global__ void __launch_bounds__(TileX * 16, 4) separable_kernel(const In* __re
   const long long ox = tx0 + threadIdx.x, oy = ty0 + threadIdx.y;
   const bool active = ox < g.outDims[0] && oy < g.outDims[1];
   const long long sx = g.comps, sy = g.inDims[0] * g.comps, sz = g.inDims[1] * g.inDims[0] * g.comps;
+  // This thread's column in T and in the ring, the ring's slice stride, its output offsets.
+  const Acc* const Tcol = T + threadIdx.x;
+  const int sliceStride = tileY * TileX;
+  const long long outCol = (oy * g.outDims[0] + ox) * g.comps + c;
+  const long long outSlice = g.outDims[1] * g.outDims[0] * g.comps;
+  // Whether any row of the tile or any slice of the ring window is a zero of the boundary
+  // policy (only the Zero policy makes them): without any, the y and z sums run without the
+  // per-tap test (the same terms in the same order). The window's zero slices as a bit mask
+  // (ring slots; kept when the ring has at most 64 slots, else every tap is tested).
+  bool anyRowZero = false;
+  for (int j = 0; j < rows; ++j)
+  {
+    const long long gy = ty0 - ry + j;
+    anyRowZero = anyRowZero || (gy < -ry || gy >= g.outDims[1] + ry) || g.map(1, g.out0[1] + gy) < 0;
+  }
+  const bool maskable = ringN <= 64;
+  unsigned long long zeroMask = 0;
 
   // Once per block: row j is output row ty0 - ry + j, column i output column tx0 - rx + i; only
   // the rows and columns some output of the image needs are read (the others, and those the
@@ -174,6 +192,10 @@ __global__ void __launch_bounds__(TileX * 16, 4) separable_kernel(const In* __re
     if (tid == 0)
     {
       sliceZero[slot] = lz < 0;
+    }
+    if (maskable)
+    {
+      zeroMask = lz < 0 ? (zeroMask | (1ull << slot)) : (zeroMask & ~(1ull << slot));
     }
     if (lz >= 0)
     {
@@ -226,15 +248,26 @@ __global__ void __launch_bounds__(TileX * 16, 4) separable_kernel(const In* __re
       // y pass into the ring: slice row y from T rows y .. y + 2 ry.
       {
         Acc d = Acc(0);
-        for (int k = 0; k <= 2 * ry; ++k)
+        if (!anyRowZero)
         {
-          const int j = threadIdx.y + 2 * ry - k;
-          if (!rowZero[j])
+          const Acc* t = Tcol + (threadIdx.y + 2 * ry) * TileX;
+          for (int k = 0; k <= 2 * ry; ++k, t -= TileX)
           {
-            d += wy[k] * T[j * TileX + threadIdx.x];
+            d += wy[k] * *t;
           }
         }
-        R[(slot * tileY + threadIdx.y) * TileX + threadIdx.x] = d;
+        else
+        {
+          for (int k = 0; k <= 2 * ry; ++k)
+          {
+            const int j = threadIdx.y + 2 * ry - k;
+            if (!rowZero[j])
+            {
+              d += wy[k] * Tcol[j * TileX];
+            }
+          }
+        }
+        Rcol[slot * sliceStride] = d;
       }
     }
     __syncthreads();
@@ -250,7 +283,17 @@ __global__ void __launch_bounds__(TileX * 16, 4) separable_kernel(const In* __re
       if (w.zIdentity)
       {
         const int sl = slot; // rz == 0: the slice just filtered
-        v = sliceZero[sl] ? Acc(0) : R[(sl * tileY + threadIdx.y) * TileX + threadIdx.x];
+        v = sliceZero[sl] ? Acc(0) : Rcol[sl * sliceStride];
+      }
+      else if (maskable && zeroMask == 0)
+      {
+        v = Acc(0);
+        int sl = slot; // slice oz + rz - k = pos - k, k = 0, 1, ...
+        for (int k = 0; k <= 2 * rz; ++k)
+        {
+          v += wz[k] * Rcol[sl * sliceStride];
+          sl = sl == 0 ? ringN - 1 : sl - 1;
+        }
       }
       else
       {
@@ -260,11 +303,11 @@ __global__ void __launch_bounds__(TileX * 16, 4) separable_kernel(const In* __re
           const int sl = slot - k < 0 ? slot - k + ringN : slot - k; // slice oz + rz - k = pos - k
           if (!sliceZero[sl])
           {
-            v += wz[k] * R[(sl * tileY + threadIdx.y) * TileX + threadIdx.x];
+            v += wz[k] * Rcol[sl * sliceStride];
           }
         }
       }
-      const long long o = ((oz * g.outDims[1] + oy) * g.outDims[0] + ox) * g.comps + c;
+      const long long o = oz * outSlice + outCol;
       if (w.post == static_cast<int>(ConvolutionPost::Sharpen))
       {
         const long long lz0 = oz + g.out0[2] - g.in0[2], ly0 = oy + g.out0[1] - g.in0[1],
