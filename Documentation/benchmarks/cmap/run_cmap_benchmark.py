@@ -450,7 +450,10 @@ def write_markdown(doc, path):
         "default (2^25) or what half of the free memory holds at %g bytes per dart (the build's measured peak cost "
         "with its temporaries), whichever is smaller, so that a too-large map is refused by the library's own "
         "check instead of being killed by the kernel; the limit used is in the JSON." % v["build_bytes_per_dart"],
-        "- Memory: VmRSS with only the input labels in memory is the baseline; before the first run of each "
+        "- Memory (the program maps every block of 1 MiB or more on its own, `mallopt(M_MMAP_THRESHOLD)`, so a "
+        "freed block leaves the resident size: without it glibc kept an earlier repeat's freed output and the next "
+        "stage's peak counted it; runs before 2026-12-15 08:28 were measured so): VmRSS with only the input labels "
+        "in memory is the baseline; before the first run of each "
         "stage the peak (VmHWM) is reset (`/proc/self/clear_refs`); the pipeline peak is the largest stage "
         "peak. *Beyond the input* = pipeline peak - baseline, per voxel: it holds the int32 region image "
         "(4 B/voxel) that label_regions returns, the matrix ((N+1)^3 bytes), and the build's copies and "
