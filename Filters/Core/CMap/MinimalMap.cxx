@@ -635,10 +635,19 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
     }
     return i;
   };
+  // The scan numbers the surfels as it goes (`run`: surfels before the current pointel, the rank
+  // index's numbering); the first surfel id of each pointel of this plane and the one before is
+  // kept, so that the surfels of p - e_x, p - e_y and p - e_z are named without the rank index.
+  // Only pointels with a face bit are ever looked up, and none of those is passed over.
+  const std::size_t planeN = std::size_t(PX) * std::size_t(PY);
+  std::vector<std::uint32_t> planeBase(2 * planeN);
+  std::uint32_t run = 0;
   for (int z = 0; z < PZ; ++z)
   {
     if ((z & 15) == 0 && !progress(0.05 + 0.25 * double(z) / double(PZ)))
       return MapStatus{ false, true, "aborted" };
+    std::uint32_t* cur = planeBase.data() + std::size_t(z & 1) * planeN;
+    const std::uint32_t* prev = planeBase.data() + std::size_t((z + 1) & 1) * planeN;
     for (int y = 0; y < PY; ++y)
     {
       const std::size_t row = std::size_t(y) + std::size_t(PY) * std::size_t(z);
@@ -652,7 +661,14 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
         const std::uint8_t around = std::uint8_t(mp | (x > 0 ? matrix_[pi - 1] : 0) |
           (y > 0 ? matrix_[pi - stride[1]] : 0) | (z > 0 ? matrix_[pi - stride[2]] : 0));
         if (!(around & (kFaceX | kFaceY | kFaceZ)))
-          continue;
+          continue; // no face bit here either: `run` does not move
+        const std::size_t li = std::size_t(x) + std::size_t(PX) * std::size_t(y);
+        cur[li] = run;
+        // The first surfel of pointel pi - stride[d] (a neighbour with a face bit).
+        auto base_below = [&](int d) { return d == 0 ? cur[li - 1] : (d == 1 ? cur[li - std::size_t(PX)] : prev[li]); };
+        auto id = [](std::uint32_t base, std::uint8_t m, int nrm) {
+          return base + kPopcount3[m & ((1u << nrm) - 1u) & 7u];
+        };
         for (int a = 0; a < 3; ++a)
         {
           if (p[a] >= dims[a] || (mp & (kEdgeX << a)))
@@ -668,13 +684,13 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
           std::uint32_t sid[2];
           int cnt = 0;
           if (has0)
-            sid[cnt++] = B.surfel_id_at(pi, b);
+            sid[cnt++] = id(run, mp, b);
           if (has1)
-            sid[cnt++] = B.surfel_id_at(pi - stride[b], c);
+            sid[cnt++] = id(base_below(b), matrix_[pi - stride[b]], c);
           if (has2 && cnt < 2)
-            sid[cnt++] = B.surfel_id_at(pi - stride[c], b);
+            sid[cnt++] = id(base_below(c), matrix_[pi - stride[c]], b);
           if (has3 && cnt < 2)
-            sid[cnt++] = B.surfel_id_at(pi, c);
+            sid[cnt++] = id(run, mp, c);
           const std::uint32_t r0 = find(sid[0]), r1 = find(sid[1]);
           if (r0 == r1)
           {
@@ -685,9 +701,11 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
           else
             parent[r0] = std::int32_t(r1);
         }
+        run += kPopcount3[mp & 7u];
       }
     }
   }
+  std::vector<std::uint32_t>().swap(planeBase);
   // Compact face ids (in surfel order) and the faces' region pairs.
   // Ascending: a root (its own parent) opens a face; any other surfel takes the face id already
   // written over its parent, which has a smaller index and the same root.
@@ -774,7 +792,8 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
   // Candidates per face, needed only on faces without a kept edge (closed surfaces: the count
   // keeps their last candidate); about one per surfel on flat faces, so counted from the marks
   // rather than listed, and only when such a face exists.
-  if (std::find(bounded.begin(), bounded.end(), std::uint8_t(0)) != bounded.end())
+  const bool anyUnbounded = std::find(bounded.begin(), bounded.end(), std::uint8_t(0)) != bounded.end();
+  if (anyUnbounded)
     for (std::size_t i = 0; i < P; ++i)
       if (aux_[i] & 7u)
         for (int a = 0; a < 3; ++a)
@@ -838,11 +857,13 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
       }
       if (la < 0 || !(aux_[li] & (1u << la)))
         continue; // a kept edge ends here
-      const std::int32_t f = candidate_face(li, la);
-      if (!bounded[std::size_t(f)] && candidates[std::size_t(f)] <= 1)
+      // Only a face without a kept edge keeps a candidate (its last): when every face has one,
+      // no face need be looked up.
+      const std::int32_t f = anyUnbounded ? candidate_face(li, la) : -1;
+      if (f >= 0 && !bounded[std::size_t(f)] && candidates[std::size_t(f)] <= 1)
         continue; // the last edge of a face without a boundary (a closed surface) stays
       aux_[li] = std::uint8_t(aux_[li] & ~(1u << la));
-      if (!bounded[std::size_t(f)])
+      if (f >= 0 && !bounded[std::size_t(f)])
         candidates[std::size_t(f)]--;
       const std::size_t wi = li == vi ? li + stride[la] : li;
       add_degree(vi, -1);
@@ -850,8 +871,7 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
       if (degree(wi) == 1)
         stack.push_back(std::uint32_t(wi));
     }
-    for (std::size_t i = 0; i < P; ++i)
-      aux_[i] = std::uint8_t(aux_[i] & ~0x38u);
+    // The degree bits are cleared by the next pass (every pointel with an edge end has some).
   }
   if (!progress(0.45))
     return MapStatus{ false, true, "aborted" };
@@ -864,8 +884,9 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
       {
         const int v[3] = { x, y, z };
         const std::size_t i = g.pidx(v);
-        if (!(matrix_[i] & (kEdgeX | kEdgeY | kEdgeZ | kVertex)) && !(aux_[i] & 7u))
+        if (!(matrix_[i] & (kEdgeX | kEdgeY | kEdgeZ | kVertex)) && !(aux_[i] & 0x3Fu))
           continue;
+        aux_[i] = std::uint8_t(aux_[i] & ~0x38u); // the pruning's edge degrees
         if (matrix_[i] & kVertex)
           aux_[i] = std::uint8_t(aux_[i] | 0x40u);
         for (int a = 0; a < 3; ++a)
