@@ -348,7 +348,7 @@ def verdicts(doc):
         met = [r for r in rows if r["stages"]["matrix_threads0"]["mvoxels_per_s"] >= TARGET_MATRIX_MVOX]
         best = max(rows, key=lambda r: r["stages"]["matrix_threads0"]["mvoxels_per_s"])
         worst = min(rows, key=lambda r: r["stages"]["matrix_threads0"]["mvoxels_per_s"])
-        out.append("- Matrix pass >= %g M voxels/s on %s cores: **%s** in %d of %d cases (best %.0f M/s, %s %d^3; "
+        out.append("- Matrix pass >= %g M voxels/s on %s cores: **%s**: met in %d of %d cases (best %.0f M/s, %s %d^3; "
                    "worst %.1f M/s, %s %d^3)." % (
                        TARGET_MATRIX_MVOX, doc["machine"]["cores"], "met" if len(met) == len(rows) else "not met",
                        len(met), len(rows), best["stages"]["matrix_threads0"]["mvoxels_per_s"], best["scene"],
@@ -371,7 +371,7 @@ def verdicts(doc):
     if rows:
         met = [r for r in rows if r["memory"]["extra_bytes_per_voxel"] <= TARGET_EXTRA_BPV]
         out.append("- Memory beyond the input <= %g bytes/voxel (whole pipeline, peak RSS over the uint16 labels): "
-                   "**%s** in %d of %d cases (%s)." % (
+                   "**%s**: met in %d of %d cases (%s)." % (
                        TARGET_EXTRA_BPV, "met" if len(met) == len(rows) else "not met", len(met), len(rows),
                        ", ".join("%s %d^3 %.1f" % (r["scene"], r["n"], r["memory"]["extra_bytes_per_voxel"])
                                  for r in rows)))
@@ -380,7 +380,7 @@ def verdicts(doc):
         met2 = [r for r in rows2 if r["memory"][key] <= TARGET_EXTRA_BPV]
         if rows2:
             out.append("- The same counting the int32 region image as the input (matrix + map + topology over "
-                       "labels and region image): **%s** in %d of %d cases (%s)." % (
+                       "labels and region image): **%s**: met in %d of %d cases (%s)." % (
                            "met" if len(met2) == len(rows2) else "not met", len(met2), len(rows2),
                            ", ".join("%s %d^3 %.1f" % (r["scene"], r["n"], r["memory"][key]) for r in rows2)))
     seg = doc["segmentation"]
@@ -392,7 +392,7 @@ def verdicts(doc):
             continue
         ok = [c for c in cs if c["dice"] >= TARGET_DICE and c["count_error"] <= TARGET_COUNT_ERROR]
         out.append("- Segmentation at SNR >= 5 (%s nuclei%s, threshold %g): Dice >= %g and count error <= %g %%: "
-                   "**%s** in %d of %d cases (Dice %s; count error %s)." % (
+                   "**%s**: met in %d of %d cases (Dice %s; count error %s)." % (
                        "touching" if touching else "separate", ", SplitTouching" if split else "",
                        doc["settings"]["seg_threshold"], TARGET_DICE,
                        100 * TARGET_COUNT_ERROR, "met" if len(ok) == len(cs) else "not met", len(ok), len(cs),
