@@ -1007,9 +1007,8 @@ namespace
 // The quad texture of a one-component volume already in p.array (texPoint made), when the card
 // has room for it and 256 MiB to spare; otherwise none (exact filtering then takes eight fetches
 // a sample). Not made under a memory limit (UploadOptions tests, the downsampled fallback).
-Status build_quad(Context::Impl& p, const VolumeDesc& v, const cudaDeviceProp& prop)
+Status build_quad(Context::Impl& p, const VolumeDesc& v)
 {
-  (void)prop;
   const std::size_t es = sample_size(v.type);
   const std::size_t quadBytes = std::size_t(v.dims[0]) * v.dims[1] * v.dims[2] * 4 * es;
   std::size_t freeBytes = 0, totalBytes = 0;
@@ -1198,7 +1197,7 @@ Status upload_full(Context::Impl& p, const VolumeDesc& v, UploadStats* stats)
   }
   if (C == 1 && p.memoryLimit == 0)
   {
-    const Status q = build_quad(p, v, prop);
+    const Status q = build_quad(p, v);
     if (!q.ok)
     {
       p.free_volume();

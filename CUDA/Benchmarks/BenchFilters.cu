@@ -151,14 +151,9 @@ int main(int argc, char** argv)
       return 1;
     }
   }
-  std::string reason;
-  if (vc::device_count(&reason) == 0)
-  {
-    std::cerr << "no CUDA device: " << reason << "\n";
-    return 3;
-  }
   vc::DeviceInfo info;
-  vc::device_info(0, info);
+  if (!first_device(info))
+    return 3;
   const unsigned cores = std::thread::hardware_concurrency();
   std::printf("device: %s; host: %u hardware threads; CPU threads used: %d\n", info.name.c_str(), cores,
     cpuThreads > 0 ? cpuThreads : int(cores));

@@ -278,14 +278,9 @@ int main(int argc, char** argv)
       return 1;
     }
   }
-  std::string reason;
-  if (vc::device_count(&reason) == 0)
-  {
-    std::cerr << "no CUDA device: " << reason << "\n";
-    return 3;
-  }
   vc::DeviceInfo info;
-  vc::device_info(0, info);
+  if (!first_device(info))
+    return 3;
   int driver = 0, runtime = 0;
   cudaDriverGetVersion(&driver);
   cudaRuntimeGetVersion(&runtime);
@@ -454,7 +449,6 @@ int main(int argc, char** argv)
         p.emptySpaceSkipping = v.skip;
         p.earlyTerminationOpacity = v.term;
         p.filtering = v.filtering;
-        const int n = frames;
         // Warm-up and the sample counts (the counters cost a little, so timed frames go without).
         vc::RayCastStats st;
         const unsigned char* img = nullptr;
@@ -477,7 +471,7 @@ int main(int argc, char** argv)
           std::cout << "  " << modeName << ": max |floor - ours| (8-bit) = " << worst << "\n";
         }
         std::vector<double> kernel, frame;
-        for (int f = 0; f < n; ++f)
+        for (int f = 0; f < frames; ++f)
         {
           vc::RayCastStats ks;
           s = ctx.ray_cast_rgba8(p, &img, &ks); // kernel time (events)
@@ -488,7 +482,7 @@ int main(int argc, char** argv)
           }
           kernel.push_back(ks.kernelMilliseconds);
         }
-        for (int f = 0; f < n; ++f)
+        for (int f = 0; f < frames; ++f)
         {
           const auto a = std::chrono::steady_clock::now();
           s = ctx.ray_cast_rgba8(p, &img, nullptr); // end to end: set-up, kernel, read-back
@@ -512,7 +506,7 @@ int main(int argc, char** argv)
         r.gsamplesPerS = st.samples / (r.kernelMs * 1e-3) / 1e9;
         r.floorMs = floorMs;
         r.ratio = r.kernelMs / floorMs;
-        r.frames = n;
+        r.frames = frames;
         results.push_back(r);
       }
     }
