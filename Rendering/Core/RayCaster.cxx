@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <thread>
 
@@ -175,6 +176,112 @@ inline bool setup_ray(const RayCastParams& P, const V3& lo, const V3& hi, int x,
   // rounding would drop (axis-aligned rays ending exactly on the last voxel).
   g.kLast = long((r.t1 - r.t0) / g.step + 1e-6); // >= 0: the cast is the floor
   return true;
+}
+
+// Per pixel, 1 where the pixel's ray may pass through a block that is not empty, 0 where it
+// certainly does not. Each such block's box (its cells, widened by `slack` voxels) is projected
+// onto the near plane along the rays, and the bounding rectangle of its corners, widened by a
+// pixel, is marked: a ray through the box passes through the projection of a point of the box.
+// Empty (cast every ray) where it cannot be made: neither a perspective nor a parallel
+// projection, a block across the eye plane, or more than `maxArea` pixels to mark.
+std::vector<std::uint8_t> block_coverage(const RayCastParams& P, const std::vector<std::uint8_t>& empty,
+  const int bd[3], int B, const std::array<int, 3>& dims, double slack, double maxArea)
+{
+  auto dot = [](const V3& a, const V3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; };
+  auto cross = [](const V3& a, const V3& b) {
+    return V3{ a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0] };
+  };
+  auto norm = [&](const V3& a) { return std::sqrt(dot(a, a)); };
+  const V3 N0 = P.near0, Nx = P.nearDx, Ny = P.nearDy;
+  const V3 n = cross(Nx, Ny);
+  const double nx = norm(Nx), ny = norm(Ny), nn = norm(n);
+  if (!(nx > 0) || !(ny > 0) || !(nn > 0) || !std::isfinite(nn))
+    return {};
+  // Perspective: the far plane's pixel vectors are mu times the near plane's and every ray
+  // passes through the eye E = (F0 - mu N0) / (1 - mu). Parallel: mu = 1 and one direction D0.
+  const double mu = norm(P.farDx) / nx;
+  constexpr double tol = 1e-9;
+  for (int a = 0; a < 3; ++a)
+    if (!(std::abs(P.farDx[a] - mu * Nx[a]) <= tol * mu * nx) || !(std::abs(P.farDy[a] - mu * Ny[a]) <= tol * mu * ny))
+      return {};
+  const bool parallel = std::abs(mu - 1.0) < 1e-12;
+  const V3 D0 = sub(P.far0, N0);
+  V3 E{};
+  double side = 0;
+  if (parallel)
+  {
+    if (!(std::abs(dot(D0, n)) > 1e-12 * norm(D0) * nn))
+      return {};
+  }
+  else
+  {
+    for (int a = 0; a < 3; ++a)
+      E[a] = (P.far0[a] - mu * N0[a]) / (1.0 - mu);
+    side = dot(sub(N0, E), n); // the near plane's side of the eye
+    if (!(std::abs(side) > 0) || !std::isfinite(side))
+      return {};
+  }
+  const V3 ux = cross(Ny, n), uy = cross(n, Nx);
+  const double ux0 = dot(Nx, ux), uy0 = dot(Ny, uy);
+  const int W = P.width, H = P.height;
+  std::vector<std::uint8_t> mask(std::size_t(W) * H, 0);
+  double area = 0;
+  for (int bk = 0; bk < bd[2]; ++bk)
+    for (int bj = 0; bj < bd[1]; ++bj)
+      for (int bi = 0; bi < bd[0]; ++bi)
+      {
+        if (empty[(std::size_t(bk) * bd[1] + bj) * bd[0] + bi])
+          continue;
+        const int b[3] = { bi, bj, bk };
+        double lo[3], hi[3];
+        for (int a = 0; a < 3; ++a)
+        {
+          lo[a] = double(b[a] * B) - slack;
+          hi[a] = double(std::min((b[a] + 1) * B, std::max(dims[a] - 1, 0))) + slack;
+        }
+        double umin = std::numeric_limits<double>::infinity(), umax = -umin, vmin = umin, vmax = -umin;
+        int behind = 0;
+        for (int c = 0; c < 8; ++c)
+        {
+          const V3 Q = { c & 1 ? hi[0] : lo[0], c & 2 ? hi[1] : lo[1], c & 4 ? hi[2] : lo[2] };
+          V3 Pn;
+          if (parallel)
+            Pn = sub(Q, scaled(D0, dot(sub(Q, N0), n) / dot(D0, n)));
+          else
+          {
+            // The point where the line from the eye through Q meets the near plane; Q must be
+            // on the near plane's side of the eye, clearly (no ray reaches the other side).
+            const double den = dot(sub(Q, E), n);
+            if (!(den / side > 1e-9))
+            {
+              ++behind;
+              continue;
+            }
+            Pn = add(E, scaled(sub(Q, E), side / den));
+          }
+          const V3 r = sub(Pn, N0);
+          const double u = dot(r, ux) / ux0, v = dot(r, uy) / uy0;
+          umin = std::min(umin, u);
+          umax = std::max(umax, u);
+          vmin = std::min(vmin, v);
+          vmax = std::max(vmax, v);
+        }
+        if (behind == 8)
+          continue; // wholly behind the eye: no ray goes there
+        if (behind > 0 || !std::isfinite(umin + umax + vmin + vmax))
+          return {};
+        // Pixel x is at u = x + 0.5; one pixel of margin on each side.
+        const double x0 = std::max(std::ceil(umin - 1.5), 0.0), x1 = std::min(std::floor(umax + 0.5), double(W - 1));
+        const double y0 = std::max(std::ceil(vmin - 1.5), 0.0), y1 = std::min(std::floor(vmax + 0.5), double(H - 1));
+        if (x0 > x1 || y0 > y1)
+          continue;
+        area += (x1 - x0 + 1) * (y1 - y0 + 1);
+        if (area > maxArea)
+          return {};
+        for (int y = int(y0); y <= int(y1); ++y)
+          std::memset(&mask[std::size_t(y) * W + std::size_t(x0)], 1, std::size_t(x1 - x0 + 1));
+      }
+  return mask;
 }
 
 struct Renderer
@@ -521,6 +628,15 @@ void Renderer::march_fast(detail::FastRayFn fn, const detail::FastContext& ctx, 
       if (!setup_ray(this->P, lo, hi, x, y, g))
         continue;
       ++st.rays;
+      if (ctx.coverage && !ctx.coverage[std::size_t(y) * W + x])
+      {
+        // The ray meets no block that must be sampled: nothing to see (composite: no opacity;
+        // maximum: every value below the lowest of nonzero opacity). The pixel stays 0.
+        counters.skipped += std::uint64_t(g.kLast + 1);
+        ++counters.culled;
+        hint = -1;
+        continue;
+      }
       detail::FastRay ray;
       ray.hint = hint;
       for (int a = 0; a < 3; ++a)
@@ -536,6 +652,8 @@ void Renderer::march_fast(detail::FastRayFn fn, const detail::FastContext& ctx, 
       ray.step = g.step;
       ray.invStep = 1.0 / g.step;
       ray.kLast = g.kLast;
+      ray.octant = ctx.octantOf[(g.d[0] < 0 ? 1 : 0) | (g.d[1] < 0 ? 2 : 0) | (g.d[2] < 0 ? 4 : 0)];
+      ray.dist = ctx.octDist[ray.octant];
       detail::FastResult res;
       fn(ctx, ray, res, counters);
       if (mode == BlendMode::Composite)
@@ -579,6 +697,7 @@ void Renderer::march_fast(detail::FastRayFn fn, const detail::FastContext& ctx, 
   st.samples = counters.samples;
   st.samplesSkipped = counters.skipped;
   st.raysTerminatedEarly = counters.terminated;
+  st.raysCulled = counters.culled;
   total = st;
 }
 } // namespace
@@ -836,7 +955,7 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
         double(volume.dims[1]) * volume.dims[1] + double(volume.dims[2]) * volume.dims[2]);
       ctx.faceSlack = 10.0 * 6.0 * (maxDim + diag + 2.0) * std::ldexp(1.0, -24) + 1e-9;
     }
-    std::vector<std::uint8_t> dist;
+    std::vector<std::uint8_t> octDist[8], coverage;
     std::vector<float> blockMaxF;
     if (grid && (R.skipComposite || R.skipMaximum))
     {
@@ -884,9 +1003,41 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
       // chunk would only cost time. (The maximum still skips blocks below the running maximum.)
       if (R.skipComposite && std::find(empty.begin(), empty.end(), std::uint8_t(1)) == empty.end())
         ctx.skip = 0;
-      dist = chessboard_distance(empty, R.bdx, R.bdy, R.bdz, 16);
-      dist.resize(dist.size() + 4, 0); // the kernel reads 4 bytes at a block's byte
-      ctx.dist = dist.data();
+      // The octants of the ray directions: d is affine in the pixel coordinates, so each of its
+      // components takes its extreme values at the image's corners. Rounding may still give a
+      // ray of a near-zero component another sign: it takes a computed octant instead (any
+      // octant's field is safe for any ray, see block_at).
+      bool sign[3][2] = {};
+      for (int cy = 0; cy < 2; ++cy)
+        for (int cx = 0; cx < 2; ++cx)
+          for (int a = 0; a < 3; ++a)
+          {
+            const double u = cx ? P.width : 0.0, v = cy ? P.height : 0.0;
+            const double da = (P.far0[a] - P.near0[a]) + u * (P.farDx[a] - P.nearDx[a]) + v * (P.farDy[a] - P.nearDy[a]);
+            sign[a][da < 0 ? 1 : 0] = true;
+          }
+      int first = -1;
+      for (int o = 0; o < 8; ++o)
+      {
+        if (!sign[0][o & 1] || !sign[1][(o >> 1) & 1] || !sign[2][(o >> 2) & 1])
+          continue;
+        octDist[o] = corner_cube_distance(empty, R.bdx, R.bdy, R.bdz, o, 255);
+        octDist[o].resize(octDist[o].size() + 4, 0); // the kernel reads 4 bytes at a block's byte
+        ctx.octDist[o] = octDist[o].data();
+        first = first < 0 ? o : first;
+      }
+      for (int o = 0; o < 8; ++o)
+        ctx.octantOf[o] = ctx.octDist[o] ? o : first;
+      // Rays that meet no block to sample are not cast (where few blocks must be sampled).
+      std::size_t needed = 0;
+      for (std::uint8_t e : empty)
+        needed += e ? 0 : 1;
+      if (ctx.skip && needed * 4 < nb)
+      {
+        const int bd[3] = { R.bdx, R.bdy, R.bdz };
+        coverage = block_coverage(P, empty, bd, R.B, volume.dims, ctx.faceSlack + 1e-3, 8.0 * P.width * P.height);
+        ctx.coverage = coverage.empty() ? nullptr : coverage.data();
+      }
       if (R.skipMaximum)
       {
         blockMaxF.resize(nb);
@@ -927,6 +1078,7 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
     st.samples += s.samples;
     st.samplesSkipped += s.samplesSkipped;
     st.raysTerminatedEarly += s.raysTerminatedEarly;
+    st.raysCulled += s.raysCulled;
   }
   st.threads = threads;
   return true;

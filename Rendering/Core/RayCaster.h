@@ -91,6 +91,9 @@ struct RayCastStats
   std::uint64_t samples = 0;       // samples taken (interpolated)
   std::uint64_t samplesSkipped = 0; // sample positions passed over by empty-space skipping
   std::uint64_t raysTerminatedEarly = 0;
+  // Rays not cast at all: they meet no block that must be sampled (fast kernel, skipping on;
+  // their samples count as skipped).
+  std::uint64_t raysCulled = 0;
   int threads = 0;
 };
 

@@ -41,6 +41,10 @@ struct FastRay
   // there first gives a high running maximum early (any sample of the ray is a lower bound of
   // its maximum, so the image does not depend on it).
   long hint;
+  // The empty-space field of this ray's octant (FastContext::octDist[octant]); bit a of
+  // `octant` set: the field's cubes grow towards -a on axis a.
+  const std::uint8_t* dist;
+  int octant;
 };
 
 struct FastResult
@@ -54,7 +58,7 @@ struct FastResult
 
 struct FastCounters
 {
-  std::uint64_t samples = 0, skipped = 0, terminated = 0;
+  std::uint64_t samples = 0, skipped = 0, terminated = 0, culled = 0;
 };
 
 struct FastContext
@@ -71,11 +75,16 @@ struct FastContext
   float tStop = 0; // composite: stop once the transmittance is <= tStop
   int skip = 0;    // 0: no skipping, 1: composite (visibility), 2: maximum (block maxima)
   int shift = 0, bdx = 0, bdy = 0, mdx = 0, mdy = 0;
-  // Per block, the chessboard distance (in blocks, capped) to the nearest block that must be
-  // sampled: 0 for such a block. Composite: blocks invisible under the transfer function are
-  // empty; maximum: blocks whose values all have zero opacity (a ray whose maximum stays in
-  // them is black whatever that maximum is).
-  const std::uint8_t* dist = nullptr;
+  // Per octant of ray directions, per block, the edge (in blocks, capped) of the largest cube of
+  // empty blocks that has the block as the corner such rays enter first (corner_cube_distance):
+  // 0 for a block that must be sampled. Composite: blocks invisible under the transfer function
+  // are empty; maximum: blocks whose values all have zero opacity (a ray whose maximum stays in
+  // them is black whatever that maximum is). Octants no ray has may be null.
+  const std::uint8_t* octDist[8] = {};
+  int octantOf[8] = {}; // the computed octant a ray of each octant uses
+  // Per pixel (row-major, the image's width), 0 where the pixel's ray meets no block that must
+  // be sampled, so that it is not cast at all; null: every ray is cast.
+  const std::uint8_t* coverage = nullptr;
   // Maximum: block and macro block (4³ blocks) maxima, for the running-maximum test.
   const double* blockMax = nullptr;
   const double* macroMax = nullptr;
@@ -522,14 +531,15 @@ inline float hmax(typename B::F v)
   return m;
 }
 
-// The empty region around the sample k: whether the ray may pass over it, and the first sample
-// past it (k + 1 at least). `dist` (the block grid's chessboard distance to the nearest block
-// that must be sampled, capped) makes empty regions cubes of 2 dist - 1 blocks around the
-// sample's block, crossed in one jump; for the maximum, blocks (or 4³ macro blocks) whose
-// maxima cannot raise the running maximum are passed over too. Every sample in [k, next) lies
-// in a cell of the region: sample k by construction, the others as the region's exit faces are
-// found in double and moved inwards by more than the float points can differ from the exact
-// ones (and the cells along a ray are monotonic).
+// The empty region at the sample k: whether the ray may pass over it, and the first sample
+// past it (k + 1 at least). The ray's octant field makes empty regions cubes of `dist` blocks
+// with the sample's block at the corner the ray enters, crossed in one jump (on an axis where
+// the ray moves against the cube's direction, which rounding of a near-zero direction can
+// give, it leaves through its own block's face: still inside); for the maximum, blocks (or 4³
+// macro blocks) whose maxima cannot raise the running maximum are passed over too. Every
+// sample in [k, next) lies in a cell of the region: sample k by construction, the others as
+// the region's exit faces are found in double and moved inwards by more than the float points
+// can differ from the exact ones (and the cells along a ray are monotonic).
 inline bool block_at(const detail::FastContext& c, const detail::FastRay& r, long k, long kEnd, float runMax,
   long& next)
 {
@@ -539,7 +549,7 @@ inline bool block_at(const detail::FastContext& c, const detail::FastRay& r, lon
   const int ck = cell_of(r.base[2] + kf * r.dp[2], c.zmax, c.kmax);
   const int b[3] = { ci >> c.shift, cj >> c.shift, ck >> c.shift };
   const std::size_t block = (std::size_t(b[2]) * c.bdy + b[1]) * c.bdx + b[0];
-  const int D = c.dist[block];
+  const int D = r.dist[block];
   bool empty = D > 0;
   int level = c.shift;
   int lo[3] = { b[0], b[1], b[2] }, hi[3] = { b[0], b[1], b[2] };
@@ -547,8 +557,10 @@ inline bool block_at(const detail::FastContext& c, const detail::FastRay& r, lon
   {
     for (int a = 0; a < 3; ++a)
     {
-      lo[a] = b[a] - (D - 1);
-      hi[a] = b[a] + (D - 1);
+      if ((r.octant >> a) & 1)
+        lo[a] = b[a] - (D - 1);
+      else
+        hi[a] = b[a] + (D - 1);
     }
   }
   else if (c.skip == 2)
@@ -594,9 +606,9 @@ inline bool block_at(const detail::FastContext& c, const detail::FastRay& r, lon
 // Whether every live lane's block is empty (dist > 0; lanes past the ray count as empty), and
 // the smallest dist among them.
 template <class B>
-inline bool chunk_empty(const detail::FastContext& c, typename B::I bidx, typename B::I live, int& minDist)
+inline bool chunk_empty(const std::uint8_t* dist, typename B::I bidx, typename B::I live, int& minDist)
 {
-  const typename B::I d = B::andi(B::template gather<1>(c.dist, bidx), 0xFF);
+  const typename B::I d = B::andi(B::template gather<1>(dist, bidx), 0xFF);
   return B::all_positive(B::select_i(live, d, B::set1i(255)), minDist);
 }
 
@@ -618,7 +630,7 @@ void composite_ray(const detail::FastContext& c, const detail::FastRay& r, detai
   long k = 0;
   Cells<B> q = cells8<B>(c, r, B::iota());
   int minDist = 0;
-  bool empty = c.skip && chunk_empty<B>(c, block8<B>(c, q), B::lt(B::iota(), kEndV), minDist);
+  bool empty = c.skip && chunk_empty<B>(r.dist, block8<B>(c, q), B::lt(B::iota(), kEndV), minDist);
   while (k < kEnd)
   {
     const long lanes = kEnd - k < 8 ? kEnd - k : 8;
@@ -641,7 +653,7 @@ void composite_ray(const detail::FastContext& c, const detail::FastRay& r, detai
     }
     const I ksn = B::addi(B::set1i(std::int32_t(kn)), B::iota());
     q = cells8<B>(c, r, ksn);
-    empty = c.skip && chunk_empty<B>(c, block8<B>(c, q), B::lt(ksn, kEndV), minDist);
+    empty = c.skip && chunk_empty<B>(r.dist, block8<B>(c, q), B::lt(ksn, kEndV), minDist);
     if (curEmpty)
     {
       k = kn;
@@ -700,10 +712,10 @@ void composite_ray(const detail::FastContext& c, const detail::FastRay& r, detai
 // Maximum: whether every live lane may be passed over: its block holds only values of zero
 // opacity (dist > 0) or none above the running maximum.
 template <class B>
-inline bool chunk_below(const detail::FastContext& c, typename B::I bidx, typename B::I live, float runMax,
-  int& minDist)
+inline bool chunk_below(const detail::FastContext& c, const std::uint8_t* dist, typename B::I bidx,
+  typename B::I live, float runMax, int& minDist)
 {
-  const typename B::I d = B::andi(B::template gather<1>(c.dist, bidx), 0xFF);
+  const typename B::I d = B::andi(B::template gather<1>(dist, bidx), 0xFF);
   const typename B::I low = B::le(B::gatherf(c.blockMaxF, bidx), B::set1(runMax));
   return B::all_positive(B::select_i(B::and_not(low, live), d, B::set1i(255)), minDist);
 }
@@ -733,7 +745,7 @@ void maximum_ray(const detail::FastContext& c, const detail::FastRay& r, detail:
   long k = 0;
   Cells<B> q = cells8<B>(c, r, B::iota());
   int minDist = 0;
-  bool below = c.skip && chunk_below<B>(c, block8<B>(c, q), B::lt(B::iota(), kEndV), runMax, minDist);
+  bool below = c.skip && chunk_below<B>(c, r.dist, block8<B>(c, q), B::lt(B::iota(), kEndV), runMax, minDist);
   while (k < kEnd)
   {
     const long lanes = kEnd - k < 8 ? kEnd - k : 8;
@@ -755,7 +767,7 @@ void maximum_ray(const detail::FastContext& c, const detail::FastRay& r, detail:
     }
     const I ksn = B::addi(B::set1i(std::int32_t(kn)), B::iota());
     q = cells8<B>(c, r, ksn);
-    below = c.skip && chunk_below<B>(c, block8<B>(c, q), B::lt(ksn, kEndV), runMax, minDist);
+    below = c.skip && chunk_below<B>(c, r.dist, block8<B>(c, q), B::lt(ksn, kEndV), runMax, minDist);
     k = kn;
     if (curBelow)
       continue;

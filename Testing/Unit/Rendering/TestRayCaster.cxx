@@ -1,6 +1,7 @@
 // The CPU ray caster against independent references: brute-force column maximum, mean and
 // front-to-back composite of the same samples; an analytic slab under perspective; invariance
 // of the image under empty-space skipping and thread count; edge cases.
+#include "ChessboardDistance.h"
 #include "RayCaster.h"
 
 #include <gtest/gtest.h>
@@ -741,4 +742,200 @@ TEST(RayCaster, FastKernelTinyVolumes)
     check_tiny<std::int16_t>(d[0], d[1], d[2]);
     check_tiny<float>(d[0], d[1], d[2]);
   }
+}
+
+// The directed empty-space field against a brute-force search for the largest cube of empty
+// blocks at each block, on random masks of several densities, every octant, with and without a
+// cap that binds.
+TEST(RayCaster, CornerCubeDistanceEqualsBruteForce)
+{
+  std::mt19937 rng(29);
+  const int X = 9, Y = 6, Z = 7;
+  for (double density : { 0.0, 0.5, 0.85, 0.97, 1.0 })
+  {
+    std::vector<std::uint8_t> empty(std::size_t(X) * Y * Z);
+    for (auto& e : empty)
+      e = std::uniform_real_distribution<double>(0, 1)(rng) < density ? 1 : 0;
+    auto isEmpty = [&](int x, int y, int z) {
+      if (x < 0 || y < 0 || z < 0 || x >= X || y >= Y || z >= Z)
+        return true; // outside the grid
+      return empty[(std::size_t(z) * Y + y) * X + x] != 0;
+    };
+    for (int cap : { 3, 255 })
+      for (int octant = 0; octant < 8; ++octant)
+      {
+        SCOPED_TRACE(std::to_string(density) + " cap " + std::to_string(cap) + " octant " + std::to_string(octant));
+        const std::vector<std::uint8_t> d = corner_cube_distance(empty, X, Y, Z, octant, cap);
+        ASSERT_EQ(d.size(), empty.size());
+        const int s[3] = { octant & 1 ? -1 : 1, octant & 2 ? -1 : 1, octant & 4 ? -1 : 1 };
+        for (int z = 0; z < Z; ++z)
+          for (int y = 0; y < Y; ++y)
+            for (int x = 0; x < X; ++x)
+            {
+              // Grow the cube one shell at a time while the new shell is empty; once it reaches
+              // past the grid on every axis, all further shells lie outside: the cap.
+              const int b[3] = { x, y, z }, dims[3] = { X, Y, Z };
+              int e = 0;
+              while (e < cap)
+              {
+                bool outside = true;
+                for (int a = 0; a < 3; ++a)
+                  outside = outside && (s[a] > 0 ? b[a] + e >= dims[a] : b[a] - e < 0);
+                if (outside)
+                {
+                  e = cap;
+                  break;
+                }
+                bool ok = true; // the shell: cells of the cube of edge e + 1 with a coordinate e
+                for (int k = 0; k <= e && ok; ++k)
+                  for (int j = 0; j <= e && ok; ++j)
+                    for (int i = 0; i <= e && ok; ++i)
+                      if (i == e || j == e || k == e)
+                        ok = isEmpty(x + s[0] * i, y + s[1] * j, z + s[2] * k);
+                if (!ok)
+                  break;
+                ++e;
+              }
+              ASSERT_EQ(int(d[(std::size_t(z) * Y + y) * X + x]), e) << x << "," << y << "," << z;
+            }
+      }
+  }
+}
+
+namespace
+{
+using V3d = std::array<double, 3>;
+
+// A pinhole camera at `eye` looking at `target` (index space): near and far planes at the
+// distances `nearD` and `farD`, a square field of view of `fov` degrees.
+RayCastParams pinhole(const V3d& eye, const V3d& target, int W, int H, double fov, double nearD, double farD)
+{
+  auto normalized = [](V3d v) {
+    const double l = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    return V3d{ v[0] / l, v[1] / l, v[2] / l };
+  };
+  auto cross = [](const V3d& a, const V3d& b) {
+    return V3d{ a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0] };
+  };
+  const V3d f = normalized({ target[0] - eye[0], target[1] - eye[1], target[2] - eye[2] });
+  const V3d helper = std::abs(f[1]) < 0.9 ? V3d{ 0, 1, 0 } : V3d{ 1, 0, 0 };
+  const V3d r = normalized(cross(f, helper)), u = cross(r, f);
+  const double h = std::tan(0.5 * fov * M_PI / 180);
+  RayCastParams p;
+  p.width = W;
+  p.height = H;
+  for (int a = 0; a < 3; ++a)
+  {
+    p.near0[a] = eye[a] + nearD * (f[a] - h * r[a] - h * u[a]);
+    p.nearDx[a] = nearD * 2 * h * r[a] / W;
+    p.nearDy[a] = nearD * 2 * h * u[a] / H;
+    p.far0[a] = eye[a] + farD * (f[a] - h * r[a] - h * u[a]);
+    p.farDx[a] = farD * 2 * h * r[a] / W;
+    p.farDy[a] = farD * 2 * h * u[a] / H;
+  }
+  return p;
+}
+
+template <typename T>
+void check_culling(double lo, double hi)
+{
+  const int nx = 70, ny = 45, nz = 57;
+  const auto vol = blob_volume<T>(nx, ny, nz, lo, hi, 5);
+  const VolumeView view = make_volume_view(vol.data(), nx, ny, nz);
+  BlockMinMaxGrid grid;
+  ASSERT_EQ(grid.build(view), BlockMinMaxGrid::Status::Ok);
+  const V3d c = { 0.5 * (nx - 1), 0.5 * (ny - 1), 0.5 * (nz - 1) };
+  // The brightest voxel: an eye there has a block to sample across its eye plane.
+  const std::size_t hot = std::size_t(std::max_element(vol.begin(), vol.end(), [](T a, T b) {
+    return (a == a ? a : T(0)) < (b == b ? b : T(0)); // NaN: not the brightest
+  }) - vol.begin());
+  const V3d hotPoint = { double(hot % nx) + 0.3, double(hot / nx % ny) + 0.2, double(hot / (std::size_t(nx) * ny)) + 0.4 };
+  enum Expect
+  {
+    Culls, // a good part of the rays is not cast
+    NoCulling, // a block to sample lies across the eye plane: every ray is cast
+    Either // eye close to or inside the volume: culling where the projection holds
+  };
+  struct View
+  {
+    const char* name;
+    V3d eye, target;
+    double fov;
+    Expect expect;
+  };
+  const View views[] = {
+    { "front", { c[0] + 3, c[1] - 2, c[2] - 160 }, c, 30, Culls },
+    { "back", { c[0] - 4, c[1] + 3, c[2] + 170 }, c, 30, Culls },
+    { "left", { c[0] - 150, c[1] + 1, c[2] + 5 }, c, 35, Culls },
+    { "above, oblique", { c[0] + 90, c[1] + 110, c[2] - 80 }, c, 30, Culls },
+    { "below, wide", { c[0] - 60, c[1] - 90, c[2] + 70 }, c, 70, Culls },
+    { "close", { c[0] + 20, c[1], -3 }, c, 100, Either },
+    { "inside", { c[0] + 5, c[1] - 3, c[2] + 2 }, hotPoint, 90, Either },
+    { "in a blob", hotPoint, c, 90, NoCulling },
+  };
+  for (BlendMode mode : { BlendMode::Composite, BlendMode::Maximum, BlendMode::Average })
+    for (const View& v : views)
+      for (double sd : { 1.0, 0.45 })
+      {
+        SCOPED_TRACE(std::string(v.name) + " mode " + std::to_string(int(mode)) + " sd " + std::to_string(sd));
+        RayCastParams p = pinhole(v.eye, v.target, 61, 53, v.fov, 1.0, 400.0);
+        p.blend = mode;
+        p.sampleDistance = sd;
+        p.earlyTerminationOpacity = sd < 1 ? 1.0 : 0.99; // with and without early termination
+        p.channels = { ramp_above(lo, hi, mode == BlendMode::Composite ? 0.6 : 1.0) };
+        const std::size_t n = std::size_t(p.width) * p.height * 4;
+        std::vector<float> ref(n), img(n);
+        std::string err;
+        RayCastStats s0, s1;
+        p.emptySpaceSkipping = false;
+        ASSERT_TRUE(ray_cast(view, p, &grid, ref.data(), &s0, err)) << err;
+        p.emptySpaceSkipping = true;
+        p.threads = 2;
+        ASSERT_TRUE(ray_cast(view, p, &grid, img.data(), &s1, err)) << err;
+        EXPECT_EQ(std::memcmp(img.data(), ref.data(), n * sizeof(float)), 0) << "the image must be bit for bit the same";
+        EXPECT_EQ(s0.raysCulled, 0u);
+        EXPECT_EQ(s1.rays, s0.rays);
+        double lit = 0;
+        for (std::size_t i = 3; i < n; i += 4)
+          lit += ref[i] > 0 ? 1 : 0;
+        if (mode != BlendMode::Average) // (the means lie below the visible range)
+          EXPECT_GT(lit, 0) << "the view must show something";
+        if (mode == BlendMode::Average || v.expect == NoCulling)
+          EXPECT_EQ(s1.raysCulled, 0u);
+        else if (v.expect == Culls)
+          EXPECT_GT(s1.raysCulled, s1.rays / 10) << "rays through empty space only should not be cast";
+        if (mode == BlendMode::Composite && p.earlyTerminationOpacity >= 1)
+          EXPECT_EQ(s1.samples + s1.samplesSkipped, s0.samples) << "a culled ray's samples count as skipped";
+      }
+  // A parallel view culls too.
+  const V3d eye = { c[0] + 50, c[1] + 40, c[2] - 150 };
+  RayCastParams p = pinhole(eye, c, 50, 44, 30, 80.0, 400.0); // a near plane the volume's size
+  p.farDx = p.nearDx;
+  p.farDy = p.nearDy;
+  for (int a = 0; a < 3; ++a)
+    p.far0[a] = p.near0[a] + 2.0 * (c[a] - eye[a]);
+  p.blend = BlendMode::Composite;
+  p.channels = { ramp_above(lo, hi, 0.6) };
+  const std::size_t n = std::size_t(p.width) * p.height * 4;
+  std::vector<float> ref(n), img(n);
+  std::string err;
+  RayCastStats s1;
+  p.emptySpaceSkipping = false;
+  ASSERT_TRUE(ray_cast(view, p, &grid, ref.data(), nullptr, err)) << err;
+  p.emptySpaceSkipping = true;
+  ASSERT_TRUE(ray_cast(view, p, &grid, img.data(), &s1, err)) << err;
+  EXPECT_EQ(std::memcmp(img.data(), ref.data(), n * sizeof(float)), 0);
+  EXPECT_GT(s1.rays, std::uint64_t(p.width * p.height / 2));
+  EXPECT_GT(s1.raysCulled, s1.rays / 10);
+}
+} // namespace
+
+// Rays that meet no block to sample are not cast: the image is bit for bit the one without
+// any skipping, from outside in every direction, in perspective and parallel, and where the
+// projection cannot be used (eye next to or inside the volume) nothing is culled.
+TEST(RayCaster, FastKernelCulledRaysChangeNothing)
+{
+  check_culling<std::uint8_t>(0, 255);
+  check_culling<std::uint16_t>(0, 60000);
+  check_culling<float>(-2, 5);
 }
