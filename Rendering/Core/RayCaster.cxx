@@ -947,6 +947,13 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
     ctx.last = float(ch.entries - 1);
     ctx.tStop = float(1.0 - P.earlyTerminationOpacity);
     {
+      int first = 0;
+      while (first < ch.entries && !(lut[std::size_t(4) * first] > 0))
+        ++first;
+      // x < first, i.e. x <= the float below it (x >= 0 always).
+      ctx.zeroBelow = std::nextafter(float(first), -1.f);
+    }
+    {
       // A float sample point base + float(k)·dp differs from the exact point by a few roundings
       // of numbers no larger than the box's coordinates and diagonal: 2^-24 relative each. Take
       // ten times a generous sum (samples stay within eps of the box).

@@ -73,6 +73,9 @@ struct FastContext
   const float* lut = nullptr;
   float lo = 0, scale = 0, last = 0;
   float tStop = 0; // composite: stop once the transmittance is <= tStop
+  // Composite: table positions x <= zeroBelow have zero opacity (every entry before the first
+  // nonzero one; negative when entry 0 has opacity).
+  float zeroBelow = -1;
   int skip = 0;    // 0: no skipping, 1: composite (visibility), 2: maximum (block maxima)
   int shift = 0, bdx = 0, bdy = 0, mdx = 0, mdy = 0;
   // Per octant of ray directions, per block, the edge (in blocks, capped) of the largest cube of
@@ -663,6 +666,13 @@ void composite_ray(const detail::FastContext& c, const detail::FastRay& r, detai
     const F v = interpolate8<B, T, false>(c, cur);
     F x = B::add(B::mul(B::sub(v, lo), scale), half);
     x = B::min(B::max(x, zero), last);
+    if (B::lanes_le(x, c.zeroBelow) == 0xFF)
+    {
+      // Every entry below the first of nonzero opacity (NaN lanes read entry 0): nothing to add,
+      // no table reads.
+      n.samples += std::uint64_t(lanes);
+      continue;
+    }
     const I e = B::template slli<2>(B::cvtt(x));
     const F a = B::keep(B::gatherf(c.lut, e), v, live);
     if (!B::any_positive(a))
