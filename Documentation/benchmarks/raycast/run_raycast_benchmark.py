@@ -106,6 +106,32 @@ def run_case(binary, args, timeout):
     return r
 
 
+def median(xs):
+    xs = sorted(xs)
+    n = len(xs)
+    return xs[n // 2] if n % 2 else 0.5 * (xs[n // 2 - 1] + xs[n // 2])
+
+
+def pool_repeats(runs):
+    """One result from the repeated processes of a case and mapper: the first run's fields (scene,
+    errors: the warm-up image is deterministic), frame times pooled over every run and their
+    median, and each run's own median."""
+    ok = [r for r in runs if r.get("status") == "ok"]
+    if len(ok) != len(runs):
+        bad = [r for r in runs if r.get("status") != "ok"][0]
+        return dict(bad, repeats=len(runs))
+    r = dict(ok[0])
+    r["repeats"] = len(ok)
+    r["repeat_medians_ms"] = [x["median_ms"] for x in ok]
+    r["frame_ms"] = [f for x in ok for f in x["frame_ms"]]
+    r["median_ms"] = median(r["frame_ms"])
+    if "voxx_cast_ms" in r:
+        r["voxx_cast_ms"] = [f for x in ok for f in x["voxx_cast_ms"]]
+        r["voxx_median_cast_ms"] = median(r["voxx_cast_ms"])
+    r["process_wall_s"] = round(sum(x.get("process_wall_s", 0) for x in ok), 2)
+    return r
+
+
 def key(scene, size, blend, sd=None):
     return "%s/%d/%s" % (scene, size, blend) + ("" if sd is None else "/sd%g" % sd)
 
@@ -227,36 +253,40 @@ def write_markdown(results, path):
     L.append("Command (from the repository root, after `ninja -C build voxx-bench-raycast`):\n")
     L.append("```\n%s\n```\n" % results["command"])
     L.append("Total run time: %.1f minutes.\n" % (results["total_seconds"] / 60))
-    L.append("Method: each case is a fresh process (`voxx-bench-raycast render`); offscreen window of the image "
+    L.append("Method: each case runs %d fresh processes (`voxx-bench-raycast render`) per mapper, interleaved "
+             "(ours, fixed point, GPU, ours, ...) so that a slow spell of this shared machine falls on all "
+             "mappers alike; offscreen window of the image "
              "size; perspective camera (reset, elevation 20, zoom 1.4); one warm-up frame, then %d frames with "
              "Azimuth(360/%d) before each; frame time = `Render()` + `WaitForCompletion()` wall time, display "
-             "included; **median** reported. Same transfer functions (sparse: green fluorescence ramp, threshold "
+             "included; **median** of the frames of all its processes reported. Same transfer functions (sparse: green fluorescence ramp, threshold "
              "30; CT: skin-coloured soft tissue + white bone, air hidden; dense: low opacity everywhere), opacity "
              "unit distance = smallest spacing, trilinear interpolation, no shading, one ray per pixel, "
              "automatic sample distances off, each mapper's default early termination. Sample distance (sd) "
              "is in voxels of the smallest spacing. Threads: ours = 2 std::threads, vtkFixedPoint = its 2 "
-             "vtkMultiThreader threads, llvmpipe = its own threads.\n" % (results["frames"], results["frames"]))
+             "vtkMultiThreader threads, llvmpipe = its own threads.\n"
+             % (results.get("repeats", 1), results["frames"], results["frames"]))
     L.append("Error: mean |difference| per RGB channel (8-bit units) of the warm-up frame (initial camera), "
              "averaged over the whole image including background, against **two references**: `voxx_ref` = "
              "our mapper at sd %s (sparse, CT) / %s (dense), early termination off (the converged integral); "
              "`gpu_ref` = vtkGPUVolumeRayCastMapper at the same sd. Numbers are `vs voxx_ref / vs gpu_ref`; "
              "max = largest channel difference vs voxx_ref.\n" % (REF_SD["sparse"], REF_SD["dense"]))
-    L.append("| scene | image | blend | sd | mapper | ms (median) | error mean (vs voxx_ref / gpu_ref) | max |")
-    L.append("|---|---|---|---:|---|---:|---:|---:|")
+    L.append("| scene | image | blend | sd | mapper | ms (median) | per-run medians | error mean (vs voxx_ref / gpu_ref) | max |")
+    L.append("|---|---|---|---:|---|---:|---:|---:|---:|")
     for c in results["cases"]:
         for mp in MAPPERS:
             r = c["mappers"].get(mp)
             if r is None:
                 continue
             if r.get("status") != "ok":
-                L.append("| %s | %d^2 | %s | %g | %s | %s | | |" % (c["scene"], c["size"], c["blend"], c["sd"],
-                                                                  LABEL[mp], r.get("status")))
+                L.append("| %s | %d^2 | %s | %g | %s | %s | | | |" % (c["scene"], c["size"], c["blend"], c["sd"],
+                                                                    LABEL[mp], r.get("status")))
                 continue
             e = r.get("errors", {})
             ev = e.get("voxx_ref", {})
             eg = e.get("gpu_ref", {})
-            L.append("| %s | %d^2 | %s | %g | %s | %.0f | %s / %s | %s |"
+            L.append("| %s | %d^2 | %s | %g | %s | %.0f | %s | %s / %s | %s |"
                      % (c["scene"], c["size"], c["blend"], c["sd"], LABEL[mp], r["median_ms"],
+                        " / ".join("%.0f" % x for x in r.get("repeat_medians_ms", [r["median_ms"]])),
                         "%.2f" % ev["mean"] if "mean" in ev else "-", "%.2f" % eg["mean"] if "mean" in eg else "-",
                         "%.0f" % ev["max"] if "max" in ev else "-"))
     L.append("")
@@ -298,6 +328,9 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("binary", nargs="?", default=DEFAULT_BIN)
     ap.add_argument("--frames", type=int, default=8)
+    ap.add_argument("--repeats", type=int, default=3,
+                    help="processes per case and mapper, run interleaved (ours, fixed point, GPU, ours, ...); "
+                         "the frame times of all are pooled (median of repeats x frames)")
     ap.add_argument("--ct-dir", default=DEFAULT_CT)
     ap.add_argument("--out-dir", default=HERE)
     ap.add_argument("--frame-limit", type=float, default=60.0)
@@ -337,7 +370,8 @@ def main():
         "command": " ".join(["/usr/bin/python3", os.path.relpath(os.path.abspath(__file__), ROOT)] + sys.argv[1:]),
         "binary": binary, "machine": machine_info(), "versions": versions,
         "loadavg_start": open("/proc/loadavg").read().split()[:3],
-        "frames": args.frames, "frame_time": "vtkRenderWindow::Render() + WaitForCompletion(), median of frames",
+        "frames": args.frames, "repeats": args.repeats,
+        "frame_time": "vtkRenderWindow::Render() + WaitForCompletion(); median of the frames of all repeats",
         "error_metric": "mean |difference| per RGB channel in 8-bit units over the whole warm-up image "
                         "(initial camera), mean of R, G, B; max = largest single difference",
         "references": {}, "reference_sample_distance": REF_SD,
@@ -366,13 +400,19 @@ def main():
             print("ref %-28s %-8s %s %s" % (k, name, r.get("status"), "%.0f ms" % r.get("warmup_ms", 0)), flush=True)
     for scene, size, blend, sd in cases:
         c = {"scene": scene, "size": size, "blend": blend, "sd": sd, "mappers": {}}
+        runs = {m: [] for m in MAPPERS}
+        for rep in range(max(args.repeats, 1)):
+            for mapper in MAPPERS:
+                if runs[mapper] and runs[mapper][-1].get("status") != "ok":
+                    continue  # unsupported or failed: once is enough
+                a = ["render", "--scene", scene, "--mapper", mapper, "--blend", blend, "--size", str(size),
+                     "--sample-distance", str(sd), "--frames", str(args.frames),
+                     "--frame-limit", str(args.frame_limit)] + (ct_args if scene == "ct" else [])
+                for name, f in refs[key(scene, size, blend)].items():
+                    a += ["--ref", "%s=%s" % (name, f)]
+                runs[mapper].append(run_case(binary, a, int(args.frame_limit * (args.frames + 2) + 120)))
         for mapper in MAPPERS:
-            a = ["render", "--scene", scene, "--mapper", mapper, "--blend", blend, "--size", str(size),
-                 "--sample-distance", str(sd), "--frames", str(args.frames),
-                 "--frame-limit", str(args.frame_limit)] + (ct_args if scene == "ct" else [])
-            for name, f in refs[key(scene, size, blend)].items():
-                a += ["--ref", "%s=%s" % (name, f)]
-            r = run_case(binary, a, int(args.frame_limit * (args.frames + 2) + 120))
+            r = pool_repeats(runs[mapper])
             c["mappers"][mapper] = r
             e = r.get("errors", {})
             print("%-26s %-10s %-11s %8s ms  err %s / %s" % (
