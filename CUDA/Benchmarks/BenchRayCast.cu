@@ -439,9 +439,11 @@ int main(int argc, char** argv)
         vc::Filtering filtering;
       };
       // "exact": as the mapper renders by default (exact filtering, skipping, termination);
-      // "hardware": the same with the texture unit's filtering; "no-skip-no-termination":
+      // "exact-no-skip": the same without empty-space skipping (what skipping costs or saves);
+      // "hardware": the default with the texture unit's filtering; "no-skip-no-termination":
       // hardware filtering and every sample taken (the floor's work).
       const Variant variants[] = { { "exact", true, 0.99, vc::Filtering::Exact },
+        { "exact-no-skip", false, 0.99, vc::Filtering::Exact },
         { "hardware", true, 0.99, vc::Filtering::Hardware },
         { "no-skip-no-termination", false, 1.0, vc::Filtering::Hardware } };
       for (const Variant& v : variants)

@@ -36,9 +36,11 @@ def main(path, figure=None):
     # the first run (07:59 UTC) called hardware filtering "default" and exact "default-exact-filtering".
     names = {r["variant"] for r in res}
     if "exact" in names:
-        variants = [("exact", "ours, exact filtering (default)"),
-                    ("hardware", "ours, hardware filtering"),
-                    ("no-skip-no-termination", "ours, hardware, every sample")]
+        variants = [("exact", "ours, exact filtering (default)")]
+        if "exact-no-skip" in names:
+            variants.append(("exact-no-skip", "ours, exact, no skipping"))
+        variants += [("hardware", "ours, hardware filtering"),
+                     ("no-skip-no-termination", "ours, hardware, every sample")]
     else:
         variants = [("default", "ours, hardware filtering"),
                     ("no-skip-no-termination", "ours, hardware, every sample"),
