@@ -610,52 +610,22 @@ void Renderer::march_fast(detail::FastRayFn fn, const detail::FastContext& ctx, 
   const BlendMode mode = this->P.blend;
   constexpr int kTile = 16;
   const int tilesX = (W + kTile - 1) / kTile, tilesY = (H + kTile - 1) / kTile;
-  for (int tile = nextTile++; tile < tilesX * tilesY; tile = nextTile++)
-  {
-    const int tx = (tile % tilesX) * kTile, ty = (tile / tilesX) * kTile;
-    // Maximum: where the previous ray of the tile found its maximum (see FastRay::hint).
-    long hint = -1;
-    for (int pixel = 0; pixel < kTile * kTile; ++pixel)
+  // Rays are cast in groups of up to kRayGroup consecutive ones (neighbours on the image),
+  // marched in turn; `group` holds their pixels' outputs.
+  detail::FastRay rays[detail::kRayGroup];
+  detail::FastResult results[detail::kRayGroup];
+  float* outs[detail::kRayGroup];
+  int grouped = 0;
+  // Maximum: where the last ray of the previous group found its maximum (see FastRay::hint).
+  long hint = -1;
+  auto flush = [&]() {
+    if (grouped == 0)
+      return;
+    fn(ctx, rays, results, grouped, counters);
+    for (int i = 0; i < grouped; ++i)
     {
-      // Rows of the tile in alternate directions, so that consecutive rays are neighbours.
-      const int row = pixel / kTile, col = row % 2 ? kTile - 1 - pixel % kTile : pixel % kTile;
-      const int x = tx + col, y = ty + row;
-      if (x >= W || y >= H)
-        continue;
-      float* out = rgba + (std::size_t(y) * W + x) * 4;
-      out[0] = out[1] = out[2] = out[3] = 0.f;
-      RayGeom g;
-      if (!setup_ray(this->P, lo, hi, x, y, g))
-        continue;
-      ++st.rays;
-      if (ctx.coverage && !ctx.coverage[std::size_t(y) * W + x])
-      {
-        // The ray meets no block that must be sampled: nothing to see (composite: no opacity;
-        // maximum: every value below the lowest of nonzero opacity). The pixel stays 0.
-        counters.skipped += std::uint64_t(g.kLast + 1);
-        ++counters.culled;
-        hint = -1;
-        continue;
-      }
-      detail::FastRay ray;
-      ray.hint = hint;
-      for (int a = 0; a < 3; ++a)
-      {
-        ray.o[a] = g.o[a];
-        ray.d[a] = g.d[a];
-        ray.invd[a] = g.d[a] != 0.0 ? 1.0 / g.d[a] : 0.0;
-        ray.base[a] = float(g.o[a] + g.d[a] * g.r.t0);
-        ray.dp[a] = float(g.d[a] * g.step);
-      }
-      ray.t0 = g.r.t0;
-      ray.t1 = g.r.t1;
-      ray.step = g.step;
-      ray.invStep = 1.0 / g.step;
-      ray.kLast = g.kLast;
-      ray.octant = ctx.octantOf[(g.d[0] < 0 ? 1 : 0) | (g.d[1] < 0 ? 2 : 0) | (g.d[2] < 0 ? 4 : 0)];
-      ray.dist = ctx.octDist[ray.octant];
-      detail::FastResult res;
-      fn(ctx, ray, res, counters);
+      const detail::FastResult& res = results[i];
+      float* out = outs[i];
       if (mode == BlendMode::Composite)
       {
         out[0] = res.rgba[0];
@@ -667,7 +637,6 @@ void Renderer::march_fast(detail::FastRayFn fn, const detail::FastContext& ctx, 
       double value;
       if (mode == BlendMode::Maximum)
       {
-        hint = res.argChunk;
         if (res.maximum == -std::numeric_limits<float>::infinity())
           continue;
         value = double(res.maximum);
@@ -693,6 +662,57 @@ void Renderer::march_fast(detail::FastRayFn fn, const detail::FastContext& ctx, 
       out[2] = float(cb);
       out[3] = float(a);
     }
+    if (mode == BlendMode::Maximum)
+      hint = results[grouped - 1].argChunk;
+    grouped = 0;
+  };
+  for (int tile = nextTile++; tile < tilesX * tilesY; tile = nextTile++)
+  {
+    const int tx = (tile % tilesX) * kTile, ty = (tile / tilesX) * kTile;
+    hint = -1;
+    for (int pixel = 0; pixel < kTile * kTile; ++pixel)
+    {
+      // Rows of the tile in alternate directions, so that consecutive rays are neighbours.
+      const int row = pixel / kTile, col = row % 2 ? kTile - 1 - pixel % kTile : pixel % kTile;
+      const int x = tx + col, y = ty + row;
+      if (x >= W || y >= H)
+        continue;
+      float* out = rgba + (std::size_t(y) * W + x) * 4;
+      out[0] = out[1] = out[2] = out[3] = 0.f;
+      RayGeom g;
+      if (!setup_ray(this->P, lo, hi, x, y, g))
+        continue;
+      ++st.rays;
+      if (ctx.coverage && !ctx.coverage[std::size_t(y) * W + x])
+      {
+        // The ray meets no block that must be sampled: nothing to see (composite: no opacity;
+        // maximum: every value below the lowest of nonzero opacity). The pixel stays 0.
+        counters.skipped += std::uint64_t(g.kLast + 1);
+        ++counters.culled;
+        continue;
+      }
+      detail::FastRay& ray = rays[grouped];
+      ray.hint = hint;
+      for (int a = 0; a < 3; ++a)
+      {
+        ray.o[a] = g.o[a];
+        ray.d[a] = g.d[a];
+        ray.invd[a] = g.d[a] != 0.0 ? 1.0 / g.d[a] : 0.0;
+        ray.base[a] = float(g.o[a] + g.d[a] * g.r.t0);
+        ray.dp[a] = float(g.d[a] * g.step);
+      }
+      ray.t0 = g.r.t0;
+      ray.t1 = g.r.t1;
+      ray.step = g.step;
+      ray.invStep = 1.0 / g.step;
+      ray.kLast = g.kLast;
+      ray.octant = ctx.octantOf[(g.d[0] < 0 ? 1 : 0) | (g.d[1] < 0 ? 2 : 0) | (g.d[2] < 0 ? 4 : 0)];
+      ray.dist = ctx.octDist[ray.octant];
+      outs[grouped++] = out;
+      if (grouped == detail::kRayGroup)
+        flush();
+    }
+    flush();
   }
   st.samples = counters.samples;
   st.samplesSkipped = counters.skipped;

@@ -1,7 +1,9 @@
 // RayCasterKernel: the ray caster's fast kernel, internal to the Rendering core (included by
 // RayCaster.cxx and RayCasterAvx2.cxx only; not installed, not part of the API).
 //
-// The kernel marches one ray eight samples at a time: sample k of a ray sits at the single
+// The kernel marches rays eight samples at a time, a few neighbouring rays in turn (march_rays:
+// while one ray waits on its loads or a mispredicted branch, the others go on, and they share
+// cache lines); each ray's samples and sums are its own. Sample k of a ray sits at the single
 // precision point base + float(k) · dp, a function of k alone, so a sample's value never depends
 // on which samples were taken before it (skipping stays exact). It is written once against a
 // tiny 8-lane vector interface and compiled twice:
@@ -96,7 +98,9 @@ struct FastContext
   double faceSlack = 0;
 };
 
-using FastRayFn = void (*)(const FastContext&, const FastRay&, FastResult&, FastCounters&);
+// Marches `count` rays (1 to kRayGroup) in turn; each gets the result it would get alone.
+constexpr int kRayGroup = 4;
+using FastRayFn = void (*)(const FastContext&, const FastRay* rays, FastResult* results, int count, FastCounters&);
 
 // Null when the type or mode is not handled. The AVX2 one is null when it was not built.
 FastRayFn fast_ray_scalar(ScalarType type, BlendMode mode);
@@ -615,27 +619,36 @@ inline bool chunk_empty(const std::uint8_t* dist, typename B::I bidx, typename B
   return B::all_positive(B::select_i(live, d, B::set1i(255)), minDist);
 }
 
+// Each blend mode is a march: start() sets a ray up, step() takes one chunk of eight samples (or
+// one jump) and says whether the ray goes on, finish() gives the result. A ray's samples, sums
+// and their order depend on that ray alone, so marching a few neighbouring rays in turn (see
+// march_rays) gives each the image it would have alone, while the loads and the branches of one
+// ray overlap the others' and their samples share cache lines.
 template <class B, typename T>
-void composite_ray(const detail::FastContext& c, const detail::FastRay& r, detail::FastResult& res,
-  detail::FastCounters& n)
+struct CompositeMarch
 {
   using F = typename B::F;
   using I = typename B::I;
-  const long kEnd = r.kLast + 1;
-  const I kEndV = B::set1i(std::int32_t(kEnd));
-  const F zero = B::set1(0.f), half = B::set1(0.5f);
-  const F lo = B::set1(c.lo), scale = B::set1(c.scale), last = B::set1(c.last);
+  long k = 0, kEnd = 0;
   float Tr = 1.f;
   alignas(16) float C[4] = { 0.f, 0.f, 0.f, 0.f };
-  const float tStop = c.tStop;
-  // The emptiness of a chunk is found one chunk ahead, so that the branch on it does not wait
-  // for its loads.
-  long k = 0;
-  Cells<B> q = cells8<B>(c, r, B::iota());
+  Cells<B> q;
   int minDist = 0;
-  bool empty = c.skip && chunk_empty<B>(r.dist, block8<B>(c, q), B::lt(B::iota(), kEndV), minDist);
-  while (k < kEnd)
+  bool empty = false;
+
+  bool start(const detail::FastContext& c, const detail::FastRay& r, detail::FastCounters&)
   {
+    kEnd = r.kLast + 1;
+    // The emptiness of a chunk is found one chunk ahead, so that the branch on it does not wait
+    // for its loads.
+    q = cells8<B>(c, r, B::iota());
+    empty = c.skip && chunk_empty<B>(r.dist, block8<B>(c, q), B::lt(B::iota(), B::set1i(std::int32_t(kEnd))), minDist);
+    return k < kEnd;
+  }
+
+  bool step(const detail::FastContext& c, const detail::FastRay& r, detail::FastCounters& n)
+  {
+    const I kEndV = B::set1i(std::int32_t(kEnd));
     const long lanes = kEnd - k < 8 ? kEnd - k : 8;
     const I live = B::lt(B::addi(B::set1i(std::int32_t(k)), B::iota()), kEndV);
     const Cells<B> cur = q;
@@ -657,28 +670,26 @@ void composite_ray(const detail::FastContext& c, const detail::FastRay& r, detai
     const I ksn = B::addi(B::set1i(std::int32_t(kn)), B::iota());
     q = cells8<B>(c, r, ksn);
     empty = c.skip && chunk_empty<B>(r.dist, block8<B>(c, q), B::lt(ksn, kEndV), minDist);
-    if (curEmpty)
-    {
-      k = kn;
-      continue;
-    }
     k = kn;
+    if (curEmpty)
+      return k < kEnd;
+    const F zero = B::set1(0.f);
     const F v = interpolate8<B, T, false>(c, cur);
-    F x = B::add(B::mul(B::sub(v, lo), scale), half);
-    x = B::min(B::max(x, zero), last);
+    F x = B::add(B::mul(B::sub(v, B::set1(c.lo)), B::set1(c.scale)), B::set1(0.5f));
+    x = B::min(B::max(x, zero), B::set1(c.last));
     if (B::lanes_le(x, c.zeroBelow) == 0xFF)
     {
       // Every entry below the first of nonzero opacity (NaN lanes read entry 0): nothing to add,
       // no table reads.
       n.samples += std::uint64_t(lanes);
-      continue;
+      return k < kEnd;
     }
     const I e = B::template slli<2>(B::cvtt(x));
     const F a = B::keep(B::gatherf(c.lut, e), v, live);
     if (!B::any_positive(a))
     {
       n.samples += std::uint64_t(lanes);
-      continue;
+      return k < kEnd;
     }
     // Front to back within the chunk: the transmittance before lane l is Tr · P_l with P_l the
     // product of (1 − α_m) over the lanes m < l (a prefix product in three steps). A lane of zero
@@ -690,7 +701,7 @@ void composite_ray(const detail::FastContext& c, const detail::FastRay& r, detai
     inc = B::mul(inc, B::template shift_up<2>(inc));
     inc = B::mul(inc, B::template shift_up<4>(inc));
     F w = B::mul(B::template shift_up<1>(inc), B::set1(Tr));
-    const int ends = B::lanes_le(B::mul(inc, B::set1(Tr)), tStop);
+    const int ends = B::lanes_le(B::mul(inc, B::set1(Tr)), c.tStop);
     long taken = lanes;
     int endLane = 7;
     if (ends)
@@ -710,14 +721,19 @@ void composite_ray(const detail::FastContext& c, const detail::FastRay& r, detai
     if (ends)
     {
       ++n.terminated;
-      break;
+      return false;
     }
+    return k < kEnd;
   }
-  res.rgba[0] = C[0];
-  res.rgba[1] = C[1];
-  res.rgba[2] = C[2];
-  res.rgba[3] = 1.f - Tr;
-}
+
+  void finish(detail::FastResult& res) const
+  {
+    res.rgba[0] = C[0];
+    res.rgba[1] = C[1];
+    res.rgba[2] = C[2];
+    res.rgba[3] = 1.f - Tr;
+  }
+};
 
 // Maximum: whether every live lane may be passed over: its block holds only values of zero
 // opacity (dist > 0) or none above the running maximum.
@@ -731,33 +747,42 @@ inline bool chunk_below(const detail::FastContext& c, const std::uint8_t* dist, 
 }
 
 template <class B, typename T>
-void maximum_ray(const detail::FastContext& c, const detail::FastRay& r, detail::FastResult& res,
-  detail::FastCounters& n)
+struct MaximumMarch
 {
   using F = typename B::F;
   using I = typename B::I;
-  const long kEnd = r.kLast + 1;
-  const I kEndV = B::set1i(std::int32_t(kEnd));
-  const F ninfV = B::set1(kNegInf);
-  F vmax = ninfV;
+  long k = 0, kEnd = 0;
+  F vmax;
   // The test of a chunk is made one chunk ahead (against the running maximum before the chunk
   // in between: still a lower bound of the ray's maximum, so the image does not change).
   float runMax = kNegInf;
   long argChunk = -1;
-  if (c.skip && r.hint >= 0 && r.hint <= r.kLast)
-  {
-    const I ks = B::addi(B::set1i(std::int32_t(r.hint)), B::iota());
-    vmax = B::max(B::select(B::lt(ks, kEndV), sample8<B, T, true>(c, r, ks), ninfV), vmax);
-    runMax = hmax<B>(vmax);
-    argChunk = r.hint;
-    n.samples += std::uint64_t(kEnd - r.hint < 8 ? kEnd - r.hint : 8);
-  }
-  long k = 0;
-  Cells<B> q = cells8<B>(c, r, B::iota());
+  Cells<B> q;
   int minDist = 0;
-  bool below = c.skip && chunk_below<B>(c, r.dist, block8<B>(c, q), B::lt(B::iota(), kEndV), runMax, minDist);
-  while (k < kEnd)
+  bool below = false;
+
+  bool start(const detail::FastContext& c, const detail::FastRay& r, detail::FastCounters& n)
   {
+    kEnd = r.kLast + 1;
+    const I kEndV = B::set1i(std::int32_t(kEnd));
+    const F ninfV = B::set1(kNegInf);
+    vmax = ninfV;
+    if (c.skip && r.hint >= 0 && r.hint <= r.kLast)
+    {
+      const I ks = B::addi(B::set1i(std::int32_t(r.hint)), B::iota());
+      vmax = B::max(B::select(B::lt(ks, kEndV), sample8<B, T, true>(c, r, ks), ninfV), vmax);
+      runMax = hmax<B>(vmax);
+      argChunk = r.hint;
+      n.samples += std::uint64_t(kEnd - r.hint < 8 ? kEnd - r.hint : 8);
+    }
+    q = cells8<B>(c, r, B::iota());
+    below = c.skip && chunk_below<B>(c, r.dist, block8<B>(c, q), B::lt(B::iota(), kEndV), runMax, minDist);
+    return k < kEnd;
+  }
+
+  bool step(const detail::FastContext& c, const detail::FastRay& r, detail::FastCounters& n)
+  {
+    const I kEndV = B::set1i(std::int32_t(kEnd));
     const long lanes = kEnd - k < 8 ? kEnd - k : 8;
     const I live = B::lt(B::addi(B::set1i(std::int32_t(k)), B::iota()), kEndV);
     const Cells<B> cur = q;
@@ -780,9 +805,9 @@ void maximum_ray(const detail::FastContext& c, const detail::FastRay& r, detail:
     below = c.skip && chunk_below<B>(c, r.dist, block8<B>(c, q), B::lt(ksn, kEndV), runMax, minDist);
     k = kn;
     if (curBelow)
-      continue;
+      return k < kEnd;
     const F v = interpolate8<B, T, true>(c, cur);
-    vmax = B::max(B::select(live, v, ninfV), vmax); // NaN: ignored
+    vmax = B::max(B::select(live, v, B::set1(kNegInf)), vmax); // NaN: ignored
     if (c.skip)
     {
       const float m = hmax<B>(vmax);
@@ -790,44 +815,87 @@ void maximum_ray(const detail::FastContext& c, const detail::FastRay& r, detail:
       runMax = m;
     }
     n.samples += std::uint64_t(lanes);
+    return k < kEnd;
   }
-  res.maximum = hmax<B>(vmax);
-  res.argChunk = argChunk;
-}
+
+  void finish(detail::FastResult& res) const
+  {
+    res.maximum = hmax<B>(vmax);
+    res.argChunk = argChunk;
+  }
+};
 
 template <class B, typename T>
-void average_ray(const detail::FastContext& c, const detail::FastRay& r, detail::FastResult& res,
-  detail::FastCounters& n)
+struct AverageMarch
 {
   using F = typename B::F;
   using I = typename B::I;
-  const long kEnd = r.kLast + 1;
-  const I kEndV = B::set1i(std::int32_t(kEnd));
-  const F zero = B::set1(0.f);
-  F sum = zero;
-  I count = B::set1i(0);
-  for (long k = 0; k < kEnd; k += 8)
+  long k = 0, kEnd = 0;
+  F sum;
+  I count;
+
+  bool start(const detail::FastContext&, const detail::FastRay& r, detail::FastCounters& n)
+  {
+    kEnd = r.kLast + 1;
+    sum = B::set1(0.f);
+    count = B::set1i(0);
+    n.samples += std::uint64_t(kEnd);
+    return k < kEnd;
+  }
+
+  bool step(const detail::FastContext& c, const detail::FastRay& r, detail::FastCounters&)
   {
     const I ks = B::addi(B::set1i(std::int32_t(k)), B::iota());
     const F v = sample8<B, T, false>(c, r, ks);
-    const I ok = B::ordered(v, B::lt(ks, kEndV));
-    sum = B::add(sum, B::select(ok, v, zero));
+    const I ok = B::ordered(v, B::lt(ks, B::set1i(std::int32_t(kEnd))));
+    sum = B::add(sum, B::select(ok, v, B::set1(0.f)));
     count = B::subi(count, ok);
+    k += 8;
+    return k < kEnd;
   }
-  n.samples += std::uint64_t(kEnd);
-  alignas(32) float s[8];
-  alignas(32) std::int32_t cn[8];
-  B::store(s, sum);
-  B::storei(cn, count);
-  double total = 0;
-  long cnt = 0;
-  for (int l = 0; l < 8; ++l)
+
+  void finish(detail::FastResult& res) const
   {
-    total += double(s[l]);
-    cnt += cn[l];
+    alignas(32) float s[8];
+    alignas(32) std::int32_t cn[8];
+    B::store(s, sum);
+    B::storei(cn, count);
+    double total = 0;
+    long cnt = 0;
+    for (int l = 0; l < 8; ++l)
+    {
+      total += double(s[l]);
+      cnt += cn[l];
+    }
+    res.sum = total;
+    res.count = cnt;
   }
-  res.sum = total;
-  res.count = cnt;
+};
+
+// Up to detail::kRayGroup rays marched in turn, one step each per round.
+template <class M>
+void march_rays(const detail::FastContext& c, const detail::FastRay* rays, detail::FastResult* res, int count,
+  detail::FastCounters& n)
+{
+  M m[detail::kRayGroup];
+  int live[detail::kRayGroup];
+  int alive = 0;
+  for (int i = 0; i < count; ++i)
+    if (m[i].start(c, rays[i], n))
+      live[alive++] = i;
+  while (alive > 0)
+  {
+    int kept = 0;
+    for (int j = 0; j < alive; ++j)
+    {
+      const int i = live[j];
+      if (m[i].step(c, rays[i], n))
+        live[kept++] = i;
+    }
+    alive = kept;
+  }
+  for (int i = 0; i < count; ++i)
+    m[i].finish(res[i]);
 }
 
 template <class B, typename T>
@@ -836,11 +904,11 @@ detail::FastRayFn select_for_type(BlendMode mode)
   switch (mode)
   {
     case BlendMode::Composite:
-      return &composite_ray<B, T>;
+      return &march_rays<CompositeMarch<B, T>>;
     case BlendMode::Maximum:
-      return &maximum_ray<B, T>;
+      return &march_rays<MaximumMarch<B, T>>;
     case BlendMode::Average:
-      return &average_ray<B, T>;
+      return &march_rays<AverageMarch<B, T>>;
   }
   return nullptr;
 }
