@@ -611,7 +611,7 @@ void Renderer::march_fast(detail::FastRayFn fn, const detail::FastContext& ctx, 
   constexpr int kTile = 16;
   const int tilesX = (W + kTile - 1) / kTile, tilesY = (H + kTile - 1) / kTile;
   // Rays are cast in groups of up to kRayGroup consecutive ones (neighbours on the image),
-  // marched in turn; `group` holds their pixels' outputs.
+  // marched in turn; `outs` holds their pixels.
   detail::FastRay rays[detail::kRayGroup];
   detail::FastResult results[detail::kRayGroup];
   float* outs[detail::kRayGroup];

@@ -69,6 +69,7 @@
 #include <vector>
 
 #include "BenchUtil.h"
+#include "RayCastScenes.h"
 
 using namespace voxx_bench;
 
@@ -93,34 +94,8 @@ vtkSmartPointer<vtkImageData> make_sparse()
   img->SetDimensions(n, n, n);
   img->SetSpacing(1, 1, 1);
   img->AllocateScalars(VTK_UNSIGNED_CHAR, 1);
-  auto* p = static_cast<std::uint8_t*>(img->GetScalarPointer());
-  std::vector<float> v(std::size_t(n) * n * n, 0.0f);
-  std::uint32_t s = 4242;
-  auto urand = [&s]() {
-    s = hash32(s + 0x9e3779b9U);
-    return double(s) / 4294967296.0;
-  };
-  for (int b = 0; b < 120; ++b)
-  {
-    const double cx = 20 + urand() * (n - 40), cy = 20 + urand() * (n - 40),
-                 cz = 20 + urand() * (n - 40);
-    const double r = 3 + 6 * urand(), a = 120 + 135 * urand();
-    const int e = int(std::ceil(3 * r));
-    const double inv = 1.0 / (2 * r * r);
-    for (int z = std::max(0, int(cz) - e); z <= std::min(n - 1, int(cz) + e); ++z)
-      for (int y = std::max(0, int(cy) - e); y <= std::min(n - 1, int(cy) + e); ++y)
-        for (int x = std::max(0, int(cx) - e); x <= std::min(n - 1, int(cx) + e); ++x)
-        {
-          const double d2 = (x - cx) * (x - cx) + (y - cy) * (y - cy) + (z - cz) * (z - cz);
-          v[(std::size_t(z) * n + y) * n + x] += float(a * std::exp(-d2 * inv));
-        }
-  }
-  for (std::size_t i = 0; i < v.size(); ++i)
-  {
-    // background 8 ± 6 (dark current + noise), hidden by the transfer function (threshold 30)
-    const double noise = double(hash32(std::uint32_t(i) * 2654435761U) & 0xFF) / 255.0;
-    p[i] = std::uint8_t(std::clamp(std::lround(v[i] + 2 + 12 * noise), 0L, 255L));
-  }
+  const std::vector<std::uint8_t> v = sparse_nuclei(n);
+  std::copy(v.begin(), v.end(), static_cast<std::uint8_t*>(img->GetScalarPointer()));
   return img;
 }
 

@@ -19,6 +19,11 @@ add_executable(voxx-bench-raycast BenchRayCast.cxx)
 target_link_libraries(voxx-bench-raycast PRIVATE ${_voxx_bench_raycast_modules})
 vtk_module_autoinit(TARGETS voxx-bench-raycast MODULES ${_voxx_bench_raycast_modules})
 
+# voxx-bench-raycast-core: the Rendering core's ray caster alone (no VTK, no display) on the same
+# sparse scene, with the thread count chosen; for measuring the core's own changes.
+add_executable(voxx-bench-raycast-core BenchRayCastCore.cxx)
+target_link_libraries(voxx-bench-raycast-core PRIVATE voxx_rendering_core)
+
 # voxx-bench-convolution: time, peak memory and error of vtkVoxxConvolution against
 # vtkImageGaussianSmooth and vtkImageConvolve (one case per process). Driven by
 # Documentation/benchmarks/convolution/run_convolution_benchmark.py.

@@ -1,0 +1,184 @@
+// voxx-bench-raycast-core: the Rendering core's ray caster alone (voxx::ray_cast, no VTK, no
+// display) on the sparse benchmark scene, with the thread count chosen: for measuring the core's
+// own changes on a shared machine, where the whole-mapper benchmark (voxx-bench-raycast, driven by
+// Documentation/benchmarks/raycast/run_raycast_benchmark.py) is the one that compares mappers.
+//
+//   voxx-bench-raycast-core [--blend composite|maximum|average] [--sample-distance 1]
+//       [--size 512] [--frames 8] [--threads 1]
+//
+// The sparse scene of voxx-bench-raycast (RayCastScenes.h) and its transfer function (a ramp
+// from 30; opacity 0.4 at 255 in composite, 1 otherwise), a pinhole camera like the VTK
+// benchmark's (reset to the bounding sphere, elevation 20, view angle 30 / 1.4) orbiting 360
+// degrees in `frames` steps after one warm-up frame. Prints one JSON object: per-frame wall and
+// process CPU milliseconds, their minimum and median, the last frame's statistics and an FNV-1a
+// hash of every frame's image (equal hashes: bit-identical images).
+#include "BlockMinMaxGrid.h"
+#include "RayCaster.h"
+#include "RayCastScenes.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <ctime>
+#include <string>
+#include <vector>
+
+namespace
+{
+double process_cpu_ms()
+{
+  timespec t;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
+}
+
+double median(std::vector<double> v)
+{
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n == 0 ? 0.0 : (n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]));
+}
+
+int usage(const char* argv0)
+{
+  std::fprintf(stderr,
+    "usage: %s [--blend composite|maximum|average] [--sample-distance 1] [--size 512] [--frames 8] "
+    "[--threads 1]\n",
+    argv0);
+  return 1;
+}
+} // namespace
+
+int main(int argc, char** argv)
+{
+  std::string blend = "composite";
+  double sd = 1.0;
+  int size = 512, frames = 8, threads = 1;
+  for (int i = 1; i < argc; ++i)
+  {
+    const std::string a = argv[i];
+    if (i + 1 >= argc)
+      return usage(argv[0]);
+    const char* v = argv[++i];
+    if (a == "--blend")
+      blend = v;
+    else if (a == "--sample-distance")
+      sd = std::atof(v);
+    else if (a == "--size")
+      size = std::atoi(v);
+    else if (a == "--frames")
+      frames = std::atoi(v);
+    else if (a == "--threads")
+      threads = std::atoi(v);
+    else
+      return usage(argv[0]);
+  }
+  if ((blend != "composite" && blend != "maximum" && blend != "average") || !(sd > 0) || size < 1 || size > 8192 ||
+    frames < 1 || threads < 0)
+    return usage(argv[0]);
+
+  const int n = 256;
+  const std::vector<std::uint8_t> vol = voxx_bench::sparse_nuclei(n);
+  const voxx::VolumeView view = voxx::make_volume_view(vol.data(), n, n, n);
+  voxx::BlockMinMaxGrid grid;
+  if (grid.build(view) != voxx::BlockMinMaxGrid::Status::Ok)
+  {
+    std::fprintf(stderr, "block grid: %s\n", grid.error().c_str());
+    return 2;
+  }
+  voxx::RayCastParams P;
+  P.width = P.height = size;
+  P.sampleDistance = sd;
+  P.threads = threads;
+  P.blend = blend == "maximum" ? voxx::BlendMode::Maximum
+                               : (blend == "average" ? voxx::BlendMode::Average : voxx::BlendMode::Composite);
+  voxx::ChannelTransfer ch;
+  ch.rangeMin = 0;
+  ch.rangeMax = 255;
+  for (int i = 0; i < 256; ++i)
+  {
+    const double x = double(i);
+    const double top = P.blend == voxx::BlendMode::Composite ? 0.4 : 1.0;
+    ch.opacity.push_back(float(x <= 30 ? 0.0 : (x - 30) / 225.0 * top));
+    const double t = x / 255.0;
+    ch.rgb.push_back(float(0.8 * t));
+    ch.rgb.push_back(float(std::min(1.0, 1.5 * t)));
+    ch.rgb.push_back(float(0.6 * t));
+  }
+  P.channels = { ch };
+
+  std::vector<float> img(std::size_t(size) * size * 4);
+  std::vector<double> wall, cpu;
+  std::uint64_t hash = 1469598103934665603ull;
+  voxx::RayCastStats st;
+  const double pi = std::acos(-1.0);
+  const double c = 0.5 * (n - 1), radius = 0.5 * (n - 1) * std::sqrt(3.0);
+  const double dist = radius / std::sin(15 * pi / 180); // VTK's ResetCamera for a 30-degree view
+  const double half = std::tan(0.5 * 30 / 1.4 * pi / 180);
+  for (int f = 0; f <= frames; ++f)
+  {
+    const double az = 2 * pi * f / frames, el = 20 * pi / 180;
+    const double eye[3] = { c + dist * std::cos(el) * std::sin(az), c + dist * std::sin(el),
+      c + dist * std::cos(el) * std::cos(az) };
+    double fw[3] = { c - eye[0], c - eye[1], c - eye[2] };
+    const double lf = std::sqrt(fw[0] * fw[0] + fw[1] * fw[1] + fw[2] * fw[2]);
+    for (double& x : fw)
+      x /= lf;
+    double rt[3] = { -fw[2], 0, fw[0] }; // fw x (0, 1, 0)
+    const double lr = std::sqrt(rt[0] * rt[0] + rt[2] * rt[2]);
+    rt[0] /= lr;
+    rt[2] /= lr;
+    const double up[3] = { rt[1] * fw[2] - rt[2] * fw[1], rt[2] * fw[0] - rt[0] * fw[2], rt[0] * fw[1] - rt[1] * fw[0] };
+    const double nearD = dist - 1.2 * radius, farD = dist + 1.2 * radius;
+    for (int a = 0; a < 3; ++a)
+    {
+      P.near0[a] = eye[a] + nearD * (fw[a] - half * rt[a] - half * up[a]);
+      P.nearDx[a] = nearD * 2 * half * rt[a] / size;
+      P.nearDy[a] = nearD * 2 * half * up[a] / size;
+      P.far0[a] = eye[a] + farD * (fw[a] - half * rt[a] - half * up[a]);
+      P.farDx[a] = farD * 2 * half * rt[a] / size;
+      P.farDy[a] = farD * 2 * half * up[a] / size;
+    }
+    std::string err;
+    const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = process_cpu_ms();
+    if (!voxx::ray_cast(view, P, &grid, img.data(), &st, err))
+    {
+      std::fprintf(stderr, "ray_cast: %s\n", err.c_str());
+      return 2;
+    }
+    const double c1 = process_cpu_ms();
+    const auto t1 = std::chrono::steady_clock::now();
+    if (f > 0)
+    {
+      wall.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+      cpu.push_back(c1 - c0);
+    }
+    const unsigned char* bytes = reinterpret_cast<const unsigned char*>(img.data());
+    for (std::size_t i = 0; i < img.size() * sizeof(float); ++i)
+      hash = (hash ^ bytes[i]) * 1099511628211ull;
+  }
+  auto list = [](const std::vector<double>& v) {
+    std::string s = "[";
+    for (std::size_t i = 0; i < v.size(); ++i)
+    {
+      char b[32];
+      std::snprintf(b, sizeof(b), "%s%.3f", i ? ", " : "", v[i]);
+      s += b;
+    }
+    return s + "]";
+  };
+  std::printf("{\"blend\": \"%s\", \"sample_distance\": %g, \"size\": %d, \"frames\": %d, \"threads\": %d, "
+              "\"wall_ms\": %s, \"cpu_ms\": %s, \"min_wall_ms\": %.3f, \"median_wall_ms\": %.3f, "
+              "\"min_cpu_ms\": %.3f, \"median_cpu_ms\": %.3f, \"rays\": %llu, \"rays_culled\": %llu, "
+              "\"samples\": %llu, \"samples_skipped\": %llu, \"image_hash\": \"%016llx\"}\n",
+    blend.c_str(), sd, size, frames, st.threads, list(wall).c_str(), list(cpu).c_str(),
+    *std::min_element(wall.begin(), wall.end()), median(wall), *std::min_element(cpu.begin(), cpu.end()),
+    median(cpu), (unsigned long long)st.rays, (unsigned long long)st.raysCulled, (unsigned long long)st.samples,
+    (unsigned long long)st.samplesSkipped, (unsigned long long)hash);
+  return 0;
+}
