@@ -730,6 +730,42 @@ FastRayFn fast_ray_scalar(ScalarType type, BlendMode mode)
 }
 } // namespace detail
 
+bool set_pinhole_camera(RayCastParams& params, const std::array<double, 3>& eye, const std::array<double, 3>& target,
+  const std::array<double, 3>& up, double fovY, double nearDistance, double farDistance)
+{
+  auto dot = [](const V3& a, const V3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; };
+  auto cross = [](const V3& a, const V3& b) {
+    return V3{ a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0] };
+  };
+  const int W = params.width, H = params.height;
+  V3 f = sub(target, eye);
+  const double lf = std::sqrt(dot(f, f));
+  if (W <= 0 || H <= 0 || !(lf > 0) || !std::isfinite(lf) || !(fovY > 0 && fovY < 180) ||
+    !(nearDistance > 0 && nearDistance < farDistance) || !std::isfinite(farDistance))
+    return false;
+  f = scaled(f, 1.0 / lf);
+  V3 r = cross(f, up);
+  const double lr = std::sqrt(dot(r, r));
+  const double lu = std::sqrt(dot(up, up));
+  if (!(lr > 1e-9 * lu) || !std::isfinite(lr))
+    return false;
+  r = scaled(r, 1.0 / lr);
+  const V3 u = cross(r, f);
+  const double h = std::tan(0.5 * fovY * 3.14159265358979323846 / 180.0); // half height at distance 1
+  const double w = h * double(W) / double(H);
+  for (int a = 0; a < 3; ++a)
+  {
+    const double corner = f[a] - w * r[a] - h * u[a];
+    params.near0[a] = eye[a] + nearDistance * corner;
+    params.nearDx[a] = nearDistance * 2 * w * r[a] / W;
+    params.nearDy[a] = nearDistance * 2 * h * u[a] / H;
+    params.far0[a] = eye[a] + farDistance * corner;
+    params.farDx[a] = farDistance * 2 * w * r[a] / W;
+    params.farDy[a] = farDistance * 2 * h * u[a] / H;
+  }
+  return true;
+}
+
 VisibleRanges visible_ranges(const std::vector<ChannelTransfer>& channels, int components)
 {
   VisibleRanges ranges(std::size_t(std::max(components, 0)));

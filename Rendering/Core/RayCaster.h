@@ -103,6 +103,16 @@ struct RayCastStats
 bool ray_cast(const VolumeView& volume, const RayCastParams& params, const BlockMinMaxGrid* grid,
   float* rgba, RayCastStats* stats, std::string& error);
 
+// Sets the near and far planes of `params` for a pinhole camera (params.width and height must be
+// set): the eye at `eye` looking at `target` (index space), `up` giving the image's upward
+// direction (it need not be orthogonal to the view), a vertical field of view of `fovY` degrees
+// and square pixels, the near and far planes at those distances from the eye along the view.
+// Pixel row 0 is at the bottom, column 0 on the left. False (params unchanged) when the image
+// size is not positive, eye and target coincide, `up` is parallel to the view, fovY is outside
+// (0, 180) or 0 < nearDistance < farDistance does not hold.
+bool set_pinhole_camera(RayCastParams& params, const std::array<double, 3>& eye, const std::array<double, 3>& target,
+  const std::array<double, 3>& up, double fovY, double nearDistance, double farDistance);
+
 // Per channel, the value intervals where its opacity table is > 0 (for the block grid queries).
 VisibleRanges visible_ranges(const std::vector<ChannelTransfer>& channels, int components);
 

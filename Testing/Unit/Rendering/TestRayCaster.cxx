@@ -806,33 +806,17 @@ namespace
 {
 using V3d = std::array<double, 3>;
 
-// A pinhole camera at `eye` looking at `target` (index space): near and far planes at the
-// distances `nearD` and `farD`, a square field of view of `fov` degrees.
+// A pinhole camera at `eye` looking at `target` (index space), the image's up as close to +y as
+// the view allows.
 RayCastParams pinhole(const V3d& eye, const V3d& target, int W, int H, double fov, double nearD, double farD)
 {
-  auto normalized = [](V3d v) {
-    const double l = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-    return V3d{ v[0] / l, v[1] / l, v[2] / l };
-  };
-  auto cross = [](const V3d& a, const V3d& b) {
-    return V3d{ a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0] };
-  };
-  const V3d f = normalized({ target[0] - eye[0], target[1] - eye[1], target[2] - eye[2] });
-  const V3d helper = std::abs(f[1]) < 0.9 ? V3d{ 0, 1, 0 } : V3d{ 1, 0, 0 };
-  const V3d r = normalized(cross(f, helper)), u = cross(r, f);
-  const double h = std::tan(0.5 * fov * M_PI / 180);
   RayCastParams p;
   p.width = W;
   p.height = H;
-  for (int a = 0; a < 3; ++a)
-  {
-    p.near0[a] = eye[a] + nearD * (f[a] - h * r[a] - h * u[a]);
-    p.nearDx[a] = nearD * 2 * h * r[a] / W;
-    p.nearDy[a] = nearD * 2 * h * u[a] / H;
-    p.far0[a] = eye[a] + farD * (f[a] - h * r[a] - h * u[a]);
-    p.farDx[a] = farD * 2 * h * r[a] / W;
-    p.farDy[a] = farD * 2 * h * u[a] / H;
-  }
+  const V3d f = { target[0] - eye[0], target[1] - eye[1], target[2] - eye[2] };
+  const double l = std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
+  const V3d up = std::abs(f[1]) < 0.9 * l ? V3d{ 0, 1, 0 } : V3d{ 1, 0, 0 };
+  EXPECT_TRUE(set_pinhole_camera(p, eye, target, up, fov, nearD, farD));
   return p;
 }
 
@@ -938,4 +922,61 @@ TEST(RayCaster, FastKernelCulledRaysChangeNothing)
   check_culling<std::uint8_t>(0, 255);
   check_culling<std::uint16_t>(0, 60000);
   check_culling<float>(-2, 5);
+}
+
+// The pinhole camera: every pixel's ray passes through the eye, the image centre looks at the
+// target, the field of view spans the requested angle, up is up; bad arguments are refused.
+TEST(RayCaster, PinholeCameraRaysMeetAtTheEye)
+{
+  const V3d eye = { 10, -20, 30 }, target = { 40, 5, -12 }, up = { 0.1, 1, 0.2 };
+  RayCastParams p;
+  p.width = 64;
+  p.height = 48;
+  ASSERT_TRUE(set_pinhole_camera(p, eye, target, up, 40, 2.0, 300.0));
+  auto nearAt = [&](double u, double v, int a) { return p.near0[a] + u * p.nearDx[a] + v * p.nearDy[a]; };
+  auto farAt = [&](double u, double v, int a) { return p.far0[a] + u * p.farDx[a] + v * p.farDy[a]; };
+  const V3d view = { target[0] - eye[0], target[1] - eye[1], target[2] - eye[2] };
+  const double lv = std::sqrt(view[0] * view[0] + view[1] * view[1] + view[2] * view[2]);
+  for (double u : { 0.0, 17.5, 64.0 })
+    for (double v : { 0.0, 31.0, 48.0 })
+    {
+      // near = eye + 2 d and far = eye + 300 d for the same d: the line passes through the eye.
+      for (int a = 0; a < 3; ++a)
+        EXPECT_NEAR((nearAt(u, v, a) - eye[a]) / 2.0, (farAt(u, v, a) - eye[a]) / 300.0, 1e-9);
+      // The near point's distance along the view direction is the near distance.
+      double along = 0;
+      for (int a = 0; a < 3; ++a)
+        along += (nearAt(u, v, a) - eye[a]) * view[a] / lv;
+      EXPECT_NEAR(along, 2.0, 1e-9);
+    }
+  // The image centre looks at the target.
+  for (int a = 0; a < 3; ++a)
+    EXPECT_NEAR((nearAt(32, 24, a) - eye[a]) / 2.0, view[a] / lv, 1e-9);
+  // Vertical field of view: the angle between the bottom and top centre rays; up is up.
+  V3d bottom, top;
+  for (int a = 0; a < 3; ++a)
+  {
+    bottom[a] = nearAt(32, 0, a) - eye[a];
+    top[a] = nearAt(32, 48, a) - eye[a];
+  }
+  const double cosAngle = (bottom[0] * top[0] + bottom[1] * top[1] + bottom[2] * top[2]) /
+    std::sqrt((bottom[0] * bottom[0] + bottom[1] * bottom[1] + bottom[2] * bottom[2]) *
+      (top[0] * top[0] + top[1] * top[1] + top[2] * top[2]));
+  EXPECT_NEAR(std::acos(cosAngle) * 180 / M_PI, 40.0, 1e-9);
+  EXPECT_GT(p.nearDy[0] * up[0] + p.nearDy[1] * up[1] + p.nearDy[2] * up[2], 0) << "row 0 at the bottom";
+  // Square pixels.
+  EXPECT_NEAR(std::sqrt(p.nearDx[0] * p.nearDx[0] + p.nearDx[1] * p.nearDx[1] + p.nearDx[2] * p.nearDx[2]),
+    std::sqrt(p.nearDy[0] * p.nearDy[0] + p.nearDy[1] * p.nearDy[1] + p.nearDy[2] * p.nearDy[2]), 1e-12);
+  // Refusals leave the parameters as they were.
+  const RayCastParams before = p;
+  EXPECT_FALSE(set_pinhole_camera(p, eye, eye, up, 40, 2, 300));
+  EXPECT_FALSE(set_pinhole_camera(p, eye, target, view, 40, 2, 300)); // up along the view
+  EXPECT_FALSE(set_pinhole_camera(p, eye, target, up, 0, 2, 300));
+  EXPECT_FALSE(set_pinhole_camera(p, eye, target, up, 180, 2, 300));
+  EXPECT_FALSE(set_pinhole_camera(p, eye, target, up, 40, 0, 300));
+  EXPECT_FALSE(set_pinhole_camera(p, eye, target, up, 40, 5, 5));
+  RayCastParams empty;
+  EXPECT_FALSE(set_pinhole_camera(empty, eye, target, up, 40, 2, 300));
+  EXPECT_EQ(p.near0, before.near0);
+  EXPECT_EQ(p.farDy, before.farDy);
 }
