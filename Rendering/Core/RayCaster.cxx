@@ -1079,7 +1079,7 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
             const double da = (P.far0[a] - P.near0[a]) + u * (P.farDx[a] - P.nearDx[a]) + v * (P.farDy[a] - P.nearDy[a]);
             sign[a][da < 0 ? 1 : 0] = true;
           }
-      int first = -1;
+      int firstOctant = -1;
       for (int o = 0; o < 8; ++o)
       {
         if (!sign[0][o & 1] || !sign[1][(o >> 1) & 1] || !sign[2][(o >> 2) & 1])
@@ -1087,10 +1087,10 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
         octDist[o] = corner_cube_distance(empty, R.bdx, R.bdy, R.bdz, o, 255);
         octDist[o].resize(octDist[o].size() + 4, 0); // the kernel reads 4 bytes at a block's byte
         ctx.octDist[o] = octDist[o].data();
-        first = first < 0 ? o : first;
+        firstOctant = firstOctant < 0 ? o : firstOctant;
       }
       for (int o = 0; o < 8; ++o)
-        ctx.octantOf[o] = ctx.octDist[o] ? o : first;
+        ctx.octantOf[o] = ctx.octDist[o] ? o : firstOctant;
       // Rays that meet no block to sample are not cast (where few blocks must be sampled).
       std::size_t needed = 0;
       for (std::uint8_t e : empty)

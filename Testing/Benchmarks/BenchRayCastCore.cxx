@@ -118,31 +118,13 @@ int main(int argc, char** argv)
   const double pi = std::acos(-1.0);
   const double c = 0.5 * (n - 1), radius = 0.5 * (n - 1) * std::sqrt(3.0);
   const double dist = radius / std::sin(15 * pi / 180); // VTK's ResetCamera for a 30-degree view
-  const double half = std::tan(0.5 * 30 / 1.4 * pi / 180);
   for (int f = 0; f <= frames; ++f)
   {
     const double az = 2 * pi * f / frames, el = 20 * pi / 180;
     const double eye[3] = { c + dist * std::cos(el) * std::sin(az), c + dist * std::sin(el),
       c + dist * std::cos(el) * std::cos(az) };
-    double fw[3] = { c - eye[0], c - eye[1], c - eye[2] };
-    const double lf = std::sqrt(fw[0] * fw[0] + fw[1] * fw[1] + fw[2] * fw[2]);
-    for (double& x : fw)
-      x /= lf;
-    double rt[3] = { -fw[2], 0, fw[0] }; // fw x (0, 1, 0)
-    const double lr = std::sqrt(rt[0] * rt[0] + rt[2] * rt[2]);
-    rt[0] /= lr;
-    rt[2] /= lr;
-    const double up[3] = { rt[1] * fw[2] - rt[2] * fw[1], rt[2] * fw[0] - rt[0] * fw[2], rt[0] * fw[1] - rt[1] * fw[0] };
     const double nearD = dist - 1.2 * radius, farD = dist + 1.2 * radius;
-    for (int a = 0; a < 3; ++a)
-    {
-      P.near0[a] = eye[a] + nearD * (fw[a] - half * rt[a] - half * up[a]);
-      P.nearDx[a] = nearD * 2 * half * rt[a] / size;
-      P.nearDy[a] = nearD * 2 * half * up[a] / size;
-      P.far0[a] = eye[a] + farD * (fw[a] - half * rt[a] - half * up[a]);
-      P.farDx[a] = farD * 2 * half * rt[a] / size;
-      P.farDy[a] = farD * 2 * half * up[a] / size;
-    }
+    voxx::set_pinhole_camera(P, { eye[0], eye[1], eye[2] }, { c, c, c }, { 0, 1, 0 }, 30 / 1.4, nearD, farD);
     std::string err;
     const auto t0 = std::chrono::steady_clock::now();
     const double c0 = process_cpu_ms();
