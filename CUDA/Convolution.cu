@@ -323,6 +323,287 @@ __global__ void __launch_bounds__(TileX * 16, 4) separable_kernel(const In* __re
   }
 }
 
+// ---- The register-blocked separable kernel -----------------------------------------------------
+// For the common case (8/16-bit samples, the same radius R ≤ 8 along the three axes, symmetric x
+// taps, no identity z pass): the same sums in the same order as separable_kernel, with what
+// costs instructions taken out of the slice loop. A block of 32 × 8 threads owns a 32 × 32 tile
+// of output columns and a run of slices; each thread owns one column and four consecutive rows
+// of the tile.
+// - The taps are kernel arguments (constant bank operands of the multiplies) and every tap loop
+//   is unrolled; the load offsets of the tile (32-bit, within a slice) are computed once.
+// - The next slice's samples are loaded into registers while this slice is filtered.
+// - The x pass slides along four outputs of a row (2 R + 4 shared loads for 4 outputs); the y
+//   pass along the thread's four rows (2 R + 4 loads for 4 outputs); the z window of each of the
+//   four outputs (2 R + 1 xy-filtered values) lives in registers, so the z pass reads no memory.
+// Two barriers a slice. FastTileX/Y are the tile, FastRows the outputs per thread along y.
+constexpr int FastTileX = 32;
+constexpr int FastThreadsY = 8;
+constexpr int FastRows = 4;
+constexpr int FastTileY = FastThreadsY * FastRows;
+constexpr int FastThreads = FastTileX * FastThreadsY;
+constexpr int FastMaxRadius = 8;
+
+template <int R>
+struct FastTaps
+{
+  float wx[2 * R + 1];
+  float wy[2 * R + 1];
+  float wz[2 * R + 1];
+};
+
+template <int R>
+struct FastShape
+{
+  static constexpr int K = 2 * R + 1;
+  static constexpr int PX = FastTileX + 2 * R;                 // loaded columns
+  static constexpr int PY = FastTileY + 2 * R;                 // loaded rows
+  static constexpr int PXp = PX | 1;                           // odd row stride: no bank conflicts
+  static constexpr int Loads = (PX * PY + FastThreads - 1) / FastThreads; // per thread
+  static constexpr int XItems = PY * (FastTileX / 4);          // x-pass work items (4 outputs each)
+  static constexpr int MinBlocks = R <= 6 ? 2 : 1;
+};
+
+template <class In, int R>
+__global__ void __launch_bounds__(FastThreads, FastShape<R>::MinBlocks) separable_fast_kernel(const In* __restrict__ in,
+  void* __restrict__ outRaw, int outFloat, Geometry g, FastTaps<R> w, int post, float sharpen, int zChunk, int zChunks)
+{
+  using S = FastShape<R>;
+  constexpr int K = S::K;
+  __shared__ float P[S::PY * S::PXp];
+  __shared__ __align__(16) float T[S::PY * FastTileX];
+
+  const int tx = threadIdx.x, ty = threadIdx.y;
+  const int tid = ty * FastTileX + tx;
+  const int c = blockIdx.z / zChunks;
+  const long long z0 = static_cast<long long>(blockIdx.z % zChunks) * zChunk;
+  const long long z1 = min(z0 + zChunk, g.outDims[2]) - 1;
+  const long long tx0 = static_cast<long long>(blockIdx.x) * FastTileX;
+  const long long ty0 = static_cast<long long>(blockIdx.y) * FastTileY;
+  const int sx = g.comps, sy = static_cast<int>(g.inDims[0]) * g.comps;
+  const long long sz = g.inDims[1] * g.inDims[0] * g.comps;
+
+  // The loaded tile: element e = tid + i · threads is row e / PX, column e % PX (output row
+  // ty0 - R + row, column tx0 - R + column); -1: a zero (outside what any output needs, or the
+  // Zero policy), else its offset within a slice. Row zeros under the Zero policy are also kept
+  // as a mask of this thread's 2 R + 4 y-pass rows.
+  int off[S::Loads];
+#pragma unroll
+  for (int i = 0; i < S::Loads; ++i)
+  {
+    const int e = tid + i * FastThreads;
+    off[i] = -1;
+    if (e < S::PX * S::PY)
+    {
+      const int j = e / S::PX, col = e - j * S::PX;
+      const long long gy = ty0 - R + j, gx = tx0 - R + col;
+      const bool needY = gy >= -R && gy < g.outDims[1] + R, needX = gx >= -R && gx < g.outDims[0] + R;
+      const long long ly = needY ? g.map(1, g.out0[1] + gy) : -1;
+      const long long lx = needX ? g.map(0, g.out0[0] + gx) : -1;
+      off[i] = (ly < 0 || lx < 0) ? -1 : static_cast<int>(ly * sy + lx * sx + c);
+    }
+  }
+  unsigned rowZero = 0; // bit m: tile row ty · FastRows + m is a zero of the boundary policy
+#pragma unroll
+  for (int m = 0; m < FastRows + 2 * R; ++m)
+  {
+    const long long gy = ty0 - R + ty * FastRows + m;
+    const bool needY = gy >= -R && gy < g.outDims[1] + R;
+    if (!needY || g.map(1, g.out0[1] + gy) < 0)
+    {
+      rowZero |= 1u << m;
+    }
+  }
+  // Whether any thread of the block has a zero row: then all take the tested y pass (the same
+  // terms in the same order, zeros skipped as the CPU skips them).
+  const bool rowsTested = __syncthreads_or(rowZero != 0);
+
+  // The z window of the thread's four outputs: win[n][k], k = 2 R the newest slice; zeroWin bit
+  // k: that slice is a zero of the boundary policy (skipped in the z sum, as the CPU does).
+  float win[FastRows][K];
+#pragma unroll
+  for (int n = 0; n < FastRows; ++n)
+  {
+#pragma unroll
+    for (int k = 0; k < K; ++k)
+    {
+      win[n][k] = 0.f;
+    }
+  }
+  unsigned zeroWin = 0;
+
+  const long long ox = tx0 + tx;
+  const long long oyFirst = ty0 + ty * FastRows;
+  const long long outSlice = g.outDims[1] * g.outDims[0] * g.comps;
+  const long long outRow = g.outDims[0] * g.comps;
+  const long long outCol = (oyFirst * g.outDims[0] + ox) * g.comps + c;
+  const bool colActive = ox < g.outDims[0];
+
+  // Prefetch the first slice.
+  In pre[S::Loads];
+  long long lz = g.map(2, g.out0[2] + z0 - R);
+  {
+    const In* slice = in + (lz < 0 ? 0 : lz) * sz;
+#pragma unroll
+    for (int i = 0; i < S::Loads; ++i)
+    {
+      pre[i] = (lz >= 0 && off[i] >= 0) ? slice[off[i]] : In(0);
+    }
+  }
+
+  for (long long pos = z0 - R; pos <= z1 + R; ++pos)
+  {
+    const bool sliceZero = lz < 0;
+    if (!sliceZero)
+    {
+#pragma unroll
+      for (int i = 0; i < S::Loads; ++i)
+      {
+        const int e = tid + i * FastThreads;
+        if (e < S::PX * S::PY)
+        {
+          const int j = e / S::PX;
+          P[e + j * (S::PXp - S::PX)] = static_cast<float>(pre[i]);
+        }
+      }
+    }
+    // Next slice into registers while this one is filtered.
+    if (pos < z1 + R)
+    {
+      lz = g.map(2, g.out0[2] + pos + 1);
+      const In* slice = in + (lz < 0 ? 0 : lz) * sz;
+#pragma unroll
+      for (int i = 0; i < S::Loads; ++i)
+      {
+        pre[i] = (lz >= 0 && off[i] >= 0) ? slice[off[i]] : In(0);
+      }
+    }
+    // Shift the z window.
+#pragma unroll
+    for (int n = 0; n < FastRows; ++n)
+    {
+#pragma unroll
+      for (int k = 0; k < K - 1; ++k)
+      {
+        win[n][k] = win[n][k + 1];
+      }
+    }
+    zeroWin = (zeroWin >> 1) | (sliceZero ? (1u << (K - 1)) : 0u);
+    if (!sliceZero) // uniform over the block
+    {
+      __syncthreads();
+      // x pass (convolve_line, symmetric taps paired): T[row][4q .. 4q + 3] from P[row][4q ..].
+      for (int item = tid; item < S::XItems; item += FastThreads)
+      {
+        const int row = item / (FastTileX / 4), q = item - row * (FastTileX / 4);
+        const float* src = P + row * S::PXp + 4 * q;
+        float v[4 + 2 * R];
+#pragma unroll
+        for (int t = 0; t < 4 + 2 * R; ++t)
+        {
+          v[t] = src[t];
+        }
+        float4 d;
+        float* dd = &d.x;
+#pragma unroll
+        for (int n = 0; n < 4; ++n)
+        {
+          float a = w.wx[R] * v[n + R];
+#pragma unroll
+          for (int k = 0; k < R; ++k)
+          {
+            a += w.wx[k] * (v[n + 2 * R - k] + v[n + k]);
+          }
+          dd[n] = a;
+        }
+        *reinterpret_cast<float4*>(T + row * FastTileX + 4 * q) = d;
+      }
+      __syncthreads();
+      // y pass: the thread's four rows from T rows ty · 4 + n .. + 2 R, into the z window.
+      float col[FastRows + 2 * R];
+#pragma unroll
+      for (int m = 0; m < FastRows + 2 * R; ++m)
+      {
+        col[m] = T[(ty * FastRows + m) * FastTileX + tx];
+      }
+#pragma unroll
+      for (int n = 0; n < FastRows; ++n)
+      {
+        float a = 0.f;
+        if (!rowsTested)
+        {
+#pragma unroll
+          for (int k = 0; k < K; ++k)
+          {
+            a += w.wy[k] * col[n + 2 * R - k];
+          }
+        }
+        else
+        {
+#pragma unroll
+          for (int k = 0; k < K; ++k)
+          {
+            if (!((rowZero >> (n + 2 * R - k)) & 1u))
+            {
+              a += w.wy[k] * col[n + 2 * R - k];
+            }
+          }
+        }
+        win[n][K - 1] = a;
+      }
+    }
+    if (pos < z0 + R)
+    {
+      continue; // the window is not full yet
+    }
+    // z pass: output slice pos - R from window slices pos - k, k = 0 .. 2 R (index 2 R - k).
+    const long long oz = pos - R;
+#pragma unroll
+    for (int n = 0; n < FastRows; ++n)
+    {
+      float v = 0.f;
+      if (zeroWin == 0)
+      {
+#pragma unroll
+        for (int k = 0; k < K; ++k)
+        {
+          v += w.wz[k] * win[n][K - 1 - k];
+        }
+      }
+      else
+      {
+#pragma unroll
+        for (int k = 0; k < K; ++k)
+        {
+          if (!((zeroWin >> (K - 1 - k)) & 1u))
+          {
+            v += w.wz[k] * win[n][K - 1 - k];
+          }
+        }
+      }
+      const long long oy = oyFirst + n;
+      if (colActive && oy < g.outDims[1])
+      {
+        if (post == static_cast<int>(ConvolutionPost::Sharpen))
+        {
+          const long long lz0 = oz + g.out0[2] - g.in0[2], ly0 = oy + g.out0[1] - g.in0[1],
+                          lx0 = ox + g.out0[0] - g.in0[0];
+          const float orig = static_cast<float>(in[lz0 * sz + ly0 * sy + lx0 * sx + c]);
+          v = orig + sharpen * (orig - v);
+        }
+        const long long o = oz * outSlice + outCol + n * outRow;
+        if (outFloat)
+        {
+          static_cast<float*>(outRaw)[o] = v;
+        }
+        else
+        {
+          static_cast<In*>(outRaw)[o] = conv::round_to_integer<In>(v);
+        }
+      }
+    }
+  }
+}
+
 // General: one thread per output voxel and component. K holds `kernels` full kernels, rowUsed
 // marks the (cz, cy) rows where any of them is non-zero.
 template <class In, class Out, class Acc>
@@ -514,6 +795,60 @@ T* typed(void* p)
   return static_cast<T*>(p);
 }
 
+// The register-blocked kernel for radius R: occupancy, launch shape, launch. Only for 8/16-bit
+// samples (float arithmetic); see fast_path_applies.
+template <class In, int R>
+Status launch_fast(Context::Impl& p, const In* dIn, void* dOut, bool outFloat, const Geometry& g,
+  const std::vector<float>& weights, int post, float sharpen)
+{
+  using S = FastShape<R>;
+  FastTaps<R> taps;
+  for (int k = 0; k < S::K; ++k)
+  {
+    taps.wx[k] = weights[k];
+    taps.wy[k] = weights[S::K + k];
+    taps.wz[k] = weights[2 * S::K + k];
+  }
+  int sms = 1, perSm = 1;
+  VOXX_CUDA_CHECK(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, p.device));
+  VOXX_CUDA_CHECK(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&perSm, separable_fast_kernel<In, R>, FastThreads, 0));
+  const long long bx = (g.outDims[0] + FastTileX - 1) / FastTileX, by = (g.outDims[1] + FastTileY - 1) / FastTileY;
+  // About four waves of blocks, but runs of slices long enough that the 2 R halo slices each
+  // block filters without output stay a small part of its work.
+  const long long target = 4LL * sms * std::max(1, perSm);
+  const long long perSlab = bx * by * g.comps;
+  const long long chunks = std::max<long long>(1, (target + perSlab - 1) / perSlab);
+  long long chunk = (g.outDims[2] + chunks - 1) / chunks;
+  chunk = std::max<long long>(chunk, std::min<long long>(g.outDims[2], std::max(16, 8 * R)));
+  const long long zChunks = (g.outDims[2] + chunk - 1) / chunk;
+  if (by > 65535 || zChunks * g.comps > 65535)
+  {
+    return bad("the output is too large for one launch");
+  }
+  const dim3 grid(static_cast<unsigned>(bx), static_cast<unsigned>(by), static_cast<unsigned>(zChunks * g.comps));
+  separable_fast_kernel<In, R><<<grid, dim3(FastTileX, FastThreadsY, 1), 0, p.stream>>>(dIn, dOut, outFloat ? 1 : 0,
+    g, taps, post, sharpen, static_cast<int>(chunk), static_cast<int>(zChunks));
+  return Status::success();
+}
+
+template <class In>
+Status launch_fast_radius(int r, Context::Impl& p, const In* dIn, void* dOut, bool outFloat, const Geometry& g,
+  const std::vector<float>& weights, int post, float sharpen)
+{
+  switch (r)
+  {
+    case 1: return launch_fast<In, 1>(p, dIn, dOut, outFloat, g, weights, post, sharpen);
+    case 2: return launch_fast<In, 2>(p, dIn, dOut, outFloat, g, weights, post, sharpen);
+    case 3: return launch_fast<In, 3>(p, dIn, dOut, outFloat, g, weights, post, sharpen);
+    case 4: return launch_fast<In, 4>(p, dIn, dOut, outFloat, g, weights, post, sharpen);
+    case 5: return launch_fast<In, 5>(p, dIn, dOut, outFloat, g, weights, post, sharpen);
+    case 6: return launch_fast<In, 6>(p, dIn, dOut, outFloat, g, weights, post, sharpen);
+    case 7: return launch_fast<In, 7>(p, dIn, dOut, outFloat, g, weights, post, sharpen);
+    case 8: return launch_fast<In, 8>(p, dIn, dOut, outFloat, g, weights, post, sharpen);
+    default: return bad("internal: no register-blocked kernel of radius " + std::to_string(r));
+  }
+}
+
 // Runs the kernels for one (In, Out) pair.
 template <class In, class Out>
 Status run_convolution(Context::Impl& p, const ConvolutionKernel& k, const ConvolutionImage& im, const Geometry& g,
@@ -656,7 +991,27 @@ Status run_convolution(Context::Impl& p, const ConvolutionKernel& k, const Convo
   const In* dIn = typed<const In>(p.convIn.ptr);
   Out* dOut = typed<Out>(p.convOut.ptr);
   const Acc sharpen = static_cast<Acc>(k.sharpenAmount);
-  if (k.separable)
+  // The register-blocked kernel takes 8/16-bit samples with one radius from 1 to
+  // FastMaxRadius along every axis, symmetric x taps and a real z pass; the slice offsets must
+  // fit 32 bits.
+  const bool fast = std::is_same<Acc, float>::value && k.registerBlocked && k.separable && xSymmetric && !zIdentity &&
+    g.radius[0] == g.radius[1] && g.radius[1] == g.radius[2] && g.radius[0] >= 1 && g.radius[0] <= FastMaxRadius &&
+    g.inDims[0] * g.inDims[1] * g.comps < 0x7fffffffLL;
+  if (fast)
+  {
+    if constexpr (std::is_same<Acc, float>::value)
+    {
+      const Status ls = launch_fast_radius<In>(g.radius[0], p, dIn, dOut, std::is_same<Out, float>::value, g, weights,
+        static_cast<int>(k.post), sharpen);
+      if (!ls.ok)
+      {
+        return ls;
+      }
+    }
+    st.passes = 1;
+    st.kernel = "separable, register-blocked";
+  }
+  else if (k.separable)
   {
     Weights<Acc> w;
     w.wx = dW;
@@ -668,6 +1023,7 @@ Status run_convolution(Context::Impl& p, const ConvolutionKernel& k, const Convo
     w.sharpen = sharpen;
     separable_kernel<In, Out, Acc><<<grid, block, smemBytes, p.stream>>>(dIn, dOut, g, w, tileY, zChunk, zChunks);
     st.passes = 1;
+    st.kernel = "separable, shared ring";
   }
   else
   {
@@ -681,6 +1037,7 @@ Status run_convolution(Context::Impl& p, const ConvolutionKernel& k, const Convo
     general_kernel<In, Out, Acc><<<static_cast<unsigned>(blocks), threads, 0, p.stream>>>(dIn, dOut, g, dW, dRows,
       static_cast<int>(k.full.size()), static_cast<int>(k.post), sharpen);
     st.passes = 1;
+    st.kernel = "general";
   }
   VOXX_CUDA_CHECK(cudaGetLastError());
   VOXX_CUDA_CHECK(cudaEventRecord(ev[2], p.stream));

@@ -235,6 +235,9 @@ struct ConvolutionKernel
   ConvolutionPost post = ConvolutionPost::None;
   double sharpenAmount = 0;
   ConvolutionBoundary boundary = ConvolutionBoundary::Clamp;
+  // false: the shared-ring separable kernel even where the register-blocked one applies (the
+  // same output; the benchmark times the two side by side).
+  bool registerBlocked = true;
 };
 
 // Extents are inclusive {x0, x1, y0, y1, z0, z1}; `input` holds the voxel at the input extent's
@@ -260,6 +263,10 @@ struct ConvolutionStats
   double downloadMilliseconds = 0; // device → host
   std::size_t deviceBytes = 0;     // input, output and intermediate buffers
   int passes = 0;                  // kernels launched per component
+  // Which kernel ran: "separable, register-blocked" (8/16-bit samples, one radius of 1 to 8 on
+  // every axis, symmetric x taps), "separable, shared ring" (the other separable kernels) or
+  // "general".
+  std::string kernel;
 };
 
 // ---- Intervoxel matrix (Matrix.cu) ------------------------------------------------------------

@@ -167,8 +167,8 @@ int main(int argc, char** argv)
   std::ostringstream conv;
   conv << "[";
   vc::Context ctx;
-  std::printf("%6s %10s %10s %10s %10s %8s %10s %8s %6s\n", "N", "floor ms", "kernel ms", "e2e ms", "upload",
-    "x floor", "CPU ms", "CPU/e2e", "same");
+  std::printf("%6s %10s %10s %10s %10s %10s %8s %10s %8s %6s\n", "N", "floor ms", "kernel ms", "ring ms", "e2e ms",
+    "upload", "x floor", "CPU ms", "CPU/e2e", "same");
   for (std::size_t si = 0; si < sizes.size(); ++si)
   {
     const int n = sizes[si];
@@ -177,6 +177,7 @@ int main(int argc, char** argv)
     std::vector<std::uint16_t> gpu(vol.size()), cpu(vol.size());
     const voxx::ImageSpan<const std::uint16_t> in{ vol.data(), whole, 1 };
     std::vector<double> kernelMs, e2eMs, upMs, downMs;
+    std::string kernelName;
     for (int r = 0; r < repeats + 1; ++r)
     {
       vc::ConvolutionStats st;
@@ -192,9 +193,42 @@ int main(int argc, char** argv)
       if (r == 0)
         continue; // warm-up: buffers allocated, kernel loaded
       kernelMs.push_back(st.kernelMilliseconds);
+      kernelName = st.kernel;
       e2eMs.push_back(e2e);
       upMs.push_back(st.uploadMilliseconds);
       downMs.push_back(st.downloadMilliseconds);
+    }
+    // The shared-ring kernel on the same data (what ran before the register-blocked one).
+    std::vector<double> ringMs;
+    {
+      voxx::BuiltKernel bk;
+      voxx::build_kernel(s, { n, n, n }, bk);
+      vc::ConvolutionKernel gk = vc::from_cpu_kernel(bk, s.boundary);
+      gk.registerBlocked = false;
+      std::vector<std::uint16_t> ring(vol.size());
+      vc::ConvolutionImage im;
+      im.input = vol.data();
+      im.output = ring.data();
+      im.inputType = im.outputType = vc::SampleType::UInt16;
+      for (int i = 0; i < 6; ++i)
+        im.inputExtent[i] = im.outputExtent[i] = im.wholeExtent[i] = whole[i];
+      for (int r = 0; r < std::max(2, repeats / 2) + 1; ++r)
+      {
+        vc::ConvolutionStats st;
+        const vc::Status status = ctx.convolve(gk, im, &st);
+        if (!status.ok || st.kernel != "separable, shared ring")
+        {
+          std::cerr << "GPU convolution (shared ring) failed: " << status.message << " " << st.kernel << "\n";
+          return 2;
+        }
+        if (r > 0)
+          ringMs.push_back(st.kernelMilliseconds);
+      }
+      if (std::memcmp(ring.data(), gpu.data(), ring.size() * 2) != 0)
+      {
+        std::cerr << "the two GPU kernels differ at N = " << n << "\n";
+        return 2;
+      }
     }
     const int cpuRepeats = n >= 512 ? 1 : 3;
     std::vector<double> cpuMs;
@@ -215,10 +249,11 @@ int main(int argc, char** argv)
     const bool same = std::memcmp(cpu.data(), gpu.data(), cpu.size() * 2) == 0;
     const double floorMs = copy_floor_ms(vol.size() * 2, repeats);
     const double k = median(kernelMs), e = median(e2eMs), c = median(cpuMs);
-    std::printf("%6d %10.3f %10.3f %10.2f %10.2f %8.2f %10.1f %8.1f %6s\n", n, floorMs, k, e, median(upMs), k / floorMs, c,
-      c / e, same ? "yes" : "NO");
+    std::printf("%6d %10.3f %10.3f %10.3f %10.2f %10.2f %8.2f %10.1f %8.1f %6s\n", n, floorMs, k, median(ringMs), e,
+      median(upMs), k / floorMs, c, c / e, same ? "yes" : "NO");
     conv << (si ? "," : "") << "\n    {\"n\": " << n << ", \"voxels\": " << vol.size() << ", \"kernel_ms\": " << k
          << ", \"end_to_end_ms\": " << e << ", \"upload_ms\": " << median(upMs) << ", \"download_ms\": " << median(downMs)
+         << ", \"kernel\": \"" << kernelName << "\", \"shared_ring_kernel_ms\": " << median(ringMs)
          << ", \"floor_copy_ms\": " << floorMs << ", \"kernel_over_floor\": " << k / floorMs
          << ", \"gpu_voxels_per_s\": " << vol.size() / (k * 1e-3) << ", \"cpu_ms\": " << c
          << ", \"cpu_repeats\": " << cpuRepeats << ", \"cpu_voxels_per_s\": " << vol.size() / (c * 1e-3)

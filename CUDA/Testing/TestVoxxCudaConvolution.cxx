@@ -77,7 +77,8 @@ struct Case
 
 // Runs one case on both and compares; returns the worst float ulp difference seen.
 template <class In, class Out>
-void compare(vc::Context& ctx, const Case& c, std::mt19937& rng, double& worstUlps, int& refusals)
+void compare(vc::Context& ctx, const Case& c, std::mt19937& rng, double& worstUlps, int& refusals,
+  std::string* kernelUsed = nullptr)
 {
   const voxx::Extent6 whole{ 0, c.dims[0] - 1, 0, c.dims[1] - 1, 0, c.dims[2] - 1 };
   voxx::Extent6 outExt = whole;
@@ -128,6 +129,10 @@ void compare(vc::Context& ctx, const Case& c, std::mt19937& rng, double& worstUl
   const vc::Status gs =
     vc::convolve_like_cpu<In, Out>(ctx, c.settings, is, whole, voxx::ImageSpan<Out>{ gpu.data(), outExt, c.components }, &st);
   ASSERT_TRUE(gs.ok) << c.name << ": " << gs.message;
+  if (kernelUsed)
+  {
+    *kernelUsed = st.kernel;
+  }
   for (std::size_t i = 0; i < outN; ++i)
   {
     if constexpr (std::is_floating_point<Out>::value)
@@ -263,6 +268,103 @@ TEST(CudaConvolution, UInt16) { VOXX_REQUIRE_GPU(); run_all<std::uint16_t, std::
 TEST(CudaConvolution, UInt16ToFloat) { VOXX_REQUIRE_GPU(); run_all<std::uint16_t, float>("uint16 -> float"); }
 TEST(CudaConvolution, Int16) { VOXX_REQUIRE_GPU(); run_all<std::int16_t, std::int16_t>("int16 -> int16"); }
 TEST(CudaConvolution, Float32) { VOXX_REQUIRE_GPU(); run_all<float, float>("float32 -> float32"); }
+
+// The register-blocked separable kernel (one radius R = 1 … 8 on every axis, 8/16-bit samples):
+// box, Gaussian and sharpen kernels of each radius under every boundary policy, on images whose
+// tiles end mid-way in x and y, runs of slices split between blocks (the tallest image), pieces
+// and two components. Each case must have run that kernel (float32 samples and the wider radii
+// run the shared-ring kernel, covered above) and give the CPU's output.
+std::vector<Case> isotropic_cases()
+{
+  std::vector<Case> all;
+  const voxx::BoundaryMode policies[] = { voxx::BoundaryMode::Zero, voxx::BoundaryMode::Clamp,
+    voxx::BoundaryMode::Mirror, voxx::BoundaryMode::Wrap };
+  const voxx::KernelType kernels[] = { voxx::KernelType::Box, voxx::KernelType::Gaussian, voxx::KernelType::Sharpen };
+  const int sizes[][3] = { { 37, 45, 29 }, { 70, 33, 21 }, { 40, 36, 80 }, { 17, 65, 19 } };
+  int n = 0;
+  for (int r = 1; r <= 8; ++r)
+  {
+    for (voxx::KernelType kt : kernels)
+    {
+      for (voxx::BoundaryMode b : policies)
+      {
+        Case c;
+        c.settings.kernel = kt;
+        c.settings.boundary = b;
+        c.settings.spacing = { 1.0, 1.0, 1.0 };
+        // Gaussian: radius ceil(3 sigma) = r; box and sharpen: 2 r + 1 taps.
+        c.settings.standardDeviation = { r / 3.0 - 0.01, r / 3.0 - 0.01, r / 3.0 - 0.01 };
+        c.settings.kernelSize = { 2 * r + 1, 2 * r + 1, 2 * r + 1 };
+        c.settings.sharpenAmount = 0.7;
+        const auto& d = sizes[n % 4];
+        for (int a = 0; a < 3; ++a)
+          c.dims[a] = d[a];
+        c.components = (n % 3 == 2) ? 2 : 1;
+        c.piece = n % 5 == 1;
+        std::ostringstream os;
+        os << "isotropic r" << r << "/" << voxx::kernel_type_name(kt) << "/" << voxx::boundary_mode_name(b) << "/"
+           << d[0] << "x" << d[1] << "x" << d[2] << "/" << c.components << "c" << (c.piece ? "/piece" : "");
+        c.name = os.str();
+        all.push_back(c);
+        ++n;
+      }
+    }
+  }
+  return all;
+}
+
+template <class In, class Out>
+void run_isotropic(const char* label)
+{
+  vc::Context ctx;
+  std::mt19937 rng(20261216);
+  double worst = 0;
+  int compared = 0, refusals = 0;
+  for (const Case& c : isotropic_cases())
+  {
+    SCOPED_TRACE(c.name);
+    voxx::BuiltKernel k;
+    ASSERT_EQ(voxx::build_kernel(c.settings, { c.dims[0], c.dims[1], c.dims[2] }, k), "") << c.name;
+    const int r = c.settings.kernelSize[0] / 2;
+    ASSERT_TRUE(k.radius[0] == r && k.radius[1] == r && k.radius[2] == r) << c.name << ": the case's radius";
+    std::string used;
+    compare<In, Out>(ctx, c, rng, worst, refusals, &used);
+    if (::testing::Test::HasFatalFailure())
+      return;
+    EXPECT_EQ(used, "separable, register-blocked") << c.name;
+    ++compared;
+  }
+  EXPECT_EQ(refusals, 0);
+  std::cout << "[ compare ] register-blocked " << label << ": " << compared << " cases compared, "
+            << (std::is_floating_point<Out>::value ? "worst float difference " + std::to_string(worst) + " ulp"
+                                                   : std::string("integer outputs identical"))
+            << std::endl;
+}
+
+// Runs without a device: every case above has the one radius it names (else the kernel check
+// in run_isotropic would test the wrong thing).
+TEST(CudaConvolutionRegisterBlocked, CasesHaveOneRadius)
+{
+  int count = 0;
+  for (const Case& c : isotropic_cases())
+  {
+    voxx::BuiltKernel k;
+    ASSERT_EQ(voxx::build_kernel(c.settings, { c.dims[0], c.dims[1], c.dims[2] }, k), "") << c.name;
+    const int r = c.settings.kernelSize[0] / 2;
+    EXPECT_TRUE(k.separable) << c.name;
+    EXPECT_TRUE(k.radius[0] == r && k.radius[1] == r && k.radius[2] == r)
+      << c.name << ": radius " << k.radius[0] << " " << k.radius[1] << " " << k.radius[2];
+    ++count;
+  }
+  EXPECT_EQ(count, 8 * 3 * 4);
+}
+
+TEST(CudaConvolutionRegisterBlocked, UInt8) { VOXX_REQUIRE_GPU(); run_isotropic<std::uint8_t, std::uint8_t>("uint8 -> uint8"); }
+TEST(CudaConvolutionRegisterBlocked, UInt8ToFloat) { VOXX_REQUIRE_GPU(); run_isotropic<std::uint8_t, float>("uint8 -> float"); }
+TEST(CudaConvolutionRegisterBlocked, UInt16) { VOXX_REQUIRE_GPU(); run_isotropic<std::uint16_t, std::uint16_t>("uint16 -> uint16"); }
+TEST(CudaConvolutionRegisterBlocked, UInt16ToFloat) { VOXX_REQUIRE_GPU(); run_isotropic<std::uint16_t, float>("uint16 -> float"); }
+TEST(CudaConvolutionRegisterBlocked, Int16) { VOXX_REQUIRE_GPU(); run_isotropic<std::int16_t, std::int16_t>("int16 -> int16"); }
+TEST(CudaConvolutionRegisterBlocked, Int16ToFloat) { VOXX_REQUIRE_GPU(); run_isotropic<std::int16_t, float>("int16 -> float"); }
 
 // ---- argument checks: no device needed --------------------------------------------------------
 
