@@ -91,6 +91,60 @@ struct Context::Impl
   int skipMode = 0; // 0 none, 1 composite, 2 maximum
   detail::DeviceBuffer lut, dist;
 
+  // Maximum intensity with the block grid: whether its tests pay for themselves depends on the
+  // data, the transfer functions and the view (on a dense volume they cost more than the samples
+  // they save), and both ways give the same image. So the renderer times both: the first four
+  // frames alternate with and without the grid, the faster way is kept, and it is timed again
+  // after SkipTuner::Retune frames, when the kept way's time grows by half (and 0.2 ms), or when the tables,
+  // the image size or the interpolation change (key). RayCastParams::maximumSkipTuning turns it
+  // off (then the grid is always used).
+  struct SkipTuner
+  {
+    static constexpr int Probes = Context::SkipProbeFrames;
+    static constexpr int Retune = 64;
+    std::uint64_t key = 0;
+    int probe = 0;         // frames probed since the last (re)start; Probes: decided
+    float best[2] = { 0, 0 }; // fastest probe without [0] and with [1] the grid
+    bool useGrid = true;
+    bool lastGrid = true;
+    int sinceDecision = 0;
+
+    // Whether this frame uses the grid.
+    bool choose(std::uint64_t k)
+    {
+      if (k != this->key)
+      {
+        *this = SkipTuner();
+        this->key = k;
+      }
+      if (this->probe >= Probes && ++this->sinceDecision > Retune)
+      {
+        this->probe = 0;
+      }
+      this->lastGrid = this->probe < Probes ? (this->probe % 2 == 0) : this->useGrid;
+      return this->lastGrid;
+    }
+    // The frame's kernel time.
+    void record(float ms)
+    {
+      if (this->probe < Probes)
+      {
+        float& b = this->best[this->lastGrid ? 1 : 0];
+        b = (this->probe < 2 || ms < b) ? ms : b;
+        if (++this->probe == Probes)
+        {
+          this->useGrid = this->best[1] <= this->best[0];
+          this->sinceDecision = 0;
+        }
+      }
+      else if (ms > 1.5f * this->best[this->useGrid ? 1 : 0] + 0.2f)
+      {
+        this->probe = 0; // the view or the data changed: time both again
+      }
+    }
+  } skipTuner;
+  bool tuningFrame = false; // the frame just launched is timed for skipTuner
+
   // ---- per frame ----------------------------------------------------------------------------
   detail::DeviceBuffer tLimit, outF, out8, counters;
   unsigned char* pinned = nullptr;

@@ -1608,6 +1608,25 @@ static Status render(Context::Impl& p, const RayCastParams& P, bool wantFloat, b
     d.ch[c].lut = lutOffset[c];
   }
   d.skip = p.skipMode;
+  p.tuningFrame = false;
+  if (d.skip == 2 && P.maximumSkipTuning)
+  {
+    Hash tk;
+    tk.add(h.h);
+    tk.add(P.width);
+    tk.add(P.height);
+    tk.add(int(P.interpolation));
+    tk.add(int(P.filtering));
+    p.tuningFrame = true;
+    if (!p.skipTuner.choose(tk.h))
+    {
+      d.skip = 0;
+    }
+  }
+  if (stats)
+  {
+    stats->blockGridUsed = d.skip != 0;
+  }
   if (d.skip)
   {
     d.shift = 3; // DefaultBlockSize = 8
@@ -1686,6 +1705,19 @@ static Status render(Context::Impl& p, const RayCastParams& P, bool wantFloat, b
   return Status::success();
 }
 
+// After the frame's read-back has synchronised: the kernel time for the skipping tuner.
+static Status finish_tuning(Context::Impl& p)
+{
+  if (p.tuningFrame)
+  {
+    p.tuningFrame = false;
+    float ms = 0;
+    VOXX_CUDA_CHECK(cudaEventElapsedTime(&ms, p.evStart, p.evStop));
+    p.skipTuner.record(ms);
+  }
+  return Status::success();
+}
+
 Status Context::ray_cast(const RayCastParams& params, float* rgba, RayCastStats* stats)
 {
   if (stats)
@@ -1704,7 +1736,7 @@ Status Context::ray_cast(const RayCastParams& params, float* rgba, RayCastStats*
   const std::size_t bytes = std::size_t(params.width) * params.height * 4 * sizeof(float);
   VOXX_CUDA_CHECK(cudaMemcpyAsync(rgba, p.outF.ptr, bytes, cudaMemcpyDeviceToHost, p.stream));
   VOXX_CUDA_CHECK(cudaStreamSynchronize(p.stream));
-  return Status::success();
+  return finish_tuning(p);
 }
 
 Status Context::ray_cast_rgba8(const RayCastParams& params, const unsigned char** rgba8, RayCastStats* stats)
@@ -1742,7 +1774,7 @@ Status Context::ray_cast_rgba8(const RayCastParams& params, const unsigned char*
     VOXX_CUDA_CHECK(cudaStreamSynchronize(p.stream));
   }
   *rgba8 = p.pinned;
-  return Status::success();
+  return finish_tuning(p);
 }
 
 } // namespace cuda

@@ -165,6 +165,9 @@ struct RayCastParams
   std::vector<ChannelTransfer> channels; // 1–4
   double earlyTerminationOpacity = 0.99;  // composite; 1 = never stop early
   bool emptySpaceSkipping = true;         // from the block grid built at upload
+  // Maximum intensity: time the frames with and without the block grid and keep the faster
+  // (the same image either way); false: always use the grid when emptySpaceSkipping is on.
+  bool maximumSkipTuning = true;
   bool cropping = false;
   double croppingPlanes[6] = { 0, 0, 0, 0, 0, 0 }; // index space, x0 x1 y0 y1 z0 z1
   int croppingRegionFlags = 0x0002000;             // bit r = rx + 3 ry + 9 rz: region r visible
@@ -179,6 +182,7 @@ struct RayCastStats
   std::uint64_t samplesSkipped = 0;
   std::uint64_t raysTerminatedEarly = 0;
   double kernelMilliseconds = 0; // the ray-casting kernel alone (CUDA events)
+  bool blockGridUsed = false;    // the kernel consulted the block grid (skipping)
 };
 
 struct UploadStats
@@ -288,6 +292,10 @@ struct MatrixStats
 class Context
 {
 public:
+  // Maximum intensity with RayCastParams::maximumSkipTuning: the first frames of a scene
+  // alternate with (even frames) and without (odd) the block grid, timed; the faster way is kept.
+  static constexpr int SkipProbeFrames = 4;
+
   Context();
   ~Context();
   Context(const Context&) = delete;

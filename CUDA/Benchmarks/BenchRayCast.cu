@@ -231,6 +231,7 @@ struct Result
 {
   std::string scene, mode, variant;
   double kernelMs = 0, frameMs = 0, fps = 0, samplesPerFrame = 0, skippedPerFrame = 0, gsamplesPerS = 0;
+  bool gridUsed = false; // the timed frames consulted the block grid (maximum: the tuner's choice)
   double floorMs = 0, ratio = 0;
   int frames = 0;
 };
@@ -451,10 +452,11 @@ int main(int argc, char** argv)
         p.emptySpaceSkipping = v.skip;
         p.earlyTerminationOpacity = v.term;
         p.filtering = v.filtering;
-        // Warm-up and the sample counts (the counters cost a little, so timed frames go without).
+        // Warm-up (the maximum's skipping tuner probes its first SkipProbeFrames frames) and the
+        // sample counts (the counters cost a little, so timed frames go without).
         vc::RayCastStats st;
         const unsigned char* img = nullptr;
-        for (int w = 0; w < 3; ++w)
+        for (int w = 0; w < vc::Context::SkipProbeFrames + 1; ++w)
         {
           s = ctx.ray_cast_rgba8(p, &img, &st);
           if (!s.ok)
@@ -473,6 +475,7 @@ int main(int argc, char** argv)
           std::cout << "  " << modeName << ": max |floor - ours| (8-bit) = " << worst << "\n";
         }
         std::vector<double> kernel, frame;
+        bool gridUsed = false;
         for (int f = 0; f < frames; ++f)
         {
           vc::RayCastStats ks;
@@ -483,6 +486,7 @@ int main(int argc, char** argv)
             return 2;
           }
           kernel.push_back(ks.kernelMilliseconds);
+          gridUsed = ks.blockGridUsed;
         }
         for (int f = 0; f < frames; ++f)
         {
@@ -505,6 +509,7 @@ int main(int argc, char** argv)
         r.fps = 1000.0 / r.frameMs;
         r.samplesPerFrame = double(st.samples);
         r.skippedPerFrame = double(st.samplesSkipped);
+        r.gridUsed = gridUsed;
         r.gsamplesPerS = st.samples / (r.kernelMs * 1e-3) / 1e9;
         r.floorMs = floorMs;
         r.ratio = r.kernelMs / floorMs;
@@ -520,11 +525,12 @@ int main(int argc, char** argv)
     CHECK(cudaEventDestroy(e1));
   }
 
-  std::printf("\n%-7s %-10s %-24s %9s %9s %9s %8s %8s %12s %12s\n", "scene", "mode", "variant", "floor ms",
-    "kernel ms", "x floor", "frame ms", "fps", "samples/fr", "Gsamples/s");
+  std::printf("\n%-7s %-10s %-24s %9s %9s %9s %8s %8s %12s %12s %5s\n", "scene", "mode", "variant", "floor ms",
+    "kernel ms", "x floor", "frame ms", "fps", "samples/fr", "Gsamples/s", "grid");
   for (const Result& r : results)
-    std::printf("%-7s %-10s %-24s %9.3f %9.3f %9.2f %8.3f %8.1f %12.4g %12.1f\n", r.scene.c_str(), r.mode.c_str(),
-      r.variant.c_str(), r.floorMs, r.kernelMs, r.ratio, r.frameMs, r.fps, r.samplesPerFrame, r.gsamplesPerS);
+    std::printf("%-7s %-10s %-24s %9.3f %9.3f %9.2f %8.3f %8.1f %12.4g %12.1f %5s\n", r.scene.c_str(), r.mode.c_str(),
+      r.variant.c_str(), r.floorMs, r.kernelMs, r.ratio, r.frameMs, r.fps, r.samplesPerFrame, r.gsamplesPerS,
+      r.gridUsed ? "yes" : "no");
   for (const auto& u : uploads)
     std::printf("upload %-7s %.1f ms (%.2f GB/s)\n", u.scene.c_str(), u.seconds * 1e3, u.gbPerS);
 
@@ -555,6 +561,7 @@ int main(int argc, char** argv)
         << "\", \"floor_kernel_ms\": " << r.floorMs << ", \"kernel_ms\": " << r.kernelMs
         << ", \"kernel_over_floor\": " << r.ratio << ", \"frame_ms\": " << r.frameMs << ", \"fps\": " << r.fps
         << ", \"samples_per_frame\": " << r.samplesPerFrame << ", \"skipped_per_frame\": " << r.skippedPerFrame
+        << ", \"block_grid_used\": " << (r.gridUsed ? "true" : "false")
         << ", \"gsamples_per_s\": " << r.gsamplesPerS << ", \"frames\": " << r.frames << "}"
         << (i + 1 < results.size() ? "," : "") << "\n";
     }

@@ -209,7 +209,9 @@ Comparison compare(vc::Context& ctx, const voxx::VolumeView& view, const voxx::R
   voxx::RayCastStats cs;
   EXPECT_TRUE(voxx::ray_cast(view, p, p.emptySpaceSkipping ? &grid : nullptr, cpu.data(), &cs, err)) << err;
   vc::RayCastStats gs;
-  const vc::Status s = ctx.ray_cast(to_cuda(p, f), gpu.data(), &gs);
+  vc::RayCastParams gp = to_cuda(p, f);
+  gp.maximumSkipTuning = false; // the grid on every frame when skipping: what these tests check
+  const vc::Status s = ctx.ray_cast(gp, gpu.data(), &gs);
   EXPECT_TRUE(s.ok) << label << ": " << s.message;
   double sum = 0;
   std::size_t worst = 0;
@@ -388,6 +390,68 @@ TEST(CudaRayCast, SparseBlobsWithAndWithoutSkippingMatchTheCpuCore)
           EXPECT_LT(r.gpuSamples, r.cpuSamples * 2) << "skipping should save samples as the CPU's does";
         }
       }
+}
+
+// Maximum intensity with the skipping tuner on (the mapper's default): the first four frames
+// alternate with and without the block grid, every frame gives the same image (bit for bit) and
+// the CPU's, and with the tuner off every frame uses the grid. Which way the tuner then keeps
+// depends on the times, which no test asserts.
+TEST(CudaRayCast, MaximumSkipTunerAlternatesAndKeepsTheImage)
+{
+  VOXX_REQUIRE_GPU();
+  const int nx = 48, ny = 40, nz = 52;
+  std::vector<std::uint16_t> vol(std::size_t(nx) * ny * nz);
+  std::mt19937 rng(7);
+  for (int z = 0; z < nz; ++z)
+    for (int y = 0; y < ny; ++y)
+      for (int x = 0; x < nx; ++x)
+        vol[(std::size_t(z) * ny + y) * nx + x] = std::uint16_t(500 + 20 * ((x * 7 + y * 3 + z * 5) % 50) + rng() % 200);
+  const auto view = voxx::make_volume_view(vol.data(), nx, ny, nz);
+  vc::Context ctx;
+  ASSERT_TRUE(ctx.upload_volume(desc(vol, nx, ny, nz)).ok);
+  voxx::RayCastParams p;
+  p.width = 56;
+  p.height = 48;
+  p.near0 = { -10, -8, -20 };
+  p.nearDx = { 1.2, 0.1, 0 };
+  p.nearDy = { 0.05, 1.1, 0.1 };
+  p.far0 = { -2, 2, 90 };
+  p.farDx = p.nearDx;
+  p.farDy = p.nearDy;
+  p.blend = voxx::BlendMode::Maximum;
+  p.channels = { ramp(0, 0, 2000, 0.5) };
+  p.sampleDistance = 0.7;
+  p.emptySpaceSkipping = true;
+  for (vc::Filtering f : Both)
+  {
+    compare(ctx, view, p, f, "skip tuner scene"); // the CPU's image, the grid on
+    const std::size_t n = std::size_t(p.width) * p.height * 4;
+    for (bool tuning : { true, false })
+    {
+      vc::RayCastParams gp = to_cuda(p, f);
+      gp.maximumSkipTuning = tuning;
+      std::vector<float> first(n), img(n);
+      for (int frame = 0; frame < 8; ++frame)
+      {
+        vc::RayCastStats st;
+        ASSERT_TRUE(ctx.ray_cast(gp, frame ? img.data() : first.data(), &st).ok);
+        if (!tuning || frame < vc::Context::SkipProbeFrames)
+          EXPECT_EQ(st.blockGridUsed, !tuning || frame % 2 == 0) << "frame " << frame << " tuning " << tuning;
+        if (st.blockGridUsed)
+          EXPECT_GT(st.samplesSkipped, 0u) << "frame " << frame << ": the grid skips samples on this scene";
+        else
+          EXPECT_EQ(st.samplesSkipped, 0u) << "frame " << frame;
+        if (frame)
+          EXPECT_EQ(std::memcmp(img.data(), first.data(), n * sizeof(float)), 0) << "frame " << frame;
+      }
+      // A new key (another table) starts the probes again.
+      gp.channels[0].opacity[0] = 0.25f;
+      vc::RayCastStats st;
+      ASSERT_TRUE(ctx.ray_cast(gp, img.data(), &st).ok);
+      EXPECT_TRUE(st.blockGridUsed);
+      gp.channels[0].opacity[0] = p.channels[0].opacity[0];
+    }
+  }
 }
 
 // The CPU fast kernel's scenes: blobs over a transparent background, oblique perspective, every
