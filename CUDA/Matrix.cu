@@ -9,10 +9,11 @@
 // Kernel 1 (matrix_bits_kernel) does passes 1 and 2 in one read of the region image. A warp holds
 // 32 consecutive pointels of one row and marches up z, keeping the voxel plane below in registers
 // and taking the x - 1 neighbours from the next lane down (shuffles), so each label is loaded
-// about once. The bits are intervoxel::pointel_bits, the CPU's own function; the exact test is
-// intervoxel::needs_vertex_local, the CPU's needs_vertex on the eight voxels around the pointel
-// (everything that test reads: see intervoxel::Neighbourhood), so it needs no matrix and no
-// second pass. Every pointel with an edge also gets parent[p] = p for the loop pass.
+// about once. The bits are intervoxel::pointel_bits, the CPU's own function. Degree-2 pointels
+// off straight runs get no exact test, as on the CPU: needs_vertex there depends on the twelve
+// surfels around the pointel alone and says no on every one of the 4140 ways its eight voxels
+// can be equal (MinimalMap.NoDegreeTwoPointelNeedsAVertexOnAnyPattern), so only the loop pass
+// below makes degree-2 vertices. Every pointel with an edge also gets parent[p] = p for the loop pass.
 //
 // The loop pass. A pointel with edges and no vertex bit has exactly two edge linels (its degree is
 // 2), so the edge linels whose ends are not both vertices form chains; the chains are joined at
@@ -122,14 +123,7 @@ __global__ void __launch_bounds__(32 * RowsPerBlock) matrix_bits_kernel(
     std::uint8_t bits = iv::pointel_bits(a, a0, b, b0, c, c0, d, d0, two, degree);
     if (active)
     {
-      if (two)
-      {
-        ++tests;
-        if (iv::needs_vertex_local(a, a0, b, b0, c, c0, d, d0))
-        {
-          bits = static_cast<std::uint8_t>(bits | kVertex);
-        }
-      }
+      tests += two; // counted; no test: such a pointel never needs a vertex (see the header)
       matrix[p] = bits;
       if (degree != 0)
       {

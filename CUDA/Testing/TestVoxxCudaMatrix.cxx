@@ -8,8 +8,8 @@
 // the host side of what the GPU computes, from the same shared functions
 // (CMap/IntervoxelGeometry.h): the vertex test on a pointel's eight voxels alone
 // (needs_vertex_local) against the CPU's on the whole matrix, with a check that the test asks
-// about nothing but the pointel's own linels and surfels; and a host model of the GPU's passes
-// (bits and exact test per pointel, then the loop pass as a union-find whose roots are vertices
+// about nothing but the pointel's own linels and surfels (and that it says no); and a host model
+// of the GPU's passes (bits per pointel, then the loop pass as a union-find whose roots are vertices
 // first, then the smallest index) against the CPU's matrix.
 #include "CudaTestSupport.h"
 #include "VoxxCuda.h"
@@ -311,8 +311,9 @@ struct Model
   std::uint64_t degreeTwoTests = 0, loopsClosed = 0;
 };
 
-// What Matrix.cu computes, sequentially: per pointel pointel_bits and, for the `two` pointels,
-// needs_vertex_local; then the loop pass: unite the ends of every edge linel with a non-vertex end,
+// What Matrix.cu computes, sequentially: per pointel pointel_bits (the `two` pointels counted,
+// not tested: none needs a vertex, see MinimalMap.NoDegreeTwoPointelNeedsAVertexOnAnyPattern;
+// check_local_geometry below checks it again on every pointel of its images); then the loop pass: unite the ends of every edge linel with a non-vertex end,
 // each root hooked under the one that comes first (vertices first, then the smaller index); every
 // non-vertex pointel with edges that is its own root gets the vertex bit.
 Model host_model(const std::vector<std::int32_t>& R, const int dims[3])
@@ -337,13 +338,8 @@ Model host_model(const std::vector<std::int32_t>& R, const int dims[3])
                            b0 = voxel(x - 1, y - 1, z), c = voxel(x, y, z - 1), c0 = voxel(x - 1, y, z - 1),
                            d = voxel(x, y - 1, z - 1), d0 = voxel(x - 1, y - 1, z - 1);
         std::int32_t two = 0, degree = 0;
-        std::uint8_t bits = iv::pointel_bits(a, a0, b, b0, c, c0, d, d0, two, degree);
-        if (two)
-        {
-          ++out.degreeTwoTests;
-          if (iv::needs_vertex_local(a, a0, b, b0, c, c0, d, d0))
-            bits = std::uint8_t(bits | voxx::kVertex);
-        }
+        const std::uint8_t bits = iv::pointel_bits(a, a0, b, b0, c, c0, d, d0, two, degree);
+        out.degreeTwoTests += std::uint64_t(two); // counted, not tested (as Matrix.cu)
         out.matrix[p] = bits;
         parent[p] = std::uint32_t(p);
       }
@@ -457,6 +453,8 @@ std::string check_local_geometry(const std::vector<std::int32_t>& R, const int d
         if (local != onMatrix || checked != onMatrix)
           return where.str() + "needs_vertex on the matrix " + std::to_string(onMatrix) + ", local " +
             std::to_string(local);
+        if (onMatrix)
+          return where.str() + "a degree-2 pointel that needs a vertex: the matrix passes skip that test";
         if (checking.strays)
           return where.str() + "needs_vertex asked about " + std::to_string(checking.strays) +
             " linels or surfels that do not contain the pointel";

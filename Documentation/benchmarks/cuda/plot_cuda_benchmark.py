@@ -89,12 +89,13 @@ def main(path, figure=None):
              "display (an OpenGL texture in VTK) is not part of it: the GPU machine has no VTK." % (
                  data["volume"][0], data["volume"][1], data["volume"][2], data["type"], data["image"][0],
                  data["image"][1], data["samples_per_ray"], data["frames_per_case"]), "",
-             "| scene | mode | variant | floor ms | kernel ms | kernel / floor | frame ms | frames/s | samples/frame | Gsamples/s |",
-             "|---|---|---|---:|---:|---:|---:|---:|---:|---:|"]
+             "| scene | mode | variant | floor ms | kernel ms | kernel / floor | frame ms | frames/s | samples/frame | Gsamples/s | block grid |",
+             "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---|"]
     for r in res:
-        lines.append("| %s | %s | %s | %.3f | %.3f | %.2f | %.3f | %.0f | %.3g | %.0f |" % (
+        grid = ("yes" if r["block_grid_used"] else "no") if "block_grid_used" in r else "—"
+        lines.append("| %s | %s | %s | %.3f | %.3f | %.2f | %.3f | %.0f | %.3g | %.0f | %s |" % (
             r["scene"], r["mode"], r["variant"], r["floor_kernel_ms"], r["kernel_ms"], r["kernel_over_floor"],
-            r["frame_ms"], r["fps"], r["samples_per_frame"], r["gsamples_per_s"]))
+            r["frame_ms"], r["fps"], r["samples_per_frame"], r["gsamples_per_s"], grid))
     lines += ["", "Upload (host → 3D texture, block grid on the device):", ""]
     for u in data["uploads"]:
         lines.append("- %s: %.1f ms (%.2f GB/s)" % (u["scene"], u["seconds"] * 1e3, u["gb_per_s"]))

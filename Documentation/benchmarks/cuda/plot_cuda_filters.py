@@ -34,7 +34,9 @@ def main(path):
     vox = [c["voxels"] for c in conv]
     ax1.loglog(vox, [c["cpu_ms"] for c in conv], "o-", label="CPU core, %d threads" % data["cpu_threads"])
     ax1.loglog(vox, [c["end_to_end_ms"] for c in conv], "s-", label="GPU end to end (copies included)")
-    ax1.loglog(vox, [c["kernel_ms"] for c in conv], "^-", label="GPU kernel")
+    ax1.loglog(vox, [c["kernel_ms"] for c in conv], "^-", label="GPU kernel (%s)" % conv[0].get("kernel", "separable, shared ring"))
+    if all("shared_ring_kernel_ms" in c for c in conv):
+        ax1.loglog(vox, [c["shared_ring_kernel_ms"] for c in conv], "v--", label="GPU kernel (separable, shared ring)")
     ax1.loglog(vox, [c["floor_copy_ms"] for c in conv], "k:", label="GPU floor (device copy)")
     ax1.set_xlabel("voxels (N^3, N = %s)" % ", ".join(str(c["n"]) for c in conv))
     ax1.set_ylabel("time (ms)")
@@ -79,12 +81,13 @@ def main(path):
              "Measured %s by `%s` (host: %d hardware threads; CPU runs with %d)." % (
                  data["date"], data["command"], data["host_threads"], data["cpu_threads"]), "",
              "## Gaussian sigma 2 (radius 6, Clamp), uint16", "",
-             "| N | GPU kernel ms | floor ms | kernel/floor | GPU end to end ms | CPU ms | CPU/GPU e2e | identical |",
-             "|---|---|---|---|---|---|---|---|"]
+             "| N | GPU kernel | kernel ms | shared-ring kernel ms | floor ms | kernel/floor | GPU end to end ms | CPU ms | CPU/GPU e2e | identical |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for c in conv:
-        lines.append("| %d | %.3f | %.3f | %.2f | %.1f | %.1f | %.1f | %s |" % (
-            c["n"], c["kernel_ms"], c["floor_copy_ms"], c["kernel_over_floor"], c["end_to_end_ms"], c["cpu_ms"],
-            c["cpu_ms"] / c["end_to_end_ms"], "yes" if c["identical"] else "**no**"))
+        ring = "%.3f" % c["shared_ring_kernel_ms"] if "shared_ring_kernel_ms" in c else "—"
+        lines.append("| %d | %s | %.3f | %s | %.3f | %.2f | %.1f | %.1f | %.1f | %s |" % (
+            c["n"], c.get("kernel", "separable, shared ring"), c["kernel_ms"], ring, c["floor_copy_ms"], c["kernel_over_floor"],
+            c["end_to_end_ms"], c["cpu_ms"], c["cpu_ms"] / c["end_to_end_ms"], "yes" if c["identical"] else "**no**"))
     lines += ["", "## Intervoxel matrix", "",
               "| scene | N | regions | GPU kernel ms | G voxels/s | floor ms | kernel/floor | CPU ms | CPU/GPU kernel | identical |",
               "|---|---|---|---|---|---|---|---|---|---|"]

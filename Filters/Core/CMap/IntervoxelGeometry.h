@@ -176,19 +176,30 @@ struct Neighbourhood
   }
 };
 
-// The neighbourhood of the pointel whose eight voxels are named as in pointel_bits.
-VOXX_HOST_DEVICE static inline Neighbourhood neighbourhood(std::int32_t a, std::int32_t a0, std::int32_t b,
+// The twelve surfels around the pointel whose eight voxels are named as in pointel_bits, as the
+// bits of Neighbourhood::faces. Surfels normal to x: between x - 1 and x in the rows a (du = dw =
+// 0), b (y - 1: du), c (z - 1: dw), d (both). Normal to y (u = z, w = x): a|b, c|d (z - 1),
+// a0|b0 (x - 1), c0|d0. Normal to z (u = x, w = y): a|c, a0|c0 (x - 1), b|d (y - 1), b0|d0.
+VOXX_HOST_DEVICE static inline std::uint32_t face_mask(std::int32_t a, std::int32_t a0, std::int32_t b,
   std::int32_t b0, std::int32_t c, std::int32_t c0, std::int32_t d, std::int32_t d0)
 {
-  // Surfels normal to x: between x - 1 and x in the rows a (du = dw = 0), b (y - 1: du), c
-  // (z - 1: dw), d (both). Normal to y (u = z, w = x): a|b, c|d (z - 1), a0|b0 (x - 1), c0|d0.
-  // Normal to z (u = x, w = y): a|c, a0|c0 (x - 1), b|d (y - 1), b0|d0.
   const std::uint32_t f[12] = { a != a0, b != b0, c != c0, d != d0, a != b, c != d, a0 != b0,
     c0 != d0, a != c, a0 != c0, b != d, b0 != d0 };
-  Neighbourhood nb;
-  nb.faces = 0;
+  std::uint32_t m = 0;
   for (int i = 0; i < 12; ++i)
-    nb.faces |= f[i] << i;
+    m |= f[i] << i;
+  return m;
+}
+
+// The neighbourhood of a pointel from its twelve surfels (face_mask): everything around the
+// pointel is decided by which of them are present.
+VOXX_HOST_DEVICE static inline Neighbourhood neighbourhood_of_faces(std::uint32_t faces)
+{
+  std::uint32_t f[12];
+  for (int i = 0; i < 12; ++i)
+    f[i] = (faces >> i) & 1u;
+  Neighbourhood nb;
+  nb.faces = faces;
   // Edges: at least three of the four pairs around the linel differ (as pointel_bits).
   const std::uint32_t ex = f[4] + f[10] + f[5] + f[8] >= 3;  // a|b, b|d, d|c, c|a
   const std::uint32_t ey = f[8] + f[2] + f[9] + f[0] >= 3;   // c|a, c|c0, c0|a0, a0|a
@@ -198,6 +209,13 @@ VOXX_HOST_DEVICE static inline Neighbourhood neighbourhood(std::int32_t a, std::
   const std::uint32_t mz = f[2] + f[7] + f[3] + f[5] >= 3;   // at z - 1
   nb.edges = ex | (ey << 1) | (ez << 2) | (mx << 3) | (my << 4) | (mz << 5);
   return nb;
+}
+
+// The neighbourhood of the pointel whose eight voxels are named as in pointel_bits.
+VOXX_HOST_DEVICE static inline Neighbourhood neighbourhood(std::int32_t a, std::int32_t a0, std::int32_t b,
+  std::int32_t b0, std::int32_t c, std::int32_t c0, std::int32_t d, std::int32_t d0)
+{
+  return neighbourhood_of_faces(face_mask(a, a0, b, b0, c, c0, d, d0));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -408,14 +426,21 @@ VOXX_HOST_DEVICE static bool needs_vertex(const G& g, const int v[3])
   return false;
 }
 
+// needs_vertex of a pointel from its twelve surfels alone (face_mask): a function of 12 bits,
+// which the CPU's matrix pass tabulates (4096 answers).
+VOXX_HOST_DEVICE static inline bool needs_vertex_of_faces(std::uint32_t faces)
+{
+  const Neighbourhood nb = neighbourhood_of_faces(faces);
+  const int v[3] = { 1, 1, 1 };
+  return needs_vertex(nb, v);
+}
+
 // needs_vertex of a pointel from its eight voxels alone (named as in pointel_bits): the same
 // answer as needs_vertex on the image's matrix (fictive bits excluded), see Neighbourhood.
 VOXX_HOST_DEVICE static inline bool needs_vertex_local(std::int32_t a, std::int32_t a0, std::int32_t b,
   std::int32_t b0, std::int32_t c, std::int32_t c0, std::int32_t d, std::int32_t d0)
 {
-  const Neighbourhood nb = neighbourhood(a, a0, b, b0, c, c0, d, d0);
-  const int v[3] = { 1, 1, 1 };
-  return needs_vertex(nb, v);
+  return needs_vertex_of_faces(face_mask(a, a0, b, b0, c, c0, d, d0));
 }
 
 } // namespace intervoxel

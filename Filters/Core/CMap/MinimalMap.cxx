@@ -1,6 +1,7 @@
 #include "CMap/MinimalMap.h"
 
 #include <algorithm>
+#include <array>
 #include <memory>
 #include <cstdlib>
 #include <cstring>
@@ -274,13 +275,12 @@ VOXX_INSTANTIATE(unsigned long long)
 
 namespace
 {
-// Bit 7 of a matrix byte while the matrix pass runs: a degree-2 pointel whose vertex bit awaits
-// the exact test (cleared by the pass; the finished matrix uses bits 0-6 only).
-constexpr std::uint8_t kPending = 0x80u;
+// Bit 7 of a matrix byte while the matrix pass runs: the loop walk's mark (cleared by the pass;
+// the finished matrix uses bits 0-6 only).
+constexpr std::uint8_t kWalked = 0x80u;
 
 // One pointel row of the intervoxel matrix: intervoxel::pointel_bits (face bits, edge bits, the
-// vertex bit where the local edge degree is neither 0 nor 2, and kPending where it is 2 and the
-// pointel is not inside a straight run of one edge) for every pointel x of the row. The function
+// vertex bit where the local edge degree is neither 0 nor 2) for every pointel x of the row. The function
 // is inlined and branch-free, so the compiler vectorises this loop (checked: the matrix pass is
 // as fast as with the arithmetic written out here); the GPU twin calls the same function.
 // A, B, C, D: voxel rows (y, z), (y - 1, z), (y, z - 1), (y - 1, z - 1), each padded with one
@@ -294,7 +294,7 @@ void matrix_row(const std::int32_t* __restrict A, const std::int32_t* __restrict
     const std::int32_t a = A[x + 1], a0 = A[x], b = B[x + 1], b0 = B[x];
     const std::int32_t c = C[x + 1], c0 = C[x], d = D[x + 1], d0 = D[x];
     std::int32_t t, degree;
-    out[x] = std::uint8_t(pointel_bits(a, a0, b, b0, c, c0, d, d0, t, degree) | (t ? kPending : 0u));
+    out[x] = std::uint8_t(pointel_bits(a, a0, b, b0, c, c0, d, d0, t, degree));
   }
 }
 } // namespace
@@ -312,7 +312,7 @@ MapStatus compute_intervoxel_matrix(const std::int32_t* regions, const int dims[
   matrix.assign(P, 0);
   std::uint8_t* M = matrix.data();
   // Pass 1 (threads over pointel planes): face and edge bits, and the vertex bit wherever the
-  // local edge degree decides it (!= 2); degree-2 pointels are listed for the exact test.
+  // local edge degree decides it (!= 2).
   const int threads = std::max(1, std::min(thread_count(options.numberOfThreads), PZ));
   std::atomic<int> nextPlane{ 0 };
   std::atomic<int> planesDone{ 0 };
@@ -367,41 +367,16 @@ MapStatus compute_intervoxel_matrix(const std::int32_t* regions, const int dims[
   }
   if (abort)
     return MapStatus{ false, true, "aborted" };
-  // Pass 2: degree-2 pointels (kPending) need the face-by-face test (rare, local), then closed
-  // chains without a vertex get one at their first pointel in scan order. The test at a pointel
-  // reads face and edge bits of its own plane and the two beside it, never vertex or pending
-  // bits; a pointel's byte is written only by the thread deciding it. Even planes first, then
-  // odd ones: no thread writes a plane that another reads.
+  // No test of degree-2 pointels: needs_vertex (on the matrix, fictive edges excluded) depends
+  // on the twelve surfels around the pointel alone (intervoxel::Neighbourhood), i.e. on which of
+  // its eight voxels are equal, and over all 4140 ways they can be (checked exhaustively by the
+  // test MinimalMap.VertexTableEqualsTheGeometricTestOnEveryPattern) it never makes a degree-2
+  // pointel a vertex: both edge linels there bound the same faces. The only degree-2 vertices are
+  // those that close vertexless loops: every closed chain of edges without a vertex gets one at
+  // its first pointel in scan order.
   Geo g{ { nx, ny, nz }, { PX, PY, PZ }, regions, M, nullptr };
-  const std::size_t planeSize = std::size_t(PX) * std::size_t(PY);
-  for (int parity = 0; parity < 2; ++parity)
-  {
-    std::atomic<int> next{ 0 };
-    auto decide = [&]() {
-      for (;;)
-      {
-        const int z = parity + 2 * next.fetch_add(1);
-        if (z >= PZ)
-          return;
-        std::uint8_t* plane = M + planeSize * std::size_t(z);
-        for (std::size_t k = 0; k < planeSize; ++k)
-          if (plane[k] & kPending)
-          {
-            const int v[3] = { int(k % std::size_t(PX)), int(k / std::size_t(PX)), z };
-            const bool vertex = needs_vertex(g, v);
-            plane[k] = std::uint8_t((plane[k] & ~kPending) | (vertex ? kVertex : 0u));
-          }
-      }
-    };
-    std::vector<std::thread> pool;
-    for (int t = 1; t < threads; ++t)
-      pool.emplace_back(decide);
-    decide();
-    for (auto& th : pool)
-      th.join();
-  }
   // Loops: bit 7, free again, marks the walked pointels.
-  close_vertexless_loops(g, M, kVertex, M, kPending);
+  close_vertexless_loops(g, M, kVertex, M, kWalked);
   if (options.progress)
     options.progress(1.0);
   return {};

@@ -2,6 +2,7 @@
 // topology oracle (TopologyOracle.h, written separately: BFS components, direct cell counts,
 // GF(2) homology), dart counts worked out by hand, and the map's own invariants after every
 // build on thousands of random volumes.
+#include "CMap/IntervoxelGeometry.h"
 #include "CMap/MinimalMap.h"
 #include "CMap/RegionMerging.h"
 #include "Convolution/Convolution.h"
@@ -11,6 +12,8 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <iostream>
+#include <functional>
 
 using namespace voxx;
 
@@ -317,6 +320,62 @@ TEST(MinimalMap, MatrixIndependentOfThreads)
   ASSERT_TRUE(compute_intervoxel_matrix(regions.data(), dims, one, o1).ok);
   ASSERT_TRUE(compute_intervoxel_matrix(regions.data(), dims, many, o4).ok);
   EXPECT_EQ(one, many);
+}
+
+// The matrix pass gives degree-2 pointels no exact vertex test: needs_vertex (on the matrix,
+// fictive edges excluded) depends on the twelve surfels around the pointel alone, i.e. on which
+// of its eight voxels are equal, and for none of the ways they can be does it make a degree-2
+// pointel a vertex. Checked here on every way: the 4140 partitions of 8 voxels (restricted growth
+// strings), each as a 2x2x2 image whose centre pointel has those eight voxels. Where the centre
+// is a degree-2 pointel off a straight run, needs_vertex on the matrix the pass made (reading its
+// face and edge bits) and needs_vertex_of_faces on the centre's face_mask must agree and say no.
+// Were one to say yes, the matrix pass would have to test such pointels again.
+TEST(MinimalMap, NoDegreeTwoPointelNeedsAVertexOnAnyPattern)
+{
+  namespace iv = voxx::intervoxel;
+  int patterns = 0, degreeTwo = 0, vertices = 0;
+  std::int32_t rgs[8] = { 0, 0, 0, 0, 0, 0, 0, 0 };
+  // Enumerate restricted growth strings: rgs[0] = 0, rgs[i] <= 1 + max(rgs[0..i-1]).
+  std::function<void(int, int)> walk = [&](int i, int mx) {
+    if (i == 8)
+    {
+      ++patterns;
+      const int dims[3] = { 2, 2, 2 };
+      std::vector<std::int32_t> regions(rgs, rgs + 8); // voxel x + 2 y + 4 z, labels 0 .. 7
+      std::vector<std::uint8_t> matrix;
+      ASSERT_TRUE(compute_intervoxel_matrix(regions.data(), dims, matrix).ok);
+      const iv::Geo g{ { 2, 2, 2 }, { 3, 3, 3 }, regions.data(), matrix.data(), nullptr };
+      auto r = [&](int x, int y, int z) { return regions[std::size_t(x + 2 * y + 4 * z)]; };
+      std::int32_t two = 0, degree = 0;
+      iv::pointel_bits(r(1, 1, 1), r(0, 1, 1), r(1, 0, 1), r(0, 0, 1), r(1, 1, 0), r(0, 1, 0), r(1, 0, 0), r(0, 0, 0),
+        two, degree);
+      if (!two)
+        return;
+      ++degreeTwo;
+      const int v[3] = { 1, 1, 1 };
+      const bool geometric = iv::needs_vertex(g, v);
+      const bool table = iv::needs_vertex_of_faces(iv::face_mask(r(1, 1, 1), r(0, 1, 1), r(1, 0, 1), r(0, 0, 1),
+        r(1, 1, 0), r(0, 1, 0), r(1, 0, 0), r(0, 0, 0)));
+      vertices += geometric;
+      std::string labels;
+      for (int k = 0; k < 8; ++k)
+        labels += std::to_string(rgs[k]);
+      EXPECT_EQ(table, geometric) << "labels " << labels;
+      EXPECT_FALSE(geometric) << "labels " << labels << ": a degree-2 pointel that needs a vertex";
+      return;
+    }
+    for (int v = 0; v <= mx + 1; ++v)
+    {
+      rgs[i] = v;
+      walk(i + 1, std::max(mx, v));
+    }
+  };
+  walk(1, 0);
+  EXPECT_EQ(patterns, 4140); // Bell number B8
+  EXPECT_GT(degreeTwo, 100);
+  EXPECT_EQ(vertices, 0);
+  std::cout << "[ patterns ] " << patterns << " partitions, " << degreeTwo << " with a degree-2 centre off a straight run, "
+            << vertices << " of those need a vertex\n";
 }
 
 // Merging regions updates the map in place: after every merge the map's invariants hold; at
