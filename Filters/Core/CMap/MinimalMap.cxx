@@ -181,9 +181,21 @@ void close_vertexless_loops(const Geo& g, std::uint8_t* vflags, std::uint8_t ver
   };
   auto walked = [&](std::size_t p) { return (marks[p] & markBit) != 0; };
   auto mark = [&](std::size_t p) { marks[p] = std::uint8_t(marks[p] | markBit); };
+  constexpr std::uint64_t edgeBytes = 0x0101010101010101ull * (kEdgeX | kEdgeY | kEdgeZ);
   for (std::size_t i = 0; i < P; ++i) // scan order, x fastest
   {
-    // Most pointels bear no edge: a byte test before any coordinate is computed.
+    // Most pointels bear no edge: without fictive flags, eight bytes at a time are passed over
+    // when none has an edge bit; else a byte test before any coordinate is computed.
+    if (!g.A && (i & 7) == 0 && i + 8 <= P)
+    {
+      std::uint64_t w;
+      std::memcpy(&w, g.M + i, 8);
+      if (!(w & edgeBytes))
+      {
+        i += 7;
+        continue;
+      }
+    }
     if (!((g.M[i] & (kEdgeX | kEdgeY | kEdgeZ)) || (g.A && (g.A[i] & 7u))) || (vflags[i] & vertexBit) ||
       walked(i))
       continue;
