@@ -77,10 +77,11 @@ inline ConvolutionKernel from_cpu_kernel(const voxx::BuiltKernel& k, voxx::Bound
 }
 
 // One call of the GPU twin on the CPU core's spans: the same arguments as voxx::convolve.
+// registerBlocked: see ConvolutionKernel::registerBlocked.
 template <class In, class Out>
 inline Status convolve_like_cpu(Context& context, const voxx::ConvolutionSettings& settings,
   const voxx::ImageSpan<const In>& in, const voxx::Extent6& whole, const voxx::ImageSpan<Out>& out,
-  ConvolutionStats* stats = nullptr)
+  ConvolutionStats* stats = nullptr, bool registerBlocked = false)
 {
   ConvolutionImage im;
   if (!sample_type_of<In>(im.inputType) || !sample_type_of<Out>(im.outputType))
@@ -116,7 +117,9 @@ inline Status convolve_like_cpu(Context& context, const voxx::ConvolutionSetting
   {
     return Status::failure("voxx::cuda::convolve: input and output must have the same number of components");
   }
-  return context.convolve(from_cpu_kernel(kernel, settings.boundary), im, stats);
+  ConvolutionKernel k = from_cpu_kernel(kernel, settings.boundary);
+  k.registerBlocked = registerBlocked;
+  return context.convolve(k, im, stats);
 }
 
 } // namespace cuda

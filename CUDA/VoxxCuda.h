@@ -239,9 +239,10 @@ struct ConvolutionKernel
   ConvolutionPost post = ConvolutionPost::None;
   double sharpenAmount = 0;
   ConvolutionBoundary boundary = ConvolutionBoundary::Clamp;
-  // false: the shared-ring separable kernel even where the register-blocked one applies (the
-  // same output; the benchmark times the two side by side).
-  bool registerBlocked = true;
+  // true: the register-blocked separable kernel where it applies (8/16-bit samples, one radius
+  // of 1 to 8 on every axis, symmetric x taps). Off by default: it has not yet run on a card
+  // (its tests, VoxxCudaFilterTests CudaConvolutionRegisterBlocked.*, have not run on a GPU).
+  bool registerBlocked = false;
 };
 
 // Extents are inclusive {x0, x1, y0, y1, z0, z1}; `input` holds the voxel at the input extent's

@@ -183,7 +183,7 @@ int main(int argc, char** argv)
       vc::ConvolutionStats st;
       const auto t0 = std::chrono::steady_clock::now();
       const vc::Status status = vc::convolve_like_cpu<std::uint16_t, std::uint16_t>(ctx, s, in, whole,
-        voxx::ImageSpan<std::uint16_t>{ gpu.data(), whole, 1 }, &st);
+        voxx::ImageSpan<std::uint16_t>{ gpu.data(), whole, 1 }, &st, true);
       const double e2e = seconds_since(t0) * 1e3;
       if (!status.ok)
       {

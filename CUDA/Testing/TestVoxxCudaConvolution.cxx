@@ -78,7 +78,7 @@ struct Case
 // Runs one case on both and compares; returns the worst float ulp difference seen.
 template <class In, class Out>
 void compare(vc::Context& ctx, const Case& c, std::mt19937& rng, double& worstUlps, int& refusals,
-  std::string* kernelUsed = nullptr)
+  std::string* kernelUsed = nullptr, bool registerBlocked = false)
 {
   const voxx::Extent6 whole{ 0, c.dims[0] - 1, 0, c.dims[1] - 1, 0, c.dims[2] - 1 };
   voxx::Extent6 outExt = whole;
@@ -127,7 +127,8 @@ void compare(vc::Context& ctx, const Case& c, std::mt19937& rng, double& worstUl
   ASSERT_TRUE(cs.ok) << c.name << ": " << cs.error;
   vc::ConvolutionStats st;
   const vc::Status gs =
-    vc::convolve_like_cpu<In, Out>(ctx, c.settings, is, whole, voxx::ImageSpan<Out>{ gpu.data(), outExt, c.components }, &st);
+    vc::convolve_like_cpu<In, Out>(ctx, c.settings, is, whole, voxx::ImageSpan<Out>{ gpu.data(), outExt, c.components }, &st,
+      registerBlocked);
   ASSERT_TRUE(gs.ok) << c.name << ": " << gs.message;
   if (kernelUsed)
   {
@@ -328,7 +329,7 @@ void run_isotropic(const char* label)
     const int r = c.settings.kernelSize[0] / 2;
     ASSERT_TRUE(k.radius[0] == r && k.radius[1] == r && k.radius[2] == r) << c.name << ": the case's radius";
     std::string used;
-    compare<In, Out>(ctx, c, rng, worst, refusals, &used);
+    compare<In, Out>(ctx, c, rng, worst, refusals, &used, true);
     if (::testing::Test::HasFatalFailure())
       return;
     EXPECT_EQ(used, "separable, register-blocked") << c.name;
