@@ -97,7 +97,7 @@ struct Context::Impl
   // frames alternate with and without the grid, the faster way is kept, and it is timed again
   // after SkipTuner::Retune frames, when the kept way's time grows by half (and 0.2 ms), or when the tables,
   // the image size or the interpolation change (key). RayCastParams::maximumSkipTuning turns it
-  // off (then the grid is always used).
+  // on (off by default: then the grid is always used).
   struct SkipTuner
   {
     static constexpr int Probes = Context::SkipProbeFrames;

@@ -1364,6 +1364,7 @@ static Status render(Context::Impl& p, const RayCastParams& P, bool wantFloat, b
     if (!s.ok)
       return s;
   }
+  p.tuningFrame = false; // set below for a frame the skipping tuner times
   VOXX_CUDA_CHECK(cudaSetDevice(p.device));
   std::vector<const ChannelTransfer*> active;
   for (const ChannelTransfer& ch : P.channels)

@@ -167,7 +167,8 @@ struct RayCastParams
   bool emptySpaceSkipping = true;         // from the block grid built at upload
   // Maximum intensity: time the frames with and without the block grid and keep the faster
   // (the same image either way); false: always use the grid when emptySpaceSkipping is on.
-  bool maximumSkipTuning = true;
+  // Off by default until it has run on a card (its test and the benchmark ask for it).
+  bool maximumSkipTuning = false;
   bool cropping = false;
   double croppingPlanes[6] = { 0, 0, 0, 0, 0, 0 }; // index space, x0 x1 y0 y1 z0 z1
   int croppingRegionFlags = 0x0002000;             // bit r = rx + 3 ry + 9 rz: region r visible

@@ -450,6 +450,7 @@ int main(int argc, char** argv)
       for (const Variant& v : variants)
       {
         p.emptySpaceSkipping = v.skip;
+        p.maximumSkipTuning = true; // the maximum keeps the faster of with and without the grid
         p.earlyTerminationOpacity = v.term;
         p.filtering = v.filtering;
         // Warm-up (the maximum's skipping tuner probes its first SkipProbeFrames frames) and the
