@@ -181,16 +181,24 @@ void close_vertexless_loops(const Geo& g, std::uint8_t* vflags, std::uint8_t ver
   };
   auto walked = [&](std::size_t p) { return (marks[p] & markBit) != 0; };
   auto mark = [&](std::size_t p) { marks[p] = std::uint8_t(marks[p] | markBit); };
-  constexpr std::uint64_t edgeBytes = 0x0101010101010101ull * (kEdgeX | kEdgeY | kEdgeZ);
+  constexpr std::uint64_t ones = 0x0101010101010101ull;
+  constexpr std::uint64_t edgeBytes = ones * (kEdgeX | kEdgeY | kEdgeZ);
+  // The matrix pass keeps vertex bits (bit 6) and marks (bit 7) in the matrix itself: then eight
+  // bytes are passed over at once when none of them starts a walk (no edge bit, or a vertex, or
+  // already walked; most pointels of few regions have no edge, most of noise labels are vertices).
+  const bool wordScan = !g.A && vflags == g.M && marks == g.M && vertexBit == kVertex && markBit == 0x80u;
   for (std::size_t i = 0; i < P; ++i) // scan order, x fastest
   {
-    // Most pointels bear no edge: without fictive flags, eight bytes at a time are passed over
-    // when none has an edge bit; else a byte test before any coordinate is computed.
-    if (!g.A && (i & 7) == 0 && i + 8 <= P)
+    if (wordScan && (i & 7) == 0 && i + 8 <= P)
     {
       std::uint64_t w;
       std::memcpy(&w, g.M + i, 8);
-      if (!(w & edgeBytes))
+      // Bit 7 of each byte: it has an edge bit (bits 3-5, carried up by adding 0x78), it is a
+      // vertex (bit 6 moved up), it is walked (bit 7).
+      const std::uint64_t edge = ((w & edgeBytes) + ones * 0x78u) & (ones * 0x80u);
+      const std::uint64_t vertex = (w << 1) & (ones * 0x80u);
+      const std::uint64_t done = w & (ones * 0x80u);
+      if (!(edge & ~vertex & ~done))
       {
         i += 7;
         continue;
