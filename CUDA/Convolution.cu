@@ -894,12 +894,20 @@ Status run_convolution(Context::Impl& p, const ConvolutionKernel& k, const Convo
   }
   const std::size_t weightBytes = weights.size() * sizeof(Acc) + rowUsed.size();
 
-  // Launch shape of the separable kernel: the tallest tile whose shared memory fits.
+  // The register-blocked kernel takes 8/16-bit samples with one radius from 1 to
+  // FastMaxRadius along every axis, symmetric x taps and a real z pass; the slice offsets must
+  // fit 32 bits.
+  const bool fast = std::is_same<Acc, float>::value && k.registerBlocked && k.separable && xSymmetric && !zIdentity &&
+    g.radius[0] == g.radius[1] && g.radius[1] == g.radius[2] && g.radius[0] >= 1 && g.radius[0] <= FastMaxRadius &&
+    g.inDims[0] * g.inDims[1] * g.comps < 0x7fffffffLL;
+
+  // Launch shape of the shared-ring separable kernel: the tallest tile whose shared memory fits
+  // (launch_fast shapes the register-blocked one).
   int tileY = 0;
   std::size_t smemBytes = 0;
   int zChunk = 1, zChunks = 1;
   dim3 grid, block;
-  if (k.separable)
+  if (k.separable && !fast)
   {
     int optin = 0, sms = 1;
     VOXX_CUDA_CHECK(cudaDeviceGetAttribute(&optin, cudaDevAttrMaxSharedMemoryPerBlockOptin, p.device));
@@ -991,12 +999,6 @@ Status run_convolution(Context::Impl& p, const ConvolutionKernel& k, const Convo
   const In* dIn = typed<const In>(p.convIn.ptr);
   Out* dOut = typed<Out>(p.convOut.ptr);
   const Acc sharpen = static_cast<Acc>(k.sharpenAmount);
-  // The register-blocked kernel takes 8/16-bit samples with one radius from 1 to
-  // FastMaxRadius along every axis, symmetric x taps and a real z pass; the slice offsets must
-  // fit 32 bits.
-  const bool fast = std::is_same<Acc, float>::value && k.registerBlocked && k.separable && xSymmetric && !zIdentity &&
-    g.radius[0] == g.radius[1] && g.radius[1] == g.radius[2] && g.radius[0] >= 1 && g.radius[0] <= FastMaxRadius &&
-    g.inDims[0] * g.inDims[1] * g.comps < 0x7fffffffLL;
   if (fast)
   {
     if constexpr (std::is_same<Acc, float>::value)

@@ -1609,7 +1609,6 @@ static Status render(Context::Impl& p, const RayCastParams& P, bool wantFloat, b
     d.ch[c].lut = lutOffset[c];
   }
   d.skip = p.skipMode;
-  p.tuningFrame = false;
   if (d.skip == 2 && P.maximumSkipTuning)
   {
     Hash tk;

@@ -201,21 +201,12 @@ int main(int argc, char** argv)
     // The shared-ring kernel on the same data (what ran before the register-blocked one).
     std::vector<double> ringMs;
     {
-      voxx::BuiltKernel bk;
-      voxx::build_kernel(s, { n, n, n }, bk);
-      vc::ConvolutionKernel gk = vc::from_cpu_kernel(bk, s.boundary);
-      gk.registerBlocked = false;
       std::vector<std::uint16_t> ring(vol.size());
-      vc::ConvolutionImage im;
-      im.input = vol.data();
-      im.output = ring.data();
-      im.inputType = im.outputType = vc::SampleType::UInt16;
-      for (int i = 0; i < 6; ++i)
-        im.inputExtent[i] = im.outputExtent[i] = im.wholeExtent[i] = whole[i];
       for (int r = 0; r < std::max(2, repeats / 2) + 1; ++r)
       {
         vc::ConvolutionStats st;
-        const vc::Status status = ctx.convolve(gk, im, &st);
+        const vc::Status status = vc::convolve_like_cpu<std::uint16_t, std::uint16_t>(ctx, s, in, whole,
+          voxx::ImageSpan<std::uint16_t>{ ring.data(), whole, 1 }, &st, false);
         if (!status.ok || st.kernel != "separable, shared ring")
         {
           std::cerr << "GPU convolution (shared ring) failed: " << status.message << " " << st.kernel << "\n";
