@@ -178,13 +178,17 @@ inline bool setup_ray(const RayCastParams& P, const V3& lo, const V3& hi, int x,
   return true;
 }
 
-// Per pixel, 1 where the pixel's ray may pass through a block that is not empty, 0 where it
-// certainly does not. Each such block's box (its cells, widened by `slack` voxels) is projected
-// onto the near plane along the rays, and the bounding rectangle of its corners, widened by a
-// pixel, is marked: a ray through the box passes through the projection of a point of the box.
-// Empty (cast every ray) where it cannot be made: neither a perspective nor a parallel
-// projection, a block across the eye plane, or more than `maxArea` pixels to mark.
-std::vector<std::uint8_t> block_coverage(const RayCastParams& P, const std::vector<std::uint8_t>& empty,
+// Per pixel, the span [enter, exit] of ray parameters t (o + t d, see setup_ray) where the
+// pixel's ray may be inside a block that is not empty; enter > exit (+inf, -inf) where it
+// certainly meets none. Each such block's box (its cells, widened by `slack` voxels) is
+// projected onto the near plane along the rays, and the bounding rectangle of its corners,
+// widened by a pixel, takes the box's range of t: every ray starts on the near plane (t = 0)
+// and ends on the parallel far plane (t = 1), so t is one affine function of the point, the
+// same for all rays, and its extremes over a box lie at corners. Stored as floats rounded
+// outwards, two per pixel. Empty (cast every ray whole) where it cannot be made: neither a
+// perspective nor a parallel projection, a block across the eye plane, or more than `maxArea`
+// pixels to mark.
+std::vector<float> block_spans(const RayCastParams& P, const std::vector<std::uint8_t>& empty,
   const int bd[3], int B, const std::array<int, 3>& dims, double slack, double maxArea)
 {
   auto dot = [](const V3& a, const V3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; };
@@ -206,14 +210,13 @@ std::vector<std::uint8_t> block_coverage(const RayCastParams& P, const std::vect
       return {};
   const bool parallel = std::abs(mu - 1.0) < 1e-12;
   const V3 D0 = sub(P.far0, N0);
+  // t of a point Q: its distance from the near plane over the far plane's (both along n).
+  const double h = dot(D0, n);
+  if (!(std::abs(h) > 1e-12 * norm(D0) * nn) || !std::isfinite(h))
+    return {};
   V3 E{};
   double side = 0;
-  if (parallel)
-  {
-    if (!(std::abs(dot(D0, n)) > 1e-12 * norm(D0) * nn))
-      return {};
-  }
-  else
+  if (!parallel)
   {
     for (int a = 0; a < 3; ++a)
       E[a] = (P.far0[a] - mu * N0[a]) / (1.0 - mu);
@@ -224,7 +227,13 @@ std::vector<std::uint8_t> block_coverage(const RayCastParams& P, const std::vect
   const V3 ux = cross(Ny, n), uy = cross(n, Nx);
   const double ux0 = dot(Nx, ux), uy0 = dot(Ny, uy);
   const int W = P.width, H = P.height;
-  std::vector<std::uint8_t> mask(std::size_t(W) * H, 0);
+  constexpr float inf = std::numeric_limits<float>::infinity();
+  std::vector<float> span(2 * std::size_t(W) * H);
+  for (std::size_t i = 0; i < span.size(); i += 2)
+  {
+    span[i] = inf;
+    span[i + 1] = -inf;
+  }
   double area = 0;
   for (int bk = 0; bk < bd[2]; ++bk)
     for (int bj = 0; bj < bd[1]; ++bj)
@@ -240,13 +249,17 @@ std::vector<std::uint8_t> block_coverage(const RayCastParams& P, const std::vect
           hi[a] = double(std::min((b[a] + 1) * B, std::max(dims[a] - 1, 0))) + slack;
         }
         double umin = std::numeric_limits<double>::infinity(), umax = -umin, vmin = umin, vmax = -umin;
+        double tmin = umin, tmax = -umin;
         int behind = 0;
         for (int c = 0; c < 8; ++c)
         {
           const V3 Q = { c & 1 ? hi[0] : lo[0], c & 2 ? hi[1] : lo[1], c & 4 ? hi[2] : lo[2] };
+          const double t = dot(sub(Q, N0), n) / h;
+          tmin = std::min(tmin, t);
+          tmax = std::max(tmax, t);
           V3 Pn;
           if (parallel)
-            Pn = sub(Q, scaled(D0, dot(sub(Q, N0), n) / dot(D0, n)));
+            Pn = sub(Q, scaled(D0, t));
           else
           {
             // The point where the line from the eye through Q meets the near plane; Q must be
@@ -268,7 +281,7 @@ std::vector<std::uint8_t> block_coverage(const RayCastParams& P, const std::vect
         }
         if (behind == 8)
           continue; // wholly behind the eye: no ray goes there
-        if (behind > 0 || !std::isfinite(umin + umax + vmin + vmax))
+        if (behind > 0 || !std::isfinite(umin + umax + vmin + vmax + tmin + tmax))
           return {};
         // Pixel x is at u = x + 0.5; one pixel of margin on each side.
         const double x0 = std::max(std::ceil(umin - 1.5), 0.0), x1 = std::min(std::floor(umax + 0.5), double(W - 1));
@@ -278,10 +291,23 @@ std::vector<std::uint8_t> block_coverage(const RayCastParams& P, const std::vect
         area += (x1 - x0 + 1) * (y1 - y0 + 1);
         if (area > maxArea)
           return {};
+        float te = float(tmin), tx = float(tmax);
+        if (double(te) > tmin)
+          te = std::nextafter(te, -inf);
+        if (double(tx) < tmax)
+          tx = std::nextafter(tx, inf);
         for (int y = int(y0); y <= int(y1); ++y)
-          std::memset(&mask[std::size_t(y) * W + std::size_t(x0)], 1, std::size_t(x1 - x0 + 1));
+        {
+          float* row = &span[2 * (std::size_t(y) * W + std::size_t(x0))];
+          const int count = int(x1 - x0) + 1;
+          for (int i = 0; i < count; ++i)
+          {
+            row[2 * i] = std::min(row[2 * i], te);
+            row[2 * i + 1] = std::max(row[2 * i + 1], tx);
+          }
+        }
       }
-  return mask;
+  return span;
 }
 
 struct Renderer
@@ -683,13 +709,28 @@ void Renderer::march_fast(detail::FastRayFn fn, const detail::FastContext& ctx, 
       if (!setup_ray(this->P, lo, hi, x, y, g))
         continue;
       ++st.rays;
-      if (ctx.coverage && !ctx.coverage[std::size_t(y) * W + x])
+      long kFirst = 0, kLast = g.kLast;
+      if (ctx.span)
       {
-        // The ray meets no block that must be sampled: nothing to see (composite: no opacity;
-        // maximum: every value below the lowest of nonzero opacity). The pixel stays 0.
-        counters.skipped += std::uint64_t(g.kLast + 1);
-        ++counters.culled;
-        continue;
+        // Only the samples that may lie in a block to sample: from the last multiple of 8 at
+        // or before the span's entry, one sample early, to one sample past its exit.
+        const float* sp = ctx.span + 2 * (std::size_t(y) * W + x);
+        const double first = std::floor((double(sp[0]) - g.r.t0) / g.step) - 1.0;
+        const double last = std::ceil((double(sp[1]) - g.r.t0) / g.step) + 1.0;
+        if (first > 0)
+          kFirst = first < double(kLast) ? long(first) & ~7L : kLast + 1;
+        if (last < double(kLast))
+          kLast = last >= 0 ? long(last) : -1;
+        if (!(sp[0] <= sp[1]) || kFirst > kLast)
+        {
+          // The ray meets no block that must be sampled: nothing to see (composite: no
+          // opacity; maximum: every value below the lowest of nonzero opacity). The pixel
+          // stays 0.
+          counters.skipped += std::uint64_t(g.kLast + 1);
+          ++counters.culled;
+          continue;
+        }
+        counters.skipped += std::uint64_t(kFirst + (g.kLast - kLast));
       }
       detail::FastRay& ray = rays[grouped];
       ray.hint = hint;
@@ -705,7 +746,8 @@ void Renderer::march_fast(detail::FastRayFn fn, const detail::FastContext& ctx, 
       ray.t1 = g.r.t1;
       ray.step = g.step;
       ray.invStep = 1.0 / g.step;
-      ray.kLast = g.kLast;
+      ray.kFirst = kFirst;
+      ray.kLast = kLast;
       ray.octant = ctx.octantOf[(g.d[0] < 0 ? 1 : 0) | (g.d[1] < 0 ? 2 : 0) | (g.d[2] < 0 ? 4 : 0)];
       ray.dist = ctx.octDist[ray.octant];
       outs[grouped++] = out;
@@ -1018,7 +1060,8 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
         double(volume.dims[1]) * volume.dims[1] + double(volume.dims[2]) * volume.dims[2]);
       ctx.faceSlack = 10.0 * 6.0 * (maxDim + diag + 2.0) * std::ldexp(1.0, -24) + 1e-9;
     }
-    std::vector<std::uint8_t> octDist[8], coverage;
+    std::vector<std::uint8_t> octDist[8];
+    std::vector<float> spans;
     std::vector<float> blockMaxF;
     if (grid && (R.skipComposite || R.skipMaximum))
     {
@@ -1098,8 +1141,8 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
       if (ctx.skip && needed * 4 < nb)
       {
         const int bd[3] = { R.bdx, R.bdy, R.bdz };
-        coverage = block_coverage(P, empty, bd, R.B, volume.dims, ctx.faceSlack + 1e-3, 8.0 * P.width * P.height);
-        ctx.coverage = coverage.empty() ? nullptr : coverage.data();
+        spans = block_spans(P, empty, bd, R.B, volume.dims, ctx.faceSlack + 1e-3, 8.0 * P.width * P.height);
+        ctx.span = spans.empty() ? nullptr : spans.data();
       }
       if (R.skipMaximum)
       {

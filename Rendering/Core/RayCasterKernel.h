@@ -31,13 +31,15 @@ namespace voxx
 namespace detail
 {
 
-// One ray, set up by RayCaster.cxx: samples k = 0..kLast at base + k dp (float), the same points
-// as o + (t0 + k step) d (double, used for the block exits).
+// One ray, set up by RayCaster.cxx: samples k = kFirst..kLast at base + k dp (float), the same
+// points as o + (t0 + k step) d (double, used for the block exits).
 struct FastRay
 {
   double o[3], d[3], invd[3];
   double t0, t1, step, invStep;
-  long kLast;
+  // Composite and maximum: the first sample to take (a multiple of 8, so that chunks start
+  // where they would from 0) and the last; the samples before and after lie in empty blocks.
+  long kFirst, kLast;
   float base[3], dp[3];
   // Maximum: a sample index where the maximum of a neighbouring ray lay (-1: none). Sampling
   // there first gives a high running maximum early (any sample of the ray is a lower bound of
@@ -87,9 +89,12 @@ struct FastContext
   // them is black whatever that maximum is). Octants no ray has may be null.
   const std::uint8_t* octDist[8] = {};
   int octantOf[8] = {}; // the computed octant a ray of each octant uses
-  // Per pixel (row-major, the image's width), 0 where the pixel's ray meets no block that must
-  // be sampled, so that it is not cast at all; null: every ray is cast.
-  const std::uint8_t* coverage = nullptr;
+  // Per pixel (row-major, the image's width), the span of ray parameters t (see setup_ray:
+  // o + t d from the near plane at t = 0 to the far plane at t = 1) where the pixel's ray may
+  // meet a block that must be sampled, as the pair (enter, exit) rounded outwards: empty
+  // (enter > exit) where it meets none, so that the ray is not cast at all. Samples outside the
+  // span lie in empty blocks and are not taken. Null: every ray is cast whole.
+  const float* span = nullptr;
   // Maximum: block and macro block (4³ blocks) maxima, for the running-maximum test.
   const double* blockMax = nullptr;
   const double* macroMax = nullptr;
@@ -638,11 +643,13 @@ struct CompositeMarch
 
   bool start(const detail::FastContext& c, const detail::FastRay& r, detail::FastCounters&)
   {
+    k = r.kFirst;
     kEnd = r.kLast + 1;
     // The emptiness of a chunk is found one chunk ahead, so that the branch on it does not wait
     // for its loads.
-    q = cells8<B>(c, r, B::iota());
-    empty = c.skip && chunk_empty<B>(r.dist, block8<B>(c, q), B::lt(B::iota(), B::set1i(std::int32_t(kEnd))), minDist);
+    const I ks = B::addi(B::set1i(std::int32_t(k)), B::iota());
+    q = cells8<B>(c, r, ks);
+    empty = c.skip && chunk_empty<B>(r.dist, block8<B>(c, q), B::lt(ks, B::set1i(std::int32_t(kEnd))), minDist);
     return k < kEnd;
   }
 
@@ -775,8 +782,10 @@ struct MaximumMarch
       argChunk = r.hint;
       n.samples += std::uint64_t(kEnd - r.hint < 8 ? kEnd - r.hint : 8);
     }
-    q = cells8<B>(c, r, B::iota());
-    below = c.skip && chunk_below<B>(c, r.dist, block8<B>(c, q), B::lt(B::iota(), kEndV), runMax, minDist);
+    k = r.kFirst;
+    const I ks = B::addi(B::set1i(std::int32_t(k)), B::iota());
+    q = cells8<B>(c, r, ks);
+    below = c.skip && chunk_below<B>(c, r.dist, block8<B>(c, q), B::lt(ks, kEndV), runMax, minDist);
     return k < kEnd;
   }
 

@@ -911,6 +911,40 @@ void check_culling(double lo, double hi)
   EXPECT_EQ(std::memcmp(img.data(), ref.data(), n * sizeof(float)), 0);
   EXPECT_GT(s1.rays, std::uint64_t(p.width * p.height / 2));
   EXPECT_GT(s1.raysCulled, s1.rays / 10);
+
+  // Each cast ray takes only the samples between its first and last block to sample (the
+  // span from the blocks' projections): with opaque geometry cutting the rays at a slant and a
+  // clipping plane, in both modes that skip, the image is still the one without skipping.
+  for (BlendMode mode : { BlendMode::Composite, BlendMode::Maximum })
+  {
+    SCOPED_TRACE("spans, mode " + std::to_string(int(mode)));
+    RayCastParams q = pinhole({ c[0] + 30, c[1] - 20, c[2] - 150 }, c, 64, 52, 32, 1.0, 400.0);
+    q.blend = mode;
+    q.sampleDistance = 0.7;
+    q.earlyTerminationOpacity = 1.0;
+    q.channels = { ramp_above(lo, hi, mode == BlendMode::Composite ? 0.6 : 1.0) };
+    q.clipPlanes = { { { 0.3, 1.0, 0.2, -0.4 * ny } } };
+    std::vector<float> limit(std::size_t(q.width) * q.height);
+    for (int y = 0; y < q.height; ++y)
+      for (int x = 0; x < q.width; ++x)
+        limit[std::size_t(y) * q.width + x] = float(0.36 + 0.08 * x / q.width + 0.03 * y / q.height);
+    q.tLimit = limit.data();
+    const std::size_t m = std::size_t(q.width) * q.height * 4;
+    std::vector<float> a(m), b(m);
+    RayCastStats t0, t1;
+    q.emptySpaceSkipping = false;
+    ASSERT_TRUE(ray_cast(view, q, &grid, a.data(), &t0, err)) << err;
+    q.emptySpaceSkipping = true;
+    ASSERT_TRUE(ray_cast(view, q, &grid, b.data(), &t1, err)) << err;
+    EXPECT_EQ(std::memcmp(a.data(), b.data(), m * sizeof(float)), 0) << "the image must be bit for bit the same";
+    double lit = 0;
+    for (std::size_t i = 3; i < m; i += 4)
+      lit += a[i] > 0 ? 1 : 0;
+    EXPECT_GT(lit, 0) << "the view must show something";
+    EXPECT_LT(t1.samples, t0.samples / 2) << "samples outside the spans should not be taken";
+    if (mode == BlendMode::Composite)
+      EXPECT_EQ(t1.samples + t1.samplesSkipped, t0.samples);
+  }
 }
 } // namespace
 
