@@ -360,7 +360,10 @@ struct FastShape
   static constexpr int PXp = PX | 1;                           // odd row stride: no bank conflicts
   static constexpr int Loads = (PX * PY + FastThreads - 1) / FastThreads; // per thread
   static constexpr int XItems = PY * (FastTileX / 4);          // x-pass work items (4 outputs each)
-  static constexpr int MinBlocks = R <= 6 ? 2 : 1;
+#ifndef VOXX_FAST_TWO_BLOCKS_MAX_RADIUS
+#define VOXX_FAST_TWO_BLOCKS_MAX_RADIUS 5 // two blocks a multiprocessor (at most 128 registers) up to here
+#endif
+  static constexpr int MinBlocks = R <= VOXX_FAST_TWO_BLOCKS_MAX_RADIUS ? 2 : 1;
 };
 
 template <class In, int R>

@@ -81,7 +81,7 @@ inline ConvolutionKernel from_cpu_kernel(const voxx::BuiltKernel& k, voxx::Bound
 template <class In, class Out>
 inline Status convolve_like_cpu(Context& context, const voxx::ConvolutionSettings& settings,
   const voxx::ImageSpan<const In>& in, const voxx::Extent6& whole, const voxx::ImageSpan<Out>& out,
-  ConvolutionStats* stats = nullptr, bool registerBlocked = false)
+  ConvolutionStats* stats = nullptr, bool registerBlocked = true)
 {
   ConvolutionImage im;
   if (!sample_type_of<In>(im.inputType) || !sample_type_of<Out>(im.outputType))

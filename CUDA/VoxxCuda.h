@@ -167,8 +167,7 @@ struct RayCastParams
   bool emptySpaceSkipping = true;         // from the block grid built at upload
   // Maximum intensity: time the frames with and without the block grid and keep the faster
   // (the same image either way); false: always use the grid when emptySpaceSkipping is on.
-  // Off by default until it has run on a card (its test and the benchmark ask for it).
-  bool maximumSkipTuning = false;
+  bool maximumSkipTuning = true;
   bool cropping = false;
   double croppingPlanes[6] = { 0, 0, 0, 0, 0, 0 }; // index space, x0 x1 y0 y1 z0 z1
   int croppingRegionFlags = 0x0002000;             // bit r = rx + 3 ry + 9 rz: region r visible
@@ -241,9 +240,10 @@ struct ConvolutionKernel
   double sharpenAmount = 0;
   ConvolutionBoundary boundary = ConvolutionBoundary::Clamp;
   // true: the register-blocked separable kernel where it applies (8/16-bit samples, one radius
-  // of 1 to 8 on every axis, symmetric x taps). Off by default: it has not yet run on a card
-  // (its tests, VoxxCudaFilterTests CudaConvolutionRegisterBlocked.*, have not run on a GPU).
-  bool registerBlocked = false;
+  // of 1 to 8 on every axis, symmetric x taps); false: the shared-ring kernel. Both give the
+  // CPU's results (VoxxCudaFilterTests); the register-blocked one is 2.4-2.7x faster (H200,
+  // Documentation/CUDA.md).
+  bool registerBlocked = true;
 };
 
 // Extents are inclusive {x0, x1, y0, y1, z0, z1}; `input` holds the voxel at the input extent's

@@ -392,7 +392,7 @@ TEST(CudaRayCast, SparseBlobsWithAndWithoutSkippingMatchTheCpuCore)
       }
 }
 
-// Maximum intensity with the skipping tuner on (the mapper's default): the first four frames
+// Maximum intensity with the skipping tuner on (the default): the first four frames
 // alternate with and without the block grid, every frame gives the same image (bit for bit) and
 // the CPU's, and with the tuner off every frame uses the grid. Which way the tuner then keeps
 // depends on the times, which no test asserts.
@@ -405,7 +405,11 @@ TEST(CudaRayCast, MaximumSkipTunerAlternatesAndKeepsTheImage)
   for (int z = 0; z < nz; ++z)
     for (int y = 0; y < ny; ++y)
       for (int x = 0; x < nx; ++x)
-        vol[(std::size_t(z) * ny + y) * nx + x] = std::uint16_t(500 + 20 * ((x * 7 + y * 3 + z * 5) % 50) + rng() % 200);
+        // A bright half with a pattern (no block below the running maximum) and a dim half
+        // below the opacity ramp (blocks the grid passes over).
+        vol[(std::size_t(z) * ny + y) * nx + x] = x < nx / 2
+          ? std::uint16_t(50 + rng() % 150)
+          : std::uint16_t(500 + 20 * ((x * 7 + y * 3 + z * 5) % 50) + rng() % 200);
   const auto view = voxx::make_volume_view(vol.data(), nx, ny, nz);
   vc::Context ctx;
   ASSERT_TRUE(ctx.upload_volume(desc(vol, nx, ny, nz)).ok);
@@ -419,7 +423,7 @@ TEST(CudaRayCast, MaximumSkipTunerAlternatesAndKeepsTheImage)
   p.farDx = p.nearDx;
   p.farDy = p.nearDy;
   p.blend = voxx::BlendMode::Maximum;
-  p.channels = { ramp(0, 0, 2000, 0.5) };
+  p.channels = { ramp_above(0, 2000, 0.5) }; // zero opacity below 400
   p.sampleDistance = 0.7;
   p.emptySpaceSkipping = true;
   for (vc::Filtering f : Both)
