@@ -170,100 +170,210 @@ inline void other_end(const LinelRef& l, const int v[3], int w[3])
 // The next linel at a pointel is the first remaining one other than the linel it came by, in
 // linels_at's order (+x, -x, +y, ...). Works on linear indices. Bit `markBit` of `marks` (zero
 // on entry) marks walked pointels and is cleared at the end: one bit a pointel, no list.
+//
+// With several threads, each walks the chains of its own slab of pointel planes and gives up on
+// a chain when it would step out of the slab (no vertex is placed: a loop that stays in the slab
+// is found from its smallest pointel exactly as by one scan). A chain that crosses from one slab
+// into the next goes along a z linel from a slab's top plane; afterwards one thread follows each
+// such chain once, from end to end or round, flagging the crossings it passes, and gives a loop
+// a vertex at its smallest pointel. The result is the one scan's, bit for bit. While the slabs
+// are walked a thread touches only its own slab's bytes: the z linels that come up into its
+// bottom plane are read from a copy of the plane below, made before.
 void close_vertexless_loops(const Geo& g, std::uint8_t* vflags, std::uint8_t vertexBit,
-  std::uint8_t* marks, std::uint8_t markBit)
+  std::uint8_t* marks, std::uint8_t markBit, int threads)
 {
   const std::size_t stride[3] = { 1, std::size_t(g.P[0]), std::size_t(g.P[0]) * std::size_t(g.P[1]) };
   const std::size_t P = stride[2] * std::size_t(g.P[2]);
-  // Linel (p, a) remains (Geo::remaining on a linear index; its start's coordinate along a is c).
-  auto remains = [&](std::size_t p, int a, int c) {
-    return c < g.n[a] && ((g.M[p] & (kEdgeX << a)) || (g.A && (g.A[p] & (1u << a))));
+  // Linel (q, a) remains (Geo::remaining on a linear index; its start's coordinate along a is c).
+  auto remains = [&](std::size_t q, int a, int c) {
+    return c < g.n[a] && ((g.M[q] & (kEdgeX << a)) || (g.A && (g.A[q] & (1u << a))));
   };
-  auto walked = [&](std::size_t p) { return (marks[p] & markBit) != 0; };
-  auto mark = [&](std::size_t p) { marks[p] = std::uint8_t(marks[p] | markBit); };
+  auto vertex = [&](std::size_t q) { return (vflags[q] & vertexBit) != 0; };
+  auto walked = [&](std::size_t q) { return (marks[q] & markBit) != 0; };
+  // The linel at v, coordinates vc, other than (lp, la): its lower corner np and axis na (-1:
+  // none); the pointel at its other end is returned. A z linel from below `lo` is read from
+  // `zBelow` (the z-linel bits of the plane below lo, indexed from lo - plane) when given.
+  auto next_linel = [&](std::size_t v, const int vc[3], std::size_t lp, int la, std::size_t& np, int& na,
+                      std::size_t lo, const std::uint8_t* zBelow) {
+    na = -1;
+    for (int b = 0; b < 3 && na < 0; ++b)
+    {
+      if (remains(v, b, vc[b]) && !(v == lp && b == la))
+      {
+        np = v;
+        na = b;
+      }
+      else if (vc[b] > 0 && !(v - stride[b] == lp && b == la))
+      {
+        const std::size_t q = v - stride[b];
+        const bool r = b == 2 && zBelow && q < lo ? zBelow[q + stride[2] - lo] != 0 : remains(q, b, vc[b] - 1);
+        if (r)
+        {
+          np = q;
+          na = b;
+        }
+      }
+    }
+    return na < 0 ? v : (np == v ? v + stride[na] : np);
+  };
   constexpr std::uint64_t ones = 0x0101010101010101ull;
   constexpr std::uint64_t edgeBytes = ones * (kEdgeX | kEdgeY | kEdgeZ);
   // The matrix pass keeps vertex bits (bit 6) and marks (bit 7) in the matrix itself: then eight
   // bytes are passed over at once when none of them starts a walk (no edge bit, or a vertex, or
   // already walked; most pointels of few regions have no edge, most of noise labels are vertices).
   const bool wordScan = !g.A && vflags == g.M && marks == g.M && vertexBit == kVertex && markBit == 0x80u;
-  for (std::size_t i = 0; i < P; ++i) // scan order, x fastest
-  {
-    if (wordScan && (i & 7) == 0 && i + 8 <= P)
+  // Walks the chains that start in [lo, hi) and stay there.
+  auto walk_slab = [&](std::size_t lo, std::size_t hi, const std::uint8_t* zBelow) {
+    for (std::size_t i = lo; i < hi; ++i) // scan order, x fastest
     {
-      std::uint64_t w;
-      std::memcpy(&w, g.M + i, 8);
-      // Bit 7 of each byte: it has an edge bit (bits 3-5, carried up by adding 0x78), it is a
-      // vertex (bit 6 moved up), it is walked (bit 7).
-      const std::uint64_t edge = ((w & edgeBytes) + ones * 0x78u) & (ones * 0x80u);
-      const std::uint64_t vertex = (w << 1) & (ones * 0x80u);
-      const std::uint64_t done = w & (ones * 0x80u);
-      if (!(edge & ~vertex & ~done))
+      if (wordScan && (i & 7) == 0 && i + 8 <= hi)
       {
-        i += 7;
+        std::uint64_t w;
+        std::memcpy(&w, g.M + i, 8);
+        // Bit 7 of each byte: it has an edge bit (bits 3-5, carried up by adding 0x78), it is
+        // a vertex (bit 6 moved up), it is walked (bit 7).
+        const std::uint64_t edge = ((w & edgeBytes) + ones * 0x78u) & (ones * 0x80u);
+        const std::uint64_t vert = (w << 1) & (ones * 0x80u);
+        const std::uint64_t done = w & (ones * 0x80u);
+        if (!(edge & ~vert & ~done))
+        {
+          i += 7;
+          continue;
+        }
+      }
+      if (!((g.M[i] & (kEdgeX | kEdgeY | kEdgeZ)) || (g.A && (g.A[i] & 7u))) || vertex(i) || walked(i))
         continue;
+      int c0[3];
+      g.coords(i, c0);
+      int a = 0;
+      while (a < 3 && !remains(i, a, c0[a]))
+        ++a;
+      if (a == 3)
+        continue; // its linels all end here (it is their upper corner)
+      marks[i] = std::uint8_t(marks[i] | markBit);
+      std::size_t v = i + stride[a];
+      if (v >= hi || vertex(v) || walked(v))
+        continue; // (out of the slab: a crossing chain, followed afterwards)
+      int vc[3] = { c0[0], c0[1], c0[2] };
+      vc[a] += 1;
+      marks[v] = std::uint8_t(marks[v] | markBit);
+      std::size_t lp = i; // the linel walked in by: (lp, la)
+      int la = a;
+      bool loop = false;
+      for (;;)
+      {
+        std::size_t np = 0;
+        int na = -1;
+        const std::size_t w = next_linel(v, vc, lp, la, np, na, lo, zBelow);
+        if (na < 0)
+          break;
+        if (w == i)
+        {
+          loop = true;
+          break;
+        }
+        if (w < lo || w >= hi || vertex(w) || walked(w))
+          break;
+        marks[w] = std::uint8_t(marks[w] | markBit);
+        vc[na] += np == v ? 1 : -1;
+        lp = np;
+        la = na;
+        v = w;
       }
+      if (loop)
+        vflags[i] = std::uint8_t(vflags[i] | vertexBit);
     }
-    if (!((g.M[i] & (kEdgeX | kEdgeY | kEdgeZ)) || (g.A && (g.A[i] & 7u))) || (vflags[i] & vertexBit) ||
-      walked(i))
-      continue;
-    int c0[3];
-    g.coords(i, c0);
-    int a = 0;
-    while (a < 3 && !remains(i, a, c0[a]))
-      ++a;
-    if (a == 3)
-      continue; // its linels all end here (it is their upper corner)
-    mark(i);
-    std::size_t v = i + stride[a];
-    if ((vflags[v] & vertexBit) || walked(v))
-      continue;
-    int vc[3] = { c0[0], c0[1], c0[2] };
-    vc[a] += 1;
-    mark(v);
-    std::size_t lp = i; // the linel walked in by: (lp, la)
-    int la = a;
-    bool loop = false;
-    for (;;)
+    // The marks go (no other walk reads them: the chains across slabs are followed unmarked).
+    const std::uint8_t keep = std::uint8_t(~markBit);
+    for (std::size_t k = lo; k < hi; ++k)
+      marks[k] &= keep;
+  };
+  const int planes = g.P[2];
+  const int T = std::max(1, std::min(threads, planes / 4)); // slabs of at least four planes
+  if (T == 1)
+    walk_slab(0, P, nullptr);
+  else
+  {
+    std::vector<int> z0(std::size_t(T) + 1);
+    for (int t = 0; t <= T; ++t)
+      z0[std::size_t(t)] = int(std::int64_t(planes) * t / T);
+    // Per slab but the first, which z linels of the plane below its bottom remain.
+    std::vector<std::vector<std::uint8_t>> zBelow;
+    zBelow.resize(std::size_t(T));
+    for (int t = 1; t < T; ++t)
     {
-      std::size_t np = 0;
-      int na = -1;
-      for (int b = 0; b < 3 && na < 0; ++b)
-      {
-        if (remains(v, b, vc[b]) && !(v == lp && b == la))
-        {
-          np = v;
-          na = b;
-        }
-        else if (vc[b] > 0 && remains(v - stride[b], b, vc[b] - 1) && !(v - stride[b] == lp && b == la))
-        {
-          np = v - stride[b];
-          na = b;
-        }
-      }
-      if (na < 0)
-        break;
-      const bool forward = np == v; // the linel leaves v: its other end is one step on
-      const std::size_t w = forward ? v + stride[na] : np;
-      if (w == i)
-      {
-        loop = true;
-        break;
-      }
-      if ((vflags[w] & vertexBit) || walked(w))
-        break;
-      mark(w);
-      vc[na] += forward ? 1 : -1;
-      lp = np;
-      la = na;
-      v = w;
+      zBelow[std::size_t(t)].resize(stride[2]);
+      const std::size_t base = std::size_t(z0[t] - 1) * stride[2];
+      for (std::size_t k = 0; k < stride[2]; ++k)
+        zBelow[std::size_t(t)][k] = remains(base + k, 2, z0[t] - 1) ? 1 : 0;
     }
-    if (loop)
-      vflags[i] = std::uint8_t(vflags[i] | vertexBit);
+    {
+      std::vector<std::thread> pool;
+      for (int t = 1; t < T; ++t)
+        pool.emplace_back([&, t] {
+          walk_slab(std::size_t(z0[t]) * stride[2], std::size_t(z0[t + 1]) * stride[2], zBelow[std::size_t(t)].data());
+        });
+      walk_slab(0, std::size_t(z0[1]) * stride[2], nullptr);
+      for (auto& th : pool)
+        th.join();
+    }
+    // The chains across slab boundaries: each goes along a z linel from the top plane of a slab
+    // (both ends off the vertices). crossed[t - 1] flags the linels met below plane z0[t].
+    std::vector<std::vector<std::uint8_t>> crossed(std::size_t(T) - 1, std::vector<std::uint8_t>(stride[2], 0));
+    auto flag_crossing = [&](std::size_t lowerCorner, int axis) {
+      if (axis != 2)
+        return;
+      const int z = int(lowerCorner / stride[2]) + 1;
+      const auto it = std::lower_bound(z0.begin() + 1, z0.end() - 1, z);
+      if (it != z0.end() - 1 && *it == z)
+        crossed[std::size_t(it - z0.begin()) - 1][lowerCorner % stride[2]] = 1;
+    };
+    // Follows the chain from v (coordinates vc), entered by linel (lp, la), until a vertex or
+    // `stop`; the smallest pointel met goes into `smallest`. True when it came round to `stop`.
+    auto follow = [&](std::size_t v, int vc[3], std::size_t lp, int la, std::size_t stop, std::size_t& smallest) {
+      for (;;)
+      {
+        smallest = std::min(smallest, v);
+        std::size_t np = 0;
+        int na = -1;
+        const std::size_t w = next_linel(v, vc, lp, la, np, na, 0, nullptr);
+        if (na < 0)
+          return false;
+        flag_crossing(np, na);
+        if (w == stop)
+          return true;
+        if (vertex(w))
+          return false;
+        vc[na] += np == v ? 1 : -1;
+        lp = np;
+        la = na;
+        v = w;
+      }
+    };
+    for (int t = 1; t < T; ++t)
+    {
+      const std::size_t base = std::size_t(z0[t] - 1) * stride[2];
+      for (std::size_t k = 0; k < stride[2]; ++k)
+      {
+        const std::size_t p = base + k;
+        int pc[3];
+        g.coords(p, pc);
+        if (crossed[std::size_t(t) - 1][k] || !remains(p, 2, pc[2]) || vertex(p) || vertex(p + stride[2]))
+          continue;
+        crossed[std::size_t(t) - 1][k] = 1;
+        std::size_t smallest = p;
+        int up[3] = { pc[0], pc[1], pc[2] + 1 };
+        if (follow(p + stride[2], up, p, 2, p, smallest))
+          vflags[smallest] = std::uint8_t(vflags[smallest] | vertexBit); // a loop
+        else
+        {
+          // A path: its other side, so that its crossings there are not followed again.
+          int here[3] = { pc[0], pc[1], pc[2] };
+          follow(p, here, p, 2, std::size_t(-1), smallest);
+        }
+      }
+    }
   }
-  const std::uint8_t keep = std::uint8_t(~markBit);
-  for (std::size_t k = 0; k < P; ++k)
-    marks[k] &= keep;
 }
 
 } // namespace
@@ -396,7 +506,7 @@ MapStatus compute_intervoxel_matrix(const std::int32_t* regions, const int dims[
   // its first pointel in scan order.
   Geo g{ { nx, ny, nz }, { PX, PY, PZ }, regions, M, nullptr };
   // Loops: bit 7, free again, marks the walked pointels.
-  close_vertexless_loops(g, M, kVertex, M, kWalked);
+  close_vertexless_loops(g, M, kVertex, M, kWalked, threads);
   if (options.progress)
     options.progress(1.0);
   return {};
@@ -924,7 +1034,7 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
             decide(w);
           }
       }
-  close_vertexless_loops(g, aux_.data(), 0x40u, aux_.data(), 0x08u);
+  close_vertexless_loops(g, aux_.data(), 0x40u, aux_.data(), 0x08u, 1);
   if (!progress(0.55))
     return MapStatus{ false, true, "aborted" };
 

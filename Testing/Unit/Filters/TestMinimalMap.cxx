@@ -322,6 +322,86 @@ TEST(MinimalMap, MatrixIndependentOfThreads)
   EXPECT_EQ(one, many);
 }
 
+// The vertexless-loop pass walks slabs of pointel planes in parallel and follows the chains
+// that cross from one slab into another afterwards: the matrix must be the one scan's, bit for
+// bit, for any number of threads. The scenes put loops across the slab boundaries: discs and
+// tori on a vertical interface (their rims are loops in a yz plane, crossing every z boundary
+// they span), the same on a horizontal interface (loops within one plane), many small discs,
+// and noise and blocky labels (many short chains, some crossing).
+TEST(MinimalMap, LoopPassIndependentOfThreads)
+{
+  struct Scene
+  {
+    std::string name;
+    int dims[3];
+    std::function<int(int, int, int)> label;
+  };
+  std::mt19937 rng(11);
+  std::vector<int> noise(40 * 30 * 36);
+  for (int& v : noise)
+    v = int(rng() % 4);
+  const std::vector<Scene> scenes = {
+    { "disc on a vertical interface", { 31, 33, 35 }, [](int x, int y, int z) {
+       const double dy = y + 0.5 - 16.5, dz = z + 0.5 - 17.5;
+       return x < 15 ? 1 : (x == 15 && dy * dy + dz * dz <= 11.0 * 11.0 ? 3 : 2);
+     } },
+    { "torus on a vertical interface", { 36, 40, 44 }, [](int x, int y, int z) {
+       const double dy = y + 0.5 - 20, dz = z + 0.5 - 22, dx = x - 18;
+       const double q = std::sqrt(dy * dy + dz * dz) - 12.0;
+       return q * q + dx * dx <= 4.5 * 4.5 ? 3 : (x < 18 ? 1 : 2);
+     } },
+    { "disc on a horizontal interface", { 30, 30, 29 }, [](int x, int y, int z) {
+       const double dx = x + 0.5 - 15, dy = y + 0.5 - 15;
+       return z < 14 ? 1 : (z == 14 && dx * dx + dy * dy <= 81 ? 3 : 2);
+     } },
+    { "small discs on vertical interfaces", { 48, 37, 50 }, [](int x, int y, int z) {
+       const int cell = x / 12;
+       const int px = cell * 12 + 6;
+       const double dy = (y % 12) + 0.5 - 6, dz = (z % 10) + 0.5 - 5;
+       if (x == px && dy * dy + dz * dz <= 12.0)
+         return 100 + cell * 37 + (y / 12) * 7 + z / 10;
+       return 2 * cell + (x > px ? 1 : 0);
+     } },
+    { "noise labels", { 40, 30, 36 }, [&](int x, int y, int z) { return noise[std::size_t(x + 40 * (y + 30 * z))]; } },
+    { "blocky labels", { 45, 23, 64 }, [](int x, int y, int z) { return (x / 7 + y / 3 + z / 5) % 4; } },
+  };
+  for (const Scene& sc : scenes)
+  {
+    SCOPED_TRACE(sc.name);
+    const int* d = sc.dims;
+    std::vector<int> labels(std::size_t(d[0]) * d[1] * d[2]);
+    for (int z = 0; z < d[2]; ++z)
+      for (int y = 0; y < d[1]; ++y)
+        for (int x = 0; x < d[0]; ++x)
+          labels[std::size_t(x) + std::size_t(d[0]) * (y + std::size_t(d[1]) * z)] = sc.label(x, y, z);
+    std::vector<std::int32_t> regions;
+    std::int32_t count = 0;
+    ASSERT_TRUE(label_regions(labels.data(), d, regions, count).ok);
+    std::vector<std::uint8_t> one;
+    MapOptions o1;
+    o1.numberOfThreads = 1;
+    ASSERT_TRUE(compute_intervoxel_matrix(regions.data(), d, one, o1).ok);
+    for (int threads : { 2, 3, 4, 5, 8 })
+    {
+      std::vector<std::uint8_t> many;
+      MapOptions o;
+      o.numberOfThreads = threads;
+      ASSERT_TRUE(compute_intervoxel_matrix(regions.data(), d, many, o).ok);
+      ASSERT_EQ(one.size(), many.size());
+      std::size_t differ = 0, first = 0;
+      for (std::size_t i = 0; i < one.size(); ++i)
+        if (one[i] != many[i] && differ++ == 0)
+          first = i;
+      EXPECT_EQ(differ, 0u) << threads << " threads: " << differ << " pointels differ, the first at index " << first;
+    }
+    // The map built on the matrix is the oracle's (the matrix of one scan is tested elsewhere
+    // against the oracle; here the scenes' maps are checked once more).
+    MinimalMap m;
+    ASSERT_TRUE(m.build(regions.data(), count, d, one).ok);
+    EXPECT_EQ(m.map().is_valid(), "");
+  }
+}
+
 // The matrix pass gives degree-2 pointels no exact vertex test: needs_vertex (on the matrix,
 // fictive edges excluded) depends on the twelve surfels around the pointel alone, i.e. on which
 // of its eight voxels are equal, and for none of the ways they can be does it make a degree-2
