@@ -360,8 +360,12 @@ struct FastShape
   static constexpr int PXp = PX | 1;                           // odd row stride: no bank conflicts
   static constexpr int Loads = (PX * PY + FastThreads - 1) / FastThreads; // per thread
   static constexpr int XItems = PY * (FastTileX / 4);          // x-pass work items (4 outputs each)
+// Two blocks a multiprocessor (at most 128 registers a thread) up to this radius, one above.
+// At radius 6 (Gaussian sigma 2) two blocks make ptxas spill 56 bytes a thread; that is the
+// configuration measured on a card (H200, 2026-12-15 15:43 UTC). Building with 5 keeps radius 6
+// in registers at half the occupancy: not yet timed on a card.
 #ifndef VOXX_FAST_TWO_BLOCKS_MAX_RADIUS
-#define VOXX_FAST_TWO_BLOCKS_MAX_RADIUS 5 // two blocks a multiprocessor (at most 128 registers) up to here
+#define VOXX_FAST_TWO_BLOCKS_MAX_RADIUS 6
 #endif
   static constexpr int MinBlocks = R <= VOXX_FAST_TWO_BLOCKS_MAX_RADIUS ? 2 : 1;
 };
