@@ -96,8 +96,8 @@ struct Context::Impl
   // they save), and both ways give the same image. So the renderer times both: the first four
   // frames alternate with and without the grid, the faster way is kept, and it is timed again
   // after SkipTuner::Retune frames, when the kept way's time grows by half (and 0.2 ms), or when the tables,
-  // the image size or the interpolation change (key). RayCastParams::maximumSkipTuning turns it
-  // on (off by default: then the grid is always used).
+  // the image size or the interpolation change (key). RayCastParams::maximumSkipTuning (on by
+  // default) turns it on; off, the grid is always used.
   struct SkipTuner
   {
     static constexpr int Probes = Context::SkipProbeFrames;

@@ -1,12 +1,11 @@
 // Context::intervoxel_matrix: the GPU twin of voxx::compute_intervoxel_matrix
 // (Filters/Core/CMap/MinimalMap.cxx), byte for byte.
 //
-// The CPU makes the matrix in three passes: (1) per pointel, the face and edge bits and the
-// vertex bit where the local edge degree is neither 0 nor 2; (2) the exact test needs_vertex for
-// the degree-2 pointels that are not inside a straight run; (3) close_vertexless_loops: every
-// closed chain of edge linels without a vertex gets one at its first pointel in scan order. Here:
+// The CPU makes the matrix in two passes: (1) per pointel, the face and edge bits and the vertex
+// bit where the local edge degree is neither 0 nor 2; (2) close_vertexless_loops: every closed
+// chain of edge linels without a vertex gets one at its first pointel in scan order. Here:
 //
-// Kernel 1 (matrix_bits_kernel) does passes 1 and 2 in one read of the region image. A warp holds
+// Kernel 1 (matrix_bits_kernel) does pass 1 in one read of the region image. A warp holds
 // 32 consecutive pointels of one row and marches up z, keeping the voxel plane below in registers
 // and taking the x - 1 neighbours from the next lane down (shuffles), so each label is loaded
 // about once. The bits are intervoxel::pointel_bits, the CPU's own function. Degree-2 pointels
@@ -62,7 +61,7 @@ struct MatrixCounters
   unsigned long long loopsClosed;
 };
 
-// ---- kernel 1: face, edge and vertex bits, the exact test -------------------------------------
+// ---- kernel 1: face, edge and vertex bits ----------------------------------------------------
 // One block: 32 x RowsPerBlock pointels of one z slab (`chunk` planes); blockIdx.x names the tile
 // (x fastest). Threads past the row's end (x > nx) still load (zeros) and shuffle, but store
 // nothing; a warp is one row, so a row past the end (y > ny) leaves as a whole.

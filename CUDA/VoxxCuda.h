@@ -284,7 +284,7 @@ struct ConvolutionStats
 struct MatrixStats
 {
   double uploadMilliseconds = 0;
-  double kernelMilliseconds = 0; // every kernel of the pass (bits, exact tests, loops)
+  double kernelMilliseconds = 0; // every kernel of the pass (bits, loops)
   double downloadMilliseconds = 0;
   std::uint64_t degreeTwoTests = 0; // degree-2 pointels off straight runs (counted; they need no test)
   std::uint64_t loopsClosed = 0;    // vertices added to closed chains

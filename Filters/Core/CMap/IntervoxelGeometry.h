@@ -426,8 +426,8 @@ VOXX_HOST_DEVICE static bool needs_vertex(const G& g, const int v[3])
   return false;
 }
 
-// needs_vertex of a pointel from its twelve surfels alone (face_mask): a function of 12 bits,
-// which the CPU's matrix pass tabulates (4096 answers).
+// needs_vertex of a pointel from its twelve surfels alone (face_mask): a function of 12 bits
+// (MinimalMap.NoDegreeTwoPointelNeedsAVertexOnAnyPattern asks it on every pattern).
 VOXX_HOST_DEVICE static inline bool needs_vertex_of_faces(std::uint32_t faces)
 {
   const Neighbourhood nb = neighbourhood_of_faces(faces);

@@ -318,7 +318,8 @@ void close_vertexless_loops(const Geo& g, std::uint8_t* vflags, std::uint8_t ver
         th.join();
     }
     // The chains across slab boundaries: each goes along a z linel from the top plane of a slab
-    // (both ends off the vertices). crossed[t - 1] flags the linels met below plane z0[t].
+    // (both ends off the vertices; zBelow[t] says which z linels there remain). crossed[t - 1]
+    // flags the linels met below plane z0[t].
     std::vector<std::vector<std::uint8_t>> crossed(std::size_t(T) - 1, std::vector<std::uint8_t>(stride[2], 0));
     auto flag_crossing = [&](std::size_t lowerCorner, int axis) {
       if (axis != 2)
@@ -356,10 +357,10 @@ void close_vertexless_loops(const Geo& g, std::uint8_t* vflags, std::uint8_t ver
       for (std::size_t k = 0; k < stride[2]; ++k)
       {
         const std::size_t p = base + k;
+        if (crossed[std::size_t(t) - 1][k] || !zBelow[std::size_t(t)][k] || vertex(p) || vertex(p + stride[2]))
+          continue;
         int pc[3];
         g.coords(p, pc);
-        if (crossed[std::size_t(t) - 1][k] || !remains(p, 2, pc[2]) || vertex(p) || vertex(p + stride[2]))
-          continue;
         crossed[std::size_t(t) - 1][k] = 1;
         std::size_t smallest = p;
         int up[3] = { pc[0], pc[1], pc[2] + 1 };
@@ -500,12 +501,12 @@ MapStatus compute_intervoxel_matrix(const std::int32_t* regions, const int dims[
   // No test of degree-2 pointels: needs_vertex (on the matrix, fictive edges excluded) depends
   // on the twelve surfels around the pointel alone (intervoxel::Neighbourhood), i.e. on which of
   // its eight voxels are equal, and over all 4140 ways they can be (checked exhaustively by the
-  // test MinimalMap.VertexTableEqualsTheGeometricTestOnEveryPattern) it never makes a degree-2
+  // test MinimalMap.NoDegreeTwoPointelNeedsAVertexOnAnyPattern) it never makes a degree-2
   // pointel a vertex: both edge linels there bound the same faces. The only degree-2 vertices are
   // those that close vertexless loops: every closed chain of edges without a vertex gets one at
   // its first pointel in scan order.
   Geo g{ { nx, ny, nz }, { PX, PY, PZ }, regions, M, nullptr };
-  // Loops: bit 7, free again, marks the walked pointels.
+  // Loops: bit 7 marks the walked pointels.
   close_vertexless_loops(g, M, kVertex, M, kWalked, threads);
   if (options.progress)
     options.progress(1.0);
