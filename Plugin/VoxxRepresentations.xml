@@ -46,6 +46,20 @@
           Default: on.
         </Documentation>
       </IntVectorProperty>
+      <IntVectorProperty name="VoxxEmptySpaceBlockSize" command="SetEmptySpaceBlockSize"
+                         number_of_elements="1" default_values="0" panel_visibility="advanced">
+        <EnumerationDomain name="enum">
+          <Entry value="0" text="Automatic" />
+          <Entry value="2" text="2" />
+          <Entry value="4" text="4" />
+          <Entry value="8" text="8" />
+          <Entry value="16" text="16" />
+        </EnumerationDomain>
+        <Documentation>
+          Edge in voxels of the blocks that empty-space skipping tests. Automatic: 4 up to
+          2^25 voxels, 8 above. The image is the same for every size; only the speed changes.
+        </Documentation>
+      </IntVectorProperty>
       <IntVectorProperty name="VoxxThreads" command="SetNumberOfThreads" number_of_elements="1"
                          default_values="0" panel_visibility="advanced">
         <IntRangeDomain name="range" min="0" max="1024" />
@@ -119,6 +133,7 @@
             <Property name="VoxxSampleDistance" />
             <Property name="VoxxEarlyTermination" />
             <Property name="VoxxEmptySpaceSkipping" />
+            <Property name="VoxxEmptySpaceBlockSize" />
             <Property name="VoxxThreads" />
             <Property name="VoxxChannelColoring" />
             <Property name="VoxxChannelLookupTables" />

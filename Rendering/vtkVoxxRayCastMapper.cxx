@@ -212,6 +212,9 @@ struct vtkVoxxRayCastMapper::Internals
   vtkMTimeType GridTime = 0;
   std::array<int, 3> GridDims{ { 0, 0, 0 } };
   int GridComponents = 0;
+  int GridBlockSize = 0;
+  // What the core derives from the grid and the transfer functions, kept between frames.
+  voxx::RayCastCache Cache;
 
   // Transfer tables, keyed on the property, its MTime and the scalars' range.
   std::vector<voxx::ChannelTransfer> Channels;
@@ -303,6 +306,22 @@ const char* vtkVoxxRayCastMapper::GetBackendAsString()
 }
 
 //------------------------------------------------------------------------------
+void vtkVoxxRayCastMapper::SetEmptySpaceBlockSize(int size)
+{
+  int b = 0;
+  if (size > 0)
+  {
+    b = 2;
+    while (b < 64 && 2 * b <= size)
+      b *= 2;
+  }
+  if (b != this->EmptySpaceBlockSize)
+  {
+    this->EmptySpaceBlockSize = b;
+    this->Modified();
+  }
+}
+
 vtkVoxxRayCastMapper::vtkVoxxRayCastMapper()
   : Internal(new Internals)
 {
@@ -526,13 +545,19 @@ void vtkVoxxRayCastMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   // ---- Empty-space-skipping grid (CPU backend; the CUDA backend builds its own on the device) ---
   auto cpu_grid = [&]() -> const voxx::BlockMinMaxGrid* {
     const voxx::BlockMinMaxGrid* grid = nullptr;
+    this->LastEmptySpaceBlockSize = 0;
     if (this->EmptySpaceSkipping)
     {
+      // Automatic: 4-voxel blocks up to 2^25 voxels (measured faster on sparse data), 8 above
+      // (8 times fewer blocks; a dense 512^3 maximum was slower with 4).
+      const int blockSize = this->EmptySpaceBlockSize > 0 ? this->EmptySpaceBlockSize
+        : (double(dims[0]) * dims[1] * dims[2] <= double(1 << 25) ? 4 : 8);
       if (in.GridData != view.data || in.GridTime != readable->GetMTime() || in.GridDims != dims ||
-        in.GridComponents != components || in.Grid.empty())
+        in.GridComponents != components || in.GridBlockSize != blockSize || in.Grid.empty())
       {
         voxx::BlockMinMaxGrid::Options options;
         options.maxThreads = this->NumberOfThreads;
+        options.blockSize = blockSize;
         if (in.Grid.build(view, options) != voxx::BlockMinMaxGrid::Status::Ok)
         {
           vtkWarningMacro("Empty-space skipping disabled: " << in.Grid.error());
@@ -541,10 +566,12 @@ void vtkVoxxRayCastMapper::Render(vtkRenderer* ren, vtkVolume* vol)
         in.GridTime = readable->GetMTime();
         in.GridDims = dims;
         in.GridComponents = components;
+        in.GridBlockSize = blockSize;
       }
       if (!in.Grid.empty())
       {
         grid = &in.Grid;
+        this->LastEmptySpaceBlockSize = in.Grid.block_size();
       }
     }
     return grid;
@@ -734,6 +761,7 @@ void vtkVoxxRayCastMapper::Render(vtkRenderer* ren, vtkVolume* vol)
   params.earlyTerminationOpacity = this->EarlyTerminationOpacity;
   params.emptySpaceSkipping = this->EmptySpaceSkipping != 0;
   params.threads = this->NumberOfThreads;
+  params.cache = &in.Cache;
 
   // ---- Cropping (data coordinates → index space, as vtkVolumeMapper does) ----------------------
   if (this->Cropping)
@@ -1008,6 +1036,7 @@ void vtkVoxxRayCastMapper::PrintSelf(ostream& os, vtkIndent indent)
      << "\n";
   os << indent << "EarlyTerminationOpacity: " << this->EarlyTerminationOpacity << "\n";
   os << indent << "EmptySpaceSkipping: " << (this->EmptySpaceSkipping ? "On" : "Off") << "\n";
+  os << indent << "EmptySpaceBlockSize: " << this->EmptySpaceBlockSize << "\n";
   os << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";
   os << indent << "Backend: " << this->GetBackendAsString() << "\n";
   os << indent << "LastBackend: "

@@ -114,6 +114,21 @@ public:
 
   ///@{
   /**
+   * Edge of the skipping grid's blocks in voxels: 0 = automatic (the default), else 2, 4, 8,
+   * 16, 32 or 64 (other values are rounded down to one of these). Automatic takes 4 for volumes
+   * of up to 2^25 voxels and 8 above. Smaller blocks follow sparse data more closely (fewer
+   * samples in front of and around the objects) but cost 16 bytes a block and component for the
+   * grid and more blocks to test; on a dense 512^3 volume the maximum blend was 15 % slower with
+   * 4 than with 8 (Documentation/RayCaster.md). GetLastEmptySpaceBlockSize() tells the size the
+   * last render used (0: no grid).
+   */
+  void SetEmptySpaceBlockSize(int size);
+  vtkGetMacro(EmptySpaceBlockSize, int);
+  vtkGetMacro(LastEmptySpaceBlockSize, int);
+  ///@}
+
+  ///@{
+  /**
    * Threads that cast rays, the calling thread included; 0 = all cores. Default 0.
    */
   vtkSetClampMacro(NumberOfThreads, int, 0, 1024);
@@ -212,6 +227,8 @@ protected:
   double MaximumImageSampleDistance = 4.0;
   vtkTypeBool AutoAdjustSampleDistances = 1;
   double EarlyTerminationOpacity = 0.99;
+  int EmptySpaceBlockSize = 0;
+  int LastEmptySpaceBlockSize = 0;
   vtkTypeBool EmptySpaceSkipping = 1;
   int NumberOfThreads = 0;
   int Backend = BACKEND_AUTO;

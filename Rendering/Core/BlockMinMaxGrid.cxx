@@ -130,6 +130,7 @@ void BlockMinMaxGrid::clear()
 {
   this->Min.clear();
   this->Max.clear();
+  this->Serial = 0;
   this->Components = 0;
   this->ThreadsUsed = 0;
   this->VolumeDims = { { 0, 0, 0 } };
@@ -242,6 +243,8 @@ BlockMinMaxGrid::Status BlockMinMaxGrid::build(const VolumeView& volume, const O
   this->ThreadsUsed = threads;
   this->Min = std::move(mins);
   this->Max = std::move(maxs);
+  static std::atomic<std::uint64_t> builds{ 0 };
+  this->Serial = ++builds;
   return Status::Ok;
 }
 

@@ -71,6 +71,9 @@ public:
   void clear();
 
   int block_size() const { return this->BlockSize; }
+  // A number unique to this build of this grid within the process (0: empty grid): caches of
+  // things derived from the grid (RayCastCache) compare it to know that the grid is the same.
+  std::uint64_t serial() const { return this->Serial; }
   int components() const { return this->Components; }
   const std::array<int, 3>& volume_dims() const { return this->VolumeDims; }
   const std::array<int, 3>& block_dims() const { return this->BlockDims; }
@@ -122,6 +125,7 @@ private:
   Status fail(Status s, const std::string& text);
 
   int BlockSize = DefaultBlockSize;
+  std::uint64_t Serial = 0;
   int Components = 0;
   int ThreadsUsed = 0;
   std::array<int, 3> VolumeDims = { { 0, 0, 0 } };

@@ -234,6 +234,41 @@ std::vector<float> block_spans(const RayCastParams& P, const std::vector<std::ui
     span[i] = inf;
     span[i + 1] = -inf;
   }
+  // The point Q's t, pixel coordinates and (perspective) depth behind the eye, as affine forms
+  // c + g·Q: t = (Q - N0)·n / h. Parallel: the pixel coordinates of Q - t D0, i.e.
+  // u = (Q - t D0 - N0)·ux / ux0 (v likewise). Perspective: den = (Q - E)·n, and
+  // u = u0 + su (Q - E)·ux / den with u0 = (E - N0)·ux / ux0, su = side / ux0 (v likewise).
+  struct Form
+  {
+    double c;
+    V3 g;
+  };
+  Form forms[4];
+  forms[0] = { -dot(N0, n) / h, scaled(n, 1.0 / h) };
+  double u0 = 0, v0 = 0, su = 0, sv = 0;
+  if (parallel)
+  {
+    const double du = dot(D0, ux), dv = dot(D0, uy);
+    for (int f = 1; f <= 2; ++f)
+    {
+      const V3& w = f == 1 ? ux : uy;
+      const double dw = f == 1 ? du : dv, w0 = f == 1 ? ux0 : uy0;
+      forms[f].c = (-dot(N0, w) - dw * forms[0].c) / w0;
+      for (int a = 0; a < 3; ++a)
+        forms[f].g[a] = (w[a] - dw * forms[0].g[a]) / w0;
+    }
+    forms[3] = { 1.0, V3{ 0, 0, 0 } };
+  }
+  else
+  {
+    forms[1] = { -dot(E, ux), ux };
+    forms[2] = { -dot(E, uy), uy };
+    forms[3] = { -dot(E, n), n };
+    u0 = dot(sub(E, N0), ux) / ux0;
+    v0 = dot(sub(E, N0), uy) / uy0;
+    su = side / ux0;
+    sv = side / uy0;
+  }
   double area = 0;
   for (int bk = 0; bk < bd[2]; ++bk)
     for (int bj = 0; bj < bd[1]; ++bj)
@@ -251,29 +286,42 @@ std::vector<float> block_spans(const RayCastParams& P, const std::vector<std::ui
         double umin = std::numeric_limits<double>::infinity(), umax = -umin, vmin = umin, vmax = -umin;
         double tmin = umin, tmax = -umin;
         int behind = 0;
+        // Each form is affine in Q = (x, y, z): the corners' values are sums of one term per axis.
+        double term[4][3][2];
+        for (int f = 0; f < 4; ++f)
+          for (int a = 0; a < 3; ++a)
+          {
+            term[f][a][0] = forms[f].g[a] * lo[a];
+            term[f][a][1] = forms[f].g[a] * hi[a];
+          }
         for (int c = 0; c < 8; ++c)
         {
-          const V3 Q = { c & 1 ? hi[0] : lo[0], c & 2 ? hi[1] : lo[1], c & 4 ? hi[2] : lo[2] };
-          const double t = dot(sub(Q, N0), n) / h;
+          const int cx = c & 1, cy = (c >> 1) & 1, cz = (c >> 2) & 1;
+          double val[4];
+          for (int f = 0; f < 4; ++f)
+            val[f] = forms[f].c + term[f][0][cx] + term[f][1][cy] + term[f][2][cz];
+          const double t = val[0];
           tmin = std::min(tmin, t);
           tmax = std::max(tmax, t);
-          V3 Pn;
+          double u, v;
           if (parallel)
-            Pn = sub(Q, scaled(D0, t));
+          {
+            u = val[1];
+            v = val[2];
+          }
           else
           {
-            // The point where the line from the eye through Q meets the near plane; Q must be
-            // on the near plane's side of the eye, clearly (no ray reaches the other side).
-            const double den = dot(sub(Q, E), n);
+            // Where the line from the eye through Q meets the near plane; Q must be on the near
+            // plane's side of the eye, clearly (no ray reaches the other side).
+            const double den = val[3];
             if (!(den / side > 1e-9))
             {
               ++behind;
               continue;
             }
-            Pn = add(E, scaled(sub(Q, E), side / den));
+            u = u0 + su * val[1] / den;
+            v = v0 + sv * val[2] / den;
           }
-          const V3 r = sub(Pn, N0);
-          const double u = dot(r, ux) / ux0, v = dot(r, uy) / uy0;
           umin = std::min(umin, u);
           umax = std::max(umax, u);
           vmin = std::min(vmin, v);
@@ -310,22 +358,68 @@ std::vector<float> block_spans(const RayCastParams& P, const std::vector<std::ui
   return span;
 }
 
+// What the skipping derives from the grid and the transfer functions (kept between frames in a
+// RayCastCache when the caller gives one).
+struct SkipTables
+{
+  bool skipComposite = false, skipMaximum = false;
+  std::vector<std::uint8_t> visibleBlocks; // composite skipping
+  std::vector<double> blockMax;            // maximum skipping: per block, per prepared channel
+  // Macro blocks of 4³ blocks: their visibility (composite) or maxima (maximum).
+  std::vector<std::uint8_t> macroVisible;
+  std::vector<double> macroMax;
+  // The fast kernel's, made on its first use: blocks that need no sample, how many do, block
+  // maxima rounded up to float, and the distance field of each octant of ray directions in use.
+  bool fastReady = false;
+  std::vector<std::uint8_t> empty;
+  std::size_t needed = 0;
+  std::vector<float> blockMaxF;
+  std::array<std::vector<std::uint8_t>, 8> octDist;
+};
+
+} // namespace
+
+struct RayCastCache::State
+{
+  bool valid = false;
+  std::uint64_t serial = 0;
+  std::vector<double> signature;
+  SkipTables tables;
+  std::uint64_t hits = 0, misses = 0;
+};
+
+RayCastCache::RayCastCache()
+  : S(new State)
+{
+}
+RayCastCache::~RayCastCache() = default;
+void RayCastCache::clear()
+{
+  this->S->valid = false;
+  this->S->tables = SkipTables();
+}
+std::uint64_t RayCastCache::hits() const
+{
+  return this->S->hits;
+}
+std::uint64_t RayCastCache::misses() const
+{
+  return this->S->misses;
+}
+
+namespace
+{
+
 struct Renderer
 {
   const VolumeView& vol;
   const RayCastParams& P;
   const BlockMinMaxGrid* grid;
+  SkipTables* tables = nullptr; // never null once ray_cast has set it up
   std::vector<PreparedChannel> channels;
-  std::vector<std::uint8_t> visibleBlocks; // composite skipping
-  bool skipComposite = false, skipMaximum = false;
   int B = 0, shift = 0; // block size, a power of two: 1 << shift
   int bdx = 0, bdy = 0, bdz = 0;
-  std::vector<double> blockMax; // maximum skipping: per block, per prepared channel
-
-  // Macro blocks of 4³ blocks: their visibility (composite) or maxima (maximum).
-  int mdx = 0, mdy = 0, mdz = 0;
-  std::vector<std::uint8_t> macroVisible;
-  std::vector<double> macroMax;
+  int mdx = 0, mdy = 0, mdz = 0; // macro blocks (4³ blocks)
 
   template <typename T>
   void render_rows(const Sampler<T>& S, std::atomic<int>& nextRow, float* rgba, RayCastStats& st) const;
@@ -383,7 +477,7 @@ void Renderer::march(const Sampler<T>& S, std::atomic<int>& nextRow, float* rgba
   const V3 hi = { S.nx - 1 + eps, S.ny - 1 + eps, S.nz - 1 + eps };
   const double term = this->P.earlyTerminationOpacity;
   const bool cropping = this->P.cropping;
-  const bool skipping = (this->skipComposite || this->skipMaximum) && this->grid;
+  const bool skipping = (this->tables->skipComposite || this->tables->skipMaximum) && this->grid;
   const double xmax = S.nx - 1, ymax = S.ny - 1, zmax = S.nz - 1;
   const int imax = std::max(S.nx - 2, 0), jmax = std::max(S.ny - 2, 0), kmax = std::max(S.nz - 2, 0);
   const std::size_t di = S.nx > 1 ? std::size_t(S.nc) : 0;
@@ -448,7 +542,7 @@ void Renderer::march(const Sampler<T>& S, std::atomic<int>& nextRow, float* rgba
             // running maximum (maximum).
             auto empty = [&](const std::vector<std::uint8_t>& visible, const std::vector<double>& maxima,
                            std::size_t index) {
-              if (this->skipComposite)
+              if (this->tables->skipComposite)
                 return !visible[index];
               for (int c = 0; c < nch; ++c)
                 if (!(maxima[index * nch + c] <= runMax[c]))
@@ -456,12 +550,12 @@ void Renderer::march(const Sampler<T>& S, std::atomic<int>& nextRow, float* rgba
               return true;
             };
             const int ms = this->shift + 2;
-            bool skip = empty(this->macroVisible, this->macroMax,
+            bool skip = empty(this->tables->macroVisible, this->tables->macroMax,
               (std::size_t(vk >> ms) * this->mdy + (vj >> ms)) * this->mdx + (vi >> ms));
             const int level = skip ? ms : this->shift;
             if (!skip)
             {
-              skip = empty(this->visibleBlocks, this->blockMax,
+              skip = empty(this->tables->visibleBlocks, this->tables->blockMax,
                 (std::size_t(vk >> this->shift) * this->bdy + (vj >> this->shift)) * this->bdx + (vi >> this->shift));
             }
             // Where the ray leaves this (macro) block's cells: the nearest far face.
@@ -904,6 +998,8 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
   {
     return true; // every weight 0: nothing to see, a defined (empty) image
   }
+  SkipTables localTables;
+  R.tables = &localTables;
   const int bs = grid ? grid->block_size() : 0;
   if (grid && P.emptySpaceSkipping && !grid->empty() && bs > 0 && (bs & (bs - 1)) == 0 && grid->volume_dims()[0] == volume.dims[0] &&
     grid->volume_dims()[1] == volume.dims[1] && grid->volume_dims()[2] == volume.dims[2] &&
@@ -918,15 +1014,48 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
     R.mdx = (R.bdx + 3) / 4;
     R.mdy = (R.bdy + 3) / 4;
     R.mdz = (R.bdz + 3) / 4;
-    if (P.blend == BlendMode::Composite)
+    std::vector<ChannelTransfer> active;
+    for (const ChannelTransfer& ch : P.channels)
+      if (ch.weight > 0)
+        active.push_back(ch);
+    VisibleRanges ranges = visible_ranges(active, volume.components);
+    // Everything the tables below depend on besides the grid: the blend mode, the channels'
+    // components and table ranges, and where their opacities are nonzero.
+    std::vector<double> signature{ double(int(P.blend)) };
+    for (const ChannelTransfer& ch : active)
     {
-      std::vector<ChannelTransfer> active;
-      for (const ChannelTransfer& ch : P.channels)
-        if (ch.weight > 0)
-          active.push_back(ch);
+      signature.insert(signature.end(), { double(ch.component), ch.rangeMin, ch.rangeMax, double(ch.opacity.size()) });
+    }
+    for (const auto& list : ranges)
+    {
+      signature.push_back(double(list.size()));
+      for (const ValueInterval& iv : list)
+        signature.insert(signature.end(), { iv.low, iv.high });
+    }
+    bool reuse = false;
+    if (P.cache)
+    {
+      RayCastCache::State& cs = P.cache->state();
+      reuse = cs.valid && cs.serial == grid->serial() && cs.signature == signature;
+      ++(reuse ? cs.hits : cs.misses);
+      if (!reuse)
+      {
+        cs.tables = SkipTables();
+        cs.serial = grid->serial();
+        cs.signature = signature;
+        cs.valid = true;
+      }
+      R.tables = &cs.tables;
+    }
+    SkipTables& T = *R.tables;
+    if (reuse)
+    {
+      // The tables are those of an earlier frame with the same grid and transfer functions.
+    }
+    else if (P.blend == BlendMode::Composite)
+    {
       // Widened by a hair: the fast kernel computes values and table entries in single
       // precision, and a block must only be skipped when no rounding can make it visible.
-      VisibleRanges ranges = visible_ranges(active, volume.components);
       double tableStep = std::numeric_limits<double>::infinity();
       for (const ChannelTransfer& ch : active)
         if (ch.opacity.size() > 1 && ch.rangeMax > ch.rangeMin)
@@ -942,33 +1071,33 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
           iv.low -= margin;
           iv.high += margin;
         }
-      R.visibleBlocks = grid->visibility_mask(ranges);
-      R.skipComposite = true;
-      R.macroVisible.assign(std::size_t(R.mdx) * R.mdy * R.mdz, 0);
+      T.visibleBlocks = grid->visibility_mask(ranges);
+      T.skipComposite = true;
+      T.macroVisible.assign(std::size_t(R.mdx) * R.mdy * R.mdz, 0);
       for (int bk = 0; bk < R.bdz; ++bk)
         for (int bj = 0; bj < R.bdy; ++bj)
           for (int bi = 0; bi < R.bdx; ++bi)
-            if (R.visibleBlocks[(std::size_t(bk) * R.bdy + bj) * R.bdx + bi])
-              R.macroVisible[(std::size_t(bk >> 2) * R.mdy + (bj >> 2)) * R.mdx + (bi >> 2)] = 1;
+            if (T.visibleBlocks[(std::size_t(bk) * R.bdy + bj) * R.bdx + bi])
+              T.macroVisible[(std::size_t(bk >> 2) * R.mdy + (bj >> 2)) * R.mdx + (bi >> 2)] = 1;
     }
     else if (P.blend == BlendMode::Maximum)
     {
       const std::size_t nb = grid->block_count();
       const int nch = int(R.channels.size());
-      R.blockMax.resize(nb * nch);
+      T.blockMax.resize(nb * nch);
       for (std::size_t b = 0; b < nb; ++b)
         for (int c = 0; c < nch; ++c)
-          R.blockMax[b * nch + c] = grid->max(b, R.channels[c].component);
-      R.skipMaximum = true;
+          T.blockMax[b * nch + c] = grid->max(b, R.channels[c].component);
+      T.skipMaximum = true;
       // NaN maxima (all-NaN blocks) stay NaN: never <= anything, so never skipped.
-      R.macroMax.assign(std::size_t(R.mdx) * R.mdy * R.mdz * nch, -std::numeric_limits<double>::infinity());
+      T.macroMax.assign(std::size_t(R.mdx) * R.mdy * R.mdz * nch, -std::numeric_limits<double>::infinity());
       for (int bk = 0; bk < R.bdz; ++bk)
         for (int bj = 0; bj < R.bdy; ++bj)
           for (int bi = 0; bi < R.bdx; ++bi)
             for (int c = 0; c < nch; ++c)
             {
-              const double m = R.blockMax[((std::size_t(bk) * R.bdy + bj) * R.bdx + bi) * nch + c];
-              double& mm = R.macroMax[((std::size_t(bk >> 2) * R.mdy + (bj >> 2)) * R.mdx + (bi >> 2)) * nch + c];
+              const double m = T.blockMax[((std::size_t(bk) * R.bdy + bj) * R.bdx + bi) * nch + c];
+              double& mm = T.macroMax[((std::size_t(bk >> 2) * R.mdy + (bj >> 2)) * R.mdx + (bi >> 2)) * nch + c];
               mm = (m != m || mm != mm) ? std::numeric_limits<double>::quiet_NaN() : std::max(mm, m);
             }
     }
@@ -1060,59 +1189,75 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
         double(volume.dims[1]) * volume.dims[1] + double(volume.dims[2]) * volume.dims[2]);
       ctx.faceSlack = 10.0 * 6.0 * (maxDim + diag + 2.0) * std::ldexp(1.0, -24) + 1e-9;
     }
-    std::vector<std::uint8_t> octDist[8];
     std::vector<float> spans;
-    std::vector<float> blockMaxF;
-    if (grid && (R.skipComposite || R.skipMaximum))
+    SkipTables& T = *R.tables;
+    if (grid && (T.skipComposite || T.skipMaximum))
     {
-      ctx.skip = R.skipComposite ? 1 : 2;
+      ctx.skip = T.skipComposite ? 1 : 2;
       ctx.shift = R.shift;
       ctx.bdx = R.bdx;
       ctx.bdy = R.bdy;
       ctx.mdx = R.mdx;
       ctx.mdy = R.mdy;
-      ctx.blockMax = R.blockMax.data();
-      ctx.macroMax = R.macroMax.data();
-      // Blocks that need no samples whatever the ray: composite, those invisible under the
-      // transfer function; maximum, those whose values all lie below the lowest value of
-      // nonzero opacity (widened by a hair, as for composite): a ray whose maximum stays there
-      // is black whatever that maximum is.
+      ctx.blockMax = T.blockMax.data();
+      ctx.macroMax = T.macroMax.data();
       const std::size_t nb = std::size_t(R.bdx) * R.bdy * R.bdz;
-      std::vector<std::uint8_t> empty(nb, 0);
-      if (R.skipComposite)
+      if (!T.fastReady)
       {
-        for (std::size_t b = 0; b < nb; ++b)
-          empty[b] = R.visibleBlocks[b] ? 0 : 1;
-      }
-      else
-      {
-        double floor = -std::numeric_limits<double>::infinity();
-        const ChannelTransfer* t = nullptr;
-        for (const ChannelTransfer& c : P.channels)
-          if (c.weight > 0)
-            t = &c;
-        const VisibleRanges vr = visible_ranges({ *t }, volume.components);
-        const auto& list = vr[std::size_t(t->component)];
-        if (list.empty())
-          floor = std::numeric_limits<double>::infinity();
-        else if (std::isfinite(list.front().low))
+        // Blocks that need no samples whatever the ray: composite, those invisible under the
+        // transfer function; maximum, those whose values all lie below the lowest value of
+        // nonzero opacity (widened by a hair, as for composite): a ray whose maximum stays
+        // there is black whatever that maximum is.
+        T.empty.assign(nb, 0);
+        if (T.skipComposite)
         {
-          const double step = t->opacity.size() > 1 && t->rangeMax > t->rangeMin
-            ? (t->rangeMax - t->rangeMin) / double(t->opacity.size() - 1) : 0.0;
-          const double low = list.front().low;
-          floor = low - (1e-3 * step + 1e-5 * std::max(std::abs(low), 1.0));
+          for (std::size_t b = 0; b < nb; ++b)
+            T.empty[b] = T.visibleBlocks[b] ? 0 : 1;
         }
-        for (std::size_t b = 0; b < nb; ++b)
-          empty[b] = R.blockMax[b] < floor ? 1 : 0; // NaN: not empty
+        else
+        {
+          double floor = -std::numeric_limits<double>::infinity();
+          const ChannelTransfer* t = nullptr;
+          for (const ChannelTransfer& c : P.channels)
+            if (c.weight > 0)
+              t = &c;
+          const VisibleRanges vr = visible_ranges({ *t }, volume.components);
+          const auto& list = vr[std::size_t(t->component)];
+          if (list.empty())
+            floor = std::numeric_limits<double>::infinity();
+          else if (std::isfinite(list.front().low))
+          {
+            const double step = t->opacity.size() > 1 && t->rangeMax > t->rangeMin
+              ? (t->rangeMax - t->rangeMin) / double(t->opacity.size() - 1) : 0.0;
+            const double low = list.front().low;
+            floor = low - (1e-3 * step + 1e-5 * std::max(std::abs(low), 1.0));
+          }
+          for (std::size_t b = 0; b < nb; ++b)
+            T.empty[b] = T.blockMax[b] < floor ? 1 : 0; // NaN: not empty
+          T.blockMaxF.resize(nb);
+          for (std::size_t b = 0; b < nb; ++b)
+          {
+            const double m = T.blockMax[b];
+            float f = float(m);
+            if (double(f) < m)
+              f = std::nextafter(f, std::numeric_limits<float>::infinity());
+            T.blockMaxF[b] = f;
+          }
+        }
+        T.needed = 0;
+        for (std::uint8_t e : T.empty)
+          T.needed += e ? 0 : 1;
+        T.fastReady = true;
       }
       // Composite with no empty block at all (dense data): nothing to skip, and the test per
       // chunk would only cost time. (The maximum still skips blocks below the running maximum.)
-      if (R.skipComposite && std::find(empty.begin(), empty.end(), std::uint8_t(1)) == empty.end())
+      if (T.skipComposite && T.needed == nb)
         ctx.skip = 0;
       // The octants of the ray directions: d is affine in the pixel coordinates, so each of its
       // components takes its extreme values at the image's corners. Rounding may still give a
       // ray of a near-zero component another sign: it takes a computed octant instead (any
-      // octant's field is safe for any ray, see block_at).
+      // octant's field is safe for any ray, see block_at). Fields are made the first time an
+      // octant is in use and kept with the other tables.
       bool sign[3][2] = {};
       for (int cy = 0; cy < 2; ++cy)
         for (int cx = 0; cx < 2; ++cx)
@@ -1127,36 +1272,25 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
       {
         if (!sign[0][o & 1] || !sign[1][(o >> 1) & 1] || !sign[2][(o >> 2) & 1])
           continue;
-        octDist[o] = corner_cube_distance(empty, R.bdx, R.bdy, R.bdz, o, 255);
-        octDist[o].resize(octDist[o].size() + 4, 0); // the kernel reads 4 bytes at a block's byte
-        ctx.octDist[o] = octDist[o].data();
+        if (T.octDist[o].empty())
+        {
+          T.octDist[o] = corner_cube_distance(T.empty, R.bdx, R.bdy, R.bdz, o, 255);
+          T.octDist[o].resize(T.octDist[o].size() + 4, 0); // the kernel reads 4 bytes at a block's byte
+        }
+        ctx.octDist[o] = T.octDist[o].data();
         firstOctant = firstOctant < 0 ? o : firstOctant;
       }
       for (int o = 0; o < 8; ++o)
         ctx.octantOf[o] = ctx.octDist[o] ? o : firstOctant;
       // Rays that meet no block to sample are not cast (where few blocks must be sampled).
-      std::size_t needed = 0;
-      for (std::uint8_t e : empty)
-        needed += e ? 0 : 1;
-      if (ctx.skip && needed * 4 < nb)
+      if (ctx.skip && T.needed * 4 < nb)
       {
         const int bd[3] = { R.bdx, R.bdy, R.bdz };
-        spans = block_spans(P, empty, bd, R.B, volume.dims, ctx.faceSlack + 1e-3, 8.0 * P.width * P.height);
+        spans = block_spans(P, T.empty, bd, R.B, volume.dims, ctx.faceSlack + 1e-3, 64.0 * P.width * P.height);
         ctx.span = spans.empty() ? nullptr : spans.data();
       }
-      if (R.skipMaximum)
-      {
-        blockMaxF.resize(nb);
-        for (std::size_t b = 0; b < nb; ++b)
-        {
-          const double m = R.blockMax[b];
-          float f = float(m);
-          if (double(f) < m)
-            f = std::nextafter(f, std::numeric_limits<float>::infinity());
-          blockMaxF[b] = f;
-        }
-        ctx.blockMaxF = blockMaxF.data();
-      }
+      if (T.skipMaximum)
+        ctx.blockMaxF = T.blockMaxF.data();
     }
     std::vector<std::thread> pool;
     for (int t = 1; t < threads; ++t)

@@ -21,11 +21,38 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 namespace voxx
 {
+
+// What ray_cast derives from the block grid and the transfer functions before it casts a ray
+// (which blocks must be sampled, block maxima, the per-octant distance fields of the fast
+// kernel), kept between frames: a caller that renders one volume again and again (the mapper,
+// per volume) passes one in RayCastParams::cache and the next frame with the same grid (same
+// build, see BlockMinMaxGrid::serial) and the same visible value ranges reuses them instead of
+// computing them again. Only the camera-dependent work is then left per frame. The images are
+// the same with or without a cache. One cache serves one ray_cast at a time.
+class RayCastCache
+{
+public:
+  RayCastCache();
+  ~RayCastCache();
+  RayCastCache(const RayCastCache&) = delete;
+  RayCastCache& operator=(const RayCastCache&) = delete;
+  void clear();
+  // Frames that found their tables here / had to compute them (for tests and statistics).
+  std::uint64_t hits() const;
+  std::uint64_t misses() const;
+
+  struct State; // defined in RayCaster.cxx
+  State& state() { return *this->S; }
+
+private:
+  std::unique_ptr<State> S;
+};
 
 enum class BlendMode
 {
@@ -83,6 +110,8 @@ struct RayCastParams
   // cropping). It gives the same image as the portable kernel, bit for bit; false forces the
   // portable one (for tests and comparisons).
   bool simd = true;
+  // Tables kept between frames (see RayCastCache); null = computed afresh every frame.
+  RayCastCache* cache = nullptr;
 };
 
 struct RayCastStats

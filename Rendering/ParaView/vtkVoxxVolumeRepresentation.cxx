@@ -168,6 +168,12 @@ void vtkVoxxVolumeRepresentation::SetEmptySpaceSkipping(int on)
   this->Modified();
 }
 
+void vtkVoxxVolumeRepresentation::SetEmptySpaceBlockSize(int size)
+{
+  this->GetVoxxMapper()->SetEmptySpaceBlockSize(size);
+  this->Modified();
+}
+
 void vtkVoxxVolumeRepresentation::SetNumberOfThreads(int n)
 {
   this->GetVoxxMapper()->SetNumberOfThreads(n);

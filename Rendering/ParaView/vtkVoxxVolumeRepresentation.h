@@ -74,11 +74,12 @@ public:
   ///@{
   /**
    * Forwarded to vtkVoxxRayCastMapper (see there): early-termination opacity (default 0.99),
-   * empty-space skipping (default on), threads (0 = every core), backend (0 Auto: CUDA when a
-   * device is present, 1 CPU, 2 CUDA; default Auto).
+   * empty-space skipping (default on) and its block size (0 = automatic), threads (0 = every
+   * core), backend (0 Auto: CUDA when a device is present, 1 CPU, 2 CUDA; default Auto).
    */
   void SetEarlyTerminationOpacity(double v);
   void SetEmptySpaceSkipping(int on);
+  void SetEmptySpaceBlockSize(int size);
   void SetNumberOfThreads(int n);
   void SetBackend(int backend);
   ///@}

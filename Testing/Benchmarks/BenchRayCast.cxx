@@ -290,7 +290,7 @@ int usage(const char* argv0)
     "       %s render --scene sparse|ct|dense --mapper voxx|fixedpoint|gpu\n"
     "          --blend composite|maximum|average [--size 512] [--sample-distance 1] [--frames 8]\n"
     "          [--ct-file F --ct-dims X Y Z --ct-spacing SX SY SZ] [--brute-force]\n"
-    "          [--no-early-termination]\n"
+    "          [--no-early-termination] [--block-size N (voxx: skipping grid block, default the mapper's)]\n"
     "          [--save-image F] [--ref NAME=F]... [--frame-limit 60] [--threads 0]\n",
     argv0, argv0);
   return 2;
@@ -299,7 +299,7 @@ int usage(const char* argv0)
 int do_render(int argc, char** argv)
 {
   std::string scene = "sparse", mapperName = "voxx", blend = "composite", ctFile, saveImage;
-  int size = 512, frames = 8, threads = 0;
+  int size = 512, frames = 8, threads = 0, blockSize = 0;
   double sd = 1.0, frameLimit = 60.0;
   int ctDims[3] = { 256, 256, 108 };
   double ctSpacing[3] = { 0.9570312, 0.9570312, 1.5 };
@@ -344,6 +344,8 @@ int do_render(int argc, char** argv)
       brute = true;
     else if (a == "--no-early-termination")
       noEt = true;
+    else if (a == "--block-size")
+      blockSize = std::atoi(next());
     else if (a == "--save-image")
       saveImage = next();
     else if (a == "--ref")
@@ -425,6 +427,8 @@ int do_render(int argc, char** argv)
       m->SetEarlyTerminationOpacity(1.0);
     if (brute)
       m->EmptySpaceSkippingOff();
+    if (blockSize > 0)
+      m->SetEmptySpaceBlockSize(blockSize);
     voxx = m;
     mapper = m;
   }
@@ -490,7 +494,8 @@ int do_render(int argc, char** argv)
   js << ", \"warmup_ms\": " << warm * 1e3;
   std::uint64_t warmSamples = voxx ? voxx->GetLastSampleCount() : 0;
   if (voxx)
-    js << ", \"voxx_warmup_samples\": " << warmSamples
+    js << ", \"voxx_block_size\": " << voxx->GetLastEmptySpaceBlockSize()
+       << ", \"voxx_warmup_samples\": " << warmSamples
        << ", \"voxx_warmup_skipped\": " << voxx->GetLastSkippedSampleCount()
        << ", \"voxx_warmup_rays\": " << voxx->GetLastRayCount()
        << ", \"voxx_warmup_cast_ms\": " << voxx->GetLastRenderTimeInSeconds() * 1e3;

@@ -4,7 +4,8 @@
 // Documentation/benchmarks/raycast/run_raycast_benchmark.py) is the one that compares mappers.
 //
 //   voxx-bench-raycast-core [--blend composite|maximum|average] [--sample-distance 1]
-//       [--size 512] [--frames 8] [--threads 1]
+//       [--size 512] [--frames 8] [--threads 1] [--block-size 8]
+//       [--no-cache]
 //
 // The sparse scene of voxx-bench-raycast (RayCastScenes.h) and its transfer function (a ramp
 // from 30; opacity 0.4 at 255 in composite, 1 otherwise), a pinhole camera like the VTK
@@ -47,7 +48,7 @@ int usage(const char* argv0)
 {
   std::fprintf(stderr,
     "usage: %s [--blend composite|maximum|average] [--sample-distance 1] [--size 512] [--frames 8] "
-    "[--threads 1]\n",
+    "[--threads 1] [--block-size 8] [--no-cache]\n",
     argv0);
   return 1;
 }
@@ -57,10 +58,16 @@ int main(int argc, char** argv)
 {
   std::string blend = "composite";
   double sd = 1.0;
-  int size = 512, frames = 8, threads = 1;
+  bool useCache = true; // a RayCastCache across frames, as the mapper keeps one per volume
+  int size = 512, frames = 8, threads = 1, blockSize = voxx::BlockMinMaxGrid::DefaultBlockSize;
   for (int i = 1; i < argc; ++i)
   {
     const std::string a = argv[i];
+    if (a == "--no-cache")
+    {
+      useCache = false;
+      continue;
+    }
     if (i + 1 >= argc)
       return usage(argv[0]);
     const char* v = argv[++i];
@@ -74,18 +81,22 @@ int main(int argc, char** argv)
       frames = std::atoi(v);
     else if (a == "--threads")
       threads = std::atoi(v);
+    else if (a == "--block-size")
+      blockSize = std::atoi(v);
     else
       return usage(argv[0]);
   }
   if ((blend != "composite" && blend != "maximum" && blend != "average") || !(sd > 0) || size < 1 || size > 8192 ||
-    frames < 1 || threads < 0)
+    frames < 1 || threads < 0 || blockSize < 1 || blockSize > 256)
     return usage(argv[0]);
 
   const int n = 256;
   const std::vector<std::uint8_t> vol = voxx_bench::sparse_nuclei(n);
   const voxx::VolumeView view = voxx::make_volume_view(vol.data(), n, n, n);
   voxx::BlockMinMaxGrid grid;
-  if (grid.build(view) != voxx::BlockMinMaxGrid::Status::Ok)
+  voxx::BlockMinMaxGrid::Options gridOptions;
+  gridOptions.blockSize = blockSize;
+  if (grid.build(view, gridOptions) != voxx::BlockMinMaxGrid::Status::Ok)
   {
     std::fprintf(stderr, "block grid: %s\n", grid.error().c_str());
     return 2;
@@ -94,6 +105,8 @@ int main(int argc, char** argv)
   P.width = P.height = size;
   P.sampleDistance = sd;
   P.threads = threads;
+  voxx::RayCastCache cache;
+  P.cache = useCache ? &cache : nullptr;
   P.blend = blend == "maximum" ? voxx::BlendMode::Maximum
                                : (blend == "average" ? voxx::BlendMode::Average : voxx::BlendMode::Composite);
   voxx::ChannelTransfer ch;

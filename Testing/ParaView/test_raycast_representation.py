@@ -106,6 +106,8 @@ ColorBy(rep, ("POINTS", "values"))
 grey_maps("values", 0, 1000, 0.3)
 assert rep.VoxxBlendMode == "Alpha" and rep.VoxxSampleDistance == 0
 assert rep.VoxxEarlyTermination == 0.99 and rep.VoxxEmptySpaceSkipping == 1
+assert rep.VoxxEmptySpaceBlockSize == 'Automatic', rep.VoxxEmptySpaceBlockSize
+assert rep.GetProperty('VoxxEmptySpaceBlockSize').GetData() == 'Automatic'
 assert rep.VoxxChannelColoring == "Auto" and rep.VoxxThreads == 0
 v.ResetCamera()
 alpha = shot(v, "alpha")

@@ -396,10 +396,23 @@ TEST(RayCastMapper, CompositeMatchesFrontToBack)
   const Diff d = compare(got, e.displayed());
   EXPECT_IMAGE_NEAR(d);
   std::cout << "Composite: mean " << d.mean << " max " << d.max << "\n";
-  // Empty-space skipping must not change the image.
+  // Empty-space skipping must not change the image, whatever its block size (automatic: 4 for
+  // a volume this small); the size asked for is rounded down to a power of two in [2, 64].
+  EXPECT_EQ(scene.mapper->GetLastEmptySpaceBlockSize(), 4);
+  for (int asked : { 2, 3, 8, 16, 100 })
+  {
+    scene.mapper->SetEmptySpaceBlockSize(asked);
+    const int expected = asked == 3 ? 2 : (asked == 100 ? 64 : asked);
+    EXPECT_EQ(scene.mapper->GetEmptySpaceBlockSize(), expected);
+    EXPECT_EQ(scene.render(), got) << "block size " << asked;
+    EXPECT_EQ(scene.mapper->GetLastEmptySpaceBlockSize(), expected);
+  }
+  scene.mapper->SetEmptySpaceBlockSize(0);
+  EXPECT_EQ(scene.mapper->GetEmptySpaceBlockSize(), 0);
   scene.mapper->EmptySpaceSkippingOff();
   const std::vector<unsigned char> noSkip = scene.render();
   EXPECT_EQ(noSkip, got);
+  EXPECT_EQ(scene.mapper->GetLastEmptySpaceBlockSize(), 0);
 }
 
 // An opaque, unlit square at height z covering x in [x0, x1] of the world.
@@ -818,11 +831,12 @@ TEST(RayCastMapper, PrintSelfAndDefaults)
   EXPECT_TRUE(m->GetAutoAdjustSampleDistances());
   EXPECT_EQ(m->GetEarlyTerminationOpacity(), 0.99);
   EXPECT_TRUE(m->GetEmptySpaceSkipping());
+  EXPECT_EQ(m->GetEmptySpaceBlockSize(), 0);
   EXPECT_EQ(m->GetNumberOfThreads(), 0);
   std::ostringstream os;
   m->Print(os);
   for (const char* key : { "SampleDistance", "ImageSampleDistance", "AutoAdjustSampleDistances",
-         "EarlyTerminationOpacity", "EmptySpaceSkipping", "NumberOfThreads", "Backend: Auto",
+         "EarlyTerminationOpacity", "EmptySpaceSkipping", "EmptySpaceBlockSize", "NumberOfThreads", "Backend: Auto",
          "LastBackend", "CUDAExactInterpolation", "LastSampleCount",
          "LastRenderTimeInSeconds", "DisplayHelper: vtkOpenGLRayCastImageDisplayHelper" })
   {

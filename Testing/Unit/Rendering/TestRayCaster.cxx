@@ -958,6 +958,102 @@ TEST(RayCaster, FastKernelCulledRaysChangeNothing)
   check_culling<float>(-2, 5);
 }
 
+// The tables kept between frames (RayCastCache) and the grid's block size change no image: with
+// grids of 2-, 4-, 8- and 16-voxel blocks and one cache carried across views, transfer functions
+// and grid rebuilds, every frame is bit for bit the frame without skipping; the cache is reused
+// exactly when the grid build and the visible value ranges are those it holds; smaller blocks
+// take no more samples (composite).
+TEST(RayCaster, CacheAndBlockSizeChangeNothing)
+{
+  const int nx = 70, ny = 45, nz = 57;
+  const auto vol = blob_volume<std::uint8_t>(nx, ny, nz, 0, 255, 5);
+  const VolumeView view = make_volume_view(vol.data(), nx, ny, nz);
+  const V3d c = { 0.5 * (nx - 1), 0.5 * (ny - 1), 0.5 * (nz - 1) };
+  const V3d eyes[] = { { c[0] + 3, c[1] - 2, c[2] - 160 }, { c[0] + 90, c[1] + 110, c[2] - 80 },
+    { c[0] - 150, c[1] + 1, c[2] + 5 } };
+  for (BlendMode mode : { BlendMode::Composite, BlendMode::Maximum, BlendMode::Average })
+  {
+    const double top = mode == BlendMode::Composite ? 0.6 : 1.0;
+    const ChannelTransfer tf[2] = { ramp_above(0, 255, top), ramp_above(-100, 200, top) };
+    // The references: no skipping, no cache.
+    std::vector<std::vector<float>> ref[2];
+    RayCastParams p = pinhole(eyes[0], c, 57, 43, 30, 1.0, 400.0);
+    const std::size_t n = std::size_t(p.width) * p.height * 4;
+    std::string err;
+    for (int t = 0; t < 2; ++t)
+      for (const V3d& eye : eyes)
+      {
+        RayCastParams q = pinhole(eye, c, 57, 43, 30, 1.0, 400.0);
+        q.blend = mode;
+        q.channels = { tf[t] };
+        q.emptySpaceSkipping = false;
+        ref[t].emplace_back(n);
+        ASSERT_TRUE(ray_cast(view, q, nullptr, ref[t].back().data(), nullptr, err)) << err;
+      }
+    RayCastCache cache;
+    std::uint64_t samples8 = 0, samples4 = 0;
+    for (int bs : { 8, 2, 4, 16 })
+    {
+      SCOPED_TRACE("mode " + std::to_string(int(mode)) + ", block size " + std::to_string(bs));
+      BlockMinMaxGrid grid;
+      BlockMinMaxGrid::Options o;
+      o.blockSize = bs;
+      ASSERT_EQ(grid.build(view, o), BlockMinMaxGrid::Status::Ok);
+      for (int rebuild = 0; rebuild < 2; ++rebuild)
+      {
+        if (rebuild)
+        {
+          const std::uint64_t before = grid.serial();
+          ASSERT_EQ(grid.build(view, o), BlockMinMaxGrid::Status::Ok);
+          EXPECT_NE(grid.serial(), before) << "a rebuilt grid must not pass for the one cached";
+        }
+        for (int t = 0; t < 2; ++t)
+          for (int round = 0; round < 2; ++round)
+            for (std::size_t e = 0; e < 3; ++e)
+            {
+              RayCastParams q = pinhole(eyes[e], c, 57, 43, 30, 1.0, 400.0);
+              q.blend = mode;
+              q.channels = { tf[t] };
+              q.cache = &cache;
+              q.threads = 2;
+              std::vector<float> img(n);
+              RayCastStats st;
+              const std::uint64_t hits = cache.hits(), misses = cache.misses();
+              ASSERT_TRUE(ray_cast(view, q, &grid, img.data(), &st, err)) << err;
+              EXPECT_EQ(std::memcmp(img.data(), ref[t][e].data(), n * sizeof(float)), 0)
+                << "tf " << t << " view " << e << " round " << round << ": the image must be bit for bit the same";
+              // A new grid or transfer function: computed (a miss); then reused.
+              const bool fresh = round == 0 && e == 0;
+              EXPECT_EQ(cache.misses() - misses, fresh ? 1u : 0u);
+              EXPECT_EQ(cache.hits() - hits, fresh ? 0u : 1u);
+              if (mode == BlendMode::Composite && t == 0 && round == 0 && rebuild == 0)
+              {
+                if (bs == 8)
+                  samples8 += st.samples;
+                if (bs == 4)
+                  samples4 += st.samples;
+              }
+            }
+      }
+    }
+    if (mode == BlendMode::Composite)
+    {
+      EXPECT_GT(samples4, 0u);
+      EXPECT_LE(samples4, samples8) << "4-voxel blocks must not take more samples than 8-voxel ones";
+    }
+    // Without a grid nothing is cached or looked up.
+    RayCastParams q = pinhole(eyes[0], c, 57, 43, 30, 1.0, 400.0);
+    q.blend = mode;
+    q.channels = { tf[0] };
+    q.cache = &cache;
+    std::vector<float> img(n);
+    const std::uint64_t calls = cache.hits() + cache.misses();
+    ASSERT_TRUE(ray_cast(view, q, nullptr, img.data(), nullptr, err)) << err;
+    EXPECT_EQ(cache.hits() + cache.misses(), calls);
+    EXPECT_EQ(std::memcmp(img.data(), ref[0][0].data(), n * sizeof(float)), 0);
+  }
+}
+
 // The pinhole camera: every pixel's ray passes through the eye, the image centre looks at the
 // target, the field of view spans the requested angle, up is up; bad arguments are refused.
 TEST(RayCaster, PinholeCameraRaysMeetAtTheEye)
