@@ -189,7 +189,7 @@ inline bool setup_ray(const RayCastParams& P, const V3& lo, const V3& hi, int x,
 // perspective nor a parallel projection, a block across the eye plane, or more than `maxArea`
 // pixels to mark.
 std::vector<float> block_spans(const RayCastParams& P, const std::vector<std::uint8_t>& empty,
-  const int bd[3], int B, const std::array<int, 3>& dims, double slack, double maxArea)
+  const int bd[3], int B, const std::array<int, 3>& dims, double slack, double maxArea, int threads)
 {
   auto dot = [](const V3& a, const V3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; };
   auto cross = [](const V3& a, const V3& b) {
@@ -228,12 +228,6 @@ std::vector<float> block_spans(const RayCastParams& P, const std::vector<std::ui
   const double ux0 = dot(Nx, ux), uy0 = dot(Ny, uy);
   const int W = P.width, H = P.height;
   constexpr float inf = std::numeric_limits<float>::infinity();
-  std::vector<float> span(2 * std::size_t(W) * H);
-  for (std::size_t i = 0; i < span.size(); i += 2)
-  {
-    span[i] = inf;
-    span[i + 1] = -inf;
-  }
   // The point Q's t, pixel coordinates and (perspective) depth behind the eye, as affine forms
   // c + g·Q: t = (Q - N0)·n / h. Parallel: the pixel coordinates of Q - t D0, i.e.
   // u = (Q - t D0 - N0)·ux / ux0 (v likewise). Perspective: den = (Q - E)·n, and
@@ -269,92 +263,152 @@ std::vector<float> block_spans(const RayCastParams& P, const std::vector<std::ui
     su = side / ux0;
     sv = side / uy0;
   }
-  double area = 0;
-  for (int bk = 0; bk < bd[2]; ++bk)
-    for (int bj = 0; bj < bd[1]; ++bj)
-      for (int bi = 0; bi < bd[0]; ++bi)
+  // Two phases, each split between the threads: the rectangles (and ranges of t) of the blocks
+  // to sample, a slab of block layers per thread; then the pixels, a band of rows per thread.
+  // Minima and maxima do not depend on the order, so the spans are the same for any split.
+  struct Rect
+  {
+    int x0, x1, y0, y1;
+    float te, tx;
+  };
+  const int T = std::max(1, std::min(threads, bd[2]));
+  std::vector<std::vector<Rect>> rects(static_cast<std::size_t>(T));
+  std::vector<double> areas(std::size_t(T), 0.0);
+  std::vector<char> failures(std::size_t(T), 0);
+  auto project = [&](int t) {
+    std::vector<Rect>& out = rects[std::size_t(t)];
+    double& area = areas[std::size_t(t)];
+    bool failed = false;
+    auto one = [&](int bi, int bj, int bk) {
+      if (empty[(std::size_t(bk) * bd[1] + bj) * bd[0] + bi])
+        return;
+      const int b[3] = { bi, bj, bk };
+      double lo[3], hi[3];
+      for (int a = 0; a < 3; ++a)
       {
-        if (empty[(std::size_t(bk) * bd[1] + bj) * bd[0] + bi])
-          continue;
-        const int b[3] = { bi, bj, bk };
-        double lo[3], hi[3];
+        lo[a] = double(b[a] * B) - slack;
+        hi[a] = double(std::min((b[a] + 1) * B, std::max(dims[a] - 1, 0))) + slack;
+      }
+      double umin = std::numeric_limits<double>::infinity(), umax = -umin, vmin = umin, vmax = -umin;
+      double tmin = umin, tmax = -umin;
+      int behind = 0;
+      // Each form is affine in Q = (x, y, z): the corners' values are sums of one term per axis.
+      double term[4][3][2];
+      for (int f = 0; f < 4; ++f)
         for (int a = 0; a < 3; ++a)
         {
-          lo[a] = double(b[a] * B) - slack;
-          hi[a] = double(std::min((b[a] + 1) * B, std::max(dims[a] - 1, 0))) + slack;
+          term[f][a][0] = forms[f].g[a] * lo[a];
+          term[f][a][1] = forms[f].g[a] * hi[a];
         }
-        double umin = std::numeric_limits<double>::infinity(), umax = -umin, vmin = umin, vmax = -umin;
-        double tmin = umin, tmax = -umin;
-        int behind = 0;
-        // Each form is affine in Q = (x, y, z): the corners' values are sums of one term per axis.
-        double term[4][3][2];
+      for (int c = 0; c < 8; ++c)
+      {
+        const int cx = c & 1, cy = (c >> 1) & 1, cz = (c >> 2) & 1;
+        double val[4];
         for (int f = 0; f < 4; ++f)
-          for (int a = 0; a < 3; ++a)
-          {
-            term[f][a][0] = forms[f].g[a] * lo[a];
-            term[f][a][1] = forms[f].g[a] * hi[a];
-          }
-        for (int c = 0; c < 8; ++c)
+          val[f] = forms[f].c + term[f][0][cx] + term[f][1][cy] + term[f][2][cz];
+        const double t = val[0];
+        tmin = std::min(tmin, t);
+        tmax = std::max(tmax, t);
+        double u, v;
+        if (parallel)
         {
-          const int cx = c & 1, cy = (c >> 1) & 1, cz = (c >> 2) & 1;
-          double val[4];
-          for (int f = 0; f < 4; ++f)
-            val[f] = forms[f].c + term[f][0][cx] + term[f][1][cy] + term[f][2][cz];
-          const double t = val[0];
-          tmin = std::min(tmin, t);
-          tmax = std::max(tmax, t);
-          double u, v;
-          if (parallel)
-          {
-            u = val[1];
-            v = val[2];
-          }
-          else
-          {
-            // Where the line from the eye through Q meets the near plane; Q must be on the near
-            // plane's side of the eye, clearly (no ray reaches the other side).
-            const double den = val[3];
-            if (!(den / side > 1e-9))
-            {
-              ++behind;
-              continue;
-            }
-            u = u0 + su * val[1] / den;
-            v = v0 + sv * val[2] / den;
-          }
-          umin = std::min(umin, u);
-          umax = std::max(umax, u);
-          vmin = std::min(vmin, v);
-          vmax = std::max(vmax, v);
+          u = val[1];
+          v = val[2];
         }
-        if (behind == 8)
-          continue; // wholly behind the eye: no ray goes there
-        if (behind > 0 || !std::isfinite(umin + umax + vmin + vmax + tmin + tmax))
-          return {};
-        // Pixel x is at u = x + 0.5; one pixel of margin on each side.
-        const double x0 = std::max(std::ceil(umin - 1.5), 0.0), x1 = std::min(std::floor(umax + 0.5), double(W - 1));
-        const double y0 = std::max(std::ceil(vmin - 1.5), 0.0), y1 = std::min(std::floor(vmax + 0.5), double(H - 1));
-        if (x0 > x1 || y0 > y1)
-          continue;
-        area += (x1 - x0 + 1) * (y1 - y0 + 1);
-        if (area > maxArea)
-          return {};
-        float te = float(tmin), tx = float(tmax);
-        if (double(te) > tmin)
-          te = std::nextafter(te, -inf);
-        if (double(tx) < tmax)
-          tx = std::nextafter(tx, inf);
-        for (int y = int(y0); y <= int(y1); ++y)
+        else
         {
-          float* row = &span[2 * (std::size_t(y) * W + std::size_t(x0))];
-          const int count = int(x1 - x0) + 1;
+          // Where the line from the eye through Q meets the near plane; Q must be on the near
+          // plane's side of the eye, clearly (no ray reaches the other side).
+          const double den = val[3];
+          if (!(den / side > 1e-9))
+          {
+            ++behind;
+            continue;
+          }
+          u = u0 + su * val[1] / den;
+          v = v0 + sv * val[2] / den;
+        }
+        umin = std::min(umin, u);
+        umax = std::max(umax, u);
+        vmin = std::min(vmin, v);
+        vmax = std::max(vmax, v);
+      }
+      if (behind == 8)
+        return; // wholly behind the eye: no ray goes there
+      if (behind > 0 || !std::isfinite(umin + umax + vmin + vmax + tmin + tmax))
+      {
+        failed = true;
+        return;
+      }
+      // Pixel x is at u = x + 0.5; one pixel of margin on each side.
+      const double x0 = std::max(std::ceil(umin - 1.5), 0.0), x1 = std::min(std::floor(umax + 0.5), double(W - 1));
+      const double y0 = std::max(std::ceil(vmin - 1.5), 0.0), y1 = std::min(std::floor(vmax + 0.5), double(H - 1));
+      if (x0 > x1 || y0 > y1)
+        return;
+      area += (x1 - x0 + 1) * (y1 - y0 + 1);
+      float te = float(tmin), tx = float(tmax);
+      if (double(te) > tmin)
+        te = std::nextafter(te, -inf);
+      if (double(tx) < tmax)
+        tx = std::nextafter(tx, inf);
+      out.push_back(Rect{ int(x0), int(x1), int(y0), int(y1), te, tx });
+    };
+    for (int bk = bd[2] * t / T; bk < bd[2] * (t + 1) / T && !failed && area <= maxArea; ++bk)
+      for (int bj = 0; bj < bd[1] && !failed; ++bj)
+        for (int bi = 0; bi < bd[0] && !failed; ++bi)
+          one(bi, bj, bk);
+    failures[std::size_t(t)] = failed ? 1 : 0;
+  };
+  {
+    std::vector<std::thread> pool;
+    for (int t = 1; t < T; ++t)
+      pool.emplace_back(project, t);
+    project(0);
+    for (auto& th : pool)
+      th.join();
+  }
+  double area = 0;
+  for (int t = 0; t < T; ++t)
+  {
+    if (failures[std::size_t(t)])
+      return {};
+    area += areas[std::size_t(t)];
+  }
+  if (area > maxArea)
+    return {};
+  std::vector<float> span(2 * std::size_t(W) * H);
+  const int TR = std::max(1, std::min(threads, H));
+  auto raster = [&](int t) {
+    const int r0 = H * t / TR, r1 = H * (t + 1) / TR;
+    for (std::size_t i = 2 * std::size_t(r0) * W; i < 2 * std::size_t(r1) * W; i += 2)
+    {
+      span[i] = inf;
+      span[i + 1] = -inf;
+    }
+    for (const std::vector<Rect>& list : rects)
+      for (const Rect& r : list)
+      {
+        const int y0 = std::max(r.y0, r0), y1 = std::min(r.y1, r1 - 1);
+        for (int y = y0; y <= y1; ++y)
+        {
+          float* row = &span[2 * (std::size_t(y) * W + std::size_t(r.x0))];
+          const int count = r.x1 - r.x0 + 1;
           for (int i = 0; i < count; ++i)
           {
-            row[2 * i] = std::min(row[2 * i], te);
-            row[2 * i + 1] = std::max(row[2 * i + 1], tx);
+            row[2 * i] = std::min(row[2 * i], r.te);
+            row[2 * i + 1] = std::max(row[2 * i + 1], r.tx);
           }
         }
       }
+  };
+  {
+    std::vector<std::thread> pool;
+    for (int t = 1; t < TR; ++t)
+      pool.emplace_back(raster, t);
+    raster(0);
+    for (auto& th : pool)
+      th.join();
+  }
   return span;
 }
 
@@ -1286,7 +1340,7 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
       if (ctx.skip && T.needed * 4 < nb)
       {
         const int bd[3] = { R.bdx, R.bdy, R.bdz };
-        spans = block_spans(P, T.empty, bd, R.B, volume.dims, ctx.faceSlack + 1e-3, 64.0 * P.width * P.height);
+        spans = block_spans(P, T.empty, bd, R.B, volume.dims, ctx.faceSlack + 1e-3, 64.0 * P.width * P.height, threads);
         ctx.span = spans.empty() ? nullptr : spans.data();
       }
       if (T.skipMaximum)

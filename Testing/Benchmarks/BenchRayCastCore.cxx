@@ -4,7 +4,7 @@
 // Documentation/benchmarks/raycast/run_raycast_benchmark.py) is the one that compares mappers.
 //
 //   voxx-bench-raycast-core [--blend composite|maximum|average] [--sample-distance 1]
-//       [--size 512] [--frames 8] [--threads 1] [--block-size 8]
+//       [--size 512] [--frames 8] [--threads 1] [--block-size 4]
 //       [--no-cache]
 //
 // The sparse scene of voxx-bench-raycast (RayCastScenes.h) and its transfer function (a ramp
@@ -48,7 +48,7 @@ int usage(const char* argv0)
 {
   std::fprintf(stderr,
     "usage: %s [--blend composite|maximum|average] [--sample-distance 1] [--size 512] [--frames 8] "
-    "[--threads 1] [--block-size 8] [--no-cache]\n",
+    "[--threads 1] [--block-size 4] [--no-cache]\n",
     argv0);
   return 1;
 }
@@ -59,7 +59,7 @@ int main(int argc, char** argv)
   std::string blend = "composite";
   double sd = 1.0;
   bool useCache = true; // a RayCastCache across frames, as the mapper keeps one per volume
-  int size = 512, frames = 8, threads = 1, blockSize = voxx::BlockMinMaxGrid::DefaultBlockSize;
+  int size = 512, frames = 8, threads = 1, blockSize = 4; // the mapper's automatic choice for 256^3
   for (int i = 1; i < argc; ++i)
   {
     const std::string a = argv[i];
