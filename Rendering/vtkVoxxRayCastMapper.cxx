@@ -961,6 +961,8 @@ void vtkVoxxRayCastMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     const voxx::BlockMinMaxGrid* grid = cpu_grid();
     params.emptySpaceSkipping = params.emptySpaceSkipping && grid != nullptr;
     in.Image.resize(static_cast<std::size_t>(width) * height * 4);
+    in.Image8.resize(in.Image.size());
+    params.rgba8 = in.Image8.data(); // converted tile by tile by the casting threads
     voxx::RayCastStats stats;
     std::string error;
     const bool ok = voxx::ray_cast(view, params, grid, in.Image.data(), &stats, error);
@@ -974,12 +976,6 @@ void vtkVoxxRayCastMapper::Render(vtkRenderer* ren, vtkVolume* vol)
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       vtkErrorMacro("Ray casting failed: " << error);
       return;
-    }
-    in.Image8.resize(in.Image.size());
-    for (std::size_t i = 0; i < in.Image.size(); ++i)
-    {
-      const float v = in.Image[i];
-      in.Image8[i] = static_cast<unsigned char>(v >= 1.0f ? 255 : (v > 0.0f ? v * 255.0f + 0.5f : 0));
     }
     image8 = in.Image8.data();
   }

@@ -412,6 +412,24 @@ std::vector<float> block_spans(const RayCastParams& P, const std::vector<std::ui
   return span;
 }
 
+// The 8-bit copy of a rectangle of the image (RayCastParams::rgba8): 255 v rounded, clamped to
+// [0, 255] (NaN gives 0).
+inline void to_8bit(const RayCastParams& P, const float* rgba, int x0, int y0, int w, int h)
+{
+  if (!P.rgba8)
+    return;
+  const int x1 = std::min(x0 + w, P.width), y1 = std::min(y0 + h, P.height);
+  for (int y = y0; y < y1; ++y)
+  {
+    const std::size_t i0 = (std::size_t(y) * P.width + x0) * 4, i1 = (std::size_t(y) * P.width + x1) * 4;
+    for (std::size_t i = i0; i < i1; ++i)
+    {
+      const float v = rgba[i];
+      P.rgba8[i] = static_cast<std::uint8_t>(v >= 1.0f ? 255 : (v > 0.0f ? v * 255.0f + 0.5f : 0));
+    }
+  }
+}
+
 // What the skipping derives from the grid and the transfer functions (kept between frames in a
 // RayCastCache when the caller gives one).
 struct SkipTables
@@ -767,6 +785,7 @@ void Renderer::march(const Sampler<T>& S, std::atomic<int>& nextRow, float* rgba
       out[2] = float(C[2]);
       out[3] = float(A);
     }
+    to_8bit(this->P, rgba, tx, ty, kTile, kTile);
   }
   total = st;
 }
@@ -903,6 +922,7 @@ void Renderer::march_fast(detail::FastRayFn fn, const detail::FastContext& ctx, 
         flush();
     }
     flush();
+    to_8bit(this->P, rgba, tx, ty, kTile, kTile);
   }
   st.samples = counters.samples;
   st.samplesSkipped = counters.skipped;
@@ -996,6 +1016,8 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
     return false;
   }
   std::fill(rgba, rgba + std::size_t(P.width) * P.height * 4, 0.f);
+  if (P.rgba8)
+    std::fill(P.rgba8, P.rgba8 + std::size_t(P.width) * P.height * 4, std::uint8_t(0));
   if (!volume.data || volume.dims[0] < 1 || volume.dims[1] < 1 || volume.dims[2] < 1 ||
     volume.components < 1 || volume.components > 4)
   {

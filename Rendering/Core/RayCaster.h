@@ -112,6 +112,9 @@ struct RayCastParams
   bool simd = true;
   // Tables kept between frames (see RayCastCache); null = computed afresh every frame.
   RayCastCache* cache = nullptr;
+  // Optional: the image also as 8-bit RGBA (W × H × 4 bytes, each value 255 v rounded and
+  // clamped to [0, 255]), written by the threads tile by tile as the tiles are cast.
+  std::uint8_t* rgba8 = nullptr;
 };
 
 struct RayCastStats

@@ -854,9 +854,23 @@ struct AverageMarch
 
   bool step(const detail::FastContext& c, const detail::FastRay& r, detail::FastCounters&)
   {
+    // Two chunks a step where the ray has them (fewer turns of the ray loop); the sums per lane
+    // are added in the same order as one chunk a step would add them.
+    const I kEndV = B::set1i(std::int32_t(kEnd));
     const I ks = B::addi(B::set1i(std::int32_t(k)), B::iota());
     const F v = sample8<B, T, false>(c, r, ks);
-    const I ok = B::ordered(v, B::lt(ks, B::set1i(std::int32_t(kEnd))));
+    const I ok = B::ordered(v, B::lt(ks, kEndV));
+    if (k + 8 < kEnd)
+    {
+      const I ks2 = B::addi(ks, B::set1i(8));
+      const F v2 = sample8<B, T, false>(c, r, ks2);
+      const I ok2 = B::ordered(v2, B::lt(ks2, kEndV));
+      sum = B::add(sum, B::select(ok, v, B::set1(0.f)));
+      sum = B::add(sum, B::select(ok2, v2, B::set1(0.f)));
+      count = B::subi(B::subi(count, ok), ok2);
+      k += 16;
+      return k < kEnd;
+    }
     sum = B::add(sum, B::select(ok, v, B::set1(0.f)));
     count = B::subi(count, ok);
     k += 8;

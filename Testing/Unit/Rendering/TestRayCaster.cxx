@@ -1054,6 +1054,72 @@ TEST(RayCaster, CacheAndBlockSizeChangeNothing)
   }
 }
 
+// RayCastParams::rgba8: every byte of the 8-bit image is written (it starts as garbage) and is
+// the float image's value times 255, rounded (within half a unit), clamped to [0, 255] — on the
+// fast kernel, on the general loop (two channels, nearest interpolation) and where every channel
+// has weight 0; the float image is the same with and without it.
+TEST(RayCaster, EightBitImageMatchesTheFloatImage)
+{
+  const int nx = 40, ny = 33, nz = 29;
+  const auto vol = blob_volume<std::uint8_t>(nx, ny, nz, 0, 255, 3);
+  const VolumeView one = make_volume_view(vol.data(), nx, ny, nz);
+  std::vector<std::uint8_t> two(vol.size() * 2);
+  for (std::size_t i = 0; i < vol.size(); ++i)
+  {
+    two[2 * i] = vol[i];
+    two[2 * i + 1] = std::uint8_t(255 - vol[i]);
+  }
+  const VolumeView twoView = make_volume_view(two.data(), nx, ny, nz, 2);
+  BlockMinMaxGrid grid1, grid2;
+  ASSERT_EQ(grid1.build(one), BlockMinMaxGrid::Status::Ok);
+  ASSERT_EQ(grid2.build(twoView), BlockMinMaxGrid::Status::Ok);
+  const V3d c = { 0.5 * (nx - 1), 0.5 * (ny - 1), 0.5 * (nz - 1) };
+  for (int variant = 0; variant < 4; ++variant)
+    for (BlendMode mode : { BlendMode::Composite, BlendMode::Maximum, BlendMode::Average })
+    {
+      SCOPED_TRACE("variant " + std::to_string(variant) + " mode " + std::to_string(int(mode)));
+      RayCastParams p = pinhole({ c[0] + 20, c[1] + 30, c[2] - 120 }, c, 37, 29, 30, 1.0, 400.0);
+      p.blend = mode;
+      p.threads = 2;
+      p.channels = { ramp(0, 0, 255, 2.0) }; // opacities above 1: clamped colours near 1
+      const VolumeView* view = &one;
+      const BlockMinMaxGrid* grid = &grid1;
+      if (variant == 1) // the general loop: two channels
+      {
+        ChannelTransfer second = ramp(1, 0, 255, 0.5);
+        p.channels.push_back(second);
+        view = &twoView;
+        grid = &grid2;
+      }
+      if (variant == 2)
+        p.interpolation = Interpolation::Nearest;
+      if (variant == 3)
+        p.channels[0].weight = 0; // nothing to see
+      const std::size_t n = std::size_t(p.width) * p.height * 4;
+      std::vector<float> ref(n, -1.f), img(n, -1.f);
+      std::vector<std::uint8_t> bytes(n, 0xAB);
+      std::string err;
+      ASSERT_TRUE(ray_cast(*view, p, grid, ref.data(), nullptr, err)) << err;
+      p.rgba8 = bytes.data();
+      ASSERT_TRUE(ray_cast(*view, p, grid, img.data(), nullptr, err)) << err;
+      EXPECT_EQ(std::memcmp(img.data(), ref.data(), n * sizeof(float)), 0);
+      int bad = 0, full = 0, mid = 0;
+      for (std::size_t i = 0; i < n; ++i)
+      {
+        const double v = img[i], b = bytes[i];
+        const bool ok = v <= 0 ? b == 0 : (v >= 1 ? b == 255 : std::abs(b - 255.0 * v) <= 0.5 + 1e-4);
+        bad += ok ? 0 : 1;
+        full += b == 255 ? 1 : 0;
+        mid += (b > 0 && b < 255) ? 1 : 0;
+      }
+      EXPECT_EQ(bad, 0);
+      if (variant != 3)
+        EXPECT_GT(mid, 0) << "the view must show something";
+      else
+        EXPECT_EQ(mid + full, 0);
+    }
+}
+
 // The pinhole camera: every pixel's ray passes through the eye, the image centre looks at the
 // target, the field of view spans the requested angle, up is up; bad arguments are refused.
 TEST(RayCaster, PinholeCameraRaysMeetAtTheEye)
