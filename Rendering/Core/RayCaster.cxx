@@ -178,6 +178,18 @@ inline bool setup_ray(const RayCastParams& P, const V3& lo, const V3& hi, int x,
   return true;
 }
 
+// Runs f(0), ..., f(n - 1) at once, f(0) on the calling thread, and waits for all of them.
+template <class F>
+void on_threads(int n, const F& f)
+{
+  std::vector<std::thread> pool;
+  for (int t = 1; t < n; ++t)
+    pool.emplace_back([&f, t] { f(t); });
+  f(0);
+  for (auto& th : pool)
+    th.join();
+}
+
 // Per pixel, the span [enter, exit] of ray parameters t (o + t d, see setup_ray) where the
 // pixel's ray may be inside a block that is not empty; enter > exit (+inf, -inf) where it
 // certainly meets none. Each such block's box (its cells, widened by `slack` voxels) is
@@ -359,14 +371,7 @@ std::vector<float> block_spans(const RayCastParams& P, const std::vector<std::ui
           one(bi, bj, bk);
     failures[std::size_t(t)] = failed ? 1 : 0;
   };
-  {
-    std::vector<std::thread> pool;
-    for (int t = 1; t < T; ++t)
-      pool.emplace_back(project, t);
-    project(0);
-    for (auto& th : pool)
-      th.join();
-  }
+  on_threads(T, project);
   double area = 0;
   for (int t = 0; t < T; ++t)
   {
@@ -401,14 +406,7 @@ std::vector<float> block_spans(const RayCastParams& P, const std::vector<std::ui
         }
       }
   };
-  {
-    std::vector<std::thread> pool;
-    for (int t = 1; t < TR; ++t)
-      pool.emplace_back(raster, t);
-    raster(0);
-    for (auto& th : pool)
-      th.join();
-  }
+  on_threads(TR, raster);
   return span;
 }
 
@@ -1368,12 +1366,7 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
       if (T.skipMaximum)
         ctx.blockMaxF = T.blockMaxF.data();
     }
-    std::vector<std::thread> pool;
-    for (int t = 1; t < threads; ++t)
-      pool.emplace_back([&, t] { R.march_fast(fast, ctx, nextRow, rgba, perThread[t]); });
-    R.march_fast(fast, ctx, nextRow, rgba, perThread[0]);
-    for (auto& th : pool)
-      th.join();
+    on_threads(threads, [&](int t) { R.march_fast(fast, ctx, nextRow, rgba, perThread[std::size_t(t)]); });
   }
   else
   dispatch_scalar_type(volume.type, [&](auto tag) {
@@ -1381,12 +1374,7 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
     Sampler<T> S{ static_cast<const T*>(volume.data), volume.dims[0], volume.dims[1], volume.dims[2],
       volume.components, std::size_t(volume.dims[0]) * volume.components,
       std::size_t(volume.dims[0]) * volume.dims[1] * volume.components };
-    std::vector<std::thread> pool;
-    for (int t = 1; t < threads; ++t)
-      pool.emplace_back([&, t] { R.render_rows(S, nextRow, rgba, perThread[t]); });
-    R.render_rows(S, nextRow, rgba, perThread[0]);
-    for (auto& th : pool)
-      th.join();
+    on_threads(threads, [&](int t) { R.render_rows(S, nextRow, rgba, perThread[std::size_t(t)]); });
   });
   for (const RayCastStats& s : perThread)
   {
