@@ -451,8 +451,7 @@ struct SkipTables
 
 struct RayCastCache::State
 {
-  bool valid = false;
-  std::uint64_t serial = 0;
+  std::uint64_t serial = 0; // of the grid the tables come from; 0: none (no grid has serial 0)
   std::vector<double> signature;
   SkipTables tables;
   std::uint64_t hits = 0, misses = 0;
@@ -465,7 +464,7 @@ RayCastCache::RayCastCache()
 RayCastCache::~RayCastCache() = default;
 void RayCastCache::clear()
 {
-  this->S->valid = false;
+  this->S->serial = 0;
   this->S->tables = SkipTables();
 }
 std::uint64_t RayCastCache::hits() const
@@ -1110,23 +1109,19 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
     if (P.cache)
     {
       RayCastCache::State& cs = P.cache->state();
-      reuse = cs.valid && cs.serial == grid->serial() && cs.signature == signature;
+      reuse = cs.serial == grid->serial() && cs.signature == signature;
       ++(reuse ? cs.hits : cs.misses);
       if (!reuse)
       {
         cs.tables = SkipTables();
         cs.serial = grid->serial();
         cs.signature = signature;
-        cs.valid = true;
       }
       R.tables = &cs.tables;
     }
+    // Reused: the tables are those of an earlier frame with the same grid and transfer functions.
     SkipTables& T = *R.tables;
-    if (reuse)
-    {
-      // The tables are those of an earlier frame with the same grid and transfer functions.
-    }
-    else if (P.blend == BlendMode::Composite)
+    if (!reuse && P.blend == BlendMode::Composite)
     {
       // Widened by a hair: the fast kernel computes values and table entries in single
       // precision, and a block must only be skipped when no rounding can make it visible.
@@ -1154,7 +1149,7 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
             if (T.visibleBlocks[(std::size_t(bk) * R.bdy + bj) * R.bdx + bi])
               T.macroVisible[(std::size_t(bk >> 2) * R.mdy + (bj >> 2)) * R.mdx + (bi >> 2)] = 1;
     }
-    else if (P.blend == BlendMode::Maximum)
+    else if (!reuse && P.blend == BlendMode::Maximum)
     {
       const std::size_t nb = grid->block_count();
       const int nch = int(R.channels.size());
