@@ -413,8 +413,12 @@ std::string check_local_geometry(const std::vector<std::int32_t>& R, const int d
   const std::vector<std::uint8_t>& M, std::uint64_t* tests = nullptr)
 {
   const int nx = dims[0], ny = dims[1], nz = dims[2];
-  const iv::Geo g{ { nx, ny, nz }, { nx + 1, ny + 1, nz + 1 }, R.data(), M.data(), nullptr };
-  auto voxel = [&](int x, int y, int z) { return g.region(x, y, z); };
+  const iv::Geo g{ { nx, ny, nz }, { nx + 1, ny + 1, nz + 1 }, M.data() };
+  auto voxel = [&](int x, int y, int z) {
+    if (x < 0 || y < 0 || z < 0 || x >= nx || y >= ny || z >= nz)
+      return std::int32_t(0);
+    return R[std::size_t(x) + std::size_t(nx) * (std::size_t(y) + std::size_t(ny) * std::size_t(z))];
+  };
   std::uint64_t count = 0;
   for (int z = 0; z <= nz; ++z)
     for (int y = 0; y <= ny; ++y)

@@ -19,15 +19,17 @@
 //   noise        an independent uniform label in 0..alphabet-1 per voxel (hashed, deterministic).
 // Then, on the same data in this one process, each stage `repeats` times (outputs allocated
 // afresh each run, as a caller would; the first run of each stage is the one whose memory is
-// measured): label_regions (6-connected components), compute_intervoxel_matrix with 1 thread and
-// with threads = 0 (all cores), MinimalMap::build (taking over the region image and the matrix,
-// as vtkVoxxCMapSegmenter does: no copy inside the timing), region_topology, and once the cell counts (CombinatorialMap3::count_cells, 0..3).
+// measured): label_regions (6-connected components into an int32 region image: timed beside
+// scipy's labelling, then freed; the map does not need it), intervoxel_matrix_of_labels with 1
+// thread and with threads = 0 (all cores), MinimalMap::build_from_labels (taking the matrix,
+// reading the labels), region_topology (from the map's matrix, no region image), and once the
+// cell counts (CombinatorialMap3::count_cells, 0..3).
 // Memory (blocks of 1 MiB and more mapped on their own, so that a freed one leaves the resident
 // size): VmRSS after the input exists is the baseline; before each stage's first run the peak
-// (VmHWM) is reset (clear_refs 5); the pipeline peak is the largest stage peak, and "beyond the
-// input" is that minus the baseline, per voxel. The timing repeats of the build keep a second
-// map alive and are not part of any memory figure. "beyond_region_image" is the same from the
-// matrix pass on, over the input plus the int32 region image (what the map itself costs).
+// (VmHWM) is reset (clear_refs 5); the pipeline peak is the largest peak of the matrix, build
+// and topology stages (label_regions, not part of the way to the map, is reported on its own),
+// and "beyond the input" is that minus the baseline, per voxel. The timing repeats of the build
+// keep a second map alive and are not part of any memory figure.
 // --max-darts auto caps MapOptions::maximumDarts at what half of MemAvailable holds at the build's
 // measured cost per dart (kBuildBytesPerDart, temporaries included), so that a map too big for
 // the machine is refused by the library's own check rather than killed by the kernel; the
@@ -291,21 +293,16 @@ int run_labels(const Args& a)
   const bool peakOk = reset_peak_rss();
   std::string error;
 
-  // 1. 6-connected components.
+  // 1. 6-connected components (for the comparison with scipy; freed again).
   Stage sLabel;
-  std::vector<std::int32_t> regions;
   std::int32_t N = 0;
-  run_stage(sLabel, repeats, [&](int r) {
+  run_stage(sLabel, repeats, [&](int) {
     std::vector<std::int32_t> out;
     std::int32_t count = 0;
     const voxx::MapStatus st = voxx::label_regions(labels.data(), dims, out, count, opt);
     if (!st.ok)
       error = "label_regions: " + st.message;
-    if (r == 0)
-    {
-      regions = std::move(out);
-      N = count;
-    }
+    N = count;
     return st.ok;
   });
   // 2. Intervoxel matrix, 1 thread then all cores (the matrix of the last kept).
@@ -317,9 +314,9 @@ int run_labels(const Args& a)
     Stage& st = pass == 0 ? sM1 : sM0;
     ok = run_stage(st, repeats, [&](int r) {
       std::vector<std::uint8_t> m;
-      const voxx::MapStatus s = voxx::compute_intervoxel_matrix(regions.data(), dims, m, pass == 0 ? opt1 : opt0);
+      const voxx::MapStatus s = voxx::intervoxel_matrix_of_labels(labels.data(), dims, m, pass == 0 ? opt1 : opt0);
       if (!s.ok)
-        error = "compute_intervoxel_matrix: " + s.message;
+        error = "intervoxel_matrix_of_labels: " + s.message;
       if (pass == 1 && r == 0)
         matrix = std::move(m);
       return s.ok;
@@ -335,7 +332,7 @@ int run_labels(const Args& a)
   if (ok)
   {
     run_stage(sBuild, 1, [&](int) {
-      const voxx::MapStatus s = map.build(std::move(regions), N, dims, std::move(matrix), opt);
+      const voxx::MapStatus s = map.build_from_labels(labels.data(), dims, std::move(matrix), opt);
       mapOk = s.ok;
       mapError = s.message;
       return s.ok;
@@ -351,10 +348,9 @@ int run_labels(const Args& a)
     for (int r = 1; r < repeats; ++r)
     {
       voxx::MinimalMap other;
-      std::vector<std::uint8_t> m = matrixKeep;
-      std::vector<std::int32_t> rr = map.regions();
+      std::vector<std::uint8_t> m = matrixKeep; // the map's matrix: the same map again
       const double t = now();
-      other.build(std::move(rr), N, dims, std::move(m), opt);
+      other.build_from_labels(labels.data(), dims, std::move(m), opt);
       sBuild.seconds.push_back(now() - t);
     }
     std::vector<std::uint8_t>().swap(matrixKeep);
@@ -376,16 +372,12 @@ int run_labels(const Args& a)
       return true;
     });
 
+  // The way from the labels to the map and its topology: matrix, build, topology.
   long pipelinePeakKiB = 0;
-  for (const Stage* st : { &sLabel, &sM1, &sM0, &sBuild, &sTopo })
+  for (const Stage* st : { &sM1, &sM0, &sBuild, &sTopo })
     pipelinePeakKiB = std::max(pipelinePeakKiB, st->hwmKiB);
   const double pipelineExtraMiB = (pipelinePeakKiB - baseKiB) / 1024.0;
-  // From the region image on (matrix, map, topology): the peak over what existed before the
-  // matrix pass (the input labels and the int32 region image).
-  long mapPeakKiB = 0;
-  for (const Stage* st : { &sM1, &sM0, &sBuild, &sTopo })
-    mapPeakKiB = std::max(mapPeakKiB, st->hwmKiB);
-  const double mapExtraMiB = sM1.seconds.empty() ? 0.0 : (mapPeakKiB - sM1.beforeKiB) / 1024.0;
+  const double labelExtraMiB = (sLabel.hwmKiB - baseKiB) / 1024.0;
 
   // Topology summary.
   std::int64_t sumB1 = 0, sumB2 = 0, enclosed = 0, withTunnels = 0, withCavities = 0;
@@ -435,10 +427,10 @@ int run_labels(const Args& a)
     (long long)withCavities, (long long)enclosed, depthMax);
   std::printf(" \"memory\": {\"peak_valid\": %s, \"baseline_rss_mib\": %.1f, \"pipeline_peak_rss_mib\": %.1f, "
               "\"pipeline_extra_mib\": %.1f, \"extra_bytes_per_voxel\": %.2f, "
-              "\"beyond_region_image_bytes_per_voxel\": %.2f, \"build_extra_bytes_per_voxel\": %.2f, "
+              "\"label_regions_extra_bytes_per_voxel\": %.2f, \"build_extra_bytes_per_voxel\": %.2f, "
               "\"retained_after_build_mib\": %.1f}}\n",
     peakOk ? "true" : "false", baseKiB / 1024.0, pipelinePeakKiB / 1024.0, pipelineExtraMiB,
-    pipelineExtraMiB * 1048576.0 / double(voxels), mapExtraMiB * 1048576.0 / double(voxels),
+    pipelineExtraMiB * 1048576.0 / double(voxels), labelExtraMiB * 1048576.0 / double(voxels),
     sBuild.peakExtraMiB * 1048576.0 / double(voxels),
     mapRetainedKiB / 1024.0);
   return 0;

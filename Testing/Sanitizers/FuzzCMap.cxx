@@ -80,6 +80,28 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   std::string v = map.check_valid();
   if (!v.empty())
     fail("invalid map:", v);
+  {
+    // The labels' way (no region image) gives the same matrix and map, and the map's own matrix
+    // builds it again.
+    std::vector<std::uint8_t> fromLabels;
+    if (!voxx::intervoxel_matrix_of_labels(labels.data(), dims, fromLabels).ok || fromLabels != matrix)
+      fail("matrix of the labels differs from the region image's");
+    voxx::MinimalMap other, again;
+    if (!other.build_from_labels(labels.data(), dims, fromLabels).ok)
+      fail("build from labels failed");
+    if (!again.build_from_labels(labels.data(), dims, other.matrix()).ok)
+      fail("build from the map's matrix failed");
+    for (const voxx::MinimalMap* m : { &other, &again })
+    {
+      if (m->map().capacity() != map.map().capacity() || m->matrix() != map.matrix() ||
+        m->faces().size() != map.faces().size())
+        fail("the labels' map differs from the region image's");
+      for (voxx::Dart d = 0; d < map.map().capacity(); ++d)
+        if (m->map().beta1(d) != map.map().beta1(d) || m->map().beta2(d) != map.map().beta2(d) ||
+          m->map().beta3(d) != map.map().beta3(d) || m->map().region(d) != map.map().region(d))
+          fail("the labels' map differs from the region image's at a dart");
+    }
+  }
   if (map.map().count_cells(2) != map.faces().size())
     fail("faces are not single 2-cells");
   {

@@ -10,8 +10,9 @@ repository root, after `ninja -C build voxx-bench-cmap`:
 Label volumes: N^3 uint16 (N = 128, 256, 512) of three scenes: `few` (8 nested and overlapping
 ellipsoids), `voronoi1000` (Voronoi cells of 1000 jittered-grid seeds), `noise` (a uniform random
 label in 0..3 per voxel). Each case is one fresh process of `voxx-bench-cmap labels` (volume made
-in the process; label_regions, compute_intervoxel_matrix with 1 thread and with all cores,
-MinimalMap::build, region_topology, each timed --repeats times, median; darts at levels 0-3,
+in the process; label_regions (for the comparison with scipy), intervoxel_matrix_of_labels with
+1 thread and with all cores, MinimalMap::build_from_labels, region_topology (the way from the
+labels to the map: no region image), each timed --repeats times, median; darts at levels 0-3,
 cells, regions, peak memory per stage; a map over the dart limit is refused and reported). The
 program writes its labels to a raw file; then a fresh `/usr/bin/python3` process times scipy on
 exactly those labels:
@@ -187,7 +188,7 @@ def plot(doc, out_dir):
         ("matrix, all cores", lambda r: r["stages"]["matrix_threads0"]["seconds_median"], "-s"),
         ("MinimalMap::build", lambda r: r["stages"]["build"]["seconds_median"], "-^"),
         ("region_topology", lambda r: r["stages"]["topology"]["seconds_median"] if r["map_ok"] else None, "-v"),
-        ("ours: labels + matrix + map", lambda r: total_map_seconds(r), "-D"),
+        ("ours: labels to map (matrix + build)", lambda r: total_map_seconds(r), "-D"),
         ("scipy.ndimage.label, all labels", lambda r: r.get("scipy", {}).get("all_labels", {}).get("seconds_median"), ":P"),
         ("scipy.ndimage.label, one mask", lambda r: r.get("scipy", {}).get("one_mask", {}).get("seconds_median"), ":X"),
     ]
@@ -331,12 +332,15 @@ def plot(doc, out_dir):
 
 # ---- report ----------------------------------------------------------------------------------
 def total_map_seconds(r):
-    """Label image to minimal map: label_regions + matrix (all cores) + build (None if refused)."""
+    """Label image to minimal map: matrix of the labels (all cores) + build (None if refused).
+    Runs before 2026-12-15 20:30 went through label_regions and its region image first."""
     if not r["map_ok"]:
         return None
     s = r["stages"]
-    return (s["label_regions"]["seconds_median"] + s["matrix_threads0"]["seconds_median"] +
-            s["build"]["seconds_median"])
+    if "label_regions_extra_bytes_per_voxel" not in r["memory"]:
+        return (s["label_regions"]["seconds_median"] + s["matrix_threads0"]["seconds_median"] +
+                s["build"]["seconds_median"])
+    return s["matrix_threads0"]["seconds_median"] + s["build"]["seconds_median"]
 
 
 def verdicts(doc):
@@ -359,8 +363,8 @@ def verdicts(doc):
         if r["map_ok"]:
             tot = total_map_seconds(r)
             b = r["stages"]["build"]["seconds_median"]
-            out.append("- Minimal map of 256^3 with %d regions under %g s: label image to map (label_regions + "
-                       "matrix + build) %.2f s: **%s**; MinimalMap::build alone %.2f s: %s." % (
+            out.append("- Minimal map of 256^3 with %d regions under %g s: label image to map (matrix of the "
+                       "labels + build) %.2f s: **%s**; MinimalMap::build_from_labels alone %.2f s: %s." % (
                            r["regions"], TARGET_MAP_SECONDS, tot, "met" if tot < TARGET_MAP_SECONDS else "not met",
                            b, "met" if b < TARGET_MAP_SECONDS else "not met"))
         else:
@@ -370,19 +374,18 @@ def verdicts(doc):
     rows = [r for r in res if r["memory"]["peak_valid"]]
     if rows:
         met = [r for r in rows if r["memory"]["extra_bytes_per_voxel"] <= TARGET_EXTRA_BPV]
-        out.append("- Memory beyond the input <= %g bytes/voxel (whole pipeline, peak RSS over the uint16 labels): "
+        out.append("- Memory beyond the input <= %g bytes/voxel (labels to map and topology: matrix, build, "
+                   "topology; peak RSS over the uint16 labels): "
                    "**%s**: met in %d of %d cases (%s)." % (
                        TARGET_EXTRA_BPV, "met" if len(met) == len(rows) else "not met", len(met), len(rows),
                        ", ".join("%s %d^3 %.1f" % (r["scene"], r["n"], r["memory"]["extra_bytes_per_voxel"])
                                  for r in rows)))
-        key = "beyond_region_image_bytes_per_voxel"
-        rows2 = [r for r in rows if key in r["memory"]]
-        met2 = [r for r in rows2 if r["memory"][key] <= TARGET_EXTRA_BPV]
-        if rows2:
-            out.append("- The same counting the int32 region image as the input (matrix + map + topology over "
-                       "labels and region image): **%s**: met in %d of %d cases (%s)." % (
-                           "met" if len(met2) == len(rows2) else "not met", len(met2), len(rows2),
-                           ", ".join("%s %d^3 %.1f" % (r["scene"], r["n"], r["memory"][key]) for r in rows2)))
+        big = [r for r in rows if r["n"] >= 256 and r["map_ok"]]
+        if big:
+            metb = [r for r in big if r["memory"]["extra_bytes_per_voxel"] <= TARGET_EXTRA_BPV]
+            out.append("- The same on the maps of 256^3 and 512^3 (the 128^3 maps are large beside their "
+                       "voxels, the noise maps are refused above 128^3): **%s**: met in %d of %d cases." % (
+                           "met" if len(metb) == len(big) else "not met", len(metb), len(big)))
     seg = doc["segmentation"]
     hi = [c for c in seg if c["sweep"] == "snr" and (c["snr"] is None or c["snr"] >= 5)]
     for split in (False, True):
@@ -441,9 +444,11 @@ def write_markdown(doc, path):
         "",
         "- One fresh process of `voxx-bench-cmap labels` per case: an N^3 uint16 label volume made in the process "
         "(untimed): " + "; ".join("`%s` %s" % (k, SCENE_DESC[k]) for k in SCENES) + ". In that process, on the same "
-        "data: `label_regions` (6-connected components of equal labels, int32 region image), "
-        "`compute_intervoxel_matrix` with 1 thread and with all cores (`numberOfThreads = 0`), `MinimalMap::build` "
-        "(the matrix moved in), `region_topology`, each run %d time(s) (noise from 128^3: once), median; outputs are "
+        "data: `label_regions` (6-connected components of equal labels into an int32 region image: timed for the "
+        "comparison with scipy, then freed; the map does not need it), `intervoxel_matrix_of_labels` with 1 thread "
+        "and with all cores (`numberOfThreads = 0`), `MinimalMap::build_from_labels` (the matrix moved in, the "
+        "labels read), `region_topology` (from the map's matrix), each run %d time(s) (noise from 128^3: once), "
+        "median; outputs are "
         "allocated afresh every run. Throughput = N^3 / time. Cells: `count_cells(0..3)` of the built map, once." % doc["repeats"],
         "- Darts: level 0 = 24 per voxel, levels 1-2 from the matrix (`counts()`), level 3 = the minimal map "
         "(when refused: the count the library's refusal names). `--max-darts auto`: the dart limit is the library "
@@ -454,12 +459,12 @@ def write_markdown(doc, path):
         "freed block leaves the resident size: without it glibc kept an earlier repeat's freed output and the next "
         "stage's peak counted it; runs before 2026-12-15 08:28 were measured so): VmRSS with only the input labels "
         "in memory is the baseline; before the first run of each "
-        "stage the peak (VmHWM) is reset (`/proc/self/clear_refs`); the pipeline peak is the largest stage "
-        "peak. *Beyond the input* = pipeline peak - baseline, per voxel: it holds the int32 region image "
-        "(4 B/voxel) that label_regions returns, the matrix ((N+1)^3 bytes), and the build's copies and "
-        "temporaries. *Beyond the region image* = the same from the matrix pass on, over the input labels "
-        "plus the region image (what the matrix and the map cost). *Build* = the build's own peak over what "
-        "existed before it (labels, region image, matrix).",
+        "stage the peak (VmHWM) is reset (`/proc/self/clear_refs`); the pipeline peak is the largest peak of "
+        "the matrix, build and topology stages. *Beyond the input* = pipeline peak - baseline, per voxel: the "
+        "matrix ((N+1)^3 bytes), the build's face ids (4 B a surfel), rank index and dart tables, and the map. "
+        "*label_regions* = that stage's own peak over the input (its int32 region image), not part of the way "
+        "to the map. *Build* = the build's own peak over what existed before it (labels, matrix). Runs before "
+        "2026-12-15 20:30 made the map from label_regions' region image (4 B/voxel more) and counted it.",
         "- scipy (a fresh `/usr/bin/python3` process on the raw labels the benchmark wrote): **all labels** = "
         "`find_objects(labels + 1)` (one bounding box per label value, background value 0 included), then "
         "`ndimage.label(labels[box] == value)` for every value, default structure (6-connectivity): the same "
@@ -467,12 +472,12 @@ def write_markdown(doc, path):
         "`ndimage.label(labels != 0)` on the whole volume: a single binary pass, the usual "
         "connected-component benchmark, shown as a lower bound (not the same partition). scipy labels only; "
         "it has no intervoxel matrix, map or topology: compare *scipy all labels* with our `label_regions` "
-        "(the same work) and with *ours: labels + matrix + map* (what the map costs on top).",
+        "(the same work) and with *ours: labels to map* (matrix of the labels + build: the whole way to the map, which needs no labelling first).",
         "",
         "## Label volumes",
         "",
         "| scene | N^3 | regions | label_regions s | matrix 1 thr s (M vox/s) | matrix all s (M vox/s) | build s "
-        "| topology s | labels+matrix+map s | scipy all labels s | scipy one mask s |",
+        "| topology s | labels to map s (matrix + build) | scipy all labels s | scipy one mask s |",
         "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     res = sorted(doc["labels"], key=lambda r: (SCENES.index(r["scene"]), r["n"]))
@@ -493,7 +498,7 @@ def write_markdown(doc, path):
     lines += [
         "",
         "| scene | N^3 | darts L0 | L1 | L2 | L3 (minimal) | vertices / edges / faces / volumes | "
-        "beyond input B/voxel | beyond region image B/voxel | build B/voxel | label_regions / matrix / build "
+        "beyond input B/voxel | label_regions B/voxel | build B/voxel | label_regions / matrix / build "
         "peak MiB | scipy all / one peak MiB |",
         "|---|---:|---:|---:|---:|---:|---|---:|---:|---:|---|---|",
     ]
@@ -507,8 +512,8 @@ def write_markdown(doc, path):
             r["scene"], r["n"], d["level0"], d["level1"], d["level2"], l3,
             "%d / %d / %d / %d" % (c["vertices"], c["edges"], c["faces"], c["volumes"]) if c["counted"] else "-",
             r["memory"]["extra_bytes_per_voxel"],
-            ("%.1f" % r["memory"]["beyond_region_image_bytes_per_voxel"])
-            if "beyond_region_image_bytes_per_voxel" in r["memory"] else "-",
+            ("%.1f" % r["memory"]["label_regions_extra_bytes_per_voxel"])
+            if "label_regions_extra_bytes_per_voxel" in r["memory"] else "-",
             r["memory"]["build_extra_bytes_per_voxel"],
             s["label_regions"]["peak_extra_mib"], s["matrix_threads0"]["peak_extra_mib"],
             s["build"]["peak_extra_mib"],

@@ -12,7 +12,7 @@
 // templates on the geometry G they query, which must provide
 //   bool remaining(const int p[3], int a) const      linel (p, a) is a map edge
 //   bool surfel_present(const int q[3], int nrm) const  surfel (q, nrm) separates two regions
-// Geo answers from a whole intervoxel matrix (and the map builder's fictive bits); Neighbourhood
+// Geo answers from a whole intervoxel matrix; Neighbourhood
 // answers from the eight voxels around one pointel, which is all the vertex test of that pointel
 // ever asks about (every linel and surfel it tests contains the pointel).
 //
@@ -36,10 +36,16 @@ enum MatrixBits : std::uint8_t
   kFaceX = 1u << 0, // surfel (p, x) separates two regions
   kFaceY = 1u << 1,
   kFaceZ = 1u << 2,
-  kEdgeX = 1u << 3, // linel (p, x) is an edge of the minimal map (degree >= 3; fictive excluded)
+  // Linel (p, x) is an edge of the minimal map. In the matrix of the image
+  // (compute_intervoxel_matrix): the linels where three or four surfels meet. In the matrix of a
+  // built map (MinimalMap::matrix()): every edge of the map, the fictive ones (two surfels of one
+  // face meet there: a degree-2 linel with its edge bit set) included.
+  kEdgeX = 1u << 3,
   kEdgeY = 1u << 4,
   kEdgeZ = 1u << 5,
-  kVertex = 1u << 6 // pointel p is a vertex of the minimal map (fictive edges excluded)
+  // Pointel p is a vertex: of the map without fictive edges in the image's matrix, of the map
+  // itself in a built map's matrix.
+  kVertex = 1u << 6
 };
 
 namespace intervoxel
@@ -53,10 +59,15 @@ namespace intervoxel
 // the pointel's edge degree over its six linels (three leaving along +x, +y, +z, three arriving)
 // is neither 0 nor 2. `two` is set where that degree is 2 and the pointel is not inside a straight
 // run of one edge (those pointels take the exact test, needs_vertex); `degree` is the degree.
+// Every comparison is between two face-adjacent voxels, so the bits are the same whether the
+// values are region ids or the labels the regions were made from (6-connected components of
+// equal labels: two face-adjacent voxels have equal labels exactly when they share a region).
 // Branch-free integer arithmetic: the CPU's row loop (MinimalMap.cxx, matrix_row) inlines it and
 // the compiler vectorises that loop; the GPU calls it once per thread.
-VOXX_HOST_DEVICE static inline std::uint8_t pointel_bits(std::int32_t a, std::int32_t a0, std::int32_t b,
-  std::int32_t b0, std::int32_t c, std::int32_t c0, std::int32_t d, std::int32_t d0,
+// T is any integer type the values are compared in (only == and != are used): int32 region ids,
+// or labels widened so that the value standing for "outside" is none of theirs.
+template <class T>
+VOXX_HOST_DEVICE static inline std::uint8_t pointel_bits(T a, T a0, T b, T b0, T c, T c0, T d, T d0,
   std::int32_t& two, std::int32_t& degree)
 {
   static_assert(kFaceX == 1 && kFaceY == 2 && kFaceZ == 4 && kEdgeX == 8 && kEdgeY == 16 &&
@@ -89,23 +100,13 @@ VOXX_HOST_DEVICE static inline std::uint8_t pointel_bits(std::int32_t a, std::in
 
 // ---------------------------------------------------------------------------------------------
 // Intervoxel geometry over a whole image and its matrix (the CPU's matrix pass and map builder).
-// Members used only on the host (R, region, coords, ...) are kept beside the ones the vertex
-// test needs so that the builder keeps one geometry object.
+// The map edges are the matrix's edge bits: while the builder runs they include the candidate
+// fictive edges it has marked, and in a built map's matrix the fictive edges it kept.
 struct Geo
 {
   int n[3];
   int P[3];
-  const std::int32_t* R;
   const std::uint8_t* M; // matrix
-  const std::uint8_t* A; // aux (fictive bits), may be null
-
-  VOXX_HOST_DEVICE std::int32_t region(int x, int y, int z) const
-  {
-    if (x < 0 || y < 0 || z < 0 || x >= n[0] || y >= n[1] || z >= n[2])
-      return 0;
-    return R[std::size_t(x) + std::size_t(n[0]) * (std::size_t(y) + std::size_t(n[1]) * std::size_t(z))];
-  }
-  VOXX_HOST_DEVICE std::int32_t region(const int v[3]) const { return region(v[0], v[1], v[2]); }
   VOXX_HOST_DEVICE bool pointel_ok(const int p[3]) const
   {
     return p[0] >= 0 && p[1] >= 0 && p[2] >= 0 && p[0] < P[0] && p[1] < P[1] && p[2] < P[2];
@@ -121,20 +122,24 @@ struct Geo
     return std::size_t(p[0]) + std::size_t(P[0]) * (std::size_t(p[1]) + std::size_t(P[1]) * std::size_t(p[2]));
   }
   VOXX_HOST_DEVICE bool linel_ok(const int p[3], int a) const { return pointel_ok(p) && p[a] < n[a]; }
-  VOXX_HOST_DEVICE bool kept(const int p[3], int a) const
+  // The surfels around linel (p, a) present in the matrix (0 to 4; see surfel_of).
+  VOXX_HOST_DEVICE int linel_degree(const int p[3], int a) const
   {
-    return linel_ok(p, a) && (M[pidx(p)] & (kEdgeX << a));
-  }
-  VOXX_HOST_DEVICE bool fictive(const int p[3], int a) const
-  {
-    return A && linel_ok(p, a) && (A[pidx(p)] & (1u << a));
+    const int b = (a + 1) % 3, c = (a + 2) % 3;
+    const std::size_t i = pidx(p);
+    const std::size_t sb = b == 0 ? 1 : (b == 1 ? std::size_t(P[0]) : std::size_t(P[0]) * std::size_t(P[1]));
+    const std::size_t sc = c == 0 ? 1 : (c == 1 ? std::size_t(P[0]) : std::size_t(P[0]) * std::size_t(P[1]));
+    return int((M[i] >> b) & 1u) + int((M[i] >> c) & 1u) + (p[b] > 0 ? int((M[i - sb] >> c) & 1u) : 0) +
+      (p[c] > 0 ? int((M[i - sc] >> b) & 1u) : 0);
   }
   VOXX_HOST_DEVICE bool remaining(const int p[3], int a) const
   {
-    if (!linel_ok(p, a))
-      return false;
-    const std::size_t i = pidx(p);
-    return (M[i] & (kEdgeX << a)) || (A && (A[i] & (1u << a)));
+    return linel_ok(p, a) && (M[pidx(p)] & (kEdgeX << a));
+  }
+  // A map edge where only two surfels meet: fictive (they belong to one face).
+  VOXX_HOST_DEVICE bool fictive(const int p[3], int a) const
+  {
+    return remaining(p, a) && linel_degree(p, a) == 2;
   }
   VOXX_HOST_DEVICE bool surfel_present(const int q[3], int nrm) const
   {
@@ -146,7 +151,7 @@ struct Geo
 // The twelve surfels and six linels that contain one pointel, from the eight voxels around it,
 // in local coordinates: the pointel is (1, 1, 1), the voxels around it are (i, j, k) in {0, 1}^3
 // (voxel (1, 1, 1) is the one whose minimum corner is the pointel). It answers exactly what Geo
-// answers on the image's matrix (without fictive bits) for every surfel and linel containing the
+// answers on the image's matrix (as compute_intervoxel_matrix makes it) for every surfel and linel containing the
 // pointel, wherever the pointel lies (outside voxels are region 0 in both), and `false` for any
 // other: the vertex test asks about no other (checked by the tests, which run both on every
 // pointel of many images). The GPU builds one per pointel that takes the exact test, so the test
@@ -386,7 +391,7 @@ VOXX_HOST_DEVICE static int linels_at(const G& g, const int v[3], Test test, Lin
   return m;
 }
 
-// The test of linels_at that keeps the map edges of g (kept, plus fictive where g has them).
+// The test of linels_at that keeps the map edges of g.
 template <class G>
 struct RemainingLinel
 {
@@ -394,8 +399,7 @@ struct RemainingLinel
   VOXX_HOST_DEVICE bool operator()(const int* p, int a) const { return g->remaining(p, a); }
 };
 
-// Whether pointel v must be a vertex given the current map edges (kept, plus fictive when aux is
-// set): any number of edge linels but 2, or 2 linels not joined by every face passing through.
+// Whether pointel v must be a vertex given the current map edges: any number of edge linels but 2, or 2 linels not joined by every face passing through.
 template <class G>
 VOXX_HOST_DEVICE static bool needs_vertex(const G& g, const int v[3])
 {
@@ -436,7 +440,7 @@ VOXX_HOST_DEVICE static inline bool needs_vertex_of_faces(std::uint32_t faces)
 }
 
 // needs_vertex of a pointel from its eight voxels alone (named as in pointel_bits): the same
-// answer as needs_vertex on the image's matrix (fictive bits excluded), see Neighbourhood.
+// answer as needs_vertex on the image's matrix (as compute_intervoxel_matrix makes it), see Neighbourhood.
 VOXX_HOST_DEVICE static inline bool needs_vertex_local(std::int32_t a, std::int32_t a0, std::int32_t b,
   std::int32_t b0, std::int32_t c, std::int32_t c0, std::int32_t d, std::int32_t d0)
 {

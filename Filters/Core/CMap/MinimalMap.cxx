@@ -8,6 +8,8 @@
 #include <atomic>
 #include <numeric>
 #include <thread>
+#include <limits>
+#include <type_traits>
 #include <unordered_map>
 
 namespace voxx
@@ -162,7 +164,7 @@ inline void other_end(const LinelRef& l, const int v[3], int w[3])
 
 // Gives every closed chain of edge linels without a vertex (bit `vertexBit` of vflags) one, at
 // its smallest pointel (the corner of its first linel in scan order). A pointel off the vertices
-// has exactly two remaining linels (kept edges, or fictive ones when g.A is set; any other
+// has exactly two remaining linels (the matrix's edge bits, fictive ones included; any other
 // number makes a vertex), so the chains through such pointels are disjoint paths or loops: the
 // scan starts a walk at each pointel not yet walked that is the lower corner of a remaining
 // linel, and the walk follows the chain until a vertex, a pointel already walked, or its start
@@ -186,7 +188,7 @@ void close_vertexless_loops(const Geo& g, std::uint8_t* vflags, std::uint8_t ver
   const std::size_t P = stride[2] * std::size_t(g.P[2]);
   // Linel (q, a) remains (Geo::remaining on a linear index; its start's coordinate along a is c).
   auto remains = [&](std::size_t q, int a, int c) {
-    return c < g.n[a] && ((g.M[q] & (kEdgeX << a)) || (g.A && (g.A[q] & (1u << a))));
+    return c < g.n[a] && (g.M[q] & (kEdgeX << a));
   };
   auto vertex = [&](std::size_t q) { return (vflags[q] & vertexBit) != 0; };
   auto walked = [&](std::size_t q) { return (marks[q] & markBit) != 0; };
@@ -221,7 +223,7 @@ void close_vertexless_loops(const Geo& g, std::uint8_t* vflags, std::uint8_t ver
   // The matrix pass keeps vertex bits (bit 6) and marks (bit 7) in the matrix itself: then eight
   // bytes are passed over at once when none of them starts a walk (no edge bit, or a vertex, or
   // already walked; most pointels of few regions have no edge, most of noise labels are vertices).
-  const bool wordScan = !g.A && vflags == g.M && marks == g.M && vertexBit == kVertex && markBit == 0x80u;
+  const bool wordScan = vflags == g.M && marks == g.M && vertexBit == kVertex && markBit == 0x80u;
   // Walks the chains that start in [lo, hi) and stay there.
   auto walk_slab = [&](std::size_t lo, std::size_t hi, const std::uint8_t* zBelow) {
     for (std::size_t i = lo; i < hi; ++i) // scan order, x fastest
@@ -241,7 +243,7 @@ void close_vertexless_loops(const Geo& g, std::uint8_t* vflags, std::uint8_t ver
           continue;
         }
       }
-      if (!((g.M[i] & (kEdgeX | kEdgeY | kEdgeZ)) || (g.A && (g.A[i] & 7u))) || vertex(i) || walked(i))
+      if (!(g.M[i] & (kEdgeX | kEdgeY | kEdgeZ)) || vertex(i) || walked(i))
         continue;
       int c0[3];
       g.coords(i, c0);
@@ -414,24 +416,26 @@ constexpr std::uint8_t kWalked = 0x80u;
 // vertex bit where the local edge degree is neither 0 nor 2) for every pointel x of the row. The function
 // is inlined and branch-free, so the compiler vectorises this loop (checked: the matrix pass is
 // as fast as with the arithmetic written out here); the GPU twin calls the same function.
-// A, B, C, D: voxel rows (y, z), (y - 1, z), (y, z - 1), (y - 1, z - 1), each padded with one
-// zero before (x = -1) and after (x = nx); pointel x reads their entries x and x + 1.
-void matrix_row(const std::int32_t* __restrict A, const std::int32_t* __restrict B,
-  const std::int32_t* __restrict C, const std::int32_t* __restrict D, std::uint8_t* __restrict out,
-  int PX)
+// A, B, C, D: voxel rows (y, z), (y - 1, z), (y, z - 1), (y - 1, z - 1), each padded with the
+// outside value before (x = -1) and after (x = nx); pointel x reads their entries x and x + 1.
+template <class W>
+void matrix_row(const W* __restrict A, const W* __restrict B, const W* __restrict C,
+  const W* __restrict D, std::uint8_t* __restrict out, int PX)
 {
   for (int x = 0; x < PX; ++x)
   {
-    const std::int32_t a = A[x + 1], a0 = A[x], b = B[x + 1], b0 = B[x];
-    const std::int32_t c = C[x + 1], c0 = C[x], d = D[x + 1], d0 = D[x];
+    const W a = A[x + 1], a0 = A[x], b = B[x + 1], b0 = B[x];
+    const W c = C[x + 1], c0 = C[x], d = D[x + 1], d0 = D[x];
     std::int32_t t, degree;
     out[x] = std::uint8_t(pointel_bits(a, a0, b, b0, c, c0, d, d0, t, degree));
   }
 }
-} // namespace
 
-MapStatus compute_intervoxel_matrix(const std::int32_t* regions, const int dims[3],
-  std::vector<std::uint8_t>& matrix, const MapOptions& options)
+// The matrix of the image whose voxel values (type T) are compared as W, `outside` standing for
+// the voxels around the image (a value no voxel has).
+template <class T, class W>
+MapStatus matrix_pass(const T* values, W outside, const int dims[3], std::vector<std::uint8_t>& matrix,
+  const MapOptions& options)
 {
   if (dims[0] <= 0 || dims[1] <= 0 || dims[2] <= 0)
     return MapStatus::failure("the image is empty");
@@ -449,12 +453,12 @@ MapStatus compute_intervoxel_matrix(const std::int32_t* regions, const int dims[
   std::atomic<int> planesDone{ 0 };
   std::atomic<bool> abort{ false };
   auto worker = [&](int t) {
-    // Voxel rows padded with one zero before (x = -1) and after (x = nx): pointel x reads
-    // voxels x - 1 and x of each of the four rows around its pointel row.
-    const std::vector<std::int32_t> zeros(std::size_t(nx) + 2, 0);
-    std::vector<std::int32_t> padded[4];
+    // Voxel rows padded with the outside value before (x = -1) and after (x = nx): pointel x
+    // reads voxels x - 1 and x of each of the four rows around its pointel row.
+    const std::vector<W> outsideRow(std::size_t(nx) + 2, outside);
+    std::vector<W> padded[4];
     for (auto& r : padded)
-      r.assign(std::size_t(nx) + 2, 0);
+      r.assign(std::size_t(nx) + 2, outside);
     for (;;)
     {
       const int z = nextPlane.fetch_add(1);
@@ -462,26 +466,24 @@ MapStatus compute_intervoxel_matrix(const std::int32_t* regions, const int dims[
         return;
       for (int y = 0; y < PY; ++y)
       {
-        // A: voxel row (y, z); B: (y - 1, z); C: (y, z - 1); D: (y - 1, z - 1); zeros outside.
-        const std::int32_t* rows[4];
+        // A: voxel row (y, z); B: (y - 1, z); C: (y, z - 1); D: (y - 1, z - 1); outside around.
+        const W* rows[4];
         const int vy[4] = { y, y - 1, y, y - 1 }, vz[4] = { z, z, z - 1, z - 1 };
         for (int k = 0; k < 4; ++k)
         {
           if (vz[k] >= 0 && vz[k] < nz && vy[k] >= 0 && vy[k] < ny)
           {
-            const std::int32_t* src = regions + std::size_t(nx) * (std::size_t(vy[k]) + std::size_t(ny) * std::size_t(vz[k]));
-            std::copy(src, src + nx, padded[k].begin() + 1);
+            const T* src = values + std::size_t(nx) * (std::size_t(vy[k]) + std::size_t(ny) * std::size_t(vz[k]));
+            W* dst = padded[k].data() + 1;
+            for (int x = 0; x < nx; ++x)
+              dst[x] = W(src[x]);
             rows[k] = padded[k].data();
           }
           else
-            rows[k] = zeros.data();
+            rows[k] = outsideRow.data();
         }
-        const std::int32_t* __restrict A = rows[0];
-        const std::int32_t* __restrict B = rows[1];
-        const std::int32_t* __restrict C = rows[2];
-        const std::int32_t* __restrict D = rows[3];
         std::uint8_t* __restrict out = M + std::size_t(PX) * (std::size_t(y) + std::size_t(PY) * std::size_t(z));
-        matrix_row(A, B, C, D, out, PX);
+        matrix_row(rows[0], rows[1], rows[2], rows[3], out, PX);
       }
       const int done = ++planesDone;
       if (t == 0 && options.progress && !options.progress(0.8 * double(done) / double(PZ)))
@@ -505,12 +507,71 @@ MapStatus compute_intervoxel_matrix(const std::int32_t* regions, const int dims[
   // pointel a vertex: both edge linels there bound the same faces. The only degree-2 vertices are
   // those that close vertexless loops: every closed chain of edges without a vertex gets one at
   // its first pointel in scan order.
-  Geo g{ { nx, ny, nz }, { PX, PY, PZ }, regions, M, nullptr };
+  Geo g{ { nx, ny, nz }, { PX, PY, PZ }, M };
   // Loops: bit 7 marks the walked pointels.
   close_vertexless_loops(g, M, kVertex, M, kWalked, threads);
   if (options.progress)
     options.progress(1.0);
   return {};
+}
+
+// How labels of type L are compared in the matrix pass: widened to a type with room for a value
+// no label has (8 and 16 bits: int32, 32 bits: int64), or kept (64 bits) with the outside value
+// found in the image.
+template <class L, bool Wide = (sizeof(L) < 8)>
+struct LabelCompare
+{
+  using type = typename std::conditional<(sizeof(L) < 4), std::int32_t, std::int64_t>::type;
+  static MapStatus outside(const L*, std::size_t, type& v)
+  {
+    v = std::numeric_limits<type>::min(); // below every label widened
+    return {};
+  }
+};
+template <class L>
+struct LabelCompare<L, false>
+{
+  using type = L;
+  static MapStatus outside(const L* labels, std::size_t n, type& v)
+  {
+    L lo = std::numeric_limits<L>::max(), hi = std::numeric_limits<L>::lowest();
+    for (std::size_t i = 0; i < n; ++i)
+    {
+      lo = std::min(lo, labels[i]);
+      hi = std::max(hi, labels[i]);
+    }
+    if (lo > std::numeric_limits<L>::lowest())
+      v = L(lo - 1);
+    else if (hi < std::numeric_limits<L>::max())
+      v = L(hi + 1);
+    else
+      return MapStatus::failure("the 64-bit labels take both the smallest and the largest value of "
+        "their type, which leaves no value to stand for outside the image: relabel the image "
+        "(label_regions) and use compute_intervoxel_matrix");
+    return {};
+  }
+};
+} // namespace
+
+MapStatus compute_intervoxel_matrix(const std::int32_t* regions, const int dims[3],
+  std::vector<std::uint8_t>& matrix, const MapOptions& options)
+{
+  return matrix_pass(regions, std::int32_t(0), dims, matrix, options);
+}
+
+template <class Label>
+MapStatus intervoxel_matrix_of_labels(const Label* labels, const int dims[3],
+  std::vector<std::uint8_t>& matrix, const MapOptions& options)
+{
+  if (dims[0] <= 0 || dims[1] <= 0 || dims[2] <= 0)
+    return MapStatus::failure("the image is empty");
+  using C = LabelCompare<Label>;
+  typename C::type outside;
+  const MapStatus s =
+    C::outside(labels, std::size_t(dims[0]) * std::size_t(dims[1]) * std::size_t(dims[2]), outside);
+  if (!s.ok)
+    return s;
+  return matrix_pass(labels, outside, dims, matrix, options);
 }
 
 MapStatus regions_from_matrix(const std::vector<std::uint8_t>& matrix, const int dims[3],
@@ -583,8 +644,9 @@ private:
   std::size_t mask_ = 0;
 };
 
+namespace
+{
 constexpr std::uint8_t kPopcount3[8] = { 0, 1, 1, 2, 1, 2, 2, 3 };
-constexpr std::size_t kSurfelBlock = 16; // pointels per entry of MinimalMap::surfelBlockBase_
 
 // The face bits (bits 0-2 of each byte) set in the eight matrix bytes packed in w: per-byte sums
 // of the three bits, then the bytes added by one multiplication (no popcount instruction needed;
@@ -596,143 +658,84 @@ inline std::uint32_t face_bits_of_word(std::uint64_t w)
   return std::uint32_t((perByte * kOnes) >> 56);
 }
 
-// Face bits (bits 0-2) of the `count` <= 16 matrix bytes from `m` on, counted.
+// Face bits (bits 0-2) of the `count` matrix bytes from `m` on, counted eight at a time.
 inline std::uint32_t face_bits_in(const std::uint8_t* m, std::size_t count)
 {
-#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
-  std::uint64_t w[2] = { 0, 0 };
-  std::memcpy(w, m, count); // only the bytes asked for are read
-  return face_bits_of_word(w[0]) + face_bits_of_word(w[1]);
-#else
   std::uint32_t c = 0;
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+  for (; count >= 8; count -= 8, m += 8)
+  {
+    std::uint64_t w;
+    std::memcpy(&w, m, 8);
+    c += face_bits_of_word(w);
+  }
+  if (count)
+  {
+    std::uint64_t w = 0;
+    std::memcpy(&w, m, count); // only the bytes asked for are read
+    c += face_bits_of_word(w);
+  }
+#else
   for (std::size_t k = 0; k < count; ++k)
     c += kPopcount3[m[k] & 7u];
-  return c;
 #endif
+  return c;
 }
 
-struct MapBuilder
+// Surfels are numbered in scan order (pointel, then normal). A rank index over the matrix's face
+// bits names the surfel of any pointel: the surfels before each block of 64 pointels (4 bytes per
+// 64 pointels), the rest of the block counted with popcounts.
+struct SurfelRank
 {
-  MinimalMap& m;
-  Geo g;
+  static constexpr std::size_t kBlock = 64;
+  const std::uint8_t* M = nullptr;
+  std::size_t P = 0;
+  std::vector<std::uint32_t> base;
+  std::uint64_t total = 0;
 
-  // The index of present surfel (pointel i, normal nrm) in scan order (pointel, then normal).
-#if defined(__GNUC__)
-  __attribute__((always_inline))
-#endif
-  std::uint32_t surfel_id_at(std::size_t i, int nrm) const
+  // False when there are 2^31 surfels or more.
+  bool build(const std::uint8_t* matrix, std::size_t pointels)
   {
-    const std::size_t start = i & ~(kSurfelBlock - 1), k = i - start;
-    const std::uint8_t* M = m.matrix_.data();
-    std::uint32_t before;
-#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
-    if (start + kSurfelBlock <= m.matrix_.size())
+    M = matrix;
+    P = pointels;
+    base.assign((P + kBlock - 1) / kBlock, 0);
+    total = 0;
+    for (std::size_t b = 0; b < base.size(); ++b)
     {
-      // Two fixed-size loads (inlined), the bytes at and after i masked off.
-      std::uint64_t w0, w1;
-      std::memcpy(&w0, M + start, 8);
-      std::memcpy(&w1, M + start + 8, 8);
-      const std::uint64_t m0 = k >= 8 ? ~0ull : (1ull << (8 * k)) - 1;
-      const std::uint64_t m1 = k > 8 ? (1ull << (8 * (k - 8))) - 1 : 0ull;
-      before = face_bits_of_word(w0 & m0) + face_bits_of_word(w1 & m1);
+      if (total >= 0x7FFFFFFFull)
+        return false;
+      base[b] = std::uint32_t(total);
+      const std::size_t start = b * kBlock;
+      total += face_bits_in(M + start, std::min(kBlock, P - start));
     }
-    else
-#endif
-      before = face_bits_in(M + start, k);
-    return m.surfelBlockBase_[i / kSurfelBlock] + before + kPopcount3[M[i] & ((1u << nrm) - 1u) & 7u];
+    return total < 0x7FFFFFFFull;
   }
-#if defined(__GNUC__)
-  __attribute__((always_inline))
-#endif
-  std::uint32_t surfel_id(const int q[3], int nrm) const { return surfel_id_at(g.pidx(q), nrm); }
+  // The index of present surfel (pointel i, normal nrm).
+  std::uint32_t id(std::size_t i, int nrm) const
+  {
+    const std::size_t start = i & ~(kBlock - 1);
+    return base[i / kBlock] + face_bits_in(M + start, i - start) + kPopcount3[M[i] & ((1u << nrm) - 1u) & 7u];
+  }
 };
 
-MapStatus MinimalMap::build(const std::int32_t* regions, std::int32_t numberOfRegions,
-  const int dims[3], std::vector<std::uint8_t> matrix, const MapOptions& options)
+// The faces of the map: a union-find over the surfels (numbered in scan order) across the linels
+// that are no map edge (no edge bit) where exactly two surfels meet. The parent array is
+// `face` itself: a parent always has the smaller index, so the face ids (numbered by first
+// surfel) are written over it in one ascending pass at the end. Returns the number of faces.
+// With `mark` (the matrix itself) the matrix is given the edge bit of every linel whose union finds both surfels
+// already joined: the candidate fictive edges (a closed loop of joins around a hole of a face,
+// or on a closed surface). Without it (the matrix of a built map, whose fictive edges have
+// their bits) the same faces come out with the same ids: a union that finds both joined changes
+// no set.
+std::size_t face_union_find(const std::uint8_t* M, std::uint8_t* mark, const int dims[3],
+  std::vector<std::int32_t>& face, std::uint64_t surfels, const std::function<bool(double)>& progress,
+  bool& aborted)
 {
-  if (dims[0] <= 0 || dims[1] <= 0 || dims[2] <= 0)
-    return MapStatus::failure("the image is empty");
-  const std::size_t n = std::size_t(dims[0]) * std::size_t(dims[1]) * std::size_t(dims[2]);
-  return build(std::vector<std::int32_t>(regions, regions + n), numberOfRegions, dims,
-    std::move(matrix), options);
-}
-
-MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t numberOfRegions,
-  const int dims[3], std::vector<std::uint8_t> matrix, const MapOptions& options)
-{
-  map_.clear();
-  faces_.clear();
-  counts_ = LevelCounts{};
-  for (int i = 0; i < 3; ++i)
-    dims_[i] = dims[i];
-  numberOfRegions_ = numberOfRegions;
-  const int nx = dims[0], ny = dims[1], nz = dims[2];
-  const int PX = nx + 1, PY = ny + 1, PZ = nz + 1;
-  const std::size_t n = std::size_t(nx) * ny * nz;
-  const std::size_t P = std::size_t(PX) * PY * PZ;
-  if (matrix.size() != P)
-    return MapStatus::failure("the intervoxel matrix does not match the image dimensions");
-  if (PX > 21000)
-    return MapStatus::failure("rows longer than 21000 voxels are not supported");
-  if (regions.size() != n)
-    return MapStatus::failure("the region image does not match the dimensions");
-  regions_ = std::move(regions);
-  matrix_ = std::move(matrix);
-  {
-    // A lower bound of the darts from the matrix alone (each kept linel's slots at its matrix
-    // vertices), so that a map far too large is refused before any work.
-    std::uint64_t bound = 0;
-    const Geo g0{ { nx, ny, nz }, { PX, PY, PZ }, regions_.data(), matrix_.data(), nullptr };
-    for (std::size_t i = 0; i < P; ++i)
-    {
-      if (!(matrix_[i] & kVertex))
-        continue;
-      int v[3];
-      g0.coords(i, v);
-      LinelRef l[6];
-      const int m = linels_at(g0, v, [&](const int* p, int a) { return g0.kept(p, a); }, l);
-      for (int j = 0; j < m; ++j)
-        for (int k = 0; k < 4; ++k)
-          bound += present(g0, l[j].p, l[j].a, k) ? 1u : 0u;
-    }
-    if (bound > options.maximumDarts)
-      return MapStatus::failure("the minimal map would have at least " + std::to_string(bound) +
-        " darts, more than the limit of " + std::to_string(options.maximumDarts) +
-        " (raise MaximumDarts, or segment a smaller or smoother image)");
-  }
-  aux_.assign(P, 0);
-  auto progress = [&](double f) { return !options.progress || options.progress(f); };
-
-  MapBuilder B{ *this, Geo{ { nx, ny, nz }, { PX, PY, PZ }, regions_.data(), matrix_.data(), aux_.data() } };
-  Geo& g = B.g;
-
-  // ---- surfel numbering: surfels in scan order, a base count per block of 16 pointels ----
-  surfelBlockBase_.assign((P + kSurfelBlock - 1) / kSurfelBlock, 0);
-  std::uint64_t surfels = 0;
-  for (std::size_t b = 0; b < surfelBlockBase_.size(); ++b)
-  {
-    if (surfels >= 0x7FFFFFFFull)
-      return MapStatus::failure("too many boundary surfels for this build");
-    surfelBlockBase_[b] = std::uint32_t(surfels);
-    const std::size_t start = b * kSurfelBlock;
-    surfels += face_bits_in(matrix_.data() + start, std::min(kSurfelBlock, P - start));
-  }
-  counts_.surfels = surfels;
-  counts_.level0 = 24ull * n;
-  counts_.level1 = 8ull * surfels;
-  if (surfels >= 0x7FFFFFFFull)
-    return MapStatus::failure("too many boundary surfels for this build");
-  if (!progress(0.05))
-    return MapStatus{ false, true, "aborted" };
-
-  // ---- faces: union-find over surfels across linels of degree 2; a union that finds both
-  // surfels already joined marks the linel as a candidate fictive edge ----
+  const int PX = dims[0] + 1, PY = dims[1] + 1, PZ = dims[2] + 1;
   const std::size_t stride[3] = { 1, std::size_t(PX), std::size_t(PX) * std::size_t(PY) };
-  // The union-find lives in surfelFace_ itself (a parent always has the smaller index, so the
-  // face ids can be written over it in one ascending pass afterwards).
-  surfelFace_.resize(surfels);
-  std::iota(surfelFace_.begin(), surfelFace_.end(), 0);
-  std::int32_t* parent = surfelFace_.data();
+  face.resize(std::size_t(surfels));
+  std::iota(face.begin(), face.end(), 0);
+  std::int32_t* parent = face.data();
   auto find = [&](std::uint32_t i) {
     while (std::uint32_t(parent[i]) != i)
     {
@@ -748,10 +751,14 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
   const std::size_t planeN = std::size_t(PX) * std::size_t(PY);
   std::vector<std::uint32_t> planeBase(2 * planeN);
   std::uint32_t run = 0;
+  aborted = false;
   for (int z = 0; z < PZ; ++z)
   {
-    if ((z & 15) == 0 && !progress(0.05 + 0.25 * double(z) / double(PZ)))
-      return MapStatus{ false, true, "aborted" };
+    if ((z & 15) == 0 && progress && !progress(double(z) / double(PZ)))
+    {
+      aborted = true;
+      return 0;
+    }
     std::uint32_t* cur = planeBase.data() + std::size_t(z & 1) * planeN;
     const std::uint32_t* prev = planeBase.data() + std::size_t((z + 1) & 1) * planeN;
     for (int y = 0; y < PY; ++y)
@@ -761,11 +768,11 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
       {
         const int p[3] = { x, y, z };
         const std::size_t pi = row * std::size_t(PX) + std::size_t(x);
-        const std::uint8_t mp = matrix_[pi];
+        const std::uint8_t mp = M[pi];
         // The surfels around the linels at p are face bits of p, p - e_x, p - e_y and p - e_z:
         // most pointels (inside regions) have none, and are passed over at once.
-        const std::uint8_t around = std::uint8_t(mp | (x > 0 ? matrix_[pi - 1] : 0) |
-          (y > 0 ? matrix_[pi - stride[1]] : 0) | (z > 0 ? matrix_[pi - stride[2]] : 0));
+        const std::uint8_t around = std::uint8_t(mp | (x > 0 ? M[pi - 1] : 0) |
+          (y > 0 ? M[pi - stride[1]] : 0) | (z > 0 ? M[pi - stride[2]] : 0));
         if (!(around & (kFaceX | kFaceY | kFaceZ)))
           continue; // no face bit here either: `run` does not move
         const std::size_t li = std::size_t(x) + std::size_t(PX) * std::size_t(y);
@@ -775,6 +782,7 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
         auto id = [](std::uint32_t base, std::uint8_t m, int nrm) {
           return base + kPopcount3[m & ((1u << nrm) - 1u) & 7u];
         };
+        std::uint8_t marks = 0;
         for (int a = 0; a < 3; ++a)
         {
           if (p[a] >= dims[a] || (mp & (kEdgeX << a)))
@@ -782,8 +790,8 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
           // The four surfels around linel (p, a) (see surfel_of): s0 = (p, b), s1 = (p - e_b, c),
           // s2 = (p - e_c, b), s3 = (p, c); a present one is named by its pointel, row, normal.
           const int b = (a + 1) % 3, c = (a + 2) % 3;
-          const bool has1 = p[b] > 0 && ((matrix_[pi - stride[b]] >> c) & 1u);
-          const bool has2 = p[c] > 0 && ((matrix_[pi - stride[c]] >> b) & 1u);
+          const bool has1 = p[b] > 0 && ((M[pi - stride[b]] >> c) & 1u);
+          const bool has2 = p[c] > 0 && ((M[pi - stride[c]] >> b) & 1u);
           const bool has0 = (mp >> b) & 1u, has3 = (mp >> c) & 1u;
           if (int(has0) + int(has1) + int(has2) + int(has3) < 2)
             continue;
@@ -792,288 +800,602 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
           if (has0)
             sid[cnt++] = id(run, mp, b);
           if (has1)
-            sid[cnt++] = id(base_below(b), matrix_[pi - stride[b]], c);
+            sid[cnt++] = id(base_below(b), M[pi - stride[b]], c);
           if (has2 && cnt < 2)
-            sid[cnt++] = id(base_below(c), matrix_[pi - stride[c]], b);
+            sid[cnt++] = id(base_below(c), M[pi - stride[c]], b);
           if (has3 && cnt < 2)
             sid[cnt++] = id(run, mp, c);
           const std::uint32_t r0 = find(sid[0]), r1 = find(sid[1]);
           if (r0 == r1)
-          {
-            aux_[pi] = std::uint8_t(aux_[pi] | (1u << a));
-          }
+            marks = std::uint8_t(marks | (kEdgeX << a));
           else if (r0 < r1)
             parent[r1] = std::int32_t(r0);
           else
             parent[r0] = std::int32_t(r1);
         }
+        if (mark && marks)
+          mark[pi] = std::uint8_t(mp | marks);
         run += kPopcount3[mp & 7u];
       }
     }
   }
-  std::vector<std::uint32_t>().swap(planeBase);
-  // Compact face ids (in surfel order) and the faces' region pairs.
-  // Ascending: a root (its own parent) opens a face; any other surfel takes the face id already
-  // written over its parent, which has a smaller index and the same root.
+  // Compact face ids in surfel order. Ascending: a root (its own parent) opens a face; any other
+  // surfel takes the face id already written over its parent, which has a smaller index and the
+  // same root.
+  std::size_t faces = 0;
   for (std::uint64_t s = 0; s < surfels; ++s)
   {
     const std::int32_t up = parent[s];
-    if (std::uint64_t(up) == s)
-    {
-      parent[s] = std::int32_t(faces_.size());
-      faces_.emplace_back();
-    }
-    else
-      parent[s] = parent[up];
-    faces_[std::size_t(parent[s])].surfels++;
+    parent[s] = std::uint64_t(up) == s ? std::int32_t(faces++) : parent[up];
   }
-  for (int z = 0; z < PZ; ++z)
-    for (int y = 0; y < PY; ++y)
-      for (int x = 0; x < PX; ++x)
+  return faces;
+}
+
+// 6-connected components of the voxels from the matrix's face bits (two face-adjacent voxels
+// belong together where no face bit separates them), one voxel plane after the other: the ids of
+// two planes, a union-find over provisional ids (a new one wherever a voxel joins none of its
+// three earlier neighbours; the root of a set is its smallest id, made by the set's first voxel
+// in scan order), 8 bytes per provisional id. resolve() numbers the sets 1..N by first voxel, as
+// label_regions numbers its regions. A voxel keeps the id of its first joined neighbour (x, then
+// y, then z) whatever the unions, so a second pass without unions gives every voxel the same id.
+class PlaneLabeller
+{
+public:
+  PlaneLabeller(const std::uint8_t* M, const int dims[3])
+    : M_(M)
+    , nx_(dims[0])
+    , ny_(dims[1])
+    , nz_(dims[2])
+    , PX_(std::size_t(dims[0]) + 1)
+    , plane_(std::size_t(dims[0]) + 1)
+  {
+    PXY_ = PX_ * (std::size_t(ny_) + 1);
+    cur_.assign(std::size_t(nx_) * std::size_t(ny_), 0);
+    prev_.assign(std::size_t(nx_) * std::size_t(ny_), 0);
+    parent_.push_back(0); // id 0: outside the image
+    firstVoxel_.push_back(0);
+  }
+  // Labels voxel plane z (z = 0, 1, ... in order). With `unite`, joins the ids that meet.
+  void label(int z, bool unite)
+  {
+    cur_.swap(prev_);
+    z_ = z;
+    const std::size_t nx = std::size_t(nx_);
+    for (int y = 0; y < ny_; ++y)
+    {
+      const std::uint8_t* m = M_ + PX_ * std::size_t(y) + PXY_ * std::size_t(z);
+      std::int32_t* c = cur_.data() + nx * std::size_t(y);
+      const std::int32_t* up = y > 0 ? c - nx : nullptr;
+      const std::int32_t* below = prev_.data() + nx * std::size_t(y);
+      for (int x = 0; x < nx_; ++x)
       {
-        const int q[3] = { x, y, z };
-        const std::size_t i = g.pidx(q);
-        for (int nrm = 0; nrm < 3; ++nrm)
-          if (matrix_[i] & (kFaceX << nrm))
-          {
-            MapFace& f = faces_[std::size_t(surfelFace_[B.surfel_id(q, nrm)])];
-            if (f.regionA == 0 && f.regionB == 0)
+        const std::uint8_t b = m[x];
+        std::int32_t l = 0;
+        if (x > 0 && !(b & kFaceX))
+          l = c[x - 1];
+        if (up && !(b & kFaceY))
+        {
+          if (!l)
+            l = up[x];
+          else if (unite && up[x] != l)
+            join(l, up[x]);
+        }
+        if (z > 0 && !(b & kFaceZ))
+        {
+          if (!l)
+            l = below[x];
+          else if (unite && below[x] != l)
+            join(l, below[x]);
+        }
+        if (!l)
+        {
+          l = std::int32_t(parent_.size());
+          parent_.push_back(l);
+          firstVoxel_.push_back(std::uint32_t(std::size_t(x) + nx * (std::size_t(y) + std::size_t(ny_) * std::size_t(z))));
+        }
+        c[x] = l;
+      }
+    }
+  }
+  // The provisional id of voxel (x, y, zz) for zz = z or z - 1 of the last label(z), 0 outside.
+  std::int32_t id(int x, int y, int zz) const
+  {
+    if (x < 0 || y < 0 || zz < 0 || x >= nx_ || y >= ny_ || zz >= nz_)
+      return 0;
+    const std::vector<std::int32_t>& p = zz == z_ ? cur_ : prev_;
+    return p[std::size_t(x) + std::size_t(nx_) * std::size_t(y)];
+  }
+  const std::int32_t* plane() const { return cur_.data(); }
+  // Numbers the sets 1..N (the first voxel's order) and gives, per region, its first voxel.
+  std::int32_t resolve(std::vector<std::uint32_t>* firstVoxelOfRegion)
+  {
+    std::int32_t n = 0;
+    if (firstVoxelOfRegion)
+      firstVoxelOfRegion->assign(1, 0);
+    for (std::size_t k = 1; k < parent_.size(); ++k)
+    {
+      const std::int32_t p = parent_[k];
+      if (std::size_t(p) == k)
+      {
+        parent_[k] = -(++n);
+        if (firstVoxelOfRegion)
+          firstVoxelOfRegion->push_back(firstVoxel_[k]);
+      }
+      else
+        parent_[k] = parent_[std::size_t(p)]; // p < k: already its set's final, negated
+    }
+    std::vector<std::uint32_t>().swap(firstVoxel_);
+    return n;
+  }
+  // After resolve(): the region of a provisional id.
+  std::int32_t final_id(std::int32_t provisional) const { return -parent_[std::size_t(provisional)]; }
+  std::size_t provisional_ids() const { return parent_.size(); }
+
+private:
+  std::int32_t find(std::int32_t i)
+  {
+    while (parent_[std::size_t(i)] != i)
+    {
+      parent_[std::size_t(i)] = parent_[std::size_t(parent_[std::size_t(i)])];
+      i = parent_[std::size_t(i)];
+    }
+    return i;
+  }
+  void join(std::int32_t a, std::int32_t b)
+  {
+    a = find(a);
+    b = find(b);
+    if (a < b)
+      parent_[std::size_t(b)] = a;
+    else if (b < a)
+      parent_[std::size_t(a)] = b;
+  }
+  const std::uint8_t* M_;
+  int nx_, ny_, nz_;
+  std::size_t PX_, plane_, PXY_ = 0;
+  int z_ = -1;
+  std::vector<std::int32_t> cur_, prev_, parent_;
+  std::vector<std::uint32_t> firstVoxel_;
+};
+
+} // namespace
+
+template <class Label>
+MapStatus MinimalMap::build_from_labels(const Label* labels, const int dims[3], std::vector<std::uint8_t> matrix,
+  const MapOptions& options)
+{
+  regions_.clear();
+  regions_.shrink_to_fit();
+  return build_core([labels](std::size_t i, std::size_t j) { return labels[i] == labels[j]; }, dims,
+    std::move(matrix), options, -1);
+}
+
+#define VOXX_INSTANTIATE(T)                                                                        \
+  template MapStatus intervoxel_matrix_of_labels<T>(const T*, const int[3], std::vector<std::uint8_t>&, \
+    const MapOptions&);                                                                            \
+  template MapStatus MinimalMap::build_from_labels<T>(const T*, const int[3], std::vector<std::uint8_t>, \
+    const MapOptions&);
+VOXX_INSTANTIATE(std::int8_t)
+VOXX_INSTANTIATE(std::uint8_t)
+VOXX_INSTANTIATE(std::int16_t)
+VOXX_INSTANTIATE(std::uint16_t)
+VOXX_INSTANTIATE(std::int32_t)
+VOXX_INSTANTIATE(std::uint32_t)
+VOXX_INSTANTIATE(std::int64_t)
+VOXX_INSTANTIATE(std::uint64_t)
+VOXX_INSTANTIATE(char)
+VOXX_INSTANTIATE(long long)
+VOXX_INSTANTIATE(unsigned long long)
+#undef VOXX_INSTANTIATE
+
+MapStatus MinimalMap::build(const std::int32_t* regions, std::int32_t numberOfRegions,
+  const int dims[3], std::vector<std::uint8_t> matrix, const MapOptions& options)
+{
+  if (dims[0] <= 0 || dims[1] <= 0 || dims[2] <= 0)
+    return MapStatus::failure("the image is empty");
+  const std::size_t n = std::size_t(dims[0]) * std::size_t(dims[1]) * std::size_t(dims[2]);
+  return build(std::vector<std::int32_t>(regions, regions + n), numberOfRegions, dims,
+    std::move(matrix), options);
+}
+
+MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t numberOfRegions,
+  const int dims[3], std::vector<std::uint8_t> matrix, const MapOptions& options)
+{
+  if (dims[0] <= 0 || dims[1] <= 0 || dims[2] <= 0)
+    return MapStatus::failure("the image is empty");
+  if (regions.size() != std::size_t(dims[0]) * std::size_t(dims[1]) * std::size_t(dims[2]))
+    return MapStatus::failure("the region image does not match the dimensions");
+  regions_ = std::move(regions);
+  const std::int32_t* R = regions_.data();
+  MapStatus s = build_core([R](std::size_t i, std::size_t j) { return R[i] == R[j]; }, dims, std::move(matrix),
+    options, numberOfRegions);
+  if (!s.ok)
+    regions_.clear();
+  return s;
+}
+
+MapStatus MinimalMap::build_core(const std::function<bool(std::size_t, std::size_t)>& sameLabel,
+  const int dims[3], std::vector<std::uint8_t> matrix, const MapOptions& options, std::int32_t expectedRegions)
+{
+  map_.clear();
+  faces_.clear();
+  outerFace_.clear();
+  counts_ = LevelCounts{};
+  numberOfRegions_ = 0;
+  merged_ = false;
+  regionParent_.clear();
+  faceParent_.clear();
+  faceAlive_.clear();
+  regionFaces_.clear();
+  faceRep_.clear();
+  pointelDarts_.clear();
+  mergeCounts_ = MergeCounts{};
+  for (int i = 0; i < 3; ++i)
+    dims_[i] = dims[i];
+  if (dims[0] <= 0 || dims[1] <= 0 || dims[2] <= 0)
+    return MapStatus::failure("the image is empty");
+  const int nx = dims[0], ny = dims[1], nz = dims[2];
+  const int PX = nx + 1, PY = ny + 1, PZ = nz + 1;
+  const std::size_t n = std::size_t(nx) * ny * nz;
+  const std::size_t P = std::size_t(PX) * PY * PZ;
+  if (n > options.maximumVoxels || n >= (std::size_t(1) << 31) - 1)
+    return MapStatus::failure("the image has " + std::to_string(n) +
+      " voxels, more than the segmenter's limit of " + std::to_string(std::min<std::uint64_t>(options.maximumVoxels, (std::uint64_t(1) << 31) - 2)));
+  if (matrix.size() != P)
+    return MapStatus::failure("the intervoxel matrix does not match the image dimensions");
+  if (PX > 21000)
+    return MapStatus::failure("rows longer than 21000 voxels are not supported");
+  matrix_ = std::move(matrix);
+  std::uint8_t* M = matrix_.data();
+  const Geo g{ { nx, ny, nz }, { PX, PY, PZ }, M };
+  const std::size_t stride[3] = { 1, std::size_t(PX), std::size_t(PX) * std::size_t(PY) };
+  auto fail = [&](const std::string& m) {
+    map_.clear();
+    faces_.clear();
+    return MapStatus::failure(m);
+  };
+  auto progress = [&](double f) { return !options.progress || options.progress(f); };
+  auto aborted = [&]() {
+    map_.clear();
+    faces_.clear();
+    return MapStatus{ false, true, "aborted" };
+  };
+  {
+    // A lower bound of the darts from the matrix alone (each edge linel's slots at its matrix
+    // vertices), so that a map far too large is refused before any work. Bit 7 (the loop
+    // pass's mark) is cleared on the way.
+    std::uint64_t bound = 0;
+    for (std::size_t i = 0; i < P; ++i)
+    {
+      M[i] &= 0x7Fu;
+      if (!(M[i] & kVertex))
+        continue;
+      int v[3];
+      g.coords(i, v);
+      LinelRef l[6];
+      const int m = linels_at(g, v, [&](const int* p, int a) { return g.remaining(p, a); }, l);
+      for (int j = 0; j < m; ++j)
+        for (int k = 0; k < 4; ++k)
+          bound += present(g, l[j].p, l[j].a, k) ? 1u : 0u;
+    }
+    if (bound > options.maximumDarts)
+      return fail("the minimal map would have at least " + std::to_string(bound) +
+        " darts, more than the limit of " + std::to_string(options.maximumDarts) +
+        " (raise MaximumDarts, or segment a smaller or smoother image)");
+  }
+
+  // ---- surfel numbering ----
+  SurfelRank rank;
+  if (!rank.build(M, P))
+    return fail("too many boundary surfels for this build");
+  const std::uint64_t surfels = rank.total;
+  counts_.surfels = surfels;
+  counts_.level0 = 24ull * n;
+  counts_.level1 = 8ull * surfels;
+  if (!progress(0.05))
+    return aborted();
+
+  // ---- faces, and the candidate fictive edges marked in the matrix ----
+  std::vector<std::int32_t> surfelFace;
+  bool stop = false;
+  const std::size_t F = face_union_find(M, M, dims, surfelFace, surfels,
+    [&](double f) { return progress(0.05 + 0.2 * f); }, stop);
+  if (stop)
+    return aborted();
+  faces_.resize(F);
+  for (std::int32_t f : surfelFace)
+    faces_[std::size_t(f)].surfels++;
+  // A candidate is an edge bit where two surfels meet (a kept edge has three or four).
+  auto candidate = [&](std::size_t i, const int p[3], int a) {
+    return (M[i] & (kEdgeX << a)) && g.linel_degree(p, a) == 2;
+  };
+
+  // ---- regions: the matrix's components, plane by plane; each face's two regions from its
+  // first surfel, each region's outer face from its first voxel ----
+  // The lower voxel of each face's first surfel (0xFFFFFFFF: outside), for the darts' regions.
+  constexpr std::uint32_t kOutside = 0xFFFFFFFFu;
+  std::vector<std::uint32_t> faceLow(F, kOutside);
+  {
+    PlaneLabeller L(M, dims);
+    std::vector<std::uint8_t> faceSeen(F, 0);
+    std::uint32_t run = 0;
+    for (int z = 0; z < PZ; ++z)
+    {
+      if ((z & 15) == 0 && !progress(0.25 + 0.1 * double(z) / double(PZ)))
+        return aborted();
+      if (z < nz)
+        L.label(z, true);
+      for (int y = 0; y < PY; ++y)
+        for (int x = 0; x < PX; ++x)
+        {
+          const std::uint8_t m = M[std::size_t(x) + stride[1] * std::size_t(y) + stride[2] * std::size_t(z)] & 7u;
+          if (!m)
+            continue;
+          for (int nrm = 0; nrm < 3; ++nrm)
+            if (m & (1u << nrm))
             {
+              const std::size_t f = std::size_t(surfelFace[run++]);
+              if (faceSeen[f])
+                continue;
+              faceSeen[f] = 1;
               int lo[3] = { x, y, z };
               lo[nrm] -= 1;
-              f.regionA = g.region(lo);
-              f.regionB = g.region(q);
+              MapFace& face = faces_[f];
+              face.regionA = L.id(lo[0], lo[1], lo[2]);
+              face.regionB = L.id(x, y, z);
+              if (face.regionA != 0)
+                faceLow[f] = std::uint32_t(std::size_t(lo[0]) + std::size_t(nx) * (std::size_t(lo[1]) + std::size_t(ny) * std::size_t(lo[2])));
             }
-          }
-      }
+        }
+    }
+    std::vector<std::uint32_t> firstVoxel;
+    numberOfRegions_ = L.resolve(&firstVoxel);
+    if (expectedRegions >= 0)
+    {
+      // The region image must be numbered as label_regions numbers it (and as the map is).
+      bool same = numberOfRegions_ == expectedRegions;
+      for (std::int32_t r = 1; same && r <= numberOfRegions_; ++r)
+        same = regions_[firstVoxel[std::size_t(r)]] == r;
+      if (!same)
+        return fail("the region image is not numbered 1..N in order of first appearance in an "
+          "x-fastest scan, or does not match the matrix (make it with label_regions)");
+    }
+    for (MapFace& face : faces_)
+    {
+      face.regionA = L.final_id(face.regionA);
+      face.regionB = L.final_id(face.regionB);
+    }
+    outerFace_.assign(std::size_t(numberOfRegions_) + 1, -1);
+    for (std::int32_t r = 1; r <= numberOfRegions_; ++r)
+    {
+      const std::size_t v = firstVoxel[std::size_t(r)];
+      const int q[3] = { int(v % std::size_t(nx)), int((v / std::size_t(nx)) % std::size_t(ny)),
+        int(v / (std::size_t(nx) * std::size_t(ny))) };
+      // The -z surfel of a region's first voxel is present: the voxel below is outside or in a
+      // region met earlier.
+      outerFace_[std::size_t(r)] = surfelFace[rank.id(g.pidx(q), 2)];
+    }
+  }
   if (!progress(0.35))
-    return MapStatus{ false, true, "aborted" };
+    return aborted();
 
   // ---- fictive edges: prune dangling candidates (keeping one edge on a face without any) ----
-  auto face_of_linel = [&](const int p[3], int a) -> std::int32_t {
-    for (int k = 0; k < 4; ++k)
-    {
-      int q[3], nrm;
-      surfel_of(p, a, k, q, nrm);
-      if (g.surfel_present(q, nrm))
-        return surfelFace_[B.surfel_id(q, nrm)];
-    }
-    return -1;
+  auto candidate_face = [&](std::size_t li, int a) {
+    const int b = (a + 1) % 3, c = (a + 2) % 3;
+    if ((M[li] >> b) & 1u)
+      return surfelFace[rank.id(li, b)];
+    if ((M[li] >> c) & 1u)
+      return surfelFace[rank.id(li, c)];
+    // Neither surfel at the corner: both others are present (degree 2).
+    return surfelFace[rank.id(li - stride[b], c)];
   };
-  std::vector<std::uint32_t> candidates(faces_.size(), 0);
-  std::vector<std::uint8_t> bounded(faces_.size(), 0);
+  std::vector<std::uint32_t> candidates(F, 0);
+  std::vector<std::uint8_t> bounded(F, 0);
   for (int z = 0; z < PZ; ++z)
     for (int y = 0; y < PY; ++y)
       for (int x = 0; x < PX; ++x)
       {
         const int p[3] = { x, y, z };
         const std::size_t i = g.pidx(p);
-        if (!(matrix_[i] & (kEdgeX | kEdgeY | kEdgeZ)) && !(aux_[i] & 7u))
+        if (!(M[i] & (kEdgeX | kEdgeY | kEdgeZ)))
           continue;
         for (int a = 0; a < 3; ++a)
-        {
-          if (aux_[i] & (1u << a))
-            continue; // counted from the candidate list below
-          if (matrix_[i] & (kEdgeX << a))
+          if ((M[i] & (kEdgeX << a)) && g.linel_degree(p, a) > 2)
             for (int k = 0; k < 4; ++k)
             {
               int q[3], nrm;
               surfel_of(p, a, k, q, nrm);
               if (g.surfel_present(q, nrm))
-                bounded[std::size_t(surfelFace_[B.surfel_id(q, nrm)])] = 1;
+                bounded[std::size_t(surfelFace[rank.id(g.pidx(q), nrm)])] = 1;
             }
-        }
       }
-  // The face of a candidate linel from one of its two surfels, named directly (as in the
-  // union-find pass: s0 = (p, b), s1 = (p - e_b, c); a degree-2 linel has s0 or s1 or s2).
-  auto candidate_face = [&](std::size_t li, int a) {
-    const int b = (a + 1) % 3, c = (a + 2) % 3;
-    if ((matrix_[li] >> b) & 1u)
-      return surfelFace_[B.surfel_id_at(li, b)];
-    if ((matrix_[li] >> c) & 1u)
-      return surfelFace_[B.surfel_id_at(li, c)];
-    // Neither surfel at the corner: both others are present (degree 2).
-    return surfelFace_[B.surfel_id_at(li - stride[b], c)];
-  };
   // Candidates per face, needed only on faces without a kept edge (closed surfaces: the count
   // keeps their last candidate); about one per surfel on flat faces, so counted from the marks
   // rather than listed, and only when such a face exists.
   const bool anyUnbounded = std::find(bounded.begin(), bounded.end(), std::uint8_t(0)) != bounded.end();
   if (anyUnbounded)
     for (std::size_t i = 0; i < P; ++i)
-      if (aux_[i] & 7u)
+      if (M[i] & (kEdgeX | kEdgeY | kEdgeZ))
+      {
+        int p[3];
+        g.coords(i, p);
         for (int a = 0; a < 3; ++a)
-          if (aux_[i] & (1u << a))
+          if (candidate(i, p, a))
           {
             const std::int32_t f = candidate_face(i, a);
             if (!bounded[std::size_t(f)])
               candidates[std::size_t(f)]++;
           }
+      }
   {
-    // Edge degree of every pointel (kept + candidate linels, at most 6) in bits 3-5 of aux_
-    // (free until the loop pass below), then peel degree-1 ends.
-    auto degree = [&](std::size_t i) { return (aux_[i] >> 3) & 7u; };
-    auto add_degree = [&](std::size_t i, int delta) { aux_[i] = std::uint8_t(int(aux_[i]) + 8 * delta); };
-    std::vector<std::uint32_t> stack;
-    for (std::size_t i = 0; i < P; ++i)
-    {
-      const std::uint8_t bits = std::uint8_t(((matrix_[i] >> 3) | aux_[i]) & 7u);
-      if (!bits)
-        continue;
+    // Peel degree-1 ends: the scan meets every candidate; from each end of degree 1 the chain
+    // of candidates it leaves dangling is followed and removed (each removal leaves at most one
+    // new end of degree 1, the next on the chain), so no list of ends is kept.
+    auto degree = [&](std::size_t i, const int v[3]) {
+      int d = kPopcount3[(M[i] >> 3) & 7u];
       for (int a = 0; a < 3; ++a)
-        if (bits & (1u << a))
-        {
-          add_degree(i, 1);
-          add_degree(i + stride[a], 1);
-        }
-    }
-    for (std::size_t i = 0; i < P; ++i)
-      if (aux_[i] & 7u)
-        for (int a = 0; a < 3; ++a)
-          if (aux_[i] & (1u << a))
-          {
-            if (degree(i) == 1)
-              stack.push_back(std::uint32_t(i));
-            if (degree(i + stride[a]) == 1)
-              stack.push_back(std::uint32_t(i + stride[a]));
-          }
-    while (!stack.empty())
-    {
-      const std::size_t vi = stack.back();
-      stack.pop_back();
-      if (degree(vi) != 1)
-        continue;
-      // The one edge linel at vi: leaving it (bits of vi) or arriving (bits of vi - e_a).
+        if (v[a] > 0 && (M[i - stride[a]] & (kEdgeX << a)))
+          ++d;
+      return d;
+    };
+    auto peel_from = [&](std::size_t vi) {
       int v[3];
       g.coords(vi, v);
-      std::size_t li = P;
-      int la = -1;
-      for (int a = 0; a < 3 && la < 0; ++a)
+      while (degree(vi, v) == 1)
       {
-        if ((((matrix_[vi] >> 3) | aux_[vi]) >> a) & 1u)
+        // The one edge linel at vi: leaving it (bits of vi) or arriving (bits of vi - e_a).
+        std::size_t li = P;
+        int la = -1;
+        for (int a = 0; a < 3 && la < 0; ++a)
         {
-          li = vi;
-          la = a;
+          if (M[vi] & (kEdgeX << a))
+          {
+            li = vi;
+            la = a;
+          }
+          else if (v[a] > 0 && (M[vi - stride[a]] & (kEdgeX << a)))
+          {
+            li = vi - stride[a];
+            la = a;
+          }
         }
-        else if (v[a] > 0 && ((((matrix_[vi - stride[a]] >> 3) | aux_[vi - stride[a]]) >> a) & 1u))
+        int lp[3] = { v[0], v[1], v[2] };
+        if (li != vi)
+          lp[la] -= 1;
+        if (!candidate(li, lp, la))
+          return; // a kept edge ends here
+        // Only a face without a kept edge keeps a candidate (its last): when every face has one,
+        // no face need be looked up.
+        const std::int32_t f = anyUnbounded ? candidate_face(li, la) : -1;
+        if (f >= 0 && !bounded[std::size_t(f)] && candidates[std::size_t(f)] <= 1)
+          return; // the last edge of a face without a boundary (a closed surface) stays
+        M[li] = std::uint8_t(M[li] & ~(kEdgeX << la));
+        if (f >= 0 && !bounded[std::size_t(f)])
+          candidates[std::size_t(f)]--;
+        // On to the linel's other end.
+        if (li == vi)
         {
-          li = vi - stride[a];
-          la = a;
+          vi += stride[la];
+          v[la] += 1;
+        }
+        else
+        {
+          vi = li;
+          v[la] -= 1;
         }
       }
-      if (la < 0 || !(aux_[li] & (1u << la)))
-        continue; // a kept edge ends here
-      // Only a face without a kept edge keeps a candidate (its last): when every face has one,
-      // no face need be looked up.
-      const std::int32_t f = anyUnbounded ? candidate_face(li, la) : -1;
-      if (f >= 0 && !bounded[std::size_t(f)] && candidates[std::size_t(f)] <= 1)
-        continue; // the last edge of a face without a boundary (a closed surface) stays
-      aux_[li] = std::uint8_t(aux_[li] & ~(1u << la));
-      if (f >= 0 && !bounded[std::size_t(f)])
-        candidates[std::size_t(f)]--;
-      const std::size_t wi = li == vi ? li + stride[la] : li;
-      add_degree(vi, -1);
-      add_degree(wi, -1);
-      if (degree(wi) == 1)
-        stack.push_back(std::uint32_t(wi));
+    };
+    for (std::size_t i = 0; i < P; ++i)
+    {
+      if (!(M[i] & (kEdgeX | kEdgeY | kEdgeZ)))
+        continue;
+      int p[3];
+      g.coords(i, p);
+      for (int a = 0; a < 3; ++a)
+        if (candidate(i, p, a))
+        {
+          peel_from(i);
+          if (M[i] & (kEdgeX << a))
+            peel_from(i + stride[a]);
+        }
     }
-    // The degree bits are cleared by the next pass (every pointel with an edge end has some).
   }
+  std::vector<std::uint32_t>().swap(candidates);
+  std::vector<std::uint8_t>().swap(bounded);
   if (!progress(0.45))
-    return MapStatus{ false, true, "aborted" };
+    return aborted();
 
-  // ---- final vertices (bit 6 of aux): the matrix's, plus those fictive edges need ----
+  // ---- final vertices: the matrix's, decided again where fictive edges end, plus those that
+  // close vertexless loops ----
   std::uint64_t level2 = 0;
-  for (int z = 0; z < PZ; ++z)
-    for (int y = 0; y < PY; ++y)
-      for (int x = 0; x < PX; ++x)
+  for (std::size_t i = 0; i < P; ++i)
+  {
+    if (!(M[i] & (kEdgeX | kEdgeY | kEdgeZ)))
+      continue;
+    int v[3];
+    g.coords(i, v);
+    for (int a = 0; a < 3; ++a)
+      if (M[i] & (kEdgeX << a))
       {
-        const int v[3] = { x, y, z };
-        const std::size_t i = g.pidx(v);
-        if (!(matrix_[i] & (kEdgeX | kEdgeY | kEdgeZ | kVertex)) && !(aux_[i] & 0x3Fu))
-          continue;
-        aux_[i] = std::uint8_t(aux_[i] & ~0x38u); // the pruning's edge degrees
-        if (matrix_[i] & kVertex)
-          aux_[i] = std::uint8_t(aux_[i] | 0x40u);
-        for (int a = 0; a < 3; ++a)
-          if (g.remaining(v, a))
-          {
-            if (aux_[i] & (1u << a))
-              counts_.fictiveLinels++;
-            else
-              counts_.keptLinels++;
-            for (int k = 0; k < 4; ++k)
-              level2 += present(g, v, a, k) ? 2 : 0;
-          }
+        const int deg = g.linel_degree(v, a);
+        if (deg == 2)
+          counts_.fictiveLinels++;
+        else
+          counts_.keptLinels++;
+        level2 += 2u * std::uint64_t(deg);
       }
+  }
   counts_.level2 = level2;
-  for (int z = 0; z < PZ; ++z)
-    for (int y = 0; y < PY; ++y)
-      for (int x = 0; x < PX; ++x)
+  for (std::size_t i = 0; i < P; ++i)
+  {
+    const std::uint8_t bits = M[i];
+    if (!(bits & (kEdgeX | kEdgeY | kEdgeZ | kVertex)))
+      continue;
+    int p[3];
+    g.coords(i, p);
+    std::uint8_t fict = 0;
+    for (int a = 0; a < 3; ++a)
+      if (candidate(i, p, a))
+        fict = std::uint8_t(fict | (1u << a));
+    if (!fict && !(bits & kVertex))
+      continue;
+    // Endpoints of fictive linels may need a vertex; a matrix vertex may have become
+    // unnecessary (a loop's representative that a fictive edge replaces;
+    // close_vertexless_loops restores one where a loop is left without any). needs_vertex reads
+    // edge and face bits only, so the order of the decisions does not matter.
+    auto decide = [&](const int v[3]) {
+      const std::size_t j = g.pidx(v);
+      if (needs_vertex(g, v))
+        M[j] = std::uint8_t(M[j] | kVertex);
+      else
+        M[j] = std::uint8_t(M[j] & ~kVertex);
+    };
+    decide(p);
+    for (int a = 0; a < 3; ++a)
+      if (fict & (1u << a))
       {
-        const int p[3] = { x, y, z };
-        const std::size_t i = g.pidx(p);
-        const std::uint8_t fict = aux_[i] & 7u;
-        if (!fict && !(matrix_[i] & kVertex))
-          continue;
-        // Endpoints of fictive linels may need a vertex; a matrix vertex may have become
-        // unnecessary (a loop's representative that a fictive edge replaces;
-        // close_vertexless_loops restores one where a loop is left without any).
-        auto decide = [&](const int v[3]) {
-          const std::size_t j = g.pidx(v);
-          if (needs_vertex(g, v))
-            aux_[j] = std::uint8_t(aux_[j] | 0x40u);
-          else
-            aux_[j] = std::uint8_t(aux_[j] & ~0x40u);
-        };
-        decide(p);
-        for (int a = 0; a < 3; ++a)
-          if (fict & (1u << a))
-          {
-            int w[3] = { x, y, z };
-            w[a] += 1;
-            decide(w);
-          }
+        int w[3] = { p[0], p[1], p[2] };
+        w[a] += 1;
+        decide(w);
       }
-  close_vertexless_loops(g, aux_.data(), 0x40u, aux_.data(), 0x08u, 1);
+  }
+  close_vertexless_loops(g, M, kVertex, M, kWalked, thread_count(options.numberOfThreads));
   if (!progress(0.55))
-    return MapStatus{ false, true, "aborted" };
+    return aborted();
 
   // ---- darts: one per slot leaving a vertex ----
-  // Darts as slot keys (8 bytes each; slot_of_key gives the slot back).
+  // Darts as slot keys (8 bytes each; slot_of_key gives the slot back), and each one's face.
   std::vector<std::uint64_t> departing;
   std::uint64_t dartCount = 0;
   for (int pass = 0; pass < 2; ++pass)
   {
-    for (int z = 0; z < PZ; ++z)
-      for (int y = 0; y < PY; ++y)
-        for (int x = 0; x < PX; ++x)
+    for (std::size_t i = 0; i < P; ++i)
+    {
+      if (!(M[i] & kVertex))
+        continue;
+      int v[3];
+      g.coords(i, v);
+      counts_.vertices += pass == 0 ? 1 : 0;
+      LinelRef l[6];
+      const int mm = linels_at(g, v, [&](const int* p, int a) { return g.remaining(p, a); }, l);
+      for (int j = 0; j < mm; ++j)
+        for (int k = 0; k < 4; ++k)
         {
-          const int v[3] = { x, y, z };
-          const std::size_t i = g.pidx(v);
-          if (!(aux_[i] & 0x40u))
+          if (!present(g, l[j].p, l[j].a, k))
             continue;
-          counts_.vertices += pass == 0 ? 1 : 0;
-          LinelRef l[6];
-          const int mm = linels_at(g, v, [&](const int* p, int a) { return g.remaining(p, a); }, l);
-          for (int j = 0; j < mm; ++j)
-            for (int k = 0; k < 4; ++k)
-            {
-              if (!present(g, l[j].p, l[j].a, k))
-                continue;
-              // The side whose traversal starts at v: side 1 runs +a from the corner p.
-              const bool atCorner = l[j].p[0] == x && l[j].p[1] == y && l[j].p[2] == z;
-              const int side = atCorner ? 1 : 0;
-              if (pass == 0)
-                ++dartCount;
-              else
-                departing.push_back(slot_key(g, Slot{ { l[j].p[0], l[j].p[1], l[j].p[2] }, l[j].a, k, side }));
-            }
+          // The side whose traversal starts at v: side 1 runs +a from the corner p.
+          const bool atCorner = l[j].p[0] == v[0] && l[j].p[1] == v[1] && l[j].p[2] == v[2];
+          const int side = atCorner ? 1 : 0;
+          if (pass == 0)
+            ++dartCount;
+          else
+            departing.push_back(slot_key(g, Slot{ { l[j].p[0], l[j].p[1], l[j].p[2] }, l[j].a, k, side }));
         }
+    }
     if (pass == 0)
     {
       if (dartCount > options.maximumDarts || dartCount >= 0xFFFFFFF0ull)
-        return MapStatus::failure("the minimal map would have " + std::to_string(dartCount) +
+        return fail("the minimal map would have " + std::to_string(dartCount) +
           " darts, more than the limit of " + std::to_string(options.maximumDarts) +
           " (raise MaximumDarts, or segment a smaller or smoother image)");
       departing.reserve(dartCount);
@@ -1081,6 +1403,17 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
   }
   const std::size_t D = departing.size();
   counts_.level3 = D;
+  std::vector<std::int32_t> dartFace(D);
+  for (std::size_t d = 0; d < D; ++d)
+  {
+    const Slot s = slot_of_key(g, departing[d]);
+    int q[3], nrm;
+    surfel_of(s.p, s.a, s.k, q, nrm);
+    dartFace[d] = surfelFace[rank.id(g.pidx(q), nrm)];
+  }
+  // The surfels' faces and the rank index are not needed any more.
+  std::vector<std::int32_t>().swap(surfelFace);
+  std::vector<std::uint32_t>().swap(rank.base);
   const SlotTable depKeys(departing);
   // Trace each dart along its edge to the next vertex. The dart of the same edge and face in
   // the other volume runs the same path backwards, so it is filled in without tracing.
@@ -1089,7 +1422,7 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
   for (std::size_t d = 0; d < D; ++d)
   {
     if ((d & 0xFFFF) == 0 && !progress(0.55 + 0.3 * double(d) / double(D)))
-      return MapStatus{ false, true, "aborted" };
+      return aborted();
     if (arriving[d] != kUntraced)
       continue;
     Slot s = slot_of_key(g, departing[d]);
@@ -1097,17 +1430,17 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
     {
       int e[3];
       slot_end(s, e);
-      if (aux_[g.pidx(e)] & 0x40u)
+      if (M[g.pidx(e)] & kVertex)
         break;
       bool ok = true;
       s = rotate(g, s, ok);
       if (!ok || guard > 4 * P)
-        return MapStatus::failure("internal error: inconsistent boundary while tracing a dart");
+        return fail("internal error: inconsistent boundary while tracing a dart");
     }
     arriving[d] = slot_key(g, s);
     const Dart twin = depKeys.find(arriving[d] ^ 1u); // the same slot, other side
     if (twin == kNullDart)
-      return MapStatus::failure("internal error: a dart has no twin in the other volume");
+      return fail("internal error: a dart has no twin in the other volume");
     arriving[twin] = departing[d] ^ 1u;
   }
   const SlotTable arrKeys(arriving);
@@ -1124,30 +1457,62 @@ MapStatus MinimalMap::build(std::vector<std::int32_t>&& regions, std::int32_t nu
     const Dart d3 = arrKeys.find(departing[d] ^ 1u); // the same slot, other side
     const Dart d2 = partner.k >= 0 ? arrKeys.find(slot_key(g, partner)) : kNullDart;
     if (d1 == kNullDart || d2 == kNullDart || d3 == kNullDart)
-      return MapStatus::failure("internal error: a dart has no beta1/beta2/beta3 partner");
+      return fail("internal error: a dart has no beta1/beta2/beta3 partner");
     map_.link_beta1(Dart(d), d1);
     map_.link_beta(2, Dart(d), d2);
     map_.link_beta(3, Dart(d), d3);
-    int v[3], W[3], q[3], nrm;
+    int v[3], W[3];
     slot_start(s, v);
     quadrant(s.p, s.a, (s.k + s.side) & 3, W);
-    surfel_of(s.p, s.a, s.k, q, nrm);
     map_.set_vertex(Dart(d), std::uint32_t(g.pidx(v)));
-    map_.set_region(Dart(d), g.region(W));
-    const std::int32_t f = surfelFace_[B.surfel_id(q, nrm)];
-    map_.set_face(Dart(d), f);
+    const std::int32_t f = dartFace[d];
     MapFace& face = faces_[std::size_t(f)];
-    if (map_.region(Dart(d)) == face.regionA && face.dartA == kNullDart)
+    // The dart's voxel W is on one side of its face: outside (region 0), or the side whose label
+    // is that of the lower voxel of the face's first surfel (regionA), or the other.
+    std::int32_t region = 0;
+    if (W[0] >= 0 && W[1] >= 0 && W[2] >= 0 && W[0] < nx && W[1] < ny && W[2] < nz)
+    {
+      const std::size_t w = std::size_t(W[0]) + std::size_t(nx) * (std::size_t(W[1]) + std::size_t(ny) * std::size_t(W[2]));
+      const std::uint32_t low = faceLow[std::size_t(f)];
+      region = low != kOutside && sameLabel(w, low) ? face.regionA : face.regionB;
+    }
+    map_.set_region(Dart(d), region);
+    map_.set_face(Dart(d), f);
+    if (region == face.regionA && face.dartA == kNullDart)
       face.dartA = Dart(d);
-    else if (map_.region(Dart(d)) == face.regionB && face.dartB == kNullDart)
+    else if (region == face.regionB && face.dartB == kNullDart)
       face.dartB = Dart(d);
   }
   if (!progress(1.0))
-    return MapStatus{ false, true, "aborted" };
+    return aborted();
   return {};
 }
 
 // ---------------------------------------------------------------------------------------------
+void MinimalMap::region_planes(const std::function<bool(int, const std::int32_t*)>& f) const
+{
+  if (matrix_.empty())
+    return;
+  const int nz = dims_[2];
+  PlaneLabeller L(matrix_.data(), dims_);
+  for (int z = 0; z < nz; ++z)
+    L.label(z, true);
+  L.resolve(nullptr);
+  // The second pass gives every voxel the provisional id of the first (see PlaneLabeller).
+  PlaneLabeller again(matrix_.data(), dims_);
+  const std::size_t plane = std::size_t(dims_[0]) * std::size_t(dims_[1]);
+  std::vector<std::int32_t> ids(plane);
+  for (int z = 0; z < nz; ++z)
+  {
+    again.label(z, false);
+    const std::int32_t* p = again.plane();
+    for (std::size_t k = 0; k < plane; ++k)
+      ids[k] = L.final_id(p[k]);
+    if (!f(z, ids.data()))
+      return;
+  }
+}
+
 std::vector<RegionTopology> MinimalMap::region_topology()
 {
   const std::int32_t N = numberOfRegions_;
@@ -1157,30 +1522,47 @@ std::vector<RegionTopology> MinimalMap::region_topology()
       r = find_region(r);
   auto R = [this](Dart d) { return find_region(map_.region(d)); };
   const int nx = dims_[0], ny = dims_[1], nz = dims_[2];
-  const std::size_t sx = 1, sy = std::size_t(nx), sz = std::size_t(nx) * std::size_t(ny);
-  std::vector<std::size_t> first(std::size_t(N) + 1, ~std::size_t(0));
-  // Local cell counts of the (6,26) cubical complex (voxels as vertices).
-  for (int z = 0; z < nz; ++z)
+  const std::size_t sy = std::size_t(nx), plane = std::size_t(nx) * std::size_t(ny);
+  // Local cell counts of the (6,26) cubical complex (voxels as vertices), two voxel planes at a
+  // time: from the region image when the map keeps one, else from the matrix (region_planes).
+  auto count_plane = [&](const std::int32_t* lo, const std::int32_t* hi) {
     for (int y = 0; y < ny; ++y)
       for (int x = 0; x < nx; ++x)
       {
-        const std::size_t i = std::size_t(x) + sy * std::size_t(y) + sz * std::size_t(z);
-        const std::int32_t r = regions_[i];
+        const std::size_t i = std::size_t(x) + sy * std::size_t(y);
+        const std::int32_t r = lo[i];
         RegionTopology& T = t[std::size_t(r)];
-        if (first[std::size_t(r)] == ~std::size_t(0))
-          first[std::size_t(r)] = i;
         T.voxels++;
-        const bool X = x + 1 < nx, Y = y + 1 < ny, Z = z + 1 < nz;
-        const bool ex = X && regions_[i + sx] == r, ey = Y && regions_[i + sy] == r,
-                   ez = Z && regions_[i + sz] == r;
+        const bool X = x + 1 < nx, Y = y + 1 < ny;
+        const bool ex = X && lo[i + 1] == r, ey = Y && lo[i + sy] == r, ez = hi && hi[i] == r;
         T.faceAdjacentPairs += int(ex) + int(ey) + int(ez);
-        const bool exy = ex && ey && regions_[i + sx + sy] == r;
-        const bool exz = ex && ez && regions_[i + sx + sz] == r;
-        const bool eyz = ey && ez && regions_[i + sy + sz] == r;
+        const bool exy = ex && ey && lo[i + 1 + sy] == r;
+        const bool exz = ex && ez && hi[i + 1] == r;
+        const bool eyz = ey && ez && hi[i + sy] == r;
         T.squares += int(exy) + int(exz) + int(eyz);
-        if (exy && exz && eyz && regions_[i + sx + sy + sz] == r)
+        if (exy && exz && eyz && hi[i + 1 + sy] == r)
           T.cubes++;
       }
+  };
+  if (!regions_.empty())
+    for (int z = 0; z < nz; ++z)
+      count_plane(regions_.data() + plane * std::size_t(z), z + 1 < nz ? regions_.data() + plane * std::size_t(z + 1) : nullptr);
+  else
+  {
+    std::vector<std::int32_t> below(plane);
+    region_planes([&](int z, const std::int32_t* ids) {
+      std::vector<std::int32_t> merged(ids, ids + plane);
+      if (merged_)
+        for (auto& r : merged)
+          r = find_region(r);
+      if (z > 0)
+        count_plane(below.data(), merged.data());
+      below.swap(merged);
+      return true;
+    });
+    count_plane(below.data(), nullptr);
+  }
+
   // Volumes (3-cells) of the map, their regions, and groups of volumes of one region sharing a
   // vertex (they bound one 26-connected component of the region's complement).
   const std::size_t D = map_.capacity();
@@ -1271,16 +1653,21 @@ std::vector<RegionTopology> MinimalMap::region_topology()
   // scan order (a ray from it along -z meets no voxel of r). The region below that surfel is
   // either r's enclosing region (surfel on a cavity of it) or a sibling (on its outer surface).
   std::vector<std::uint32_t> outerGroup(std::size_t(N) + 1, 0xFFFFFFFFu);
-  MapBuilder B{ *this, Geo{ { nx, ny, nz }, { nx + 1, ny + 1, nz + 1 }, regions_.data(), matrix_.data(), aux_.data() } };
+  // A region's first voxel is its first original region's (ids follow first voxels), so its
+  // outer face is that one's.
+  std::vector<std::int32_t> outer(std::size_t(N) + 1, -1);
+  for (std::int32_t o = 1; o <= N; ++o)
+  {
+    const std::int32_t r = find_region(o);
+    if (outer[std::size_t(r)] < 0)
+      outer[std::size_t(r)] = outerFace_[std::size_t(o)];
+  }
   for (std::int32_t r = 1; r <= N; ++r)
   {
     RegionTopology& T = t[std::size_t(r)];
-    const std::size_t i = first[std::size_t(r)];
-    if (i == ~std::size_t(0))
-      continue;
-    const int q[3] = { int(i % std::size_t(nx)), int((i / std::size_t(nx)) % std::size_t(ny)),
-      int(i / (std::size_t(nx) * std::size_t(ny))) };
-    const std::int32_t fid = find_face(surfelFace_[B.surfel_id(q, 2)]);
+    if (find_region(r) != r || outer[std::size_t(r)] < 0)
+      continue; // merged into another
+    const std::int32_t fid = find_face(outer[std::size_t(r)]);
     const MapFace& f = faces_[std::size_t(fid)];
     const bool rIsB = find_region(f.regionB) == r;
     const Dart mine = rep[std::size_t(fid)][rIsB ? 1 : 0];
@@ -1303,26 +1690,32 @@ std::vector<RegionTopology> MinimalMap::region_topology()
 
 void MinimalMap::for_each_surfel(const std::function<void(std::int32_t, std::uint32_t, int)>& f) const
 {
+  // The faces again from the map's matrix (its fictive edges have their bits; see
+  // face_union_find): the build's face ids, 4 bytes a surfel while this runs.
   const std::size_t P = matrix_.size();
+  const std::uint64_t surfels = face_bits_in(matrix_.data(), P);
+  std::vector<std::int32_t> face;
+  bool stop = false;
+  face_union_find(matrix_.data(), nullptr, dims_, face, surfels, {}, stop);
   std::uint64_t s = 0;
   for (std::size_t i = 0; i < P; ++i)
     for (int nrm = 0; nrm < 3; ++nrm)
       if (matrix_[i] & (kFaceX << nrm))
-        f(surfelFace_[s++], std::uint32_t(i), nrm);
+        f(face[s++], std::uint32_t(i), nrm);
 }
 
 std::vector<MinimalMap::EdgeChain> MinimalMap::edge_chains() const
 {
   std::vector<EdgeChain> out;
   const int PX = dims_[0] + 1, PY = dims_[1] + 1, PZ = dims_[2] + 1;
-  Geo g{ { dims_[0], dims_[1], dims_[2] }, { PX, PY, PZ }, regions_.data(), matrix_.data(), aux_.data() };
+  const Geo g{ { dims_[0], dims_[1], dims_[2] }, { PX, PY, PZ }, matrix_.data() };
   std::vector<std::uint8_t> seen(matrix_.size(), 0);
   for (int z = 0; z < PZ; ++z)
     for (int y = 0; y < PY; ++y)
       for (int x = 0; x < PX; ++x)
       {
         const int v0[3] = { x, y, z };
-        if (!(aux_[g.pidx(v0)] & 0x40u))
+        if (!(matrix_[g.pidx(v0)] & kVertex))
           continue;
         LinelRef ls[6];
         const int m = linels_at(g, v0, [&](const int* p, int a) { return g.remaining(p, a); }, ls);
@@ -1341,7 +1734,7 @@ std::vector<MinimalMap::EdgeChain> MinimalMap::edge_chains() const
             int w[3];
             other_end(l, v, w);
             chain.pointels.push_back(std::uint32_t(g.pidx(w)));
-            if (aux_[g.pidx(w)] & 0x40u)
+            if (matrix_[g.pidx(w)] & kVertex)
               break;
             LinelRef nx6[6];
             const int mm = linels_at(g, w, [&](const int* p, int a) { return g.remaining(p, a); }, nx6);

@@ -16,6 +16,14 @@
 // dart counts follow from the intervoxel matrix; level 3 is built directly from it, face by face
 // (a union-find over surfels gives faces and the fictive edges in one scan), so no map larger
 // than the minimal one exists in memory.
+//
+// Memory. From a label image the whole way needs no per-voxel array beside the input but the
+// matrix (1 byte a pointel): intervoxel_matrix_of_labels reads the labels directly, and
+// build_from_labels numbers the regions with a union-find over two planes of provisional ids and
+// keeps the fictive edges and the final vertices in the matrix itself. While it runs it adds a
+// face id per boundary surfel (4 bytes), a rank index (4 bytes per 64 pointels) and the darts'
+// tables; the region image (4 bytes a voxel) exists only if the caller makes one (label_regions,
+// region_planes, regions_from_matrix).
 #ifndef voxx_MinimalMap_h
 #define voxx_MinimalMap_h
 
@@ -62,8 +70,17 @@ template <class Label>
 MapStatus label_regions(const Label* labels, const int dims[3], std::vector<std::int32_t>& regions,
   std::int32_t& numberOfRegions, const MapOptions& options = {});
 
-// The intervoxel matrix of a region image (as label_regions makes it).
+// The intervoxel matrix of a region image (as label_regions makes it: 1..N, no 0 inside).
 MapStatus compute_intervoxel_matrix(const std::int32_t* regions, const int dims[3],
+  std::vector<std::uint8_t>& matrix, const MapOptions& options = {});
+
+// The same matrix straight from a label image (the regions are the 6-connected components of
+// equal labels; any value, 0 included, is a label), bit for bit the matrix of its region image,
+// without making that image. Labels of 8 and 16 bits are compared as 32-bit values, of 32 bits
+// as 64-bit ones; 64-bit labels need one value that no voxel has (the smallest minus one or the
+// largest plus one), and an image holding both extremes of the type is refused with a message.
+template <class Label>
+MapStatus intervoxel_matrix_of_labels(const Label* labels, const int dims[3],
   std::vector<std::uint8_t>& matrix, const MapOptions& options = {});
 
 // Back from the matrix to the partition: 6-connected voxel components not separated by a face
@@ -97,8 +114,17 @@ struct MapFace
 class MinimalMap
 {
 public:
-  // Builds the minimal map of `regions` (from label_regions) whose intervoxel matrix is
-  // `matrix` (from compute_intervoxel_matrix). Keeps a copy of the regions and takes the matrix.
+  // Builds the minimal map of the label image `labels` (regions: 6-connected components of
+  // equal labels, numbered as label_regions numbers them) whose intervoxel matrix is `matrix`
+  // (intervoxel_matrix_of_labels, or compute_intervoxel_matrix of its region image, or the
+  // matrix() of a map built from it before). Takes the matrix; reads the labels during the call
+  // only and keeps no region image (regions() is empty; region_planes gives the ids).
+  template <class Label>
+  MapStatus build_from_labels(const Label* labels, const int dims[3], std::vector<std::uint8_t> matrix,
+    const MapOptions& options = {});
+  // Builds the minimal map of `regions` (from label_regions: 1..N in order of first appearance;
+  // refused otherwise) whose intervoxel matrix is `matrix`. Keeps a copy of the regions and takes
+  // the matrix.
   MapStatus build(const std::int32_t* regions, std::int32_t numberOfRegions, const int dims[3],
     std::vector<std::uint8_t> matrix, const MapOptions& options = {});
   // The same, taking over the region image (no copy).
@@ -107,12 +133,20 @@ public:
 
   const CombinatorialMap3& map() const { return map_; }
   CombinatorialMap3& map() { return map_; }
+  // The intervoxel matrix of the map (thesis section 3.2.6): the image's face bits, an edge bit
+  // on every map edge (fictive ones included: degree-2 linels with the bit set) and a vertex bit
+  // on every map vertex. Building from it again gives the same map.
   const std::vector<std::uint8_t>& matrix() const { return matrix_; }
+  // The region image the map was built with (build), empty after build_from_labels.
   const std::vector<std::int32_t>& regions() const { return regions_; }
-  // Hands the region image back to the caller (moved out, no copy). Afterwards the map answers
-  // only what needs no voxel: merging, find_region/find_face, faces(), the darts; region_topology,
-  // for_each_surfel and edge_chains need the image and must not be called.
+  // Hands the region image back to the caller (moved out, no copy). The map then works as one
+  // built from labels (region_topology and region_planes read the matrix instead).
   std::vector<std::int32_t> release_regions() { return std::move(regions_); }
+  // The region ids of the map as built (before merges), voxel plane by voxel plane: f(z, ids)
+  // with the nx * ny ids of plane z, x fastest, for z = 0 .. nz - 1, from the matrix's face
+  // bits (two passes of a union-find over two planes of provisional ids; no image is made).
+  // f returning false stops the scan.
+  void region_planes(const std::function<bool(int, const std::int32_t*)>& f) const;
   std::int32_t number_of_regions() const { return numberOfRegions_; }
   const std::vector<MapFace>& faces() const { return faces_; }
   const LevelCounts& counts() const { return counts_; }
@@ -152,8 +186,10 @@ public:
   };
   const MergeCounts& merge_counts() const { return mergeCounts_; }
 
-  // Geometry for display (valid for the map as built, before any merge): the surfels of every face (callback(face id, pointel, normal axis)),
-  // and the map edges as pointel chains (fictive: inside one face).
+  // Geometry for display (valid for the map as built, before any merge): the surfels of every
+  // face (callback(face id, pointel, normal axis); the face ids are found again by the build's
+  // union-find, 4 bytes a surfel while it runs), and the map edges as pointel chains (fictive:
+  // inside one face).
   void for_each_surfel(const std::function<void(std::int32_t, std::uint32_t, int)>& f) const;
   struct EdgeChain
   {
@@ -170,13 +206,11 @@ public:
 private:
   CombinatorialMap3 map_;
   std::vector<std::uint8_t> matrix_;
-  std::vector<std::uint8_t> aux_; // per pointel: bits 0-2 fictive linel, bit 6 final vertex
   std::vector<std::int32_t> regions_;
   std::vector<MapFace> faces_;
-  std::vector<std::int32_t> surfelFace_; // face id per present surfel (surfels numbered in scan order)
-  // Surfels before each block of kSurfelBlock pointels (a rank index over the matrix's face
-  // bits: 4 bytes per 16 pointels; the rest of a block is counted with popcounts).
-  std::vector<std::uint32_t> surfelBlockBase_;
+  // Per region, the face through the -z surfel of its first voxel in scan order (its outer
+  // boundary: region_topology's inclusion tree).
+  std::vector<std::int32_t> outerFace_;
   std::int32_t numberOfRegions_ = 0;
   int dims_[3] = { 0, 0, 0 };
   LevelCounts counts_;
@@ -196,8 +230,9 @@ private:
   void init_merging();
   bool remove_edge_if_possible(Dart x, std::vector<Dart>& touched);
   bool remove_vertex_if_possible(Dart x);
-
-  friend struct MapBuilder;
+  // The build: sameLabel(i, j) says whether voxels i and j (linear indices) have one label.
+  MapStatus build_core(const std::function<bool(std::size_t, std::size_t)>& sameLabel, const int dims[3],
+    std::vector<std::uint8_t> matrix, const MapOptions& options, std::int32_t expectedRegions);
 };
 
 // Tests whether two maps are isomorphic as combinatorial maps with their region partition

@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <random>
 #include <iostream>
 #include <functional>
@@ -157,6 +158,161 @@ TEST(MinimalMap, RandomVolumesAgainstOracle)
   // The random set must actually exercise cavities and tunnels.
   EXPECT_GT(cavities, 20);
   EXPECT_GT(tunnels, 100);
+}
+
+namespace
+{
+
+// Every dart and face of two maps the same (the same build from two sources).
+std::string same_maps(const MinimalMap& a, const MinimalMap& b)
+{
+  const CombinatorialMap3& x = a.map();
+  const CombinatorialMap3& y = b.map();
+  if (x.capacity() != y.capacity())
+    return "dart counts " + std::to_string(x.capacity()) + " and " + std::to_string(y.capacity());
+  for (Dart d = 0; d < x.capacity(); ++d)
+    if (x.beta1(d) != y.beta1(d) || x.beta2(d) != y.beta2(d) || x.beta3(d) != y.beta3(d) ||
+      x.vertex(d) != y.vertex(d) || x.region(d) != y.region(d) || x.face(d) != y.face(d))
+      return "dart " + std::to_string(d) + " differs";
+  if (a.faces().size() != b.faces().size())
+    return "face counts differ";
+  for (std::size_t f = 0; f < a.faces().size(); ++f)
+  {
+    const MapFace &p = a.faces()[f], &q = b.faces()[f];
+    if (p.regionA != q.regionA || p.regionB != q.regionB || p.surfels != q.surfels || p.dartA != q.dartA ||
+      p.dartB != q.dartB)
+      return "face " + std::to_string(f) + " differs";
+  }
+  if (a.number_of_regions() != b.number_of_regions())
+    return "region counts differ";
+  if (a.matrix() != b.matrix())
+    return "the maps' matrices differ";
+  return "";
+}
+
+bool same_topology(const std::vector<RegionTopology>& a, const std::vector<RegionTopology>& b)
+{
+  if (a.size() != b.size())
+    return false;
+  for (std::size_t r = 1; r < a.size(); ++r)
+    if (a[r].voxels != b[r].voxels || a[r].faceAdjacentPairs != b[r].faceAdjacentPairs || a[r].squares != b[r].squares ||
+      a[r].cubes != b[r].cubes || a[r].euler != b[r].euler || a[r].betti1 != b[r].betti1 ||
+      a[r].betti2 != b[r].betti2 || a[r].parent != b[r].parent || a[r].boundaryFaces != b[r].boundaryFaces ||
+      a[r].volumes != b[r].volumes || a[r].adjacent != b[r].adjacent)
+      return false;
+  return true;
+}
+
+// Labels of type T drawn from `values` (extremes of the type among them, and 0).
+template <class T>
+void check_label_path(std::mt19937& rng, const std::vector<T>& values, int trials)
+{
+  for (int trial = 0; trial < trials; ++trial)
+  {
+    const int nx = 1 + int(rng() % 7), ny = 1 + int(rng() % 7), nz = 1 + int(rng() % 7);
+    std::vector<T> labels(std::size_t(nx * ny * nz));
+    const bool dense = trial % 2;
+    for (auto& v : labels)
+      v = dense && rng() % 100 < 80 ? values[0] : values[rng() % values.size()];
+    SCOPED_TRACE("type of " + std::to_string(sizeof(T)) + " bytes, trial " + std::to_string(trial));
+    const int dims[3] = { nx, ny, nz };
+    // The region image's way.
+    std::vector<std::int32_t> regions;
+    std::int32_t count = 0;
+    ASSERT_TRUE(label_regions(labels.data(), dims, regions, count).ok);
+    std::vector<std::uint8_t> byRegions;
+    ASSERT_TRUE(compute_intervoxel_matrix(regions.data(), dims, byRegions).ok);
+    MinimalMap a;
+    ASSERT_TRUE(a.build(regions.data(), count, dims, byRegions).ok);
+    // The labels' way: the same matrix bit for bit, the same map dart for dart.
+    std::vector<std::uint8_t> byLabels;
+    ASSERT_TRUE(intervoxel_matrix_of_labels(labels.data(), dims, byLabels).ok);
+    ASSERT_EQ(byLabels, byRegions);
+    MinimalMap b;
+    const MapStatus s = b.build_from_labels(labels.data(), dims, byLabels);
+    ASSERT_TRUE(s.ok) << s.message;
+    ASSERT_TRUE(b.regions().empty());
+    ASSERT_EQ(same_maps(a, b), "");
+    ASSERT_EQ(b.map().is_valid(), "");
+    // The region ids streamed from the matrix are label_regions' image.
+    std::vector<std::int32_t> streamed;
+    int planes = 0;
+    b.region_planes([&](int z, const std::int32_t* ids) {
+      EXPECT_EQ(z, planes++);
+      streamed.insert(streamed.end(), ids, ids + std::size_t(nx) * std::size_t(ny));
+      return true;
+    });
+    ASSERT_EQ(streamed, regions);
+    // Topology without the image (from the matrix) = with it = the oracle's.
+    const auto ta = a.region_topology();
+    const auto tb = b.region_topology();
+    ASSERT_TRUE(same_topology(ta, tb));
+    const auto oracle = voxx_test::oracle_all_region_topology(regions, nx, ny, nz);
+    for (const auto& [r, o] : oracle)
+    {
+      ASSERT_EQ(tb[std::size_t(r)].euler, o.chi) << "region " << r;
+      ASSERT_EQ(tb[std::size_t(r)].betti1, o.b1) << "region " << r;
+      ASSERT_EQ(tb[std::size_t(r)].betti2, o.b2) << "region " << r;
+    }
+    // Map -> matrix -> map (thesis 3.2.6): the built map's matrix, with its fictive edges and
+    // final vertices, builds the same map again.
+    MinimalMap c;
+    ASSERT_TRUE(c.build_from_labels(labels.data(), dims, b.matrix()).ok);
+    ASSERT_EQ(same_maps(b, c), "");
+    // After a merge the two ways still agree (the matrix path resolves merged ids).
+    if (count >= 2)
+    {
+      const std::vector<std::int32_t> nb = a.neighbours(1);
+      for (std::int32_t r : nb)
+        if (r > 0)
+        {
+          ASSERT_TRUE(a.merge_regions(1, r));
+          ASSERT_TRUE(b.merge_regions(1, r));
+          ASSERT_TRUE(same_topology(a.region_topology(), b.region_topology()));
+          break;
+        }
+    }
+  }
+}
+
+} // namespace
+
+// The label image's way (intervoxel_matrix_of_labels, build_from_labels: no region image) gives
+// the region image's matrix and map exactly, for every label type, with 0 and the extremes of
+// each type among the labels.
+TEST(MinimalMap, LabelPathEqualsRegionPath)
+{
+  std::mt19937 rng(99);
+  check_label_path<std::uint8_t>(rng, { 0, 255, 1, 7 }, 150);
+  check_label_path<std::int8_t>(rng, { -128, 127, 0, -1 }, 100);
+  check_label_path<std::int16_t>(rng, { std::numeric_limits<std::int16_t>::lowest(), 0, 1, 32767 }, 100);
+  check_label_path<std::uint16_t>(rng, { 0, 65535, 3, 40000 }, 150);
+  check_label_path<std::int32_t>(rng, { 0, std::numeric_limits<std::int32_t>::lowest(), -1,
+    std::numeric_limits<std::int32_t>::max() }, 150);
+  check_label_path<std::uint32_t>(rng, { 0, 0xFFFFFFFFu, 5, 0x80000000u }, 100);
+  check_label_path<std::int64_t>(rng, { 0, std::numeric_limits<std::int64_t>::lowest(), -1, 1 }, 100);
+  check_label_path<std::uint64_t>(rng, { 1, ~std::uint64_t(0), 9, std::uint64_t(1) << 63 }, 100);
+
+  // 64-bit labels holding both extremes leave no value for "outside": refused, with a reason.
+  const int dims[3] = { 2, 1, 1 };
+  const std::int64_t both[2] = { std::numeric_limits<std::int64_t>::lowest(), std::numeric_limits<std::int64_t>::max() };
+  std::vector<std::uint8_t> m;
+  const MapStatus s = intervoxel_matrix_of_labels(both, dims, m);
+  EXPECT_FALSE(s.ok);
+  EXPECT_NE(s.message.find("outside"), std::string::npos) << s.message;
+  // A region image not numbered as label_regions numbers it is refused by build.
+  const int d3[3] = { 3, 1, 1 };
+  const std::int32_t shuffled[3] = { 2, 1, 2 };
+  std::vector<std::uint8_t> mm;
+  ASSERT_TRUE(compute_intervoxel_matrix(shuffled, d3, mm).ok);
+  MinimalMap map;
+  const MapStatus r = map.build(shuffled, 2, d3, mm);
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.message.find("numbered"), std::string::npos) << r.message;
+  // Bad sizes: a matrix that does not fit the dimensions.
+  std::vector<std::uint8_t> small(5, 0);
+  const std::uint16_t two[2] = { 1, 2 };
+  EXPECT_FALSE(map.build_from_labels(two, dims, small).ok);
 }
 
 // The map rebuilt from the matrix alone (partition recovered from the face bits) is isomorphic
@@ -424,7 +580,7 @@ TEST(MinimalMap, NoDegreeTwoPointelNeedsAVertexOnAnyPattern)
       std::vector<std::int32_t> regions(rgs, rgs + 8); // voxel x + 2 y + 4 z, labels 0 .. 7
       std::vector<std::uint8_t> matrix;
       ASSERT_TRUE(compute_intervoxel_matrix(regions.data(), dims, matrix).ok);
-      const iv::Geo g{ { 2, 2, 2 }, { 3, 3, 3 }, regions.data(), matrix.data(), nullptr };
+      const iv::Geo g{ { 2, 2, 2 }, { 3, 3, 3 }, matrix.data() };
       auto r = [&](int x, int y, int z) { return regions[std::size_t(x + 2 * y + 4 * z)]; };
       std::int32_t two = 0, degree = 0;
       iv::pointel_bits(r(1, 1, 1), r(0, 1, 1), r(1, 0, 1), r(0, 0, 1), r(1, 1, 0), r(0, 1, 0), r(1, 0, 0), r(0, 0, 0),
