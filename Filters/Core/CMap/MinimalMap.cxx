@@ -454,36 +454,41 @@ MapStatus matrix_pass(const T* values, W outside, const int dims[3], std::vector
   std::atomic<bool> abort{ false };
   auto worker = [&](int t) {
     // Voxel rows padded with the outside value before (x = -1) and after (x = nx): pointel x
-    // reads voxels x - 1 and x of each of the four rows around its pointel row.
-    const std::vector<W> outsideRow(std::size_t(nx) + 2, outside);
+    // reads voxels x - 1 and x of each of the four rows around its pointel row. Rows (y, z) and
+    // (y, z - 1) of one pointel row are rows (y - 1, .) of the next: each voxel row is widened
+    // once per plane, and the two buffers swap.
     std::vector<W> padded[4];
     for (auto& r : padded)
       r.assign(std::size_t(nx) + 2, outside);
+    const std::vector<W> outsideBuffer(std::size_t(nx) + 2, outside);
+    const W* outsideRow = outsideBuffer.data();
+    auto fill = [&](std::vector<W>& buffer, int vy, int vz) -> const W* {
+      if (vz < 0 || vz >= nz || vy < 0 || vy >= ny)
+        return outsideRow;
+      const T* src = values + std::size_t(nx) * (std::size_t(vy) + std::size_t(ny) * std::size_t(vz));
+      W* dst = buffer.data() + 1;
+      for (int x = 0; x < nx; ++x)
+        dst[x] = W(src[x]);
+      return buffer.data();
+    };
     for (;;)
     {
       const int z = nextPlane.fetch_add(1);
       if (z >= PZ || abort.load(std::memory_order_relaxed))
         return;
+      // A: voxel row (y, z); B: (y - 1, z); C: (y, z - 1); D: (y - 1, z - 1); outside around.
+      const W* B = outsideRow;
+      const W* D = outsideRow;
+      int slot = 0; // padded[slot], padded[slot + 1] take this row's A and C
       for (int y = 0; y < PY; ++y)
       {
-        // A: voxel row (y, z); B: (y - 1, z); C: (y, z - 1); D: (y - 1, z - 1); outside around.
-        const W* rows[4];
-        const int vy[4] = { y, y - 1, y, y - 1 }, vz[4] = { z, z, z - 1, z - 1 };
-        for (int k = 0; k < 4; ++k)
-        {
-          if (vz[k] >= 0 && vz[k] < nz && vy[k] >= 0 && vy[k] < ny)
-          {
-            const T* src = values + std::size_t(nx) * (std::size_t(vy[k]) + std::size_t(ny) * std::size_t(vz[k]));
-            W* dst = padded[k].data() + 1;
-            for (int x = 0; x < nx; ++x)
-              dst[x] = W(src[x]);
-            rows[k] = padded[k].data();
-          }
-          else
-            rows[k] = outsideRow.data();
-        }
+        const W* A = fill(padded[slot], y, z);
+        const W* C = fill(padded[slot + 1], y, z - 1);
         std::uint8_t* __restrict out = M + std::size_t(PX) * (std::size_t(y) + std::size_t(PY) * std::size_t(z));
-        matrix_row(rows[0], rows[1], rows[2], rows[3], out, PX);
+        matrix_row(A, B, C, D, out, PX);
+        B = A;
+        D = C;
+        slot = 2 - slot;
       }
       const int done = ++planesDone;
       if (t == 0 && options.progress && !options.progress(0.8 * double(done) / double(PZ)))
@@ -929,6 +934,13 @@ public:
   }
   // After resolve(): the region of a provisional id.
   std::int32_t final_id(std::int32_t provisional) const { return -parent_[std::size_t(provisional)]; }
+  // After resolve(): the region of every provisional id (the labeller is spent).
+  std::vector<std::int32_t> take_regions()
+  {
+    for (auto& v : parent_)
+      v = -v;
+    return std::move(parent_);
+  }
   std::size_t provisional_ids() const { return parent_.size(); }
 
 private:
@@ -1020,6 +1032,7 @@ MapStatus MinimalMap::build_core(const std::function<bool(std::size_t, std::size
   map_.clear();
   faces_.clear();
   outerFace_.clear();
+  provisionalRegion_.clear();
   counts_ = LevelCounts{};
   numberOfRegions_ = 0;
   merged_ = false;
@@ -1165,6 +1178,10 @@ MapStatus MinimalMap::build_core(const std::function<bool(std::size_t, std::size
       face.regionA = L.final_id(face.regionA);
       face.regionB = L.final_id(face.regionB);
     }
+    // Kept for region_planes (which then labels once, without unions) when it is small beside
+    // the image: few provisional ids on smooth partitions, up to about half the voxels on noise.
+    if (L.provisional_ids() <= n / 16 + 1024)
+      provisionalRegion_ = L.take_regions();
     outerFace_.assign(std::size_t(numberOfRegions_) + 1, -1);
     for (std::int32_t r = 1; r <= numberOfRegions_; ++r)
     {
@@ -1494,11 +1511,19 @@ void MinimalMap::region_planes(const std::function<bool(int, const std::int32_t*
   if (matrix_.empty())
     return;
   const int nz = dims_[2];
-  PlaneLabeller L(matrix_.data(), dims_);
-  for (int z = 0; z < nz; ++z)
-    L.label(z, true);
-  L.resolve(nullptr);
-  // The second pass gives every voxel the provisional id of the first (see PlaneLabeller).
+  // The regions of the provisional ids: the build's, or a first pass with unions.
+  std::vector<std::int32_t> table;
+  const std::vector<std::int32_t>* region = &provisionalRegion_;
+  if (provisionalRegion_.empty())
+  {
+    PlaneLabeller L(matrix_.data(), dims_);
+    for (int z = 0; z < nz; ++z)
+      L.label(z, true);
+    L.resolve(nullptr);
+    table = L.take_regions();
+    region = &table;
+  }
+  // This pass gives every voxel the provisional id of the first (see PlaneLabeller).
   PlaneLabeller again(matrix_.data(), dims_);
   const std::size_t plane = std::size_t(dims_[0]) * std::size_t(dims_[1]);
   std::vector<std::int32_t> ids(plane);
@@ -1507,7 +1532,7 @@ void MinimalMap::region_planes(const std::function<bool(int, const std::int32_t*
     again.label(z, false);
     const std::int32_t* p = again.plane();
     for (std::size_t k = 0; k < plane; ++k)
-      ids[k] = L.final_id(p[k]);
+      ids[k] = (*region)[std::size_t(p[k])];
     if (!f(z, ids.data()))
       return;
   }

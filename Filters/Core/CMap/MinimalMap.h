@@ -211,6 +211,8 @@ private:
   // Per region, the face through the -z surfel of its first voxel in scan order (its outer
   // boundary: region_topology's inclusion tree).
   std::vector<std::int32_t> outerFace_;
+  // The region of each provisional id of the build's labelling (region_planes), when small.
+  std::vector<std::int32_t> provisionalRegion_;
   std::int32_t numberOfRegions_ = 0;
   int dims_[3] = { 0, 0, 0 };
   LevelCounts counts_;

@@ -293,6 +293,29 @@ TEST(MinimalMap, LabelPathEqualsRegionPath)
   check_label_path<std::int64_t>(rng, { 0, std::numeric_limits<std::int64_t>::lowest(), -1, 1 }, 100);
   check_label_path<std::uint64_t>(rng, { 1, ~std::uint64_t(0), 9, std::uint64_t(1) << 63 }, 100);
 
+  {
+    // Noise labels: more provisional ids than the build keeps for region_planes, which then
+    // labels the matrix twice (with unions, then without).
+    const int n = 24, dims[3] = { n, n, n };
+    std::vector<std::uint8_t> labels(std::size_t(n * n * n));
+    for (auto& v : labels)
+      v = std::uint8_t(rng() % 4);
+    std::vector<std::int32_t> regions;
+    std::int32_t count = 0;
+    ASSERT_TRUE(label_regions(labels.data(), dims, regions, count).ok);
+    std::vector<std::uint8_t> m;
+    ASSERT_TRUE(intervoxel_matrix_of_labels(labels.data(), dims, m).ok);
+    MinimalMap a, b;
+    ASSERT_TRUE(a.build(regions.data(), count, dims, m).ok);
+    ASSERT_TRUE(b.build_from_labels(labels.data(), dims, m).ok);
+    std::vector<std::int32_t> streamed;
+    b.region_planes([&](int, const std::int32_t* ids) {
+      streamed.insert(streamed.end(), ids, ids + std::size_t(n * n));
+      return true;
+    });
+    ASSERT_EQ(streamed, regions);
+    ASSERT_TRUE(same_topology(a.region_topology(), b.region_topology()));
+  }
   // 64-bit labels holding both extremes leave no value for "outside": refused, with a reason.
   const int dims[3] = { 2, 1, 1 };
   const std::int64_t both[2] = { std::numeric_limits<std::int64_t>::lowest(), std::numeric_limits<std::int64_t>::max() };
