@@ -139,6 +139,8 @@ MapStatus split_touching_regions(std::vector<std::int32_t>& regions, std::int32_
   std::vector<std::uint8_t> mask;
   std::vector<double> depth;
   std::vector<std::int32_t> piece;
+  std::vector<std::size_t> order, parent, peak;
+  constexpr std::size_t kNone = ~std::size_t(0);
   for (std::size_t c = 0; c < candidates.size(); ++c)
   {
     if (options.progress && !options.progress(double(c) / double(candidates.size())))
@@ -158,73 +160,129 @@ MapStatus split_touching_regions(std::vector<std::int32_t>& regions, std::int32_
           mask[std::size_t(x) + std::size_t(box[0]) * (std::size_t(y) + std::size_t(box[1]) * z)] =
             regions[global(x, y, z)] == r;
     squared_distance_transform(mask, box, settings.spacing, depth);
-    const double deepest = *std::max_element(depth.begin(), depth.end());
-    const double coreLevel = settings.coreFraction * settings.coreFraction * deepest;
-
-    // Cores: 26-connected components of the deep voxels.
-    piece.assign(bn, 0);
-    std::int32_t cores = 0;
-    std::vector<std::size_t> stack;
+    const double minimumDynamic = settings.minimumDynamicVoxels *
+      std::min({ std::fabs(settings.spacing[0]), std::fabs(settings.spacing[1]), std::fabs(settings.spacing[2]) });
+    // Depth in world units (the transform is squared).
+    for (auto& d : depth)
+      d = std::sqrt(d);
+    // The maxima of the depth and their dynamics: the voxels in decreasing depth joined into
+    // 26-connected components by a union-find; a component is born at its first (deepest)
+    // voxel, and when two meet at a voxel of depth s, the one with the lower peak dies there:
+    // its dynamic is its peak minus s (the deepest component never dies). A maximum is an
+    // object's core when its dynamic is at least `dynamicFraction` of its peak and at least
+    // `minimumDynamicVoxels` voxels (boundary noise makes maxima of a voxel's depth or so).
+    order.clear();
     for (std::size_t i = 0; i < bn; ++i)
-    {
-      if (!mask[i] || piece[i] || depth[i] < coreLevel)
-        continue;
-      piece[i] = ++cores;
-      stack.assign(1, i);
-      while (!stack.empty())
+      if (mask[i])
+        order.push_back(i);
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      return depth[a] > depth[b] || (depth[a] == depth[b] && a < b);
+    });
+    parent.assign(bn, kNone);
+    peak.assign(bn, kNone);
+    auto find = [&](std::size_t i) {
+      while (parent[i] != i)
       {
-        const std::size_t j = stack.back();
-        stack.pop_back();
+        parent[i] = parent[parent[i]];
+        i = parent[i];
+      }
+      return i;
+    };
+    std::vector<std::size_t> seeds;
+    std::size_t roots[26];
+    for (const std::size_t v : order)
+    {
+      const int x = int(v % std::size_t(box[0])), y = int((v / std::size_t(box[0])) % std::size_t(box[1])),
+                z = int(v / (std::size_t(box[0]) * box[1]));
+      int nr = 0;
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx)
+          {
+            const int X = x + dx, Y = y + dy, Z = z + dz;
+            if ((dx == 0 && dy == 0 && dz == 0) || X < 0 || Y < 0 || Z < 0 || X >= box[0] || Y >= box[1] || Z >= box[2])
+              continue;
+            const std::size_t k = std::size_t(X) + std::size_t(box[0]) * (std::size_t(Y) + std::size_t(box[1]) * Z);
+            if (parent[k] == kNone)
+              continue; // outside the region, or not reached yet
+            const std::size_t r = find(k);
+            bool seen = false;
+            for (int q = 0; q < nr && !seen; ++q)
+              seen = roots[q] == r;
+            if (!seen)
+              roots[nr++] = r;
+          }
+      if (nr == 0)
+      {
+        parent[v] = v; // a maximum
+        peak[v] = v;
+        continue;
+      }
+      std::size_t best = roots[0];
+      for (int q = 1; q < nr; ++q)
+      {
+        const std::size_t a = peak[roots[q]], b = peak[best];
+        if (depth[a] > depth[b] || (depth[a] == depth[b] && a < b))
+          best = roots[q];
+      }
+      for (int q = 0; q < nr; ++q)
+        if (roots[q] != best)
+        {
+          const std::size_t m = peak[roots[q]];
+          const double dynamic = depth[m] - depth[v];
+          if (dynamic >= settings.dynamicFraction * depth[m] && dynamic >= minimumDynamic)
+            seeds.push_back(m);
+          parent[roots[q]] = best;
+        }
+      parent[v] = best;
+    }
+    if (seeds.empty())
+      continue; // one core: the deepest maximum alone
+    seeds.push_back(order.front());
+    // Flood from the cores, deepest voxels first (6-connected): a watershed of -depth. A piece
+    // smaller than minimumPieceSize gives up its core (the smallest first) and the flood is
+    // run again, until every piece is large enough or one core is left.
+    std::int32_t cores = 0;
+    for (;;)
+    {
+      piece.assign(bn, 0);
+      cores = 0;
+      for (const std::size_t m : seeds)
+        piece[m] = ++cores;
+      std::priority_queue<std::pair<double, std::size_t>> front;
+      for (const std::size_t m : seeds)
+        front.push({ depth[m], m });
+      while (!front.empty())
+      {
+        const std::size_t j = front.top().second;
+        front.pop();
         const int x = int(j % std::size_t(box[0])), y = int((j / std::size_t(box[0])) % std::size_t(box[1])),
                   z = int(j / (std::size_t(box[0]) * box[1]));
-        for (int dz = -1; dz <= 1; ++dz)
-          for (int dy = -1; dy <= 1; ++dy)
-            for (int dx = -1; dx <= 1; ++dx)
-            {
-              const int X = x + dx, Y = y + dy, Z = z + dz;
-              if (X < 0 || Y < 0 || Z < 0 || X >= box[0] || Y >= box[1] || Z >= box[2])
-                continue;
-              const std::size_t k = std::size_t(X) + std::size_t(box[0]) * (std::size_t(Y) + std::size_t(box[1]) * Z);
-              if (mask[k] && !piece[k] && depth[k] >= coreLevel)
-              {
-                piece[k] = cores;
-                stack.push_back(k);
-              }
-            }
-      }
-    }
-    if (cores < 2)
-      continue;
-
-    // Flood from the cores, deepest voxels first (6-connected).
-    std::priority_queue<std::pair<double, std::size_t>> front;
-    for (std::size_t i = 0; i < bn; ++i)
-      if (piece[i])
-        front.push({ depth[i], i });
-    while (!front.empty())
-    {
-      const std::size_t j = front.top().second;
-      front.pop();
-      const int x = int(j % std::size_t(box[0])), y = int((j / std::size_t(box[0])) % std::size_t(box[1])),
-                z = int(j / (std::size_t(box[0]) * box[1]));
-      const int step[6][3] = { { 1, 0, 0 }, { -1, 0, 0 }, { 0, 1, 0 }, { 0, -1, 0 }, { 0, 0, 1 }, { 0, 0, -1 } };
-      for (const auto& d : step)
-      {
-        const int X = x + d[0], Y = y + d[1], Z = z + d[2];
-        if (X < 0 || Y < 0 || Z < 0 || X >= box[0] || Y >= box[1] || Z >= box[2])
-          continue;
-        const std::size_t k = std::size_t(X) + std::size_t(box[0]) * (std::size_t(Y) + std::size_t(box[1]) * Z);
-        if (mask[k] && !piece[k])
+        const int step[6][3] = { { 1, 0, 0 }, { -1, 0, 0 }, { 0, 1, 0 }, { 0, -1, 0 }, { 0, 0, 1 }, { 0, 0, -1 } };
+        for (const auto& d : step)
         {
-          piece[k] = piece[j];
-          front.push({ depth[k], k });
+          const int X = x + d[0], Y = y + d[1], Z = z + d[2];
+          if (X < 0 || Y < 0 || Z < 0 || X >= box[0] || Y >= box[1] || Z >= box[2])
+            continue;
+          const std::size_t k = std::size_t(X) + std::size_t(box[0]) * (std::size_t(Y) + std::size_t(box[1]) * Z);
+          if (mask[k] && !piece[k])
+          {
+            piece[k] = piece[j];
+            front.push({ depth[k], k });
+          }
         }
       }
+      std::vector<std::int64_t> sizes(std::size_t(cores) + 1, 0);
+      for (std::size_t i = 0; i < bn; ++i)
+        sizes[std::size_t(piece[i])] += mask[i] ? 1 : 0;
+      const auto smallest = std::min_element(sizes.begin() + 1, sizes.end());
+      if (*smallest >= settings.minimumPieceSize)
+        break;
+      seeds.erase(seeds.begin() + (smallest - sizes.begin() - 1));
+      if (seeds.size() < 2)
+        break;
     }
-    std::vector<std::int64_t> sizes(std::size_t(cores) + 1, 0);
-    for (std::size_t i = 0; i < bn; ++i)
-      sizes[std::size_t(piece[i])] += mask[i] ? 1 : 0;
-    if (*std::min_element(sizes.begin() + 1, sizes.end()) < settings.minimumPieceSize)
+    if (seeds.size() < 2)
       continue;
     for (int z = 0; z < box[2]; ++z)
       for (int y = 0; y < box[1]; ++y)

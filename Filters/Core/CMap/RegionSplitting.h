@@ -10,12 +10,15 @@
 //   1. the exact Euclidean distance transform of the region (to its complement, in world units:
 //      anisotropic spacing), by separable lower envelopes of parabolas (Felzenszwalb and
 //      Huttenlocher, "Distance transforms of sampled functions", Theory of Computing 8, 2012);
-//   2. cores: the 26-connected components of the voxels deeper than `coreFraction` of the
-//      region's largest depth;
+//   2. cores: the maxima of the depth whose dynamic (how far the depth falls on the way from
+//      the maximum to a deeper one) is at least `dynamicFraction` of the maximum's depth and at
+//      least `minimumDynamicVoxels` times the smallest voxel spacing; a small object overlapping a large one keeps its core as long as
+//      the neck between them is shallower than (1 - dynamicFraction) of its own depth;
 //   3. with two or more cores, each voxel of the region goes to the core it is reached from
 //      first by flooding the distance transform from the top down (a watershed of -distance
 //      seeded at the cores, 6-connected);
-//   4. the split stands only if every piece has at least `minimumPieceSize` voxels.
+//   4. a piece smaller than `minimumPieceSize` voxels gives up its core (the smallest first) and
+//      the flood is run again; the split stands if two pieces or more are left.
 // The pieces get new ids; the result is renumbered as label_regions numbers (1..N, first
 // appearance, each region 6-connected).
 #ifndef voxx_RegionSplitting_h
@@ -28,8 +31,11 @@ namespace voxx
 
 struct SplitSettings
 {
-  double fillBelow = 0.9;           // examine regions filling less of their moment ellipsoid
-  double coreFraction = 0.6;        // cores: deeper than this fraction of the deepest voxel
+  // Examine regions filling less of their moment ellipsoid. Two overlapping nuclei can fill 0.96
+  // of theirs, so only near-perfect ellipsoids are passed over; the dynamics decide.
+  double fillBelow = 0.98;
+  double dynamicFraction = 0.05;     // cores: maxima whose dynamic is this fraction of their depth
+  double minimumDynamicVoxels = 1.0; // and at least this many voxels (of the smallest spacing)
   std::int64_t minimumPieceSize = 64; // voxels
   double spacing[3] = { 1, 1, 1 };
 };

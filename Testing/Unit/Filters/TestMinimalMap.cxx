@@ -952,6 +952,85 @@ TEST(RegionSplitting, DistanceTransformEqualsBruteForce)
   }
 }
 
+// Overlapping balls of radius 16 and 9, centres 20 apart: the small ball's depth (9) is little
+// more than the neck's (about 7), below 0.6 of the large one's (16), so the former rule (cores
+// deeper than 0.6 of the deepest) found one core; its dynamic (about 2 voxels, 0.2 of its depth)
+// separates them. A single
+// elongated ellipsoid and a ball with a ragged surface, examined whatever their fill, stay whole.
+TEST(RegionSplitting, OverlappingUnequalBallsSplitByDynamics)
+{
+  const int dims[3] = { 64, 40, 40 };
+  const std::size_t n = std::size_t(dims[0]) * dims[1] * dims[2];
+  auto at = [&](int x, int y, int z) { return std::size_t(x) + dims[0] * (std::size_t(y) + dims[1] * std::size_t(z)); };
+  std::vector<std::int32_t> labels(n, 0), truth(n, 0);
+  for (int z = 0; z < dims[2]; ++z)
+    for (int y = 0; y < dims[1]; ++y)
+      for (int x = 0; x < dims[0]; ++x)
+      {
+        const double dy = y - 19.5, dz = z - 19.5;
+        const double a = (x - 19) * (x - 19) + dy * dy + dz * dz, b = (x - 39) * (x - 39) + dy * dy + dz * dz;
+        if (a <= 256 || b <= 81)
+        {
+          labels[at(x, y, z)] = 1;
+          truth[at(x, y, z)] = a <= 256 ? 1 : 2; // the overlap goes to the large ball
+        }
+      }
+  std::vector<std::int32_t> regions;
+  std::int32_t count = 0;
+  ASSERT_TRUE(label_regions(labels.data(), dims, regions, count).ok);
+  ASSERT_EQ(count, 2);
+  SplitSettings settings;
+  SplitReport report;
+  ASSERT_TRUE(split_touching_regions(regions, count, dims, settings, MapOptions{}, report).ok);
+  ASSERT_EQ(report.split, 1);
+  ASSERT_EQ(count, 3);
+  for (int ball = 1; ball <= 2; ++ball)
+  {
+    std::vector<std::int64_t> overlap(std::size_t(count) + 1, 0);
+    std::int64_t size = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      if (truth[i] == ball)
+      {
+        ++size;
+        ++overlap[std::size_t(regions[i])];
+      }
+    const auto best = std::max_element(overlap.begin() + 1, overlap.end()) - overlap.begin();
+    std::int64_t pieceSize = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      pieceSize += regions[i] == best;
+    EXPECT_GT(2.0 * double(overlap[std::size_t(best)]) / double(size + pieceSize), 0.9) << "ball " << ball;
+  }
+  // A single ellipsoid (3:1:1) and a ragged ball (surface voxels added and removed at random),
+  // examined whatever their fill: one maximum each that matters, no split.
+  settings.fillBelow = 2.0;
+  std::mt19937 rng(4);
+  for (int shape = 0; shape < 2; ++shape)
+  {
+    std::vector<std::int32_t> one(n, 0);
+    for (int z = 0; z < dims[2]; ++z)
+      for (int y = 0; y < dims[1]; ++y)
+        for (int x = 0; x < dims[0]; ++x)
+        {
+          double r;
+          if (shape == 0)
+          {
+            const double ex = (x - 31.5) / 27.0, ey = (y - 19.5) / 9.0, ez = (z - 19.5) / 9.0;
+            r = std::sqrt(ex * ex + ey * ey + ez * ez) * 9.0;
+          }
+          else
+            r = std::sqrt((x - 31.5) * (x - 31.5) + (y - 19.5) * (y - 19.5) + (z - 19.5) * (z - 19.5));
+          const double edge = shape == 1 ? (double(rng() % 1000) / 1000.0 - 0.5) * 2.0 : 0.0;
+          one[at(x, y, z)] = r + edge <= (shape == 0 ? 9.0 : 14.0);
+        }
+    ASSERT_TRUE(label_regions(one.data(), dims, regions, count).ok);
+    const std::int32_t before = count;
+    ASSERT_TRUE(split_touching_regions(regions, count, dims, settings, MapOptions{}, report).ok);
+    EXPECT_GE(report.examined, 1) << "shape " << shape;
+    EXPECT_EQ(report.split, 0) << "shape " << shape;
+    EXPECT_EQ(count, before) << "shape " << shape;
+  }
+}
+
 TEST(RegionSplitting, TouchingBallsSplitAnEllipsoidDoesNot)
 {
   const int dims[3] = { 70, 40, 40 };
