@@ -561,11 +561,22 @@ int vtkVoxxCMapSegmenter::Segment(vtkImageData* input, vtkDataArray* array,
   this->UpdateProgress(0.9);
 
   // ---- output 0: the image with RegionId ----
+  // The map's region image is freed before the output array is made, which is filled from the
+  // map's matrix plane by plane: one int32 image in memory at a time, not two.
+  const std::size_t voxelCount = regionImage.size();
+  map.release_regions(); // the returned image is a temporary, freed here
   output->ShallowCopy(input);
   auto ids = vtkSmartPointer<vtkIntArray>::New();
   ids->SetName("RegionId");
-  ids->SetNumberOfTuples(vtkIdType(regionImage.size()));
-  std::copy(regionImage.begin(), regionImage.end(), ids->GetPointer(0));
+  ids->SetNumberOfTuples(vtkIdType(voxelCount));
+  {
+    std::int32_t* dst = ids->GetPointer(0);
+    const std::size_t plane = std::size_t(dims[0]) * std::size_t(dims[1]);
+    map.region_planes([&](int z, const std::int32_t* planeIds) {
+      std::copy(planeIds, planeIds + plane, dst + plane * std::size_t(z));
+      return true;
+    });
+  }
   output->GetPointData()->AddArray(ids);
   output->GetPointData()->SetActiveScalars("RegionId");
 

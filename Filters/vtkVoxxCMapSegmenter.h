@@ -21,8 +21,9 @@
  *   "Merges" gives the merge counts and the darts of the initial map before and after merging).
  *   Objects in contact merge (nothing dimmer parts them); a region inside the image that fills
  *   less than 90 % of its moment ellipsoid (table column EllipsoidFill) is reported with a
- *   warning, and with SplitTouching on such regions are split at the necks of their distance
- *   transform (voxx::split_touching_regions; field data "Splits").
+ *   warning. With SplitTouching on, regions that are not near-perfect ellipsoids (fill below
+ *   0.98) are split at the necks of their distance transform, one piece per maximum whose
+ *   dynamic is at least 5 % of its depth (voxx::split_touching_regions; field data "Splits").
  *
  * Outputs:
  * - port 0: the input image (arrays passed through) with an int32 point array "RegionId"
