@@ -176,6 +176,7 @@ void vtkVoxxCMapSegmenter::PrintSelf(ostream& os, vtkIndent indent)
      << (this->MergeCriterion == LABEL_EQUALITY ? "LabelEquality" : "IntensityDifference") << "\n";
   os << indent << "Threshold: " << this->Threshold << "\n";
   os << indent << "SplitTouching: " << this->SplitTouching << "\n";
+  os << indent << "PreserveTopology: " << this->PreserveTopology << "\n";
   os << indent << "MinimumRegionSize: " << this->MinimumRegionSize << "\n";
   os << indent << "GenerateMapGeometry: " << this->GenerateMapGeometry << "\n";
   os << indent << "MaximumDarts: " << this->MaximumDarts << "\n";
@@ -483,6 +484,7 @@ int vtkVoxxCMapSegmenter::Segment(vtkImageData* input, vtkDataArray* array,
     voxx::MergeSettings ms;
     ms.threshold = this->Threshold;
     ms.minimumRegionSize = this->MinimumRegionSize;
+    ms.preserveTopology = this->PreserveTopology;
     st = voxx::segment_by_intensity(values.data(), dims, ms, stage(0.0, 0.3), regions, N, merge);
     // Stability: bins narrower than the noise fragment the image into specks that only the
     // minimum-size rule removes. More such merges than regions found marks that side of the
@@ -716,11 +718,11 @@ int vtkVoxxCMapSegmenter::Segment(vtkImageData* input, vtkDataArray* array,
     {
       auto m = vtkSmartPointer<vtkIdTypeArray>::New();
       // initial regions, threshold merges, size merges, final regions, darts of the initial
-      // map, darts of that map after the in-place merges
+      // map, darts of that map after the in-place merges, merges refused by PreserveTopology
       m->SetName("Merges");
       for (std::int64_t v : { std::int64_t(merge.initialRegions), merge.thresholdMerges,
              merge.sizeMerges, std::int64_t(merge.finalRegions), std::int64_t(merge.initialDarts),
-             std::int64_t(merge.finalDarts) })
+             std::int64_t(merge.finalDarts), merge.topologyRefusals })
         m->InsertNextValue(vtkIdType(v));
       table->GetFieldData()->AddArray(m);
       if (this->SplitTouching)

@@ -97,13 +97,22 @@ public:
   vtkSetClampMacro(MinimumRegionSize, int, 1, VTK_INT_MAX);
   vtkGetMacro(MinimumRegionSize, int);
 
-  /// IntensityDifference: split regions inside the image that are no ellipsoid (fill below 0.9)
-  /// into one piece per core of their distance transform (deeper than 0.6 of the deepest),
-  /// when every piece keeps at least max(MinimumRegionSize, 64) voxels: parts nuclei in
-  /// contact. Default off.
+  /// IntensityDifference: split regions inside the image that are not near-perfect ellipsoids
+  /// (fill below 0.98) into one piece per maximum of their distance transform whose dynamic is
+  /// at least 5 % of its depth and one voxel, each piece keeping at least
+  /// max(MinimumRegionSize, 64) voxels: parts nuclei in contact. Default off.
   vtkSetMacro(SplitTouching, bool);
   vtkGetMacro(SplitTouching, bool);
   vtkBooleanMacro(SplitTouching, bool);
+
+  /// IntensityDifference: make no merge (by threshold or by size) whose union would not have
+  /// the Betti numbers of both regions: no cavity filled, no tunnel closed or opened (each
+  /// candidate checked exactly, voxx::union_topology). Regions that no merge can absorb
+  /// without a change stay, even below MinimumRegionSize. Field data "Merges" counts the
+  /// refusals. Default off.
+  vtkSetMacro(PreserveTopology, bool);
+  vtkGetMacro(PreserveTopology, bool);
+  vtkBooleanMacro(PreserveTopology, bool);
 
   /// Output 2 (the map's faces, edges and vertices). Default on.
   vtkSetMacro(GenerateMapGeometry, bool);
@@ -159,6 +168,7 @@ protected:
   double Threshold = 1.0;
   int MinimumRegionSize = 1;
   bool SplitTouching = false;
+  bool PreserveTopology = false;
   bool GenerateMapGeometry = true;
   vtkIdType MaximumDarts = vtkIdType(1) << 25;
   int NumberOfThreads = 0;

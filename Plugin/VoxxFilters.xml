@@ -256,6 +256,14 @@
           <PropertyWidgetDecorator type="GenericDecorator" mode="visibility" property="MergeCriterion" value="1" />
         </Hints>
       </IntVectorProperty>
+      <IntVectorProperty name="PreserveTopology" command="SetPreserveTopology"
+                         number_of_elements="1" default_values="0">
+        <BooleanDomain name="bool" />
+        <Documentation>Intensity difference: make no merge whose union would not have the Betti numbers of both regions (no cavity filled, no tunnel closed or opened; each candidate checked exactly). Regions that no merge can absorb without a change stay, even below Minimum Region Size. Default: off.</Documentation>
+        <Hints>
+          <PropertyWidgetDecorator type="GenericDecorator" mode="visibility" property="MergeCriterion" value="1" />
+        </Hints>
+      </IntVectorProperty>
       <IntVectorProperty name="GenerateMapGeometry" command="SetGenerateMapGeometry"
                          number_of_elements="1" default_values="1">
         <BooleanDomain name="bool" />

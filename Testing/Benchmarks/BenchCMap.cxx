@@ -8,6 +8,7 @@
 //   voxx-bench-cmap segment [--dims 256,256,64] [--nuclei 40] [--touching 0|1] [--snr S|inf]
 //                   [--threshold T] [--sigma 1] [--min-size 100] [--seed 1] [--max-darts auto|D]
 //                   [--split 0|1]  (then voxx::split_touching_regions, timed with the segmentation)
+//                   [--preserve-topology 0|1]  (MergeSettings::preserveTopology)
 //
 // labels: an N^3 uint16 label volume made in the process (untimed):
 //   few          8 axis-aligned ellipsoids painted in order (later ones overwrite), three nested
@@ -464,6 +465,7 @@ int run_segment(const Args& a)
   voxx::MergeSettings ms;
   ms.threshold = threshold;
   ms.minimumRegionSize = std::int64_t(a.num("min-size", 100));
+  ms.preserveTopology = a.num("preserve-topology", 0) != 0;
   std::string rule;
   voxx::MapOptions opt;
   opt.maximumDarts = max_darts_option(a, rule);
@@ -606,8 +608,9 @@ int run_segment(const Args& a)
     rep.finalRegions, (long long)rep.thresholdMerges, (long long)rep.sizeMerges,
     (unsigned long long)rep.initialDarts, peakMiB, peakOk ? "true" : "false",
     (unsigned long long)opt.maximumDarts);
-  std::printf(" \"split\": %s, \"splits\": [%d, %d, %d],\n", split ? "true" : "false",
-    splitReport.examined, splitReport.split, splitReport.piecesAdded);
+  std::printf(" \"split\": %s, \"splits\": [%d, %d, %d], \"preserve_topology\": %s, \"topology_refusals\": %lld,\n",
+    split ? "true" : "false", splitReport.examined, splitReport.split, splitReport.piecesAdded,
+    ms.preserveTopology ? "true" : "false", (long long)rep.topologyRefusals);
   std::printf(" \"objects\": %lld, \"count_error\": %.4f, \"dice\": %.4f, \"mean_object_dice\": %.4f, "
               "\"matched\": %lld, \"foreground_true\": %lld, \"foreground_pred\": %lld}\n",
     (long long)predObjects, countError, dice, meanObjDice, (long long)matched, (long long)fgTrue,

@@ -117,5 +117,17 @@ crowd_labels = vtk_to_numpy(servermanager.Fetch(crowd).GetPointData().GetArray("
 placed = len(np.unique(crowd_labels[crowd_labels > 0]))
 print("SplitTouching: %d -> %d objects for %d nuclei" % (counts[0], counts[1], placed))
 assert counts[0] < counts[1] <= placed, (counts, placed)
+# PreserveTopology through the proxy: every nucleus is a cavity of the background, so with it
+# no nucleus merges into the background; the refusals are counted in field data "Merges".
+s4 = VoxxTopologicalMapSegmenter(Input=crowd_smooth, MergeCriterion="Intensity difference",
+                                 Threshold=400, MinimumRegionSize=100, PreserveTopology=1)
+s4.InputArray = ["POINTS", "Intensity"]
+s4.UpdatePipeline()
+t4 = servermanager.Fetch(s4, None, None, 1)
+merges = t4.GetFieldData().GetArray("Merges")
+assert merges is not None and merges.GetNumberOfTuples() == 7, merges
+assert merges.GetValue(6) > 0, merges.GetValue(6)
+assert t4.GetNumberOfRows() - 1 > counts[0], (t4.GetNumberOfRows(), counts)
+print("PreserveTopology: %d regions (%d merges refused)" % (t4.GetNumberOfRows(), merges.GetValue(6)))
 print("cmap segmenter proxy: %d regions, %d nuclei, background cavities %d" % (
     expected_regions, nuclei, cavities))

@@ -317,6 +317,58 @@ TEST(VoxxCMapSegmenter, IntensityDifferenceOnTwoLevels)
   EXPECT_NE(bad.allErrors.find("threshold"), std::string::npos) << bad.allErrors;
 }
 
+// PreserveTopology at the VTK level: a dim ball inside a slightly brighter shell merges into it
+// (filling its cavity) unless the property is on; then the shell keeps Betti2 = 1 in the table
+// and field data "Merges" counts the refusals.
+TEST(VoxxCMapSegmenter, PreserveTopologyKeepsACavity)
+{
+  const int n = 24;
+  vtkNew<vtkImageData> img;
+  img->SetDimensions(n, n, n);
+  vtkNew<vtkFloatArray> a;
+  a->SetName("values");
+  a->SetNumberOfTuples(n * n * n);
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x)
+      {
+        const double r = std::sqrt((x - 11.5) * (x - 11.5) + (y - 11.5) * (y - 11.5) + (z - 11.5) * (z - 11.5));
+        a->SetValue(x + n * (y + n * z), r < 3.5 ? 90.0f : (r < 7.0 ? 110.0f : 0.0f));
+      }
+  img->GetPointData()->SetScalars(a);
+  vtkNew<vtkVoxxCMapSegmenter> seg;
+  seg->SetMergeCriterionToIntensityDifference();
+  seg->SetThreshold(50);
+  seg->SetInputData(img);
+  EXPECT_FALSE(seg->GetPreserveTopology());
+  seg->Update();
+  EXPECT_EQ(seg->GetNumberOfRegions(), 2); // background, shell + ball
+  seg->PreserveTopologyOn();
+  EventLog log;
+  log.Watch(seg);
+  seg->Update();
+  ASSERT_EQ(log.errors, 0) << log.allErrors;
+  EXPECT_EQ(seg->GetNumberOfRegions(), 3);
+  vtkTable* t = seg->GetRegionTable();
+  vtkIntArray* ids = vtkIntArray::SafeDownCast(seg->GetOutput()->GetPointData()->GetArray("RegionId"));
+  const int shell = ids->GetValue(11 + n * (11 + n * 5));
+  vtkDataArray* b2 = vtkDataArray::SafeDownCast(t->GetColumnByName("Betti2"));
+  vtkDataArray* rid = vtkDataArray::SafeDownCast(t->GetColumnByName("RegionId"));
+  ASSERT_NE(b2, nullptr);
+  bool found = false;
+  for (vtkIdType row = 0; row < t->GetNumberOfRows(); ++row)
+    if (int(rid->GetTuple1(row)) == shell)
+    {
+      EXPECT_EQ(b2->GetTuple1(row), 1.0);
+      found = true;
+    }
+  EXPECT_TRUE(found);
+  vtkIdTypeArray* merges = vtkIdTypeArray::SafeDownCast(t->GetFieldData()->GetArray("Merges"));
+  ASSERT_NE(merges, nullptr);
+  ASSERT_EQ(merges->GetNumberOfTuples(), 7);
+  EXPECT_GE(merges->GetValue(6), 1);
+}
+
 TEST(VoxxRegionSelector, ByIdBySeedAndCrop)
 {
   std::vector<int> labels;

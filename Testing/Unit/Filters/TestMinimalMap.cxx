@@ -13,6 +13,7 @@
 
 #include <limits>
 #include <random>
+#include <set>
 #include <iostream>
 #include <functional>
 
@@ -707,6 +708,136 @@ TEST(MinimalMap, IncrementalMergesStayValidAndExact)
 
 // Grey-image segmentation: merges run on the map in place; the map stays valid, and a noisy
 // three-level scene comes out as its three regions.
+// union_topology against the oracle: on random volumes, the Euler characteristic and Betti
+// numbers of the union of every face-adjacent pair of regions, from the two regions' own and a
+// scan around the smaller, equal the oracle's count on the merged image.
+TEST(RegionMerging, UnionTopologyAgainstOracle)
+{
+  std::mt19937 rng(31);
+  int pairsChecked = 0, b2Changes = 0, b1Changes = 0;
+  for (int trial = 0; trial < 400; ++trial)
+  {
+    const int nx = 2 + int(rng() % 7), ny = 2 + int(rng() % 7), nz = 2 + int(rng() % 7);
+    const int dims[3] = { nx, ny, nz };
+    const std::size_t n = std::size_t(nx * ny * nz);
+    std::vector<int> labels(n);
+    const bool dense = trial % 2;
+    for (auto& v : labels)
+      v = dense ? ((rng() % 100) < 70 ? 1 : int(rng() % 4)) : int(rng() % 3);
+    std::vector<std::int32_t> regions;
+    std::int32_t count = 0;
+    ASSERT_TRUE(label_regions(labels.data(), dims, regions, count).ok);
+    std::vector<RegionShape> shapes(std::size_t(count) + 1);
+    for (auto& sh : shapes)
+    {
+      sh.bounds[0] = sh.bounds[2] = sh.bounds[4] = 1 << 30;
+      sh.bounds[1] = sh.bounds[3] = sh.bounds[5] = -1;
+    }
+    for (int z = 0; z < nz; ++z)
+      for (int y = 0; y < ny; ++y)
+        for (int x = 0; x < nx; ++x)
+        {
+          int* bb = shapes[std::size_t(regions[std::size_t(x + nx * (y + ny * z))])].bounds;
+          bb[0] = std::min(bb[0], x);
+          bb[1] = std::max(bb[1], x);
+          bb[2] = std::min(bb[2], y);
+          bb[3] = std::max(bb[3], y);
+          bb[4] = std::min(bb[4], z);
+          bb[5] = std::max(bb[5], z);
+        }
+    for (std::int32_t r = 1; r <= count; ++r)
+    {
+      const auto o = voxx_test::oracle_region_topology(regions, nx, ny, nz, r);
+      shapes[std::size_t(r)].euler = o.chi;
+      shapes[std::size_t(r)].betti1 = o.b1;
+      shapes[std::size_t(r)].betti2 = o.b2;
+    }
+    std::set<std::pair<std::int32_t, std::int32_t>> adjacent;
+    for (int z = 0; z < nz; ++z)
+      for (int y = 0; y < ny; ++y)
+        for (int x = 0; x < nx; ++x)
+        {
+          const std::int32_t r = regions[std::size_t(x + nx * (y + ny * z))];
+          const int nb[3][3] = { { x + 1, y, z }, { x, y + 1, z }, { x, y, z + 1 } };
+          for (const auto& q : nb)
+            if (q[0] < nx && q[1] < ny && q[2] < nz)
+            {
+              const std::int32_t t = regions[std::size_t(q[0] + nx * (q[1] + ny * q[2]))];
+              if (t != r)
+                adjacent.insert({ std::min(r, t), std::max(r, t) });
+            }
+        }
+    std::vector<std::int32_t> mark(n, 0);
+    const std::function<std::int32_t(std::int32_t)> identity = [](std::int32_t r) { return r; };
+    for (const auto& [a, b] : adjacent)
+    {
+      const RegionShape u = union_topology(regions.data(), dims, identity, a, b, shapes, mark);
+      ASSERT_TRUE(std::all_of(mark.begin(), mark.end(), [](std::int32_t m) { return m == 0; }));
+      std::vector<std::int32_t> merged = regions;
+      for (auto& v : merged)
+        if (v == b)
+          v = a;
+      const auto o = voxx_test::oracle_region_topology(merged, nx, ny, nz, a);
+      ASSERT_EQ(o.b0, 1);
+      ASSERT_EQ(u.euler, o.chi) << "trial " << trial << " regions " << a << ", " << b;
+      ASSERT_EQ(u.betti2, o.b2) << "trial " << trial << " regions " << a << ", " << b;
+      ASSERT_EQ(u.betti1, o.b1) << "trial " << trial << " regions " << a << ", " << b;
+      ++pairsChecked;
+      b2Changes += u.betti2 != shapes[std::size_t(a)].betti2 || u.betti2 != shapes[std::size_t(b)].betti2;
+      b1Changes += u.betti1 != shapes[std::size_t(a)].betti1 || u.betti1 != shapes[std::size_t(b)].betti1;
+    }
+  }
+  // The random set must make merges that change the topology, both ways.
+  EXPECT_GT(pairsChecked, 2000);
+  EXPECT_GT(b2Changes, 50);
+  EXPECT_GT(b1Changes, 50);
+}
+
+// PreserveTopology: a dim ball inside a slightly brighter shell (means within the threshold).
+// Merging them would fill the shell's cavity: refused with PreserveTopology, made without.
+// Two touching bright blocks of one level (no topology at stake) merge either way.
+TEST(RegionMerging, PreserveTopologyKeepsCavities)
+{
+  const int n = 24, dims[3] = { n, n, n };
+  std::vector<float> values(std::size_t(n * n * n), 0.0f);
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x)
+      {
+        const double r = std::sqrt((x - 8.5) * (x - 8.5) + (y - 11.5) * (y - 11.5) + (z - 11.5) * (z - 11.5));
+        float v = 0.0f;
+        if (r < 3.5)
+          v = 90.0f; // the ball (bin 1 of width 50)
+        else if (r < 7.0)
+          v = 110.0f; // the shell around it (bin 2)
+        if (x >= 18 && x < 22 && y >= 4 && y < 20 && z >= 4 && z < 20)
+          v = x < 20 ? 290.0f : 310.0f; // two slabs (bins 5 and 6), merged by threshold
+        values[std::size_t(x + n * (y + n * z))] = v;
+      }
+  MergeSettings s;
+  s.threshold = 50;
+  s.checkMap = true;
+  std::vector<std::int32_t> regions;
+  std::int32_t count = 0;
+  MergeReport report;
+  ASSERT_TRUE(segment_by_intensity(values.data(), dims, s, {}, regions, count, report).ok);
+  EXPECT_EQ(count, 3); // background, shell + ball, the slabs
+  EXPECT_EQ(report.topologyRefusals, 0);
+  s.preserveTopology = true;
+  ASSERT_TRUE(segment_by_intensity(values.data(), dims, s, {}, regions, count, report).ok);
+  EXPECT_EQ(report.mapCheck, "");
+  EXPECT_EQ(count, 4); // background, shell, ball, the slabs
+  EXPECT_GE(report.topologyRefusals, 1);
+  // The shell keeps its cavity.
+  const std::int32_t shell = regions[std::size_t(8 + n * (11 + n * 6))];
+  const auto t = voxx_test::oracle_region_topology(regions, n, n, n, shell);
+  EXPECT_EQ(t.b2, 1);
+  // Size merging obeys it too: with a minimum size above the ball's, the ball stays.
+  s.minimumRegionSize = 1000;
+  ASSERT_TRUE(segment_by_intensity(values.data(), dims, s, {}, regions, count, report).ok);
+  EXPECT_EQ(count, 4);
+}
+
 TEST(RegionMerging, ThreeLevelsWithNoise)
 {
   const int n = 20;
