@@ -852,9 +852,8 @@ public:
     , ny_(dims[1])
     , nz_(dims[2])
     , PX_(std::size_t(dims[0]) + 1)
-    , plane_(std::size_t(dims[0]) + 1)
+    , PXY_(std::size_t(dims[0] + 1) * std::size_t(dims[1] + 1))
   {
-    PXY_ = PX_ * (std::size_t(ny_) + 1);
     cur_.assign(std::size_t(nx_) * std::size_t(ny_), 0);
     prev_.assign(std::size_t(nx_) * std::size_t(ny_), 0);
     parent_.push_back(0); // id 0: outside the image
@@ -964,7 +963,7 @@ private:
   }
   const std::uint8_t* M_;
   int nx_, ny_, nz_;
-  std::size_t PX_, plane_, PXY_ = 0;
+  std::size_t PX_, PXY_;
   int z_ = -1;
   std::vector<std::int32_t> cur_, prev_, parent_;
   std::vector<std::uint32_t> firstVoxel_;

@@ -144,8 +144,9 @@ public:
   std::vector<std::int32_t> release_regions() { return std::move(regions_); }
   // The region ids of the map as built (before merges), voxel plane by voxel plane: f(z, ids)
   // with the nx * ny ids of plane z, x fastest, for z = 0 .. nz - 1, from the matrix's face
-  // bits (two passes of a union-find over two planes of provisional ids; no image is made).
-  // f returning false stops the scan.
+  // bits (a labelling over two planes of provisional ids, with the build's provisional-id table
+  // when it kept one, else a first pass with unions to make it; no image is made). f returning
+  // false stops the scan.
   void region_planes(const std::function<bool(int, const std::int32_t*)>& f) const;
   std::int32_t number_of_regions() const { return numberOfRegions_; }
   const std::vector<MapFace>& faces() const { return faces_; }
