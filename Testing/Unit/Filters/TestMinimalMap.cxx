@@ -337,6 +337,46 @@ TEST(MinimalMap, LabelPathEqualsRegionPath)
   std::vector<std::uint8_t> small(5, 0);
   const std::uint16_t two[2] = { 1, 2 };
   EXPECT_FALSE(map.build_from_labels(two, dims, small).ok);
+  // Progress is monotone and ends at 1; a callback returning false aborts the labels' way too,
+  // leaving no map behind.
+  {
+    const int d[3] = { 32, 32, 32 };
+    std::vector<std::uint16_t> labels(32 * 32 * 32);
+    for (auto& v : labels)
+      v = std::uint16_t(rng() % 3);
+    std::vector<std::uint8_t> m2;
+    ASSERT_TRUE(intervoxel_matrix_of_labels(labels.data(), d, m2).ok);
+    std::vector<double> seen;
+    MapOptions watch;
+    watch.progress = [&](double f) {
+      seen.push_back(f);
+      return true;
+    };
+    MinimalMap ok;
+    ASSERT_TRUE(ok.build_from_labels(labels.data(), d, m2, watch).ok);
+    ASSERT_FALSE(seen.empty());
+    EXPECT_TRUE(std::is_sorted(seen.begin(), seen.end()));
+    EXPECT_DOUBLE_EQ(seen.back(), 1.0);
+    for (int stopAt : { 1, 3, 6 })
+    {
+      int calls = 0;
+      MapOptions stop;
+      stop.progress = [&](double) { return ++calls < stopAt; };
+      MinimalMap aborted;
+      const MapStatus st = aborted.build_from_labels(labels.data(), d, m2, stop);
+      EXPECT_FALSE(st.ok);
+      EXPECT_TRUE(st.aborted) << st.message;
+      EXPECT_EQ(aborted.map().number_of_darts(), 0u);
+      EXPECT_TRUE(aborted.faces().empty());
+    }
+    int calls = 0;
+    MapOptions stop;
+    stop.progress = [&](double) { return ++calls < 2; };
+    std::vector<std::uint8_t> m3;
+    const MapStatus sm = intervoxel_matrix_of_labels(labels.data(), d, m3, stop);
+    EXPECT_FALSE(sm.ok);
+    EXPECT_TRUE(sm.aborted);
+  }
 }
 
 // The map rebuilt from the matrix alone (partition recovered from the face bits) is isomorphic
