@@ -408,8 +408,10 @@ def report(figures, ran, last_full):
               "the count error grows with crowding. The segmenter detects such merges by shape: a region of one "
               "nucleus fills %.3f to %.3f of its moment ellipsoid (column `EllipsoidFill`), merges %.3f to %.3f; "
               "below 0.9 (%d of %d merges, no single nucleus) it warns. A small nucleus swallowed by a large "
-              "one stays ellipsoidal and is not caught. SplitTouching splits the flagged regions at the necks "
-              "of their distance transform: the count error falls in every scene, nothing is over-split; "
+              "one stays ellipsoidal and is not caught. SplitTouching splits regions at the necks of their "
+              "distance transform, one piece per maximum whose dynamic is at least 5 %% of its depth (since "
+              "2026-12-15 20:40 UTC; before, the cores deeper than 0.6 of the deepest gave 15 and 17 regions "
+              "for 20 and 30 nuclei): the count error falls in every scene, nothing is over-split; "
               "clusters cut by the image border are not judged, which is most of what the densest scene "
               "keeps merged." % (min(c["single_fill"]), max(c["single_fill"]),
                                                           min(c["merged_fill"]), max(c["merged_fill"]),
