@@ -390,20 +390,25 @@ MapStatus label_regions(const Label* labels, const int dims[3], std::vector<std:
     [labels](std::int64_t i, std::int64_t j, int) { return labels[i] == labels[j]; });
 }
 
+// The label types of the templates below (label_regions, intervoxel_matrix_of_labels,
+// MinimalMap::build_from_labels), each instantiated once per type.
+#define VOXX_FOR_EACH_LABEL_TYPE(X)                                                                \
+  X(std::int8_t)                                                                                   \
+  X(std::uint8_t)                                                                                  \
+  X(std::int16_t)                                                                                  \
+  X(std::uint16_t)                                                                                 \
+  X(std::int32_t)                                                                                  \
+  X(std::uint32_t)                                                                                 \
+  X(std::int64_t)                                                                                  \
+  X(std::uint64_t)                                                                                 \
+  X(char)                                                                                          \
+  X(long long)                                                                                     \
+  X(unsigned long long)
+
 #define VOXX_INSTANTIATE(T)                                                                        \
   template MapStatus label_regions<T>(const T*, const int[3], std::vector<std::int32_t>&,          \
     std::int32_t&, const MapOptions&);
-VOXX_INSTANTIATE(std::int8_t)
-VOXX_INSTANTIATE(std::uint8_t)
-VOXX_INSTANTIATE(std::int16_t)
-VOXX_INSTANTIATE(std::uint16_t)
-VOXX_INSTANTIATE(std::int32_t)
-VOXX_INSTANTIATE(std::uint32_t)
-VOXX_INSTANTIATE(std::int64_t)
-VOXX_INSTANTIATE(std::uint64_t)
-VOXX_INSTANTIATE(char)
-VOXX_INSTANTIATE(long long)
-VOXX_INSTANTIATE(unsigned long long)
+VOXX_FOR_EACH_LABEL_TYPE(VOXX_INSTANTIATE)
 #undef VOXX_INSTANTIATE
 
 namespace
@@ -986,18 +991,9 @@ MapStatus MinimalMap::build_from_labels(const Label* labels, const int dims[3], 
     const MapOptions&);                                                                            \
   template MapStatus MinimalMap::build_from_labels<T>(const T*, const int[3], std::vector<std::uint8_t>, \
     const MapOptions&);
-VOXX_INSTANTIATE(std::int8_t)
-VOXX_INSTANTIATE(std::uint8_t)
-VOXX_INSTANTIATE(std::int16_t)
-VOXX_INSTANTIATE(std::uint16_t)
-VOXX_INSTANTIATE(std::int32_t)
-VOXX_INSTANTIATE(std::uint32_t)
-VOXX_INSTANTIATE(std::int64_t)
-VOXX_INSTANTIATE(std::uint64_t)
-VOXX_INSTANTIATE(char)
-VOXX_INSTANTIATE(long long)
-VOXX_INSTANTIATE(unsigned long long)
+VOXX_FOR_EACH_LABEL_TYPE(VOXX_INSTANTIATE)
 #undef VOXX_INSTANTIATE
+#undef VOXX_FOR_EACH_LABEL_TYPE
 
 MapStatus MinimalMap::build(const std::int32_t* regions, std::int32_t numberOfRegions,
   const int dims[3], std::vector<std::uint8_t> matrix, const MapOptions& options)

@@ -1123,6 +1123,30 @@ TEST(RegionSplitting, DistanceTransformEqualsBruteForce)
   }
 }
 
+namespace
+{
+// The Dice coefficient of object `ball` of `truth` with the region of `regions` that overlaps it
+// most (regions 1..count).
+double best_piece_dice(const std::vector<std::int32_t>& truth, const std::vector<std::int32_t>& regions,
+  std::int32_t count, int ball)
+{
+  std::vector<std::int64_t> overlap(std::size_t(count) + 1, 0);
+  std::int64_t size = 0;
+  for (std::size_t i = 0; i < truth.size(); ++i)
+    if (truth[i] == ball)
+    {
+      ++size;
+      ++overlap[std::size_t(regions[i])];
+    }
+  const auto best = std::max_element(overlap.begin() + 1, overlap.end()) - overlap.begin();
+  std::int64_t pieceSize = 0;
+  for (const std::int32_t r : regions)
+    pieceSize += r == best;
+  return 2.0 * double(overlap[std::size_t(best)]) / double(size + pieceSize);
+}
+
+} // namespace
+
 // Overlapping balls of radius 16 and 9, centres 20 apart: the small ball's depth (9) is little
 // more than the neck's (about 7), below 0.6 of the large one's (16), so the former rule (cores
 // deeper than 0.6 of the deepest) found one core; its dynamic (about 2 voxels, 0.2 of its depth)
@@ -1156,21 +1180,7 @@ TEST(RegionSplitting, OverlappingUnequalBallsSplitByDynamics)
   ASSERT_EQ(report.split, 1);
   ASSERT_EQ(count, 3);
   for (int ball = 1; ball <= 2; ++ball)
-  {
-    std::vector<std::int64_t> overlap(std::size_t(count) + 1, 0);
-    std::int64_t size = 0;
-    for (std::size_t i = 0; i < n; ++i)
-      if (truth[i] == ball)
-      {
-        ++size;
-        ++overlap[std::size_t(regions[i])];
-      }
-    const auto best = std::max_element(overlap.begin() + 1, overlap.end()) - overlap.begin();
-    std::int64_t pieceSize = 0;
-    for (std::size_t i = 0; i < n; ++i)
-      pieceSize += regions[i] == best;
-    EXPECT_GT(2.0 * double(overlap[std::size_t(best)]) / double(size + pieceSize), 0.9) << "ball " << ball;
-  }
+    EXPECT_GT(best_piece_dice(truth, regions, count, ball), 0.9) << "ball " << ball;
   // A single ellipsoid (3:1:1) and a ragged ball (surface voxels added and removed at random),
   // examined whatever their fill: one maximum each that matters, no split.
   settings.fillBelow = 2.0;
@@ -1234,22 +1244,7 @@ TEST(RegionSplitting, TouchingBallsSplitAnEllipsoidDoesNot)
   ASSERT_EQ(count, 3);
   // Each ball is (nearly) one piece: Dice of the best matching piece.
   for (int ball = 1; ball <= 2; ++ball)
-  {
-    std::vector<std::int64_t> overlap(std::size_t(count) + 1, 0);
-    std::int64_t size = 0;
-    for (std::size_t i = 0; i < n; ++i)
-      if (truth[i] == ball)
-      {
-        ++size;
-        ++overlap[std::size_t(regions[i])];
-      }
-    const auto best = std::max_element(overlap.begin() + 1, overlap.end()) - overlap.begin();
-    std::int64_t pieceSize = 0;
-    for (std::size_t i = 0; i < n; ++i)
-      pieceSize += regions[i] == best;
-    const double dice = 2.0 * double(overlap[std::size_t(best)]) / double(size + pieceSize);
-    EXPECT_GT(dice, 0.95) << "ball " << ball;
-  }
+    EXPECT_GT(best_piece_dice(truth, regions, count, ball), 0.95) << "ball " << ball;
 
   // An elongated ellipsoid (fill 1) is left alone, and so is the pair when its pieces would be
   // smaller than the minimum.
