@@ -27,7 +27,11 @@
 // vertex whenever the set touches one, and otherwise the smallest index of a vertexless loop.
 // Kernel 3 (loop_close_kernel) gives every non-vertex root the vertex bit: the CPU's choice.
 //
-// Device memory: the region image (4 bytes a voxel), the matrix (1 byte a pointel) and the
+// The same kernels make the matrix of an 8- or 16-bit label image directly (the twin of
+// voxx::intervoxel_matrix_of_labels): every bit compares two face-adjacent voxels, equal labels
+// there meaning one region, so only the value standing for outside changes (-1 instead of 0).
+//
+// Device memory: the region image (4 bytes a voxel; a label image: 1 or 2), the matrix (1 byte a pointel) and the
 // work buffer (two counters, then the union-find's parent per pointel: 4 bytes a pointel, written
 // only where a pointel has an edge).
 #include "Internal.cuh"
@@ -63,10 +67,13 @@ struct MatrixCounters
 
 // ---- kernel 1: face, edge and vertex bits ----------------------------------------------------
 // One block: 32 x RowsPerBlock pointels of one z slab (`chunk` planes); blockIdx.x names the tile
-// (x fastest). Threads past the row's end (x > nx) still load (zeros) and shuffle, but store
-// nothing; a warp is one row, so a row past the end (y > ny) leaves as a whole.
+// (x fastest). Threads past the row's end (x > nx) still load (the outside value) and shuffle,
+// but store nothing; a warp is one row, so a row past the end (y > ny) leaves as a whole.
+// T: int32 region ids (outside 0), or 8- and 16-bit labels compared as int32 (outside -1, which
+// no such label is), as the CPU's intervoxel_matrix_of_labels compares them.
+template <class T>
 __global__ void __launch_bounds__(32 * RowsPerBlock) matrix_bits_kernel(
-  const std::int32_t* __restrict__ regions, int nx, int ny, int nz, int chunk,
+  const T* __restrict__ regions, std::int32_t outside, int nx, int ny, int nz, int chunk,
   unsigned long long tilesX, unsigned long long tilesY, std::uint8_t* __restrict__ matrix,
   std::uint32_t* __restrict__ parent, MatrixCounters* __restrict__ counters)
 {
@@ -86,14 +93,14 @@ __global__ void __launch_bounds__(32 * RowsPerBlock) matrix_bits_kernel(
   const int z1 = min(z0 + chunk, PZ);
   const bool active = x < PX;
 
-  // The voxel (vx, vy, vz), region 0 outside the image.
+  // The voxel (vx, vy, vz), `outside` outside the image.
   auto label = [&](int vx, int vy, int vz) -> std::int32_t {
     if (vx < 0 || vy < 0 || vz < 0 || vx >= nx || vy >= ny || vz >= nz)
     {
-      return 0;
+      return outside;
     }
-    return __ldg(regions + static_cast<std::size_t>(vx) +
-      static_cast<std::size_t>(nx) * (static_cast<std::size_t>(vy) + static_cast<std::size_t>(ny) * vz));
+    return static_cast<std::int32_t>(__ldg(regions + static_cast<std::size_t>(vx) +
+      static_cast<std::size_t>(nx) * (static_cast<std::size_t>(vy) + static_cast<std::size_t>(ny) * vz)));
   };
 
   // Names as intervoxel::pointel_bits: a (x, y, z), b (x, y - 1, z), c (x, y, z - 1),
@@ -290,8 +297,10 @@ __global__ void loop_close_kernel(std::uint8_t* __restrict__ matrix, const std::
 
 } // namespace
 
-Status Context::intervoxel_matrix(const std::int32_t* regions, const int dims[3], std::uint8_t* matrix,
-  MatrixStats* stats)
+// The pass for voxel values of type T (see matrix_bits_kernel); `what` is the error for a null input.
+template <class T>
+Status Context::matrix_pass(const T* regions, std::int32_t outside, const char* what, const int dims[3],
+  std::uint8_t* matrix, MatrixStats* stats)
 {
   if (stats)
   {
@@ -310,7 +319,7 @@ Status Context::intervoxel_matrix(const std::int32_t* regions, const int dims[3]
   }
   if (!regions)
   {
-    return Status::failure("voxx::cuda::intervoxel_matrix: no region image (regions is null)");
+    return Status::failure(std::string("voxx::cuda::intervoxel_matrix: no ") + what);
   }
   if (!matrix)
   {
@@ -327,7 +336,7 @@ Status Context::intervoxel_matrix(const std::int32_t* regions, const int dims[3]
   }
   const unsigned long long P = PX * PY * PZ;
   const std::size_t voxels = static_cast<std::size_t>(nx) * ny * nz;
-  const std::size_t regionBytes = voxels * sizeof(std::int32_t);
+  const std::size_t regionBytes = voxels * sizeof(T);
   const std::size_t workBytes = CountersBytes + P * sizeof(std::uint32_t);
 
   Status s = this->make_current();
@@ -349,7 +358,7 @@ Status Context::intervoxel_matrix(const std::int32_t* regions, const int dims[3]
   {
     return s;
   }
-  std::int32_t* dRegions = static_cast<std::int32_t*>(p.matRegions.ptr);
+  T* dRegions = static_cast<T*>(p.matRegions.ptr);
   std::uint8_t* dMatrix = static_cast<std::uint8_t*>(p.matMatrix.ptr);
   MatrixCounters* dCounters = static_cast<MatrixCounters*>(p.matWork.ptr);
   std::uint32_t* dParent = reinterpret_cast<std::uint32_t*>(static_cast<char*>(p.matWork.ptr) + CountersBytes);
@@ -381,8 +390,8 @@ Status Context::intervoxel_matrix(const std::int32_t* regions, const int dims[3]
   // The three kernels.
   VOXX_CUDA_CHECK(cudaEventRecord(p.evStart, p.stream));
   VOXX_CUDA_CHECK(cudaMemsetAsync(dCounters, 0, sizeof(MatrixCounters), p.stream));
-  matrix_bits_kernel<<<static_cast<unsigned int>(tiles), dim3(32, RowsPerBlock), 0, p.stream>>>(
-    dRegions, nx, ny, nz, chunk, tilesX, tilesY, dMatrix, dParent, dCounters);
+  matrix_bits_kernel<T><<<static_cast<unsigned int>(tiles), dim3(32, RowsPerBlock), 0, p.stream>>>(
+    dRegions, outside, nx, ny, nz, chunk, tilesX, tilesY, dMatrix, dParent, dCounters);
   VOXX_CUDA_CHECK(cudaGetLastError());
   loop_union_kernel<<<static_cast<unsigned int>(loopBlocks), LoopThreads, 0, p.stream>>>(
     dMatrix, dParent, P, static_cast<std::uint32_t>(PX), static_cast<std::uint32_t>(PX * PY));
@@ -413,6 +422,24 @@ Status Context::intervoxel_matrix(const std::int32_t* regions, const int dims[3]
     stats->deviceBytes = regionBytes + P + workBytes;
   }
   return Status::success();
+}
+
+Status Context::intervoxel_matrix(const std::int32_t* regions, const int dims[3], std::uint8_t* matrix,
+  MatrixStats* stats)
+{
+  return this->matrix_pass(regions, 0, "region image (regions is null)", dims, matrix, stats);
+}
+
+Status Context::intervoxel_matrix_of_labels(const std::uint16_t* labels, const int dims[3], std::uint8_t* matrix,
+  MatrixStats* stats)
+{
+  return this->matrix_pass(labels, -1, "label image (labels is null)", dims, matrix, stats);
+}
+
+Status Context::intervoxel_matrix_of_labels(const std::uint8_t* labels, const int dims[3], std::uint8_t* matrix,
+  MatrixStats* stats)
+{
+  return this->matrix_pass(labels, -1, "label image (labels is null)", dims, matrix, stats);
 }
 
 } // namespace cuda

@@ -356,6 +356,13 @@ public:
   // into `matrix` ((nx+1)(ny+1)(nz+1) bytes, host memory).
   Status intervoxel_matrix(const std::int32_t* regions, const int dims[3], std::uint8_t* matrix,
     MatrixStats* stats = nullptr);
+  // The same matrix straight from an 8- or 16-bit label image (regions: 6-connected components of
+  // equal labels; 0 is a label like any other), the twin of voxx::intervoxel_matrix_of_labels:
+  // no region image is made, and a quarter or half the bytes go to the device.
+  Status intervoxel_matrix_of_labels(const std::uint16_t* labels, const int dims[3], std::uint8_t* matrix,
+    MatrixStats* stats = nullptr);
+  Status intervoxel_matrix_of_labels(const std::uint8_t* labels, const int dims[3], std::uint8_t* matrix,
+    MatrixStats* stats = nullptr);
 
   // Frees device buffers and the volume (the stream stays). Returns the first error met.
   Status release();
@@ -366,6 +373,9 @@ private:
   // Binds the context to device 0 if it is not bound yet, then makes its device current: what
   // every operation does after checking its arguments.
   Status make_current();
+  template <class T>
+  Status matrix_pass(const T* values, std::int32_t outside, const char* what, const int dims[3],
+    std::uint8_t* matrix, MatrixStats* stats);
 
   std::unique_ptr<Impl> P;
 };

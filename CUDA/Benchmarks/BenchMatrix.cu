@@ -16,6 +16,9 @@
 // pointel, 5 bytes a voxel; a device-to-device cudaMemcpy of 2.5 bytes a voxel moves that many
 // (it reads and writes each byte), so its time is the least the pass could take at the copy's
 // bandwidth: "floor_ms", and "kernel_over_floor" = kernel_ms / floor_ms.
+// From the labels (the same uint16 volume, no region image): Context::intervoxel_matrix_of_labels
+// (2 bytes a voxel uploaded instead of 4; "labels_*") and the CPU's intervoxel_matrix_of_labels
+// ("labels_cpu_ms"); "identical" also requires both of their matrices to be the region image's.
 #include "BenchMatrix.h"
 
 #include "VoxxCuda.h"
@@ -166,8 +169,8 @@ std::string bench_matrix_json(const std::vector<int>& sizes, int repeats, int cp
       std::string error;
       std::vector<std::int32_t> regions;
       std::int32_t regionCount = 0;
+      std::vector<std::uint16_t> labels(voxels);
       {
-        std::vector<std::uint16_t> labels(voxels);
         if (noise)
           scene_noise(n, 4, 1, labels);
         else if (std::strcmp(scene, "few") == 0)
@@ -220,9 +223,42 @@ std::string bench_matrix_json(const std::vector<int>& sizes, int repeats, int cp
       }
       std::vector<std::int32_t>().swap(regions);
 
+      // The same matrix from the uint16 labels (no region image): GPU, then the CPU's labels way.
+      std::vector<std::uint8_t> gpuL(error.empty() ? pointels : 0);
+      std::vector<double> kernelL, uploadL, e2eL, cpuL;
+      for (int r = 0; error.empty() && r < repeats + 1; ++r)
+      {
+        const auto t0 = std::chrono::steady_clock::now();
+        const vc::Status s = ctx.intervoxel_matrix_of_labels(labels.data(), dims, gpuL.data(), &st);
+        const double e2e = ms_since(t0);
+        if (!s.ok)
+        {
+          error = "GPU from labels: " + s.message;
+          break;
+        }
+        if (r == 0)
+          continue;
+        kernelL.push_back(st.kernelMilliseconds);
+        uploadL.push_back(st.uploadMilliseconds);
+        e2eL.push_back(e2e);
+      }
+      std::vector<std::uint8_t> cpuFromLabels;
+      for (int r = 0; error.empty() && r < cpuRepeats; ++r)
+      {
+        std::vector<std::uint8_t> m;
+        const auto t0 = std::chrono::steady_clock::now();
+        const voxx::MapStatus s = voxx::intervoxel_matrix_of_labels(labels.data(), dims, m, opt);
+        cpuL.push_back(ms_since(t0));
+        if (!s.ok)
+          error = "CPU from labels: " + s.message;
+        cpuFromLabels = std::move(m);
+      }
+      std::vector<std::uint16_t>().swap(labels);
+
       if (error.empty())
       {
-        const bool same = cpu.size() == gpu.size() && std::memcmp(cpu.data(), gpu.data(), cpu.size()) == 0;
+        const bool same = cpu.size() == gpu.size() && std::memcmp(cpu.data(), gpu.data(), cpu.size()) == 0 &&
+          gpuL == cpu && cpuFromLabels == cpu;
         std::size_t differing = 0;
         for (std::size_t i = 0; !same && i < cpu.size(); ++i)
           differing += cpu[i] != gpu[i];
@@ -240,9 +276,13 @@ std::string bench_matrix_json(const std::vector<int>& sizes, int repeats, int cp
           << ", \"identical\": " << (same ? "true" : "false") << ", \"differing_pointels\": " << differing
           << ", \"degree_two_tests\": " << st.degreeTwoTests << ", \"loops_closed\": " << st.loopsClosed
           << ", \"device_bytes\": " << st.deviceBytes << ", \"floor_bytes_moved\": " << 2 * floorBytes
-          << ", \"floor_ms\": " << num(floorMs) << ", \"kernel_over_floor\": " << num(floorMs > 0 ? k / floorMs : NAN, 3);
-        std::printf("%-12s %5d %10.3f %10.3f %9.2f %9.2f %9.2f %10.1f %9.1f %6s\n", scene, n, floorMs, k,
-          floorMs > 0 ? k / floorMs : 0.0, median(uploadMs), median(downloadMs), c, c / k, same ? "yes" : "NO");
+          << ", \"floor_ms\": " << num(floorMs) << ", \"kernel_over_floor\": " << num(floorMs > 0 ? k / floorMs : NAN, 3)
+          << ", \"labels_gpu_kernel_ms\": " << num(median(kernelL)) << ", \"labels_upload_ms\": " << num(median(uploadL))
+          << ", \"labels_end_to_end_ms\": " << num(median(e2eL)) << ", \"labels_cpu_ms\": " << num(median(cpuL))
+          << ", \"labels_cpu_ms_all\": " << list(cpuL);
+        std::printf("%-12s %5d %10.3f %10.3f %9.2f %9.2f %9.2f %10.1f %9.1f %6s | labels: kernel %.3f upload %.2f e2e %.2f (regions e2e %.2f) CPU %.1f\n",
+          scene, n, floorMs, k, floorMs > 0 ? k / floorMs : 0.0, median(uploadMs), median(downloadMs), c, c / k,
+          same ? "yes" : "NO", median(kernelL), median(uploadL), median(e2eL), median(e2eMs), median(cpuL));
       }
       else
         std::printf("%-12s %5d  failed: %s\n", scene, n, error.c_str());

@@ -494,6 +494,10 @@ TEST(CudaMatrixArguments, Errors)
   expect_error(ctx.intervoxel_matrix(regions.data(), huge, matrix.data()), "too large", "2^32 pointels");
   const int huge2[3] = { 2000000000, 2000000000, 2000000000 };
   expect_error(ctx.intervoxel_matrix(regions.data(), huge2, matrix.data()), "too large", "2^93 pointels");
+  const std::uint16_t* noLabels = nullptr;
+  expect_error(ctx.intervoxel_matrix_of_labels(noLabels, dims, matrix.data()), "labels", "null labels");
+  const std::vector<std::uint16_t> labels16(regions.begin(), regions.end());
+  expect_error(ctx.intervoxel_matrix_of_labels(labels16.data(), huge, matrix.data()), "too large", "labels, 2^32 pointels");
   EXPECT_FALSE(ctx.initialized()) << "argument errors must not touch the device";
 }
 
@@ -692,6 +696,49 @@ TEST(CudaMatrix, VoronoiAndNoise)
       for (int x = 0; x < 70; ++x)
         odd.at(x, y, z) = (x / 7 + y / 3 + z / 5) % 4 + (label(rng) == 0 ? 4 : 0);
   compare_on_gpu(ctx, odd);
+}
+
+// The matrix straight from 8- and 16-bit labels (no region image): byte for byte the CPU's
+// intervoxel_matrix_of_labels, with 0 and the type's largest value among the labels, on random
+// volumes, blobs of a few labels and odd sizes.
+TEST(CudaMatrix, FromLabelsMatchesTheCpu)
+{
+  VOXX_REQUIRE_GPU();
+  vc::Context ctx;
+  std::mt19937 rng(kSeed + 4);
+  auto check = [&](const auto& labels, const int dims[3], const std::string& what) {
+    std::vector<std::uint8_t> cpu;
+    const voxx::MapStatus cs = voxx::intervoxel_matrix_of_labels(labels.data(), dims, cpu);
+    ASSERT_TRUE(cs.ok) << cs.message;
+    std::vector<std::uint8_t> gpu(cpu.size(), 0xff);
+    vc::MatrixStats st;
+    const vc::Status s = ctx.intervoxel_matrix_of_labels(labels.data(), dims, gpu.data(), &st);
+    ASSERT_TRUE(s.ok) << what << ": " << s.message;
+    ASSERT_EQ(first_difference(cpu, gpu, dims, "GPU from labels"), "") << what;
+    EXPECT_GE(st.deviceBytes, labels.size() * sizeof(labels[0]) + cpu.size());
+  };
+  for (int i = 0; i < 200; ++i)
+  {
+    const int dims[3] = { 1 + int(rng() % 40), 1 + int(rng() % 30), 1 + int(rng() % 20) };
+    const std::size_t n = std::size_t(dims[0]) * dims[1] * dims[2];
+    const int kind = i % 3;
+    std::vector<std::uint16_t> l16(n);
+    std::vector<std::uint8_t> l8(n);
+    for (int z = 0; z < dims[2]; ++z)
+      for (int y = 0; y < dims[1]; ++y)
+        for (int x = 0; x < dims[0]; ++x)
+        {
+          const std::size_t k = std::size_t(x) + std::size_t(dims[0]) * (std::size_t(y) + std::size_t(dims[1]) * z);
+          const unsigned r = unsigned(rng());
+          const unsigned v = kind == 0 ? r % 3 : (kind == 1 ? unsigned((x / 5 + y / 4 + z / 3) % 3) : (r % 9 == 0 ? 2u : 0u));
+          l16[k] = v == 2 ? 65535 : std::uint16_t(v); // 0, 1 and the largest value
+          l8[k] = v == 2 ? 255 : std::uint8_t(v);
+        }
+    check(l16, dims, "uint16 case " + std::to_string(i));
+    check(l8, dims, "uint8 case " + std::to_string(i));
+    if (HasFatalFailure())
+      return;
+  }
 }
 
 } // namespace
