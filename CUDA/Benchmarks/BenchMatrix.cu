@@ -183,76 +183,67 @@ std::string bench_matrix_json(const std::vector<int>& sizes, int repeats, int cp
       }
       o << ", \"voxels\": " << voxels << ", \"regions\": " << regionCount;
 
-      // GPU: a warm-up call, then `repeats`.
-      std::vector<std::uint8_t> gpu(error.empty() ? pointels : 0);
-      std::vector<double> kernelMs, uploadMs, downloadMs, e2eMs;
-      vc::MatrixStats st;
-      for (int r = 0; error.empty() && r < repeats + 1; ++r)
+      // GPU: a warm-up call, then `repeats`; `call` runs one pass into `into` with stats `st`.
+      struct GpuTimes
       {
-        const auto t0 = std::chrono::steady_clock::now();
-        const vc::Status s = ctx.intervoxel_matrix(regions.data(), dims, gpu.data(), &st);
-        const double e2e = ms_since(t0);
-        if (!s.ok)
+        std::vector<double> kernel, upload, download, e2e;
+        vc::MatrixStats st;
+      };
+      auto time_gpu = [&](const char* what, std::vector<std::uint8_t>& into, GpuTimes& t, const auto& call) {
+        for (int r = 0; error.empty() && r < repeats + 1; ++r)
         {
-          error = "GPU: " + s.message;
-          break;
+          const auto t0 = std::chrono::steady_clock::now();
+          const vc::Status s = call(into.data(), &t.st);
+          const double e2e = ms_since(t0);
+          if (!s.ok)
+          {
+            error = std::string(what) + ": " + s.message;
+            break;
+          }
+          if (r == 0)
+            continue;
+          t.kernel.push_back(t.st.kernelMilliseconds);
+          t.upload.push_back(t.st.uploadMilliseconds);
+          t.download.push_back(t.st.downloadMilliseconds);
+          t.e2e.push_back(e2e);
         }
-        if (r == 0)
-          continue;
-        kernelMs.push_back(st.kernelMilliseconds);
-        uploadMs.push_back(st.uploadMilliseconds);
-        downloadMs.push_back(st.downloadMilliseconds);
-        e2eMs.push_back(e2e);
-      }
-
+      };
       // CPU: fewer repeats as the volume grows.
       const int cpuRepeats = n >= 1024 ? 1 : (n >= 512 ? std::min(repeats, 2) : std::min(repeats, 5));
-      std::vector<double> cpuMs;
-      std::vector<std::uint8_t> cpu;
       voxx::MapOptions opt;
       opt.numberOfThreads = cpuThreads;
-      for (int r = 0; error.empty() && r < cpuRepeats; ++r)
-      {
-        std::vector<std::uint8_t> m;
-        const auto t0 = std::chrono::steady_clock::now();
-        const voxx::MapStatus s = voxx::compute_intervoxel_matrix(regions.data(), dims, m, opt);
-        cpuMs.push_back(ms_since(t0));
-        if (!s.ok)
-          error = "CPU: " + s.message;
-        cpu = std::move(m);
-      }
-      std::vector<std::int32_t>().swap(regions);
-
-      // The same matrix from the uint16 labels (no region image): GPU, then the CPU's labels way.
-      std::vector<std::uint8_t> gpuL(error.empty() ? pointels : 0);
-      std::vector<double> kernelL, uploadL, e2eL, cpuL;
-      for (int r = 0; error.empty() && r < repeats + 1; ++r)
-      {
-        const auto t0 = std::chrono::steady_clock::now();
-        const vc::Status s = ctx.intervoxel_matrix_of_labels(labels.data(), dims, gpuL.data(), &st);
-        const double e2e = ms_since(t0);
-        if (!s.ok)
+      auto time_cpu = [&](const char* what, std::vector<std::uint8_t>& into, std::vector<double>& ms, const auto& call) {
+        for (int r = 0; error.empty() && r < cpuRepeats; ++r)
         {
-          error = "GPU from labels: " + s.message;
-          break;
+          std::vector<std::uint8_t> m;
+          const auto t0 = std::chrono::steady_clock::now();
+          const voxx::MapStatus s = call(m);
+          ms.push_back(ms_since(t0));
+          if (!s.ok)
+            error = std::string(what) + ": " + s.message;
+          into = std::move(m);
         }
-        if (r == 0)
-          continue;
-        kernelL.push_back(st.kernelMilliseconds);
-        uploadL.push_back(st.uploadMilliseconds);
-        e2eL.push_back(e2e);
-      }
-      std::vector<std::uint8_t> cpuFromLabels;
-      for (int r = 0; error.empty() && r < cpuRepeats; ++r)
-      {
-        std::vector<std::uint8_t> m;
-        const auto t0 = std::chrono::steady_clock::now();
-        const voxx::MapStatus s = voxx::intervoxel_matrix_of_labels(labels.data(), dims, m, opt);
-        cpuL.push_back(ms_since(t0));
-        if (!s.ok)
-          error = "CPU from labels: " + s.message;
-        cpuFromLabels = std::move(m);
-      }
+      };
+      std::vector<std::uint8_t> gpu(error.empty() ? pointels : 0), cpu;
+      GpuTimes G;
+      std::vector<double> cpuMs;
+      time_gpu("GPU", gpu, G, [&](std::uint8_t* m, vc::MatrixStats* st) { return ctx.intervoxel_matrix(regions.data(), dims, m, st); });
+      time_cpu("CPU", cpu, cpuMs, [&](std::vector<std::uint8_t>& m) { return voxx::compute_intervoxel_matrix(regions.data(), dims, m, opt); });
+      std::vector<std::int32_t>().swap(regions);
+      // The same matrix from the uint16 labels (no region image): GPU, then the CPU's labels way.
+      std::vector<std::uint8_t> gpuL(error.empty() ? pointels : 0), cpuFromLabels;
+      GpuTimes L;
+      std::vector<double> cpuL;
+      time_gpu("GPU from labels", gpuL, L, [&](std::uint8_t* m, vc::MatrixStats* st) { return ctx.intervoxel_matrix_of_labels(labels.data(), dims, m, st); });
+      time_cpu("CPU from labels", cpuFromLabels, cpuL, [&](std::vector<std::uint8_t>& m) { return voxx::intervoxel_matrix_of_labels(labels.data(), dims, m, opt); });
+      const std::vector<double>& kernelMs = G.kernel;
+      const std::vector<double>& uploadMs = G.upload;
+      const std::vector<double>& downloadMs = G.download;
+      const std::vector<double>& e2eMs = G.e2e;
+      const vc::MatrixStats& st = G.st;
+      const std::vector<double>& kernelL = L.kernel;
+      const std::vector<double>& uploadL = L.upload;
+      const std::vector<double>& e2eL = L.e2e;
       std::vector<std::uint16_t>().swap(labels);
 
       if (error.empty())
@@ -278,7 +269,8 @@ std::string bench_matrix_json(const std::vector<int>& sizes, int repeats, int cp
           << ", \"device_bytes\": " << st.deviceBytes << ", \"floor_bytes_moved\": " << 2 * floorBytes
           << ", \"floor_ms\": " << num(floorMs) << ", \"kernel_over_floor\": " << num(floorMs > 0 ? k / floorMs : NAN, 3)
           << ", \"labels_gpu_kernel_ms\": " << num(median(kernelL)) << ", \"labels_upload_ms\": " << num(median(uploadL))
-          << ", \"labels_end_to_end_ms\": " << num(median(e2eL)) << ", \"labels_cpu_ms\": " << num(median(cpuL))
+          << ", \"labels_end_to_end_ms\": " << num(median(e2eL)) << ", \"labels_device_bytes\": " << L.st.deviceBytes
+          << ", \"labels_cpu_ms\": " << num(median(cpuL))
           << ", \"labels_cpu_ms_all\": " << list(cpuL);
         std::printf("%-12s %5d %10.3f %10.3f %9.2f %9.2f %9.2f %10.1f %9.1f %6s | labels: kernel %.3f upload %.2f e2e %.2f (regions e2e %.2f) CPU %.1f\n",
           scene, n, floorMs, k, floorMs > 0 ? k / floorMs : 0.0, median(uploadMs), median(downloadMs), c, c / k,
