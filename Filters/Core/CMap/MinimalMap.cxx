@@ -1569,15 +1569,15 @@ std::vector<RegionTopology> MinimalMap::region_topology()
       count_plane(regions_.data() + plane * std::size_t(z), z + 1 < nz ? regions_.data() + plane * std::size_t(z + 1) : nullptr);
   else
   {
-    std::vector<std::int32_t> below(plane);
+    std::vector<std::int32_t> below(plane), current(plane); // two planes, reused
     region_planes([&](int z, const std::int32_t* ids) {
-      std::vector<std::int32_t> merged(ids, ids + plane);
+      std::copy(ids, ids + plane, current.begin());
       if (merged_)
-        for (auto& r : merged)
+        for (auto& r : current)
           r = find_region(r);
       if (z > 0)
-        count_plane(below.data(), merged.data());
-      below.swap(merged);
+        count_plane(below.data(), current.data());
+      below.swap(current);
       return true;
     });
     count_plane(below.data(), nullptr);
