@@ -9,6 +9,8 @@ add_library(voxx_filters_core STATIC
   Convolution/Kernel.cxx
   CMap/CombinatorialMap.h
   CMap/CombinatorialMap.cxx
+  CMap/DirectionCode.h
+  CMap/DirectionCode.cxx
   CMap/IntervoxelGeometry.h
   CMap/MinimalMap.h
   CMap/MinimalMap.cxx

@@ -50,6 +50,7 @@
 // whose best region has Dice > 0.5 and is the best region of no other nucleus.
 //
 // Prints one JSON object on stdout.
+#include "CMap/DirectionCode.h"
 #include "CMap/MinimalMap.h"
 #include "CMap/RegionMerging.h"
 #include "CMap/RegionSplitting.h"
@@ -373,6 +374,33 @@ int run_labels(const Args& a)
       return true;
     });
 
+  // 6. The direction code of the map's edges: encoded, then decoded onto the image's matrix (made
+  // again from the labels) and compared with the map's own matrix.
+  voxx::DirectionCode code;
+  double encodeSeconds = 0, decodeSeconds = 0;
+  bool codeOk = false, codeSame = false;
+  std::string codeError;
+  if (mapOk)
+  {
+    double t = now();
+    voxx::MapStatus s = voxx::encode_directions(map, code);
+    encodeSeconds = now() - t;
+    if (s.ok)
+    {
+      std::vector<std::uint8_t> m;
+      s = voxx::intervoxel_matrix_of_labels(labels.data(), dims, m, opt);
+      if (s.ok)
+      {
+        t = now();
+        s = voxx::decode_directions(code, m);
+        decodeSeconds = now() - t;
+        codeSame = s.ok && m == map.matrix();
+      }
+    }
+    codeOk = s.ok;
+    codeError = s.message;
+  }
+
   // The way from the labels to the map and its topology: matrix, build, topology.
   long pipelinePeakKiB = 0;
   for (const Stage* st : { &sM1, &sM0, &sBuild, &sTopo })
@@ -426,6 +454,12 @@ int run_labels(const Args& a)
               "\"with_tunnels\": %lld, \"with_cavities\": %lld, \"enclosed\": %lld, \"max_depth\": %d},\n",
     topo.empty() ? 0 : topo.size() - 1, (long long)sumB1, (long long)sumB2, (long long)withTunnels,
     (long long)withCavities, (long long)enclosed, depthMax);
+  std::printf(" \"direction_code\": {\"ok\": %s, \"error\": \"%s\", \"same_matrix\": %s, \"edges\": %llu, "
+              "\"fictive_edges\": %llu, \"symbols\": %llu, \"bytes\": %zu, \"bits_per_voxel\": %.4f, "
+              "\"encode_seconds\": %.4f, \"decode_seconds\": %.4f},\n",
+    codeOk ? "true" : "false", json_escape(codeError).c_str(), codeSame ? "true" : "false",
+    (unsigned long long)code.edges, (unsigned long long)code.fictiveEdges, (unsigned long long)code.numberOfSymbols,
+    code.bytes(), 8.0 * double(code.bytes()) / double(voxels), encodeSeconds, decodeSeconds);
   std::printf(" \"memory\": {\"peak_valid\": %s, \"baseline_rss_mib\": %.1f, \"pipeline_peak_rss_mib\": %.1f, "
               "\"pipeline_extra_mib\": %.1f, \"extra_bytes_per_voxel\": %.2f, "
               "\"label_regions_extra_bytes_per_voxel\": %.2f, \"build_extra_bytes_per_voxel\": %.2f, "

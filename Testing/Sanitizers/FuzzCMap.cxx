@@ -6,6 +6,7 @@
 // the parent of every region a region or 0), then the merges, with the map's invariants checked
 // after every one and the merged regions' Euler characteristics checked against a direct count.
 // Anything but a clean pass (a sanitizer report, a failed check, a crash, a hang) is a finding.
+#include "CMap/DirectionCode.h"
 #include "CMap/MinimalMap.h"
 
 #include <cstdint>
@@ -101,6 +102,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
           m->map().beta3(d) != map.map().beta3(d) || m->map().region(d) != map.map().region(d))
           fail("the labels' map differs from the region image's at a dart");
     }
+    // The direction code of the edges, decoded onto the image's matrix: the map's own matrix.
+    voxx::DirectionCode code;
+    std::vector<std::uint8_t> decoded = matrix;
+    if (!voxx::encode_directions(map, code).ok || !voxx::decode_directions(code, decoded).ok ||
+      decoded != map.matrix())
+      fail("the direction code does not give back the map's matrix");
   }
   if (map.map().count_cells(2) != map.faces().size())
     fail("faces are not single 2-cells");

@@ -2,6 +2,7 @@
 // topology oracle (TopologyOracle.h, written separately: BFS components, direct cell counts,
 // GF(2) homology), dart counts worked out by hand, and the map's own invariants after every
 // build on thousands of random volumes.
+#include "CMap/DirectionCode.h"
 #include "CMap/IntervoxelGeometry.h"
 #include "CMap/MinimalMap.h"
 #include "CMap/RegionMerging.h"
@@ -404,6 +405,178 @@ TEST(MinimalMap, MatrixRoundTripIsIsomorphic)
   build(std::vector<int>{ 1, 2, 1 }, 3, 1, 1, x);
   build(std::vector<int>{ 1, 1, 2 }, 3, 1, 1, y);
   EXPECT_NE(map_isomorphism(x.map.map(), y.map.map()), "");
+}
+
+// The direction code (3 bits a linel of every map edge, fictive ones included) gives back the
+// map's own matrix from the image's face bits, and so the same map dart for dart.
+TEST(DirectionCode, RoundTripGivesTheSameMap)
+{
+  {
+    // One voxel: one fictive edge of one linel between two vertices (HandCountedScenes): one
+    // start, one step and one end.
+    const std::vector<std::uint8_t> one{ 5 };
+    const int dims[3] = { 1, 1, 1 };
+    std::vector<std::uint8_t> m;
+    ASSERT_TRUE(intervoxel_matrix_of_labels(one.data(), dims, m).ok);
+    MinimalMap map;
+    ASSERT_TRUE(map.build_from_labels(one.data(), dims, m).ok);
+    DirectionCode code;
+    ASSERT_TRUE(encode_directions(map, code).ok);
+    EXPECT_EQ(code.edges, 1u);
+    EXPECT_EQ(code.fictiveEdges, 1u);
+    EXPECT_EQ(code.numberOfSymbols, 2u);
+    EXPECT_EQ(code.bytes(), 2u);
+  }
+  std::mt19937 rng(2024);
+  std::uint64_t fictive = 0, edges = 0, maps = 0, changed = 0;
+  for (int trial = 0; trial < 1500; ++trial)
+  {
+    const int nx = 1 + int(rng() % 7), ny = 1 + int(rng() % 7), nz = 1 + int(rng() % 7);
+    const int dims[3] = { nx, ny, nz };
+    std::vector<std::uint16_t> labels(std::size_t(nx * ny * nz));
+    const unsigned values = 2 + rng() % 4;
+    for (auto& v : labels)
+      v = std::uint16_t(trial % 3 == 0 && rng() % 100 < 85 ? 0 : rng() % values);
+    SCOPED_TRACE("trial " + std::to_string(trial));
+    std::vector<std::uint8_t> image;
+    ASSERT_TRUE(intervoxel_matrix_of_labels(labels.data(), dims, image).ok);
+    MinimalMap a;
+    ASSERT_TRUE(a.build_from_labels(labels.data(), dims, image).ok);
+    DirectionCode code;
+    MapStatus s = encode_directions(a, code);
+    ASSERT_TRUE(s.ok) << s.message;
+    // Independent counts: one chain per edge cell of the map, one linel per step.
+    ASSERT_EQ(code.edges, a.map().count_cells(1));
+    // Decoded onto the image's matrix (face bits, real edges and vertices without the fictive
+    // edges): the map's matrix byte for byte.
+    std::vector<std::uint8_t> decoded;
+    ASSERT_TRUE(intervoxel_matrix_of_labels(labels.data(), dims, decoded).ok);
+    changed += decoded != a.matrix();
+    s = decode_directions(code, decoded);
+    ASSERT_TRUE(s.ok) << s.message;
+    ASSERT_EQ(decoded, a.matrix());
+    // The vertex bits are the pointels the darts start at (a pinch, where two vertex orbits
+    // share a pointel, is one bit).
+    std::set<std::uint32_t> starts, bits;
+    for (Dart d = 0; d < a.map().capacity(); ++d)
+      if (a.map().is_alive(d))
+        starts.insert(a.map().vertex(d));
+    for (std::size_t i = 0; i < decoded.size(); ++i)
+      if (decoded[i] & kVertex)
+        bits.insert(std::uint32_t(i));
+    ASSERT_EQ(bits, starts);
+    MinimalMap b;
+    ASSERT_TRUE(b.build_from_labels(labels.data(), dims, decoded).ok);
+    ASSERT_EQ(same_maps(a, b), "");
+    fictive += code.fictiveEdges;
+    edges += code.edges;
+    ++maps;
+  }
+  // The code carried fictive edges the image's matrix lacks, in most of the maps.
+  EXPECT_GT(fictive, 500u);
+  EXPECT_GT(changed, maps / 2);
+  std::cout << maps << " maps, " << edges << " edges (" << fictive << " fictive) through the direction code, "
+            << changed << " of them with a matrix the image's alone does not give\n";
+}
+
+// Damaged codes are refused with a message naming the problem; any code that decodes builds a
+// valid map (or is refused by the build), never a crash.
+TEST(DirectionCode, DamagedCodesAreRefused)
+{
+  std::mt19937 rng(77);
+  const int dims[3] = { 6, 5, 4 };
+  std::vector<std::uint8_t> labels(6 * 5 * 4);
+  for (auto& v : labels)
+    v = std::uint8_t(rng() % 3);
+  std::vector<std::uint8_t> image;
+  ASSERT_TRUE(intervoxel_matrix_of_labels(labels.data(), dims, image).ok);
+  MinimalMap map;
+  ASSERT_TRUE(map.build_from_labels(labels.data(), dims, image).ok);
+  DirectionCode code;
+  ASSERT_TRUE(encode_directions(map, code).ok);
+  const auto refused = [&](DirectionCode c, const std::string& what) {
+    std::vector<std::uint8_t> m = image;
+    const MapStatus s = decode_directions(c, m);
+    EXPECT_FALSE(s.ok) << what;
+    EXPECT_NE(s.message.find(what), std::string::npos) << s.message;
+    EXPECT_EQ(m, image) << "the matrix was changed by a refused decode";
+  };
+  {
+    DirectionCode c = code;
+    c.symbols[0] = std::uint8_t((c.symbols[0] & ~7u) | 6u); // first symbol: 6
+    refused(c, "not a direction");
+  }
+  {
+    DirectionCode c = code;
+    c.symbols.resize(c.symbols.size() / 2);
+    refused(c, "shorter than its count");
+  }
+  {
+    DirectionCode c = code;
+    c.starts.assign({ 0xFF, 0xFF, 0x7F }); // a start far beyond the grid, then nothing
+    refused(c, "outside the grid");
+  }
+  {
+    DirectionCode c = code;
+    c.dims[0] = 7;
+    refused(c, "entries");
+  }
+  {
+    // The code of another image: a linel of this image's real edges is missing, or a step
+    // leaves its faces.
+    std::vector<std::uint8_t> other(labels.size());
+    for (auto& v : other)
+      v = std::uint8_t(rng() % 3);
+    std::vector<std::uint8_t> om;
+    ASSERT_TRUE(intervoxel_matrix_of_labels(other.data(), dims, om).ok);
+    MinimalMap omap;
+    ASSERT_TRUE(omap.build_from_labels(other.data(), dims, om).ok);
+    DirectionCode c;
+    ASSERT_TRUE(encode_directions(omap, c).ok);
+    std::vector<std::uint8_t> m = image;
+    EXPECT_FALSE(decode_directions(c, m).ok);
+    EXPECT_EQ(m, image);
+  }
+  {
+    // A merged map is not encoded.
+    MinimalMap merged;
+    ASSERT_TRUE(merged.build_from_labels(labels.data(), dims, image).ok);
+    const auto nb = merged.neighbours(1);
+    ASSERT_FALSE(nb.empty());
+    ASSERT_TRUE(merged.merge_regions(1, nb.back() > 0 ? nb.back() : nb.front()));
+    DirectionCode c;
+    const MapStatus s = encode_directions(merged, c);
+    EXPECT_FALSE(s.ok);
+    EXPECT_NE(s.message.find("merged"), std::string::npos);
+  }
+  // Random damage: refused, or a matrix that builds a valid map.
+  int decodedCount = 0;
+  for (int trial = 0; trial < 3000; ++trial)
+  {
+    DirectionCode c = code;
+    const int flips = 1 + int(rng() % 3);
+    for (int f = 0; f < flips; ++f)
+    {
+      if (rng() % 4 == 0 && !c.starts.empty())
+        c.starts[rng() % c.starts.size()] ^= std::uint8_t(1u << (rng() % 8));
+      else
+        c.symbols[rng() % c.symbols.size()] ^= std::uint8_t(1u << (rng() % 8));
+    }
+    std::vector<std::uint8_t> m = image;
+    const MapStatus s = decode_directions(c, m);
+    if (!s.ok)
+    {
+      ASSERT_FALSE(s.message.empty());
+      ASSERT_EQ(m, image);
+      continue;
+    }
+    ++decodedCount;
+    MinimalMap b;
+    const MapStatus bs = b.build_from_labels(labels.data(), dims, m);
+    if (bs.ok)
+      ASSERT_EQ(b.check_valid(), "") << "trial " << trial;
+  }
+  std::cout << decodedCount << " of 3000 damaged codes decoded (each built a valid map or was refused)\n";
 }
 
 // Named shapes with analytic Betti numbers (object label 1 in background 0; a shape of b0
