@@ -127,7 +127,7 @@ bool parse_args(int argc, char** argv, int first, Args& a)
     if (k.compare(0, 2, "--") != 0)
       return false;
     k = k.substr(2);
-    if (k == "no-cells")
+    if (k == "no-cells" || k == "diagnose")
     {
       a.kv[k] = "1";
       continue;
@@ -622,6 +622,35 @@ int run_segment(const Args& a)
       matched += (d > 0.5 && usedBy[r] == 1);
     }
     meanObjDice = gtObjects > 0 ? sum / double(gtObjects) : 1.0;
+    // --diagnose: the nuclei left sharing one region, with the geometry of each pair (stderr).
+    if (a.has("diagnose"))
+      for (std::int32_t g = 1; g <= G; ++g)
+        for (std::int32_t h = g + 1; h <= G; ++h)
+          if (best[std::size_t(g)] > 0 && best[std::size_t(g)] == best[std::size_t(h)])
+          {
+            const voxx::Nucleus& A = ph.nuclei[std::size_t(g - 1)];
+            const voxx::Nucleus& B = ph.nuclei[std::size_t(h - 1)];
+            double d2 = 0, ra = 0, rb = 0;
+            for (int k = 0; k < 3; ++k)
+            {
+              d2 += (A.center[k] - B.center[k]) * (A.center[k] - B.center[k]);
+              ra += A.semiAxes[k] / 3;
+              rb += B.semiAxes[k] / 3;
+            }
+            const double va = voxx::nucleus_volume(A) / (ph.spacing[0] * ph.spacing[1] * ph.spacing[2]);
+            const double vb = voxx::nucleus_volume(B) / (ph.spacing[0] * ph.spacing[1] * ph.spacing[2]);
+            std::fprintf(stderr,
+              "merged: nuclei %d and %d in region %d: centre distance %.2f um = %.2f of the mean radii' sum "
+              "(%.2f + %.2f um); visible %lld of %.0f and %lld of %.0f voxels; centre of one inside the other: "
+              "%s; brightness %.2f and %.2f; region: %lld voxels, fill %.3f, z %d-%d\n",
+              g, h, best[std::size_t(g)], std::sqrt(d2), std::sqrt(d2) / (ra + rb), ra, rb,
+              (long long)gtSize[std::size_t(g)], va, (long long)gtSize[std::size_t(h)], vb,
+              voxx::nucleus_radius2(A, B.center.data()) < 1 || voxx::nucleus_radius2(B, A.center.data()) < 1 ? "yes"
+                                                                                                            : "no",
+              A.brightness[0], B.brightness[0], (long long)rs[std::size_t(best[std::size_t(g)])].voxels,
+              voxx::ellipsoid_fill(rs[std::size_t(best[std::size_t(g)])], ph.spacing),
+              rs[std::size_t(best[std::size_t(g)])].bounds[4], rs[std::size_t(best[std::size_t(g)])].bounds[5]);
+          }
     countError = gtObjects > 0 ? std::abs(double(predObjects - gtObjects)) / double(gtObjects) : 0.0;
   }
   std::printf("{\"mode\": \"segment\", \"dims\": [%d, %d, %d], \"spacing\": [%g, %g, %g], \"voxels\": %zu, "

@@ -518,6 +518,25 @@ def write_markdown(doc, path):
             s["label_regions"]["peak_extra_mib"], s["matrix_threads0"]["peak_extra_mib"],
             s["build"]["peak_extra_mib"],
             ("%.0f / %.0f" % (sp["all_labels"]["peak_extra_mib"], sp["one_mask"]["peak_extra_mib"])) if sp else "-"))
+    coded = [r for r in res if r.get("direction_code", {}).get("ok")]
+    if coded:
+        lines += [
+            "",
+            "Direction code of the map's edges (`encode_directions`, 3 bits a linel, fictive edges included; "
+            "decoded onto the image's matrix made again from the labels, then compared with the map's own "
+            "matrix):",
+            "",
+            "| scene | N^3 | edges (fictive) | linels | code KiB | bits/voxel | map darts MiB (20 B a dart) | "
+            "matrix MiB | encode s | decode s | same matrix |",
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|",
+        ]
+        for r in coded:
+            dc = r["direction_code"]
+            lines.append("| %s | %d | %d (%d) | %d | %.1f | %.4f | %.1f | %.1f | %.3f | %.3f | %s |" % (
+                r["scene"], r["n"], dc["edges"], dc["fictive_edges"], dc["symbols"] - dc["edges"],
+                dc["bytes"] / 1024.0, dc["bits_per_voxel"], r["darts"]["level3"] * 20 / 1048576.0,
+                (r["n"] + 1) ** 3 / 1048576.0, dc["encode_seconds"], dc["decode_seconds"],
+                "yes" if dc["same_matrix"] else "**no**"))
     refused = [r for r in res if not r["map_ok"]]
     if refused:
         lines += ["", "Refusals (the library's message): " + "; ".join(

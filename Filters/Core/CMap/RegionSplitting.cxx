@@ -129,9 +129,13 @@ MapStatus split_touching_regions(std::vector<std::int32_t>& regions, std::int32_
   for (std::int32_t r = 1; r <= numberOfRegions; ++r)
   {
     const RegionStats& s = stats[std::size_t(r)];
-    const bool inside = s.bounds[0] > 0 && s.bounds[1] < dims[0] - 1 && s.bounds[2] > 0 &&
-      s.bounds[3] < dims[1] - 1 && s.bounds[4] > 0 && s.bounds[5] < dims[2] - 1;
-    if (inside && s.voxels >= 2 * settings.minimumPieceSize && ellipsoid_fill(s, settings.spacing) < settings.fillBelow)
+    // Objects cut by the image's border are examined too (in a stack many nuclei are); a region
+    // reaching two opposite faces of the image along two axes or more is a background, not an
+    // object (one axis may be spanned: nuclei through a stack of a few slices).
+    int spanned = 0;
+    for (int a = 0; a < 3; ++a)
+      spanned += s.bounds[2 * a] == 0 && s.bounds[2 * a + 1] == dims[a] - 1;
+    if (spanned < 2 && s.voxels >= 2 * settings.minimumPieceSize && ellipsoid_fill(s, settings.spacing) < settings.fillBelow)
       candidates.push_back(r);
   }
   report.examined = std::int32_t(candidates.size());

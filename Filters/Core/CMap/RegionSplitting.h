@@ -5,7 +5,8 @@
 // touching balls fill 0.82 of their moment ellipsoid, a lone ellipsoid 1), and its distance
 // transform has one core per object: deep inside each ball, shallow at the neck between them.
 //
-// For every region inside the image (not touching its border) of at least
+// For every region that is not a background (one reaching two opposite faces of the image along
+// two axes or more; objects cut by the image's border are examined) of at least
 // `minimumPieceSize` voxels per expected piece whose fill is below `fillBelow`:
 //   1. the exact Euclidean distance transform of the region (to its complement, in world units:
 //      anisotropic spacing), by separable lower envelopes of parabolas (Felzenszwalb and
@@ -42,7 +43,7 @@ struct SplitSettings
 
 struct SplitReport
 {
-  std::int32_t examined = 0; // regions below fillBelow, inside the image
+  std::int32_t examined = 0; // regions below fillBelow, backgrounds apart
   std::int32_t split = 0;    // of those, split
   std::int32_t piecesAdded = 0;
 };

@@ -1385,6 +1385,50 @@ TEST(RegionSplitting, OverlappingUnequalBallsSplitByDynamics)
   }
 }
 
+// Objects cut by the image's border are split too (the former rule passed over every region
+// touching the border, and in the touching-nuclei phantoms most of the merged clusters did);
+// the background, which reaches opposite faces along every axis, is never examined, nor is a
+// ball cut by the border (one distance maximum).
+TEST(RegionSplitting, PairsCutByTheBorderAreSplitTheBackgroundIsNot)
+{
+  const int dims[3] = { 60, 40, 30 };
+  const std::size_t n = std::size_t(dims[0]) * dims[1] * dims[2];
+  std::vector<std::int32_t> labels(n, 0), truth(n, 0);
+  for (int z = 0; z < dims[2]; ++z)
+    for (int y = 0; y < dims[1]; ++y)
+      for (int x = 0; x < dims[0]; ++x)
+      {
+        const std::size_t i = std::size_t(x) + dims[0] * (std::size_t(y) + dims[1] * std::size_t(z));
+        // Two balls of radius 9 and 8 in contact, centred on the plane z = 3: cut by the z = 0 face.
+        const double dy = y - 19.5, dz = z - 3;
+        const double a = (x - 18) * (x - 18) + dy * dy + dz * dz, b = (x - 33) * (x - 33) + dy * dy + dz * dz;
+        // A lone ball of radius 7 cut by the x = 59 face.
+        const double c = (x - 57) * (x - 57) + (y - 20) * (y - 20) + (z - 20) * (z - 20);
+        if (a <= 81 || b <= 64)
+        {
+          labels[i] = 1;
+          truth[i] = a <= 81 ? 1 : 2;
+        }
+        else if (c <= 49)
+          labels[i] = 2;
+      }
+  std::vector<std::int32_t> regions;
+  std::int32_t count = 0;
+  ASSERT_TRUE(label_regions(labels.data(), dims, regions, count).ok);
+  ASSERT_EQ(count, 3); // background, the pair, the lone ball
+  SplitReport report;
+  ASSERT_TRUE(split_touching_regions(regions, count, dims, SplitSettings{}, MapOptions{}, report).ok);
+  EXPECT_EQ(report.examined, 2); // the pair and the cut ball (a cut ball is no ellipsoid: fill < 0.98)
+  EXPECT_EQ(report.split, 1);
+  ASSERT_EQ(count, 4);
+  for (int ball = 1; ball <= 2; ++ball)
+    EXPECT_GT(best_piece_dice(truth, regions, count, ball), 0.95) << "ball " << ball;
+  // The background keeps one id: it is region 1 (first voxel) and no voxel of 0 changed.
+  for (std::size_t i = 0; i < n; ++i)
+    if (labels[i] == 0)
+      ASSERT_EQ(regions[i], 1);
+}
+
 TEST(RegionSplitting, TouchingBallsSplitAnEllipsoidDoesNot)
 {
   const int dims[3] = { 70, 40, 40 };
