@@ -686,7 +686,8 @@ int vtkVoxxCMapSegmenter::Segment(vtkImageData* input, vtkDataArray* array,
                       << "balls fill 82 %): objects in contact were probably merged, which merging "
                       << "by mean intensity cannot undo. "
                       << (this->SplitTouching
-                             ? "SplitTouching found no two cores deep enough (or pieces too small) in them."
+                             ? "SplitTouching found in them neither two cores deep enough nor two ellipsoids "
+                               "that fit much better than one (or the pieces were too small)."
                              : "Turn on SplitTouching to split them at their necks (or lower Threshold "
                                "where a dimmer seam parts them)."));
     }
@@ -728,8 +729,10 @@ int vtkVoxxCMapSegmenter::Segment(vtkImageData* input, vtkDataArray* array,
       if (this->SplitTouching)
       {
         auto sp = vtkSmartPointer<vtkIdTypeArray>::New();
-        sp->SetName("Splits"); // regions examined (not ellipsoids), regions split, pieces added
-        for (std::int32_t v : { split.examined, split.split, split.piecesAdded })
+        // Regions examined (not ellipsoids), regions split by the distance cores, pieces added,
+        // splits by the two-ellipsoid fit.
+        sp->SetName("Splits");
+        for (std::int32_t v : { split.examined, split.split, split.piecesAdded, split.pairSplits })
           sp->InsertNextValue(vtkIdType(v));
         table->GetFieldData()->AddArray(sp);
       }

@@ -671,8 +671,8 @@ int run_segment(const Args& a)
     rep.finalRegions, (long long)rep.thresholdMerges, (long long)rep.sizeMerges,
     (unsigned long long)rep.initialDarts, peakMiB, peakOk ? "true" : "false",
     (unsigned long long)opt.maximumDarts);
-  std::printf(" \"split\": %s, \"splits\": [%d, %d, %d], \"preserve_topology\": %s, \"topology_refusals\": %lld,\n",
-    split ? "true" : "false", splitReport.examined, splitReport.split, splitReport.piecesAdded,
+  std::printf(" \"split\": %s, \"splits\": [%d, %d, %d, %d], \"preserve_topology\": %s, \"topology_refusals\": %lld,\n",
+    split ? "true" : "false", splitReport.examined, splitReport.split, splitReport.piecesAdded, splitReport.pairSplits,
     ms.preserveTopology ? "true" : "false", (long long)rep.topologyRefusals);
   std::printf(" \"objects\": %lld, \"count_error\": %.4f, \"dice\": %.4f, \"mean_object_dice\": %.4f, "
               "\"matched\": %lld, \"foreground_true\": %lld, \"foreground_pred\": %lld}\n",

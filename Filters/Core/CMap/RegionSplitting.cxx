@@ -3,6 +3,7 @@
 #include "CMap/RegionStatistics.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <queue>
@@ -65,6 +66,265 @@ void distance_1d(const double* f, int n, double s, double* d, std::vector<int>& 
     d[p] = dx * dx + f[v[std::size_t(j)]];
   }
 }
+
+// A region reaching two opposite faces of the image along two axes or more (or empty).
+bool is_background(const RegionStats& s, const int dims[3])
+{
+  int spanned = 0;
+  for (int a = 0; a < 3; ++a)
+    spanned += s.bounds[2 * a] == 0 && s.bounds[2 * a + 1] == dims[a] - 1;
+  return s.voxels <= 0 || spanned >= 2;
+}
+
+// ---- two-ellipsoid fit (the second cue: overlaps too deep for the distance transform) --------
+
+struct Sym3
+{
+  double m[3][3];
+};
+
+// Mean and covariance (world units, each voxel a solid box: s^2 / 12 added per axis) of the
+// points whose `sel` entry has a bit of `which` (all points when `sel` is null).
+void moments(const std::vector<std::array<double, 3>>& pts, const std::vector<std::uint8_t>* sel, int which,
+  const double spacing[3], double mean[3], Sym3& c, std::int64_t& n)
+{
+  n = 0;
+  double s1[3] = { 0, 0, 0 }, s2[3][3] = { { 0, 0, 0 }, { 0, 0, 0 }, { 0, 0, 0 } };
+  for (std::size_t i = 0; i < pts.size(); ++i)
+  {
+    if (sel && !((*sel)[i] & which))
+      continue;
+    ++n;
+    for (int a = 0; a < 3; ++a)
+    {
+      s1[a] += pts[i][std::size_t(a)];
+      for (int b = a; b < 3; ++b)
+        s2[a][b] += pts[i][std::size_t(a)] * pts[i][std::size_t(b)];
+    }
+  }
+  for (int a = 0; a < 3; ++a)
+    mean[a] = n ? s1[a] / double(n) : 0.0;
+  for (int a = 0; a < 3; ++a)
+    for (int b = a; b < 3; ++b)
+    {
+      double v = n ? s2[a][b] / double(n) - mean[a] * mean[b] : 0.0;
+      if (a == b)
+        v += spacing[a] * spacing[a] / 12.0;
+      c.m[a][b] = c.m[b][a] = v;
+    }
+}
+
+// The solid ellipsoid with covariance c (variances a_i^2 / 5): x^T A x <= 1 inside, A = (5 c)^-1.
+// False when c is singular.
+bool ellipsoid_matrix(const Sym3& c, Sym3& A)
+{
+  const auto& m = c.m;
+  const double det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
+    m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+  if (!(det > 0))
+    return false;
+  const double k = 1.0 / (5.0 * det);
+  A.m[0][0] = (m[1][1] * m[2][2] - m[1][2] * m[1][2]) * k;
+  A.m[1][1] = (m[0][0] * m[2][2] - m[0][2] * m[0][2]) * k;
+  A.m[2][2] = (m[0][0] * m[1][1] - m[0][1] * m[0][1]) * k;
+  A.m[0][1] = A.m[1][0] = (m[0][2] * m[1][2] - m[0][1] * m[2][2]) * k;
+  A.m[0][2] = A.m[2][0] = (m[0][1] * m[1][2] - m[0][2] * m[1][1]) * k;
+  A.m[1][2] = A.m[2][1] = (m[0][1] * m[0][2] - m[0][0] * m[1][2]) * k;
+  return true;
+}
+
+double radius2(const Sym3& A, const double c[3], const double p[3])
+{
+  const double d[3] = { p[0] - c[0], p[1] - c[1], p[2] - c[2] };
+  double r = 0;
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b)
+      r += d[a] * A.m[a][b] * d[b];
+  return r;
+}
+
+// Splits the region `mask` (box voxels, x fastest) in two when two solid ellipsoids fitted to it
+// explain its shape much better than its one moment ellipsoid: a hard assignment to the ellipsoid
+// in which a voxel lies deepest (the smaller normalised radius), refitted from the moments of each
+// side until nothing moves, started from the two halves across the principal axis. Accepted when
+// the voxels that the union of the two ellipsoids and the region disagree on are at most
+// `ratio` times those of the one ellipsoid, each side has at least `minimumPiece` voxels and is
+// 6-connected. `piece` gets 1 or 2 per region voxel.
+bool ellipsoid_pair(const std::vector<std::uint8_t>& mask, const int box[3], const int imageLo[3], const int imageHi[3], const double spacing[3],
+  std::int64_t minimumPiece, double ratio, std::vector<std::uint8_t>& piece, double& oneError, double& twoError)
+{
+  std::vector<std::array<double, 3>> pts;
+  std::vector<std::size_t> where;
+  for (int z = 0; z < box[2]; ++z)
+    for (int y = 0; y < box[1]; ++y)
+      for (int x = 0; x < box[0]; ++x)
+      {
+        const std::size_t i = std::size_t(x) + std::size_t(box[0]) * (std::size_t(y) + std::size_t(box[1]) * z);
+        if (mask[i])
+        {
+          pts.push_back({ x * spacing[0], y * spacing[1], z * spacing[2] });
+          where.push_back(i);
+        }
+      }
+  if (std::int64_t(pts.size()) < 2 * minimumPiece)
+    return false;
+  double m0[3];
+  Sym3 c0, A0;
+  std::int64_t n = 0;
+  moments(pts, nullptr, 0, spacing, m0, c0, n);
+  if (!ellipsoid_matrix(c0, A0))
+    return false;
+  // Disagreement of the region with ellipsoids, over the box grown by a quarter of its size on
+  // each side (the ellipsoids may reach out of the region's box).
+  int lo[3], hi[3];
+  for (int a = 0; a < 3; ++a)
+  {
+    lo[a] = std::max(imageLo[a], -std::max(2, box[a] / 4));
+    hi[a] = std::min(imageHi[a], box[a] + std::max(2, box[a] / 4));
+  }
+  const auto disagreement = [&](int count, const Sym3* A, const double (*m)[3]) {
+    std::int64_t err = 0;
+    for (int z = lo[2]; z < hi[2]; ++z)
+      for (int y = lo[1]; y < hi[1]; ++y)
+        for (int x = lo[0]; x < hi[0]; ++x)
+        {
+          const bool in = x >= 0 && y >= 0 && z >= 0 && x < box[0] && y < box[1] && z < box[2] &&
+            mask[std::size_t(x) + std::size_t(box[0]) * (std::size_t(y) + std::size_t(box[1]) * z)];
+          const double p[3] = { x * spacing[0], y * spacing[1], z * spacing[2] };
+          bool e = false;
+          for (int k = 0; k < count && !e; ++k)
+            e = radius2(A[k], m[k], p) <= 1.0;
+          err += in != e;
+        }
+    return err;
+  };
+  const double one[1][3] = { { m0[0], m0[1], m0[2] } };
+  const std::int64_t err1 = disagreement(1, &A0, one);
+
+  // The fit from a first assignment `side` (1 or 2 per voxel). Each ellipsoid is refitted from the
+  // voxels on its side and the region's voxels inside it (the overlap belongs to both): the true
+  // pair is then a fixed point, where fitting each side alone would shrink the ellipsoid that
+  // loses the overlap. Returns the disagreement of the union, or -1.
+  double mk[2][3];
+  Sym3 Ak[2];
+  const auto fit = [&](std::vector<std::uint8_t>& side) -> std::int64_t {
+    std::vector<std::uint8_t> member(side);
+    for (int it = 0; it < 60; ++it)
+    {
+      for (int k = 0; k < 2; ++k)
+      {
+        Sym3 ck;
+        std::int64_t nk = 0;
+        moments(pts, &member, k + 1, spacing, mk[k], ck, nk);
+        if (nk < minimumPiece || !ellipsoid_matrix(ck, Ak[k]))
+          return -1;
+      }
+      std::size_t moved = 0;
+      for (std::size_t i = 0; i < pts.size(); ++i)
+      {
+        const double p[3] = { pts[i][0], pts[i][1], pts[i][2] };
+        const double r0 = radius2(Ak[0], mk[0], p), r1 = radius2(Ak[1], mk[1], p);
+        const std::uint8_t sd = r0 <= r1 ? 1 : 2;
+        const std::uint8_t m = std::uint8_t(sd | (r0 <= 1 && r1 <= 1 ? 3 : 0));
+        moved += sd != side[i] || m != member[i];
+        side[i] = sd;
+        member[i] = m;
+      }
+      if (moved == 0)
+        break;
+    }
+    for (int k = 0; k < 2; ++k)
+      if (std::count(side.begin(), side.end(), std::uint8_t(k + 1)) < minimumPiece)
+        return -1;
+    return disagreement(2, Ak, mk);
+  };
+
+  // Two starts: the halves across the principal axis (pairs of like size), and the ball inscribed
+  // at the deepest voxel against the rest (a small object on a large one). The better fit is kept.
+  double e[3] = { 1, 0.7, 0.3 };
+  for (int it = 0; it < 50; ++it)
+  {
+    double f[3] = { 0, 0, 0 };
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b)
+        f[a] += c0.m[a][b] * e[b];
+    const double norm = std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
+    if (!(norm > 0))
+      return false;
+    for (int a = 0; a < 3; ++a)
+      e[a] = f[a] / norm;
+  }
+  std::vector<std::uint8_t> side(pts.size()), other(pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    side[i] = std::uint8_t(1 + ((pts[i][0] - m0[0]) * e[0] + (pts[i][1] - m0[1]) * e[1] + (pts[i][2] - m0[2]) * e[2] > 0));
+  std::vector<double> depth;
+  squared_distance_transform(mask, box, spacing, depth);
+  std::size_t deepest = 0;
+  for (std::size_t i = 1; i < pts.size(); ++i)
+    if (depth[where[i]] > depth[where[deepest]])
+      deepest = i;
+  for (std::size_t i = 0; i < pts.size(); ++i)
+  {
+    double d2 = 0;
+    for (int a = 0; a < 3; ++a)
+      d2 += (pts[i][std::size_t(a)] - pts[deepest][std::size_t(a)]) * (pts[i][std::size_t(a)] - pts[deepest][std::size_t(a)]);
+    other[i] = d2 <= depth[where[deepest]] ? 1 : 2;
+  }
+  std::int64_t err2 = fit(side);
+  const std::int64_t err2b = fit(other);
+  if (err2b >= 0 && (err2 < 0 || err2b < err2))
+  {
+    err2 = err2b;
+    side.swap(other);
+  }
+  oneError = double(err1) / double(pts.size());
+  twoError = err2 >= 0 ? double(err2) / double(pts.size()) : std::numeric_limits<double>::infinity();
+  if (err2 < 0 || !(double(err2) <= ratio * double(err1)))
+    return false;
+  // Each side 6-connected (a flood from its first voxel must reach all of it).
+  piece.assign(mask.size(), 0);
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    piece[where[i]] = side[i];
+  std::vector<std::uint8_t> reached(mask.size(), 0);
+  std::vector<std::size_t> stack;
+  for (int k = 1; k <= 2; ++k)
+  {
+    std::size_t start = 0, count = 0, total = 0;
+    for (std::size_t i = 0; i < pts.size(); ++i)
+      if (side[i] == k)
+      {
+        if (total++ == 0)
+          start = where[i];
+      }
+    stack.assign(1, start);
+    reached[start] = 1;
+    while (!stack.empty())
+    {
+      const std::size_t j = stack.back();
+      stack.pop_back();
+      ++count;
+      const int x = int(j % std::size_t(box[0])), y = int((j / std::size_t(box[0])) % std::size_t(box[1])),
+                z = int(j / (std::size_t(box[0]) * box[1]));
+      const int step[6][3] = { { 1, 0, 0 }, { -1, 0, 0 }, { 0, 1, 0 }, { 0, -1, 0 }, { 0, 0, 1 }, { 0, 0, -1 } };
+      for (const auto& d : step)
+      {
+        const int X = x + d[0], Y = y + d[1], Z = z + d[2];
+        if (X < 0 || Y < 0 || Z < 0 || X >= box[0] || Y >= box[1] || Z >= box[2])
+          continue;
+        const std::size_t q = std::size_t(X) + std::size_t(box[0]) * (std::size_t(Y) + std::size_t(box[1]) * Z);
+        if (piece[q] == k && !reached[q])
+        {
+          reached[q] = 1;
+          stack.push_back(q);
+        }
+      }
+    }
+    if (count != total)
+      return false;
+  }
+  return true;
+}
+
 } // namespace
 
 void squared_distance_transform(const std::vector<std::uint8_t>& mask, const int dims[3],
@@ -132,10 +392,7 @@ MapStatus split_touching_regions(std::vector<std::int32_t>& regions, std::int32_
     // Objects cut by the image's border are examined too (in a stack many nuclei are); a region
     // reaching two opposite faces of the image along two axes or more is a background, not an
     // object (one axis may be spanned: nuclei through a stack of a few slices).
-    int spanned = 0;
-    for (int a = 0; a < 3; ++a)
-      spanned += s.bounds[2 * a] == 0 && s.bounds[2 * a + 1] == dims[a] - 1;
-    if (spanned < 2 && s.voxels >= 2 * settings.minimumPieceSize && ellipsoid_fill(s, settings.spacing) < settings.fillBelow)
+    if (!is_background(s, dims) && s.voxels >= 2 * settings.minimumPieceSize && ellipsoid_fill(s, settings.spacing) < settings.fillBelow)
       candidates.push_back(r);
   }
   report.examined = std::int32_t(candidates.size());
@@ -300,7 +557,55 @@ MapStatus split_touching_regions(std::vector<std::int32_t>& regions, std::int32_
     report.split += 1;
     report.piecesAdded += cores - 1;
   }
-  if (report.split == 0)
+  // The second cue, for overlaps too deep for the distance transform (one maximum left): a region
+  // inside the image that two solid ellipsoids explain much better than one is split between them
+  // (ellipsoid_pair); the pieces of a split are examined again in the next round (clusters of
+  // three or more).
+  for (int round = 0; round < settings.ellipsoidPairRounds && settings.ellipsoidPairRatio > 0; ++round)
+  {
+    region_statistics<float>(regions.data(), next, dims, nullptr, 1, 0, stats);
+    const std::int32_t last = next;
+    std::int32_t splitNow = 0;
+    for (std::int32_t r = 1; r <= last; ++r)
+    {
+      if (options.progress && !options.progress(1.0))
+        return MapStatus{ false, true, "aborted" };
+      const RegionStats& s = stats[std::size_t(r)];
+      if (is_background(s, dims) || s.voxels < 2 * settings.minimumPieceSize || !(ellipsoid_fill(s, settings.spacing) < settings.fillBelow))
+        continue;
+      const int lo[3] = { s.bounds[0], s.bounds[2], s.bounds[4] };
+      const int box[3] = { s.bounds[1] - s.bounds[0] + 1, s.bounds[3] - s.bounds[2] + 1, s.bounds[5] - s.bounds[4] + 1 };
+      auto global = [&](int x, int y, int z) {
+        return std::size_t(x + lo[0]) + std::size_t(dims[0]) * (std::size_t(y + lo[1]) + std::size_t(dims[1]) * std::size_t(z + lo[2]));
+      };
+      mask.assign(std::size_t(box[0]) * box[1] * box[2], 0);
+      std::size_t i = 0;
+      for (int z = 0; z < box[2]; ++z)
+        for (int y = 0; y < box[1]; ++y)
+          for (int x = 0; x < box[0]; ++x, ++i)
+            mask[i] = regions[global(x, y, z)] == r;
+      std::vector<std::uint8_t> side;
+      double oneError = 0, twoError = 0;
+      const int imageLo[3] = { -lo[0], -lo[1], -lo[2] };
+      const int imageHi[3] = { dims[0] - lo[0], dims[1] - lo[1], dims[2] - lo[2] };
+      if (!ellipsoid_pair(mask, box, imageLo, imageHi, settings.spacing, settings.minimumPieceSize, settings.ellipsoidPairRatio, side,
+            oneError, twoError))
+        continue;
+      ++next;
+      i = 0;
+      for (int z = 0; z < box[2]; ++z)
+        for (int y = 0; y < box[1]; ++y)
+          for (int x = 0; x < box[0]; ++x, ++i)
+            if (side[i] == 2)
+              regions[global(x, y, z)] = next;
+      ++splitNow;
+      report.pairSplits += 1;
+      report.piecesAdded += 1;
+    }
+    if (splitNow == 0)
+      break;
+  }
+  if (report.split == 0 && report.pairSplits == 0)
     return MapStatus{};
   // Renumbered as label_regions numbers (and each piece 6-connected).
   const std::vector<std::int32_t> labels = std::move(regions);

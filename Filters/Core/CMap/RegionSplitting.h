@@ -19,7 +19,15 @@
 //      first by flooding the distance transform from the top down (a watershed of -distance
 //      seeded at the cores, 6-connected);
 //   4. a piece smaller than `minimumPieceSize` voxels gives up its core (the smallest first) and
-//      the flood is run again; the split stands if two pieces or more are left.
+//      the flood is run again; the split stands if two pieces or more are left;
+//   5. then, for overlaps too deep to leave a second maximum: every region not touching the
+//      image's border (the pieces of step 4 included) whose fill is below `fillBelow` is fitted
+//      with two solid ellipsoids (each voxel to the one it lies deeper in, by normalised radius;
+//      each ellipsoid refitted from the moments of its side, from the halves across the principal
+//      axis, until no voxel moves) and split between them when the voxels on which their union
+//      and the region disagree are at most `ellipsoidPairRatio` of those of its one moment
+//      ellipsoid, both sides have `minimumPieceSize` voxels and are 6-connected; the pieces are
+//      examined again, `ellipsoidPairRounds` rounds at most.
 // The pieces get new ids; the result is renumbered as label_regions numbers (1..N, first
 // appearance, each region 6-connected).
 #ifndef voxx_RegionSplitting_h
@@ -38,6 +46,13 @@ struct SplitSettings
   double dynamicFraction = 0.05;     // cores: maxima whose dynamic is this fraction of their depth
   double minimumDynamicVoxels = 1.0; // and at least this many voxels (of the smallest spacing)
   std::int64_t minimumPieceSize = 64; // voxels
+  // The second cue (backgrounds apart): split a region between two fitted
+  // solid ellipsoids when the voxels their union and the region disagree on are at most this
+  // fraction of those of its one moment ellipsoid (0: off), for up to this many rounds.
+  // 0.6: on the touching-nuclei phantoms at SNR 5 (five seeds) 0.8 over-splits (45 objects for
+  // 40 nuclei on one seed) and 0.7 once; 0.6 never did, and no separate nucleus is split.
+  double ellipsoidPairRatio = 0.6;
+  int ellipsoidPairRounds = 3;
   double spacing[3] = { 1, 1, 1 };
 };
 
@@ -46,6 +61,7 @@ struct SplitReport
   std::int32_t examined = 0; // regions below fillBelow, backgrounds apart
   std::int32_t split = 0;    // of those, split
   std::int32_t piecesAdded = 0;
+  std::int32_t pairSplits = 0; // splits by the two-ellipsoid fit
 };
 
 // The settings the segmenter uses: pieces of at least max(minimumRegionSize, 64) voxels, the

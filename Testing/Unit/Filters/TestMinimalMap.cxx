@@ -1429,6 +1429,87 @@ TEST(RegionSplitting, PairsCutByTheBorderAreSplitTheBackgroundIsNot)
       ASSERT_EQ(regions[i], 1);
 }
 
+// Overlaps too deep for the distance transform: a ball of radius 8 whose centre lies inside a
+// ball of radius 12 (centres 10 apart) leaves one maximum (the small ball's centre is 2 deep in
+// the large one), so the cores find nothing; two fitted ellipsoids do, and split it. The same
+// fit leaves one ellipsoid (3:2:1, tilted), a ragged ball, a cube and a ball cut by the border
+// whole (the border: what lies beyond it is not counted against either fit).
+TEST(RegionSplitting, DeepOverlapSplitByTwoEllipsoids)
+{
+  const int dims[3] = { 64, 44, 40 };
+  const std::size_t n = std::size_t(dims[0]) * dims[1] * dims[2];
+  auto at = [&](int x, int y, int z) { return std::size_t(x) + dims[0] * (std::size_t(y) + dims[1] * std::size_t(z)); };
+  std::vector<std::int32_t> labels(n, 0), truth(n, 0);
+  for (int z = 0; z < dims[2]; ++z)
+    for (int y = 0; y < dims[1]; ++y)
+      for (int x = 0; x < dims[0]; ++x)
+      {
+        const double dy = y - 21.5, dz = z - 19.5;
+        const double a = (x - 22) * (x - 22) + dy * dy + dz * dz, b = (x - 32) * (x - 32) + dy * dy + dz * dz;
+        if (a <= 144 || b <= 64)
+        {
+          labels[at(x, y, z)] = 1;
+          truth[at(x, y, z)] = a / 144 <= b / 64 ? 1 : 2; // to the ball it lies deeper in
+        }
+      }
+  std::vector<std::int32_t> regions;
+  std::int32_t count = 0;
+  SplitSettings settings;
+  SplitReport report;
+  // The distance cores alone: no split.
+  settings.ellipsoidPairRatio = 0;
+  ASSERT_TRUE(label_regions(labels.data(), dims, regions, count).ok);
+  ASSERT_TRUE(split_touching_regions(regions, count, dims, settings, MapOptions{}, report).ok);
+  EXPECT_EQ(report.examined, 1);
+  EXPECT_EQ(report.split, 0);
+  EXPECT_EQ(count, 2);
+  // With the two-ellipsoid fit: split, each ball nearly one piece.
+  settings = SplitSettings{};
+  ASSERT_TRUE(label_regions(labels.data(), dims, regions, count).ok);
+  ASSERT_TRUE(split_touching_regions(regions, count, dims, settings, MapOptions{}, report).ok);
+  EXPECT_EQ(report.pairSplits, 1);
+  ASSERT_EQ(count, 3);
+  // The fit settles with the small ellipsoid a little too large (its piece 2252 voxels where the
+  // truth has 1608), hence the lower bound for the small ball.
+  const double d1 = best_piece_dice(truth, regions, count, 1), d2 = best_piece_dice(truth, regions, count, 2);
+  std::cout << "deep overlap split by two ellipsoids: Dice " << d1 << " (large ball), " << d2 << " (small)\n";
+  EXPECT_GT(d1, 0.9);
+  EXPECT_GT(d2, 0.8);
+
+  // Single objects, examined whatever their fill: never split.
+  settings.fillBelow = 2.0;
+  std::mt19937 rng(11);
+  const double c = std::cos(0.5), s = std::sin(0.5);
+  for (int shape = 0; shape < 4; ++shape)
+  {
+    std::vector<std::int32_t> one(n, 0);
+    for (int z = 0; z < dims[2]; ++z)
+      for (int y = 0; y < dims[1]; ++y)
+        for (int x = 0; x < dims[0]; ++x)
+        {
+          const double X = x - 31.5, Y = y - 21.5, Z = z - 19.5;
+          bool in = false;
+          if (shape == 0)
+          {
+            const double u = c * X + s * Y, v = -s * X + c * Y;
+            in = (u / 24) * (u / 24) + (v / 14) * (v / 14) + (Z / 8) * (Z / 8) <= 1;
+          }
+          else if (shape == 1)
+            in = std::sqrt(X * X + Y * Y + Z * Z) + (double(rng() % 1000) / 1000.0 - 0.5) * 2.0 <= 13;
+          else if (shape == 2)
+            in = std::fabs(X) <= 10 && std::fabs(Y) <= 10 && std::fabs(Z) <= 10;
+          else
+            in = (x - 4) * (x - 4) + Y * Y + Z * Z <= 144; // cut by the x = 0 face
+          one[at(x, y, z)] = in;
+        }
+    ASSERT_TRUE(label_regions(one.data(), dims, regions, count).ok);
+    const std::int32_t before = count;
+    ASSERT_TRUE(split_touching_regions(regions, count, dims, settings, MapOptions{}, report).ok);
+    EXPECT_EQ(report.pairSplits, 0) << "shape " << shape;
+    EXPECT_EQ(count, before) << "shape " << shape;
+  }
+}
+
 TEST(RegionSplitting, TouchingBallsSplitAnEllipsoidDoesNot)
 {
   const int dims[3] = { 70, 40, 40 };
