@@ -251,7 +251,7 @@
       <IntVectorProperty name="SplitTouching" command="SetSplitTouching"
                          number_of_elements="1" default_values="0">
         <BooleanDomain name="bool" />
-        <Documentation>Intensity difference: split regions inside the image that are not near-perfect ellipsoids (filling less than 98 % of their moment ellipsoid: objects in contact, merged) at the necks of their distance transform: one piece per maximum of the distance whose dynamic is at least 5 % of its depth and one voxel, each piece keeping at least max(Minimum Region Size, 64) voxels. Default: off.</Documentation>
+        <Documentation>Intensity difference: split regions that are not near-perfect ellipsoids (filling less than 98 % of their moment ellipsoid: objects in contact, merged; objects cut by the image border included, backgrounds not) at the necks of their distance transform (one piece per maximum of the distance whose dynamic is at least 5 % of its depth and one voxel), then, where objects overlap too deeply for a neck, between two fitted ellipsoids when they explain the shape much better than one; each piece keeps at least max(Minimum Region Size, 64) voxels. Default: off.</Documentation>
         <Hints>
           <PropertyWidgetDecorator type="GenericDecorator" mode="visibility" property="MergeCriterion" value="1" />
         </Hints>

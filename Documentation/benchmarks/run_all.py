@@ -409,11 +409,12 @@ def report(figures, ran, last_full):
               "nucleus fills %.3f to %.3f of its moment ellipsoid (column `EllipsoidFill`), merges %.3f to %.3f; "
               "below 0.9 (%d of %d merges, no single nucleus) it warns. A small nucleus swallowed by a large "
               "one stays ellipsoidal and is not caught. SplitTouching splits regions at the necks of their "
-              "distance transform, one piece per maximum whose dynamic is at least 5 %% of its depth (since "
-              "2026-12-15 20:40 UTC; before, the cores deeper than 0.6 of the deepest gave 15 and 17 regions "
-              "for 20 and 30 nuclei): the count error falls in every scene, nothing is over-split; "
-              "clusters cut by the image border are not judged, which is most of what the densest scene "
-              "keeps merged." % (min(c["single_fill"]), max(c["single_fill"]),
+              "distance transform, one piece per maximum whose dynamic is at least 5 %% of its depth, then "
+              "between two fitted ellipsoids where they explain a region much better than one (Segmentation.md; "
+              "since 2026-12-24 regions on the image border are split too: before, 18, 23 and 8 regions for "
+              "20, 30 and 40 nuclei): the count error falls in every scene, nothing is over-split; "
+              "clusters cut by the image border are not judged in this table (the SplitTouching column "
+              "counts every region)." % (min(c["single_fill"]), max(c["single_fill"]),
                                                           min(c["merged_fill"]), max(c["merged_fill"]),
                                                           sum(r["flagged_merges"] for r in c["rows"]),
                                                           sum(r["merged"] for r in c["rows"])), ""]

@@ -526,7 +526,7 @@ def write_markdown(doc, path):
             "decoded onto the image's matrix made again from the labels, then compared with the map's own "
             "matrix):",
             "",
-            "| scene | N^3 | edges (fictive) | linels | code KiB | bits/voxel | map darts MiB (20 B a dart) | "
+            "| scene | N^3 | edges (fictive) | linels | code KiB | bits/voxel | map darts MiB (29 B a dart) | "
             "matrix MiB | encode s | decode s | same matrix |",
             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|",
         ]
@@ -534,7 +534,7 @@ def write_markdown(doc, path):
             dc = r["direction_code"]
             lines.append("| %s | %d | %d (%d) | %d | %.1f | %.4f | %.1f | %.1f | %.3f | %.3f | %s |" % (
                 r["scene"], r["n"], dc["edges"], dc["fictive_edges"], dc["symbols"] - dc["edges"],
-                dc["bytes"] / 1024.0, dc["bits_per_voxel"], r["darts"]["level3"] * 20 / 1048576.0,
+                dc["bytes"] / 1024.0, dc["bits_per_voxel"], r["darts"]["level3"] * 29 / 1048576.0,
                 (r["n"] + 1) ** 3 / 1048576.0, dc["encode_seconds"], dc["decode_seconds"],
                 "yes" if dc["same_matrix"] else "**no**"))
     refused = [r for r in res if not r["map_ok"]]

@@ -57,9 +57,10 @@ struct MapOptions
   std::function<bool(double)> progress;
   int numberOfThreads = 0; // 0: hardware concurrency
   // Refuse with a clear error when the minimal map would exceed this many darts or the image
-  // this many voxels. The map keeps 20 bytes a dart; building it peaks near 130 bytes a dart
-  // (slot tables), so the default (2^25 darts) stays under about 4.5 GB. A lower bound from the
-  // matrix is checked before any work, the exact count before the darts are made.
+  // this many voxels. The map keeps 29 bytes a dart (four betas, vertex, region, face, flags);
+  // building it peaks near 130 bytes a dart (slot tables), so the default (2^25 darts) stays
+  // under about 4.5 GB. A lower bound from the matrix is checked before any work, the exact
+  // count before the darts are made.
   std::uint64_t maximumDarts = std::uint64_t(1) << 25;
   std::uint64_t maximumVoxels = std::uint64_t(1) << 31;
 };
