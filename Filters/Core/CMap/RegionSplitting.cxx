@@ -571,7 +571,7 @@ MapStatus split_touching_regions(std::vector<std::int32_t>& regions, std::int32_
       if (options.progress && !options.progress(1.0))
         return MapStatus{ false, true, "aborted" };
       const RegionStats& s = stats[std::size_t(r)];
-      if (is_background(s, dims) || s.voxels < 2 * settings.minimumPieceSize || !(ellipsoid_fill(s, settings.spacing) < settings.fillBelow))
+      if (is_background(s, dims) || s.voxels < 2 * settings.minimumPieceSize || !(ellipsoid_fill(s, settings.spacing) < settings.pairFillBelow))
         continue;
       const int lo[3] = { s.bounds[0], s.bounds[2], s.bounds[4] };
       const int box[3] = { s.bounds[1] - s.bounds[0] + 1, s.bounds[3] - s.bounds[2] + 1, s.bounds[5] - s.bounds[4] + 1 };

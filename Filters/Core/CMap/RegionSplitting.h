@@ -20,8 +20,8 @@
 //      seeded at the cores, 6-connected);
 //   4. a piece smaller than `minimumPieceSize` voxels gives up its core (the smallest first) and
 //      the flood is run again; the split stands if two pieces or more are left;
-//   5. then, for overlaps too deep to leave a second maximum: every region not touching the
-//      image's border (the pieces of step 4 included) whose fill is below `fillBelow` is fitted
+//   5. then, for overlaps too deep to leave a second maximum: every region but backgrounds (the
+//      pieces of step 4 included) whose fill is below `pairFillBelow` is fitted
 //      with two solid ellipsoids (each voxel to the one it lies deeper in, by normalised radius;
 //      each ellipsoid refitted from the moments of its side, from the halves across the principal
 //      axis, until no voxel moves) and split between them when the voxels on which their union
@@ -53,6 +53,9 @@ struct SplitSettings
   // 40 nuclei on one seed) and 0.7 once; 0.6 never did, and no separate nucleus is split.
   double ellipsoidPairRatio = 0.6;
   int ellipsoidPairRounds = 3;
+  // Regions filling less of their moment ellipsoid are fitted (a small nucleus deep in a large
+  // one can leave 0.98; lone phantom nuclei fill 0.985-0.995 and the ratio keeps them whole).
+  double pairFillBelow = 0.99;
   double spacing[3] = { 1, 1, 1 };
 };
 
