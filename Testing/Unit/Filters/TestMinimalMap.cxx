@@ -1357,6 +1357,7 @@ TEST(RegionSplitting, OverlappingUnequalBallsSplitByDynamics)
   // A single ellipsoid (3:1:1) and a ragged ball (surface voxels added and removed at random),
   // examined whatever their fill: one maximum each that matters, no split.
   settings.fillBelow = 2.0;
+  settings.pairFillBelow = 2.0;
   std::mt19937 rng(4);
   for (int shape = 0; shape < 2; ++shape)
   {
@@ -1478,6 +1479,7 @@ TEST(RegionSplitting, DeepOverlapSplitByTwoEllipsoids)
 
   // Single objects, examined whatever their fill: never split.
   settings.fillBelow = 2.0;
+  settings.pairFillBelow = 2.0;
   std::mt19937 rng(11);
   const double c = std::cos(0.5), s = std::sin(0.5);
   for (int shape = 0; shape < 4; ++shape)
