@@ -67,6 +67,22 @@ void distance_1d(const double* f, int n, double s, double* d, std::vector<int>& 
   }
 }
 
+// Calls f(k) for each of the up to six face neighbours k of box voxel j (x fastest).
+template <class F>
+void for_each_face_neighbour(std::size_t j, const int box[3], F&& f)
+{
+  const int x = int(j % std::size_t(box[0])), y = int((j / std::size_t(box[0])) % std::size_t(box[1])),
+            z = int(j / (std::size_t(box[0]) * box[1]));
+  const int step[6][3] = { { 1, 0, 0 }, { -1, 0, 0 }, { 0, 1, 0 }, { 0, -1, 0 }, { 0, 0, 1 }, { 0, 0, -1 } };
+  for (const auto& d : step)
+  {
+    const int X = x + d[0], Y = y + d[1], Z = z + d[2];
+    if (X < 0 || Y < 0 || Z < 0 || X >= box[0] || Y >= box[1] || Z >= box[2])
+      continue;
+    f(std::size_t(X) + std::size_t(box[0]) * (std::size_t(Y) + std::size_t(box[1]) * Z));
+  }
+}
+
 // A region reaching two opposite faces of the image along two axes or more (or empty).
 bool is_background(const RegionStats& s, const int dims[3])
 {
@@ -303,21 +319,13 @@ bool ellipsoid_pair(const std::vector<std::uint8_t>& mask, const int box[3], con
       const std::size_t j = stack.back();
       stack.pop_back();
       ++count;
-      const int x = int(j % std::size_t(box[0])), y = int((j / std::size_t(box[0])) % std::size_t(box[1])),
-                z = int(j / (std::size_t(box[0]) * box[1]));
-      const int step[6][3] = { { 1, 0, 0 }, { -1, 0, 0 }, { 0, 1, 0 }, { 0, -1, 0 }, { 0, 0, 1 }, { 0, 0, -1 } };
-      for (const auto& d : step)
-      {
-        const int X = x + d[0], Y = y + d[1], Z = z + d[2];
-        if (X < 0 || Y < 0 || Z < 0 || X >= box[0] || Y >= box[1] || Z >= box[2])
-          continue;
-        const std::size_t q = std::size_t(X) + std::size_t(box[0]) * (std::size_t(Y) + std::size_t(box[1]) * Z);
+      for_each_face_neighbour(j, box, [&](std::size_t q) {
         if (piece[q] == k && !reached[q])
         {
           reached[q] = 1;
           stack.push_back(q);
         }
-      }
+      });
     }
     if (count != total)
       return false;
@@ -517,21 +525,13 @@ MapStatus split_touching_regions(std::vector<std::int32_t>& regions, std::int32_
       {
         const std::size_t j = front.top().second;
         front.pop();
-        const int x = int(j % std::size_t(box[0])), y = int((j / std::size_t(box[0])) % std::size_t(box[1])),
-                  z = int(j / (std::size_t(box[0]) * box[1]));
-        const int step[6][3] = { { 1, 0, 0 }, { -1, 0, 0 }, { 0, 1, 0 }, { 0, -1, 0 }, { 0, 0, 1 }, { 0, 0, -1 } };
-        for (const auto& d : step)
-        {
-          const int X = x + d[0], Y = y + d[1], Z = z + d[2];
-          if (X < 0 || Y < 0 || Z < 0 || X >= box[0] || Y >= box[1] || Z >= box[2])
-            continue;
-          const std::size_t k = std::size_t(X) + std::size_t(box[0]) * (std::size_t(Y) + std::size_t(box[1]) * Z);
+        for_each_face_neighbour(j, box, [&](std::size_t k) {
           if (mask[k] && !piece[k])
           {
             piece[k] = piece[j];
             front.push({ depth[k], k });
           }
-        }
+        });
       }
       std::vector<std::int64_t> sizes(std::size_t(cores) + 1, 0);
       for (std::size_t i = 0; i < bn; ++i)

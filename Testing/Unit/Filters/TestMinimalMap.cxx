@@ -1300,6 +1300,31 @@ namespace
 {
 // The Dice coefficient of object `ball` of `truth` with the region of `regions` that overlaps it
 // most (regions 1..count).
+// Two balls on the line y = cy, z = cz (centres x1 and x2, squared radii q1 and q2) as one label
+// (1 in 0), and the truth: voxels of ball 1 only are 1, of ball 2 only 2, the overlap as
+// `firstInOverlap(a, b)` says from the two squared distances.
+template <class Rule>
+void two_balls(const int dims[3], double cy, double cz, double x1, double q1, double x2, double q2,
+  Rule firstInOverlap, std::vector<std::int32_t>& labels, std::vector<std::int32_t>& truth)
+{
+  const std::size_t n = std::size_t(dims[0]) * dims[1] * dims[2];
+  labels.assign(n, 0);
+  truth.assign(n, 0);
+  std::size_t i = 0;
+  for (int z = 0; z < dims[2]; ++z)
+    for (int y = 0; y < dims[1]; ++y)
+      for (int x = 0; x < dims[0]; ++x, ++i)
+      {
+        const double dy = y - cy, dz = z - cz;
+        const double a = (x - x1) * (x - x1) + dy * dy + dz * dz, b = (x - x2) * (x - x2) + dy * dy + dz * dz;
+        if (a <= q1 || b <= q2)
+        {
+          labels[i] = 1;
+          truth[i] = a <= q1 && (b > q2 || firstInOverlap(a, b)) ? 1 : 2;
+        }
+      }
+}
+
 double best_piece_dice(const std::vector<std::int32_t>& truth, const std::vector<std::int32_t>& regions,
   std::int32_t count, int ball)
 {
@@ -1330,19 +1355,9 @@ TEST(RegionSplitting, OverlappingUnequalBallsSplitByDynamics)
   const int dims[3] = { 64, 40, 40 };
   const std::size_t n = std::size_t(dims[0]) * dims[1] * dims[2];
   auto at = [&](int x, int y, int z) { return std::size_t(x) + dims[0] * (std::size_t(y) + dims[1] * std::size_t(z)); };
-  std::vector<std::int32_t> labels(n, 0), truth(n, 0);
-  for (int z = 0; z < dims[2]; ++z)
-    for (int y = 0; y < dims[1]; ++y)
-      for (int x = 0; x < dims[0]; ++x)
-      {
-        const double dy = y - 19.5, dz = z - 19.5;
-        const double a = (x - 19) * (x - 19) + dy * dy + dz * dz, b = (x - 39) * (x - 39) + dy * dy + dz * dz;
-        if (a <= 256 || b <= 81)
-        {
-          labels[at(x, y, z)] = 1;
-          truth[at(x, y, z)] = a <= 256 ? 1 : 2; // the overlap goes to the large ball
-        }
-      }
+  std::vector<std::int32_t> labels, truth;
+  // The overlap goes to the large ball.
+  two_balls(dims, 19.5, 19.5, 19, 256, 39, 81, [](double, double) { return true; }, labels, truth);
   std::vector<std::int32_t> regions;
   std::int32_t count = 0;
   ASSERT_TRUE(label_regions(labels.data(), dims, regions, count).ok);
@@ -1394,23 +1409,16 @@ TEST(RegionSplitting, PairsCutByTheBorderAreSplitTheBackgroundIsNot)
 {
   const int dims[3] = { 60, 40, 30 };
   const std::size_t n = std::size_t(dims[0]) * dims[1] * dims[2];
-  std::vector<std::int32_t> labels(n, 0), truth(n, 0);
+  std::vector<std::int32_t> labels, truth;
+  // Two balls of radius 9 and 8 in contact, centred on the plane z = 3: cut by the z = 0 face.
+  two_balls(dims, 19.5, 3, 18, 81, 33, 64, [](double, double) { return true; }, labels, truth);
+  // A lone ball of radius 7 cut by the x = 59 face.
   for (int z = 0; z < dims[2]; ++z)
     for (int y = 0; y < dims[1]; ++y)
       for (int x = 0; x < dims[0]; ++x)
       {
         const std::size_t i = std::size_t(x) + dims[0] * (std::size_t(y) + dims[1] * std::size_t(z));
-        // Two balls of radius 9 and 8 in contact, centred on the plane z = 3: cut by the z = 0 face.
-        const double dy = y - 19.5, dz = z - 3;
-        const double a = (x - 18) * (x - 18) + dy * dy + dz * dz, b = (x - 33) * (x - 33) + dy * dy + dz * dz;
-        // A lone ball of radius 7 cut by the x = 59 face.
-        const double c = (x - 57) * (x - 57) + (y - 20) * (y - 20) + (z - 20) * (z - 20);
-        if (a <= 81 || b <= 64)
-        {
-          labels[i] = 1;
-          truth[i] = a <= 81 ? 1 : 2;
-        }
-        else if (c <= 49)
+        if (!labels[i] && (x - 57) * (x - 57) + (y - 20) * (y - 20) + (z - 20) * (z - 20) <= 49)
           labels[i] = 2;
       }
   std::vector<std::int32_t> regions;
@@ -1440,19 +1448,9 @@ TEST(RegionSplitting, DeepOverlapSplitByTwoEllipsoids)
   const int dims[3] = { 64, 44, 40 };
   const std::size_t n = std::size_t(dims[0]) * dims[1] * dims[2];
   auto at = [&](int x, int y, int z) { return std::size_t(x) + dims[0] * (std::size_t(y) + dims[1] * std::size_t(z)); };
-  std::vector<std::int32_t> labels(n, 0), truth(n, 0);
-  for (int z = 0; z < dims[2]; ++z)
-    for (int y = 0; y < dims[1]; ++y)
-      for (int x = 0; x < dims[0]; ++x)
-      {
-        const double dy = y - 21.5, dz = z - 19.5;
-        const double a = (x - 22) * (x - 22) + dy * dy + dz * dz, b = (x - 32) * (x - 32) + dy * dy + dz * dz;
-        if (a <= 144 || b <= 64)
-        {
-          labels[at(x, y, z)] = 1;
-          truth[at(x, y, z)] = a / 144 <= b / 64 ? 1 : 2; // to the ball it lies deeper in
-        }
-      }
+  std::vector<std::int32_t> labels, truth;
+  // The overlap goes to the ball it lies deeper in.
+  two_balls(dims, 21.5, 19.5, 22, 144, 32, 64, [](double a, double b) { return a / 144 <= b / 64; }, labels, truth);
   std::vector<std::int32_t> regions;
   std::int32_t count = 0;
   SplitSettings settings;
@@ -1516,22 +1514,10 @@ TEST(RegionSplitting, TouchingBallsSplitAnEllipsoidDoesNot)
 {
   const int dims[3] = { 70, 40, 40 };
   const std::size_t n = std::size_t(dims[0]) * dims[1] * dims[2];
-  std::vector<std::int32_t> labels(n, 0), truth(n, 0);
-  for (int z = 0; z < dims[2]; ++z)
-    for (int y = 0; y < dims[1]; ++y)
-      for (int x = 0; x < dims[0]; ++x)
-      {
-        const std::size_t i = std::size_t(x) + dims[0] * (std::size_t(y) + dims[1] * std::size_t(z));
-        const double dy = y - 19.5, dz = z - 19.5;
-        // Two balls of radius 10 and 8 in contact (centres 17 apart): one label, as merging by
-        // intensity leaves them.
-        const double a = (x - 20) * (x - 20) + dy * dy + dz * dz, b = (x - 37) * (x - 37) + dy * dy + dz * dz;
-        if (a <= 100 || b <= 64)
-        {
-          labels[i] = 1;
-          truth[i] = a <= 100 ? 1 : 2;
-        }
-      }
+  std::vector<std::int32_t> labels, truth;
+  // Two balls of radius 10 and 8 in contact (centres 17 apart): one label, as merging by
+  // intensity leaves them.
+  two_balls(dims, 19.5, 19.5, 20, 100, 37, 64, [](double, double) { return true; }, labels, truth);
   std::vector<std::int32_t> regions;
   std::int32_t count = 0;
   ASSERT_TRUE(label_regions(labels.data(), dims, regions, count).ok);
