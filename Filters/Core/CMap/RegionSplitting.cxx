@@ -160,12 +160,13 @@ double radius2(const Sym3& A, const double c[3], const double p[3])
 }
 
 // Splits the region `mask` (box voxels, x fastest) in two when two solid ellipsoids fitted to it
-// explain its shape much better than its one moment ellipsoid: a hard assignment to the ellipsoid
-// in which a voxel lies deepest (the smaller normalised radius), refitted from the moments of each
-// side until nothing moves, started from the two halves across the principal axis. Accepted when
-// the voxels that the union of the two ellipsoids and the region disagree on are at most
-// `ratio` times those of the one ellipsoid, each side has at least `minimumPiece` voxels and is
-// 6-connected. `piece` gets 1 or 2 per region voxel.
+// explain its shape much better than its one moment ellipsoid: a hard assignment of each voxel to
+// the ellipsoid it lies deeper in (the smaller normalised radius), each ellipsoid refitted from
+// its side and the overlap until nothing moves, from two starts (the better kept). Accepted when
+// the voxels that the union of the two ellipsoids and the region disagree on (inside the image:
+// imageLo..imageHi in box coordinates) are at most `ratio` times those of the one ellipsoid, and
+// each side has at least `minimumPiece` voxels and is 6-connected. `piece` gets 1 or 2 per region
+// voxel.
 bool ellipsoid_pair(const std::vector<std::uint8_t>& mask, const int box[3], const int imageLo[3], const int imageHi[3], const double spacing[3],
   std::int64_t minimumPiece, double ratio, std::vector<std::uint8_t>& piece, double& oneError, double& twoError)
 {
@@ -412,7 +413,7 @@ MapStatus split_touching_regions(std::vector<std::int32_t>& regions, std::int32_
   constexpr std::size_t kNone = ~std::size_t(0);
   for (std::size_t c = 0; c < candidates.size(); ++c)
   {
-    if (options.progress && !options.progress(double(c) / double(candidates.size())))
+    if (options.progress && !options.progress(0.8 * double(c) / double(candidates.size())))
       return MapStatus{ false, true, "aborted" };
     const std::int32_t r = candidates[c];
     const RegionStats& s = stats[std::size_t(r)];
@@ -558,9 +559,9 @@ MapStatus split_touching_regions(std::vector<std::int32_t>& regions, std::int32_
     report.piecesAdded += cores - 1;
   }
   // The second cue, for overlaps too deep for the distance transform (one maximum left): a region
-  // inside the image that two solid ellipsoids explain much better than one is split between them
-  // (ellipsoid_pair); the pieces of a split are examined again in the next round (clusters of
-  // three or more).
+  // (backgrounds apart) that two solid ellipsoids explain much better than one is split between
+  // them (ellipsoid_pair); the pieces of a split are examined again in the next round (clusters
+  // of three or more).
   for (int round = 0; round < settings.ellipsoidPairRounds && settings.ellipsoidPairRatio > 0; ++round)
   {
     region_statistics<float>(regions.data(), next, dims, nullptr, 1, 0, stats);
@@ -568,10 +569,12 @@ MapStatus split_touching_regions(std::vector<std::int32_t>& regions, std::int32_
     std::int32_t splitNow = 0;
     for (std::int32_t r = 1; r <= last; ++r)
     {
-      if (options.progress && !options.progress(1.0))
+      if (options.progress && !options.progress(0.8 + 0.2 * (round + double(r) / double(last + 1)) /
+                                  double(settings.ellipsoidPairRounds)))
         return MapStatus{ false, true, "aborted" };
       const RegionStats& s = stats[std::size_t(r)];
-      if (is_background(s, dims) || s.voxels < 2 * settings.minimumPieceSize || !(ellipsoid_fill(s, settings.spacing) < settings.pairFillBelow))
+      if (is_background(s, dims) || s.voxels < 2 * settings.minimumPieceSize || s.voxels > settings.pairMaximumVoxels ||
+        !(ellipsoid_fill(s, settings.spacing) < settings.pairFillBelow))
         continue;
       const int lo[3] = { s.bounds[0], s.bounds[2], s.bounds[4] };
       const int box[3] = { s.bounds[1] - s.bounds[0] + 1, s.bounds[3] - s.bounds[2] + 1, s.bounds[5] - s.bounds[4] + 1 };

@@ -56,6 +56,9 @@ struct SplitSettings
   // Regions filling less of their moment ellipsoid are fitted (a small nucleus deep in a large
   // one can leave 0.98; lone phantom nuclei fill 0.985-0.995 and the ratio keeps them whole).
   double pairFillBelow = 0.99;
+  // Larger regions (far beyond any nucleus) are not fitted: the fit costs tens of passes over
+  // the region.
+  std::int64_t pairMaximumVoxels = std::int64_t(1) << 22;
   double spacing[3] = { 1, 1, 1 };
 };
 

@@ -12,6 +12,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <limits>
 #include <random>
 #include <set>
@@ -1474,6 +1476,29 @@ TEST(RegionSplitting, DeepOverlapSplitByTwoEllipsoids)
   std::cout << "deep overlap split by two ellipsoids: Dice " << d1 << " (large ball), " << d2 << " (small)\n";
   EXPECT_GT(d1, 0.9);
   EXPECT_GT(d2, 0.8);
+
+  // Progress rises from 0 to 1 over both cues, and returning false aborts.
+  {
+    std::vector<double> seen;
+    MapOptions watch;
+    watch.progress = [&](double f) {
+      seen.push_back(f);
+      return true;
+    };
+    ASSERT_TRUE(label_regions(labels.data(), dims, regions, count).ok);
+    ASSERT_TRUE(split_touching_regions(regions, count, dims, SplitSettings{}, watch, report).ok);
+    ASSERT_FALSE(seen.empty());
+    EXPECT_TRUE(std::is_sorted(seen.begin(), seen.end()));
+    EXPECT_GE(seen.front(), 0.0);
+    EXPECT_LE(seen.back(), 1.0);
+    EXPECT_GT(seen.back(), 0.8); // the second cue's rounds report too
+    MapOptions stop;
+    stop.progress = [](double f) { return f < 0.8; }; // stop in the second cue
+    ASSERT_TRUE(label_regions(labels.data(), dims, regions, count).ok);
+    const MapStatus st = split_touching_regions(regions, count, dims, SplitSettings{}, stop, report);
+    EXPECT_FALSE(st.ok);
+    EXPECT_TRUE(st.aborted);
+  }
 
   // Single objects, examined whatever their fill: never split.
   settings.fillBelow = 2.0;
