@@ -117,10 +117,14 @@ MapStatus decode_directions(const DirectionCode& code, std::vector<std::uint8_t>
   if (matrix.size() != pointels)
     return fail("the matrix has " + std::to_string(matrix.size()) + " entries, the code's image " +
       std::to_string(pointels) + " pointels");
-  if (code.symbols.size() < (3 * code.numberOfSymbols + 7) / 8 || code.numberOfSymbols > 3 * pointels + code.edges)
-    return fail("the symbol stream is shorter than its count, or longer than the grid has linels");
-  if (code.edges == 0 || code.edges > code.numberOfSymbols)
-    return fail("no edges, or more edges than symbols");
+  // Every edge has a linel and the grid has fewer than 3 linels a pointel: at most 6 symbols a
+  // pointel (checked first, so that no count below can overflow).
+  if (code.numberOfSymbols > 6 * pointels)
+    return fail("more symbols than the grid has linels and edges");
+  if (code.symbols.size() < (3 * code.numberOfSymbols + 7) / 8)
+    return fail("the symbol stream is shorter than its count");
+  if (code.edges == 0 || code.edges > code.numberOfSymbols / 2)
+    return fail("no edges, or more edges than their symbols allow");
 
   std::vector<std::uint8_t> M(matrix);
   for (auto& m : M)
@@ -144,9 +148,9 @@ MapStatus decode_directions(const DirectionCode& code, std::vector<std::uint8_t>
       if (!(b & 0x80u))
         break;
     }
-    start += delta;
-    if (delta > pointels || start >= pointels)
+    if (delta >= pointels - start)
       return fail("edge " + std::to_string(e) + " starts outside the grid");
+    start += delta;
     int v[3];
     g.coords(std::size_t(start), v);
     if (seen[std::size_t(start)] & 16u)

@@ -517,6 +517,21 @@ TEST(DirectionCode, DamagedCodesAreRefused)
     DirectionCode c = code;
     c.starts.assign({ 0xFF, 0xFF, 0x7F }); // a start far beyond the grid, then nothing
     refused(c, "outside the grid");
+    // A start difference near 2^64 (the sum would wrap round to a pointel of the grid).
+    c = code;
+    c.starts.assign({ 0x81, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0x01 });
+    c.edges = 1;
+    c.numberOfSymbols = 2;
+    refused(c, "outside the grid");
+  }
+  {
+    // Counts that would overflow the size checks.
+    DirectionCode c = code;
+    c.numberOfSymbols = std::uint64_t(1) << 62;
+    refused(c, "more symbols");
+    c = code;
+    c.edges = ~std::uint64_t(0);
+    refused(c, "more edges");
   }
   {
     DirectionCode c = code;
