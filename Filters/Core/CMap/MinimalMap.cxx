@@ -520,8 +520,10 @@ MapStatus matrix_pass(const T* values, W outside, const int dims[3], std::vector
   Geo g{ { nx, ny, nz }, { PX, PY, PZ }, M };
   // Loops: bit 7 marks the walked pointels.
   close_vertexless_loops(g, M, kVertex, M, kWalked, threads);
-  if (options.progress)
-    options.progress(1.0);
+  // The last report is a chance to abort too: thread 0 may have reported no plane but its first
+  // (the others can take the rest), so a caller stopping at its second call must still be heard.
+  if (options.progress && !options.progress(1.0))
+    return MapStatus{ false, true, "aborted" };
   return {};
 }
 

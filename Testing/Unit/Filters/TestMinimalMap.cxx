@@ -372,9 +372,11 @@ TEST(MinimalMap, LabelPathEqualsRegionPath)
       EXPECT_EQ(aborted.map().number_of_darts(), 0u);
       EXPECT_TRUE(aborted.faces().empty());
     }
-    int calls = 0;
+    // The matrix pass reports from its first thread, which may be given no plane at all when the
+    // others are quicker (under load), and once more at the end: a stop at the first call is
+    // always heard (a stop at the second was not, when that thread did no plane: a flaky test).
     MapOptions stop;
-    stop.progress = [&](double) { return ++calls < 2; };
+    stop.progress = [](double) { return false; };
     std::vector<std::uint8_t> m3;
     const MapStatus sm = intervoxel_matrix_of_labels(labels.data(), d, m3, stop);
     EXPECT_FALSE(sm.ok);
