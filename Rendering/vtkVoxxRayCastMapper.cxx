@@ -28,6 +28,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <limits>
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -759,6 +760,13 @@ void vtkVoxxRayCastMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     : voxx::Interpolation::Linear;
   params.channels = in.Channels;
   params.earlyTerminationOpacity = this->EarlyTerminationOpacity;
+  // vtkVolumeMapper::AverageIPScalarRange: VTK's default (VTK_FLOAT_MIN, VTK_FLOAT_MAX) means
+  // every sample, as does any bound at or beyond the float range.
+  params.averageRange = { this->AverageIPScalarRange[0] <= double(VTK_FLOAT_MIN)
+      ? -std::numeric_limits<double>::infinity()
+      : this->AverageIPScalarRange[0],
+    this->AverageIPScalarRange[1] >= double(VTK_FLOAT_MAX) ? std::numeric_limits<double>::infinity()
+                                                           : this->AverageIPScalarRange[1] };
   params.emptySpaceSkipping = this->EmptySpaceSkipping != 0;
   params.threads = this->NumberOfThreads;
   params.cache = &in.Cache;
@@ -886,6 +894,12 @@ void vtkVoxxRayCastMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     else if (params.clipPlanes.size() > static_cast<std::size_t>(voxx::cuda::MaxClipPlanes))
     {
       why = "the CUDA backend takes at most " + std::to_string(voxx::cuda::MaxClipPlanes) + " clipping planes";
+    }
+    else if (params.blend == voxx::BlendMode::Average &&
+      (params.averageRange[0] > -std::numeric_limits<double>::infinity() ||
+        params.averageRange[1] < std::numeric_limits<double>::infinity()))
+    {
+      why = "the CUDA backend averages every sample (no AverageIPScalarRange yet)";
     }
     else
     {

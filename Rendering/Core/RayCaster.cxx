@@ -545,6 +545,7 @@ void Renderer::march(const Sampler<T>& S, std::atomic<int>& nextRow, float* rgba
   const V3 lo = { -eps, -eps, -eps };
   const V3 hi = { S.nx - 1 + eps, S.ny - 1 + eps, S.nz - 1 + eps };
   const double term = this->P.earlyTerminationOpacity;
+  const double avgLo = this->P.averageRange[0], avgHi = this->P.averageRange[1];
   const bool cropping = this->P.cropping;
   const bool skipping = (this->tables->skipComposite || this->tables->skipMaximum) && this->grid;
   const double xmax = S.nx - 1, ymax = S.ny - 1, zmax = S.nz - 1;
@@ -731,7 +732,7 @@ void Renderer::march(const Sampler<T>& S, std::atomic<int>& nextRow, float* rgba
         {
           for (int c = 0; c < nch; ++c)
           {
-            if (v[c] == v[c])
+            if (v[c] >= avgLo && v[c] <= avgHi) // NaN compares false: ignored
             {
               sum[c] += v[c];
               ++count[c];
@@ -1242,6 +1243,20 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
     ctx.scale = float(ch.scale);
     ctx.last = float(ch.entries - 1);
     ctx.tStop = float(1.0 - P.earlyTerminationOpacity);
+    if (P.averageRange[0] > -std::numeric_limits<double>::infinity() ||
+      P.averageRange[1] < std::numeric_limits<double>::infinity())
+    {
+      // The float bounds that admit exactly the float samples inside the double range: the
+      // smallest float >= lo and the largest float <= hi.
+      float lo = float(P.averageRange[0]), hi = float(P.averageRange[1]);
+      if (double(lo) < P.averageRange[0])
+        lo = std::nextafter(lo, std::numeric_limits<float>::infinity());
+      if (double(hi) > P.averageRange[1])
+        hi = std::nextafter(hi, -std::numeric_limits<float>::infinity());
+      ctx.averageRange = true;
+      ctx.averageLo = lo;
+      ctx.averageHi = hi;
+    }
     {
       int first = 0;
       while (first < ch.entries && !(lut[std::size_t(4) * first] > 0))

@@ -20,6 +20,7 @@
 #include "VolumeView.h"
 
 #include <array>
+#include <limits>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -92,6 +93,11 @@ struct RayCastParams
   std::vector<ChannelTransfer> channels; // 1–4, independent components
   // Composite: stop a ray once its opacity reaches this (1 = never stop early).
   double earlyTerminationOpacity = 0.99;
+  // Average: only samples with averageRange[0] <= value <= averageRange[1] are averaged, per
+  // channel (VTK's vtkVolumeMapper::AverageIPScalarRange); NaN samples never are. A ray whose
+  // samples all fall outside gives nothing. The default averages every sample.
+  std::array<double, 2> averageRange{ -std::numeric_limits<double>::infinity(),
+    std::numeric_limits<double>::infinity() };
   // Skip empty space with the block grid (composite: blocks invisible under the transfer
   // functions; maximum: blocks whose maxima cannot raise the running maxima).
   bool emptySpaceSkipping = true;

@@ -101,6 +101,9 @@ struct FastContext
   const float* blockMaxF = nullptr; // blockMax rounded up to float (NaN stays NaN)
   // An upper bound of |float sample point − exact point| (voxels), see block_at.
   double faceSlack = 0;
+  // Average: only samples in [averageLo, averageHi] count (RayCastParams::averageRange).
+  bool averageRange = false;
+  float averageLo = 0, averageHi = 0;
 };
 
 // Marches `count` rays (1 to kRayGroup) in turn; each gets the result it would get alone.
@@ -843,6 +846,16 @@ struct AverageMarch
   F sum;
   I count;
 
+  // The lanes of `ok` whose samples lie in the average range (all of them without a range).
+  static I in_range(const detail::FastContext& c, F v, I ok)
+  {
+    if (!c.averageRange)
+      return ok;
+    const I zero = B::set1i(0);
+    const I inside = B::select_i(B::le(B::set1(c.averageLo), v), B::le(v, B::set1(c.averageHi)), zero);
+    return B::select_i(inside, ok, zero);
+  }
+
   bool start(const detail::FastContext&, const detail::FastRay& r, detail::FastCounters& n)
   {
     kEnd = r.kLast + 1;
@@ -859,12 +872,12 @@ struct AverageMarch
     const I kEndV = B::set1i(std::int32_t(kEnd));
     const I ks = B::addi(B::set1i(std::int32_t(k)), B::iota());
     const F v = sample8<B, T, false>(c, r, ks);
-    const I ok = B::ordered(v, B::lt(ks, kEndV));
+    const I ok = in_range(c, v, B::ordered(v, B::lt(ks, kEndV)));
     if (k + 8 < kEnd)
     {
       const I ks2 = B::addi(ks, B::set1i(8));
       const F v2 = sample8<B, T, false>(c, r, ks2);
-      const I ok2 = B::ordered(v2, B::lt(ks2, kEndV));
+      const I ok2 = in_range(c, v2, B::ordered(v2, B::lt(ks2, kEndV)));
       sum = B::add(sum, B::select(ok, v, B::set1(0.f)));
       sum = B::add(sum, B::select(ok2, v2, B::set1(0.f)));
       count = B::subi(B::subi(count, ok), ok2);

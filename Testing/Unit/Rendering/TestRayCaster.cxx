@@ -671,6 +671,75 @@ TEST(RayCaster, FastKernelAxisAlignedEqualsBruteForce)
       }
 }
 
+// The average range (VTK's AverageIPScalarRange): only samples inside [lo, hi] are averaged, both
+// bounds included, in the fast kernel (SIMD and portable) and the general path (nearest
+// interpolation: at voxel centres the same samples); a column with none inside stays black.
+TEST(RayCaster, AverageRangeAveragesOnlyTheSamplesInside)
+{
+  const int nx = 11, ny = 9, nz = 14;
+  const int n[3] = { nx, ny, nz };
+  auto vol = random_volume(nx, ny, nz, 1, 17, 0.3);
+  vol[0] = 60; // the bounds themselves occur and count
+  vol[1] = 200;
+  const VolumeView view = make_volume_view(vol.data(), nx, ny, nz);
+  BlockMinMaxGrid grid;
+  ASSERT_EQ(grid.build(view), BlockMinMaxGrid::Status::Ok);
+  int blackColumns = 0;
+  for (const std::array<double, 2> range : { std::array<double, 2>{ 60, 200 }, std::array<double, 2>{ 60.5, 199.5 },
+         std::array<double, 2>{ 250, 255 } })
+    for (int axis = 0; axis < 3; ++axis)
+      for (int path = 0; path < 3; ++path) // fast SIMD, fast portable, general (nearest)
+      {
+        SCOPED_TRACE(std::to_string(range[0]) + " " + std::to_string(axis) + " " + std::to_string(path));
+        RayCastParams p = along_axis(axis, n);
+        const int W = p.width, H = p.height, D = n[axis];
+        p.blend = BlendMode::Average;
+        p.averageRange = range;
+        p.simd = path == 0;
+        p.interpolation = path == 2 ? Interpolation::Nearest : Interpolation::Linear;
+        p.channels = { ramp(0, 0, 255, 0.6) };
+        std::vector<float> img(std::size_t(W) * H * 4);
+        std::string err;
+        RayCastStats st;
+        ASSERT_TRUE(ray_cast(view, p, &grid, img.data(), &st, err)) << err;
+        const auto& t = p.channels[0];
+        for (int y = 0; y < H; ++y)
+          for (int x = 0; x < W; ++x)
+          {
+            double sum = 0;
+            int count = 0;
+            for (int sIdx = 0; sIdx < D; ++sIdx)
+            {
+              int ijk[3];
+              ijk[axis] = sIdx;
+              ijk[axis == 0 ? 1 : 0] = x;
+              ijk[axis == 2 ? 1 : 2] = y;
+              const double v = vol[(std::size_t(ijk[2]) * ny + ijk[1]) * nx + ijk[0]];
+              if (v >= range[0] && v <= range[1])
+              {
+                sum += v;
+                ++count;
+              }
+            }
+            double ref[4] = { 0, 0, 0, 0 };
+            if (count > 0)
+            {
+              const int e = entry(t, sum / count);
+              const double op = t.opacity[e] * t.weight;
+              for (int k = 0; k < 3; ++k)
+                ref[k] = op * t.rgb[3 * e + k];
+              ref[3] = op;
+            }
+            else
+              blackColumns += path == 0;
+            const float* got = px(img, W, x, y);
+            for (int k = 0; k < 4; ++k)
+              ASSERT_NEAR(got[k], ref[k], 0.5 / 255) << "pixel " << x << "," << y << " channel " << k;
+          }
+      }
+  EXPECT_GT(blackColumns, 0); // the range 250-255 leaves columns with no sample inside
+}
+
 // Early termination in the fast kernel: the ray stops at the sample that takes its opacity to
 // the threshold, whichever lane of an eight-sample chunk that is.
 TEST(RayCaster, FastKernelEarlyTerminationStopsAtTheThreshold)

@@ -1,0 +1,109 @@
+"""vtkVoxxRayCastMapper honours vtkVolumeMapper.SetAverageIPScalarRange: in Average mode only the
+samples inside the range are averaged (both bounds included); a ray with none is black.
+
+Needs a display: run under xvfb-run (register with voxx_add_python_test(... XVFB)).
+
+As test_raycast_import.py: a parallel camera down -z with one ray per voxel column, samples on
+the voxel centres; the expected image is numpy's mean of each column's values inside the range,
+mapped through the transfer functions, then blended as the display helper's texture is. The
+core's own test (RayCaster.AverageRangeAveragesOnlyTheSamplesInside) covers every kernel.
+"""
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from voxx_testing import grab_rgb, skip, texture_filter_matrix  # noqa: E402
+
+if not os.environ.get("DISPLAY"):
+    skip("no X display (run under xvfb-run)")
+
+import vtkmodules.vtkRenderingOpenGL2  # noqa: E402,F401  (render window factory)
+import vtkmodules.vtkRenderingVolumeOpenGL2  # noqa: E402,F401  (display helper factory)
+from vtkmodules.util.numpy_support import numpy_to_vtk  # noqa: E402
+from vtkmodules.vtkCommonDataModel import vtkImageData, vtkPiecewiseFunction  # noqa: E402
+from vtkmodules.vtkRenderingCore import (  # noqa: E402
+    vtkColorTransferFunction,
+    vtkRenderer,
+    vtkRenderWindow,
+    vtkVolume,
+    vtkVolumeProperty,
+)
+
+from voxx import vtkVoxxRayCastMapper  # noqa: E402
+
+W = H = 32
+NZ = 20
+rng = np.random.default_rng(5)
+vol = (rng.integers(0, 256, (NZ, H, W)) * rng.integers(0, 256, (NZ, H, W)) // 255).astype(np.uint8)
+
+img = vtkImageData()
+img.SetDimensions(W, H, NZ)
+img.SetSpacing(0.7, 0.7, 1.3)
+arr = numpy_to_vtk(vol.ravel(), deep=True)
+arr.SetName("intensity")
+img.GetPointData().SetScalars(arr)
+
+ctf = vtkColorTransferFunction()
+ctf.AddRGBPoint(0, 0.0, 0.3, 1.0)
+ctf.AddRGBPoint(255, 1.0, 1.0, 0.2)
+otf = vtkPiecewiseFunction()
+otf.AddPoint(0, 0.0)
+otf.AddPoint(255, 0.8)
+prop = vtkVolumeProperty()
+prop.SetColor(ctf)
+prop.SetScalarOpacity(otf)
+# Nearest: a sample a hair off a voxel centre then still takes that voxel's value (with trilinear
+# interpolation such a sample can cross a bound of the range and change a column's count).
+prop.SetInterpolationTypeToNearest()
+
+mapper = vtkVoxxRayCastMapper()
+mapper.SetInputData(img)
+mapper.SetBlendModeToAverageIntensity()
+mapper.SetSampleDistance(1.3)
+mapper.AutoAdjustSampleDistancesOff()
+mapper.SetBackendToCPU()
+volume = vtkVolume()
+volume.SetMapper(mapper)
+volume.SetProperty(prop)
+
+ren = vtkRenderer()
+ren.AddVolume(volume)
+win = vtkRenderWindow()
+win.SetOffScreenRendering(1)
+win.SetMultiSamples(0)
+win.SetSize(W, H)
+win.AddRenderer(ren)
+b = img.GetBounds()
+cx, cy = 0.5 * (b[0] + b[1]), 0.5 * (b[2] + b[3])
+cam = ren.GetActiveCamera()
+cam.ParallelProjectionOn()
+cam.SetFocalPoint(cx, cy, 0.5 * (b[4] + b[5]))
+cam.SetPosition(cx, cy, b[5] + 100)
+cam.SetViewUp(0, 1, 0)
+cam.SetParallelScale(0.5 * (H - 1) * 0.7 * (1 - 1e-6))
+ren.ResetCameraClippingRange()
+fy, fx = texture_filter_matrix(H), texture_filter_matrix(W)
+default = mapper.GetAverageIPScalarRange()
+images = {}
+for lo, hi in ((default[0], default[1]), (100, 200), (250, 255)):
+    mapper.SetAverageIPScalarRange(lo, hi)
+    win.Render()
+    got = grab_rgb(win).astype(float)
+    inside = (vol >= lo) & (vol <= hi)
+    count = inside.sum(axis=0)
+    mean = np.where(count > 0, (vol * inside).sum(axis=0) / np.maximum(count, 1), 0.0)
+    rgb = np.array([[ctf.GetColor(v) for v in row] for row in mean])
+    alpha = np.array([[otf.GetValue(v) for v in row] for row in mean]) * (count > 0)
+    want = 255.0 * np.einsum("py,yxc,qx->pqc", fy, rgb * alpha[..., None], fx)
+    diff = np.abs(got - want)
+    print("range %g..%g: %d of %d columns empty; mean diff %.3f max %.3f (8-bit units)"
+          % (lo, hi, int((count == 0).sum()), count.size, diff.mean(), diff.max()))
+    assert diff.max() <= 2.0 and diff.mean() <= 0.5, (lo, hi, diff.max(), diff.mean())
+    images[(lo, hi)] = got
+# The ranges matter: each image differs from the full mean's, and the last leaves black columns.
+full = images[(default[0], default[1])]
+assert np.abs(images[(100, 200)] - full).max() > 20
+assert (images[(250, 255)].max(axis=2) == 0).any()
+print("ok")
