@@ -1092,10 +1092,24 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
     for (const ChannelTransfer& ch : P.channels)
       if (ch.weight > 0)
         active.push_back(ch);
+    // Average with a range (AverageIPScalarRange): a block none of whose values can fall in the
+    // range holds no sample that counts, so it is skipped as an invisible block is in composite.
+    const bool averageRange = P.blend == BlendMode::Average &&
+      (P.averageRange[0] > -std::numeric_limits<double>::infinity() ||
+        P.averageRange[1] < std::numeric_limits<double>::infinity());
     VisibleRanges ranges = visible_ranges(active, volume.components);
+    if (averageRange)
+      for (std::size_t c = 0; c < ranges.size(); ++c)
+      {
+        const bool used = std::any_of(active.begin(), active.end(),
+          [&](const ChannelTransfer& ch) { return std::size_t(ch.component) == c; });
+        ranges[c].clear();
+        if (used)
+          ranges[c].push_back(ValueInterval{ P.averageRange[0], P.averageRange[1] });
+      }
     // Everything the tables below depend on besides the grid: the blend mode, the channels'
-    // components and table ranges, and where their opacities are nonzero.
-    std::vector<double> signature{ double(int(P.blend)) };
+    // components and table ranges, and where their opacities are nonzero (or the average range).
+    std::vector<double> signature{ double(int(P.blend)), averageRange ? 1.0 : 0.0 };
     for (const ChannelTransfer& ch : active)
     {
       signature.insert(signature.end(), { double(ch.component), ch.rangeMin, ch.rangeMax, double(ch.opacity.size()) });
@@ -1122,13 +1136,14 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
     }
     // Reused: the tables are those of an earlier frame with the same grid and transfer functions.
     SkipTables& T = *R.tables;
-    if (!reuse && P.blend == BlendMode::Composite)
+    if (!reuse && (P.blend == BlendMode::Composite || averageRange))
     {
       // Widened by a hair: the fast kernel computes values and table entries in single
-      // precision, and a block must only be skipped when no rounding can make it visible.
+      // precision, and a block must only be skipped when no rounding can make it visible (or,
+      // for the average range, put one of its samples in the range).
       double tableStep = std::numeric_limits<double>::infinity();
       for (const ChannelTransfer& ch : active)
-        if (ch.opacity.size() > 1 && ch.rangeMax > ch.rangeMin)
+        if (!averageRange && ch.opacity.size() > 1 && ch.rangeMax > ch.rangeMin)
           tableStep = std::min(tableStep, (ch.rangeMax - ch.rangeMin) / double(ch.opacity.size() - 1));
       if (!std::isfinite(tableStep))
         tableStep = 0;

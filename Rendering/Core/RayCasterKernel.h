@@ -856,17 +856,51 @@ struct AverageMarch
     return B::select_i(inside, ok, zero);
   }
 
-  bool start(const detail::FastContext&, const detail::FastRay& r, detail::FastCounters& n)
+  bool start(const detail::FastContext& c, const detail::FastRay& r, detail::FastCounters& n)
   {
+    k = r.kFirst;
     kEnd = r.kLast + 1;
     sum = B::set1(0.f);
     count = B::set1i(0);
-    n.samples += std::uint64_t(kEnd);
+    if (!c.skip && k < kEnd)
+      n.samples += std::uint64_t(kEnd - k);
     return k < kEnd;
   }
 
-  bool step(const detail::FastContext& c, const detail::FastRay& r, detail::FastCounters&)
+  bool step(const detail::FastContext& c, const detail::FastRay& r, detail::FastCounters& n)
   {
+    if (c.skip)
+    {
+      // With an average range: chunks whose samples all lie in blocks that hold no value in
+      // the range add nothing and are passed over (deep in such space, jumped), one chunk a
+      // step; chunks start at multiples of 8 as without skipping, so every lane sums the same
+      // samples in the same order and the image is the same bit for bit.
+      const I ks = B::addi(B::set1i(std::int32_t(k)), B::iota());
+      const I live = B::lt(ks, B::set1i(std::int32_t(kEnd)));
+      const Cells<B> q = cells8<B>(c, r, ks);
+      const long lanes = kEnd - k < 8 ? kEnd - k : 8;
+      int minDist = 0;
+      if (chunk_empty<B>(r.dist, block8<B>(c, q), live, minDist))
+      {
+        n.skipped += std::uint64_t(lanes);
+        long kn = k + 8, next;
+        if (minDist >= 2 && kn < kEnd && block_at(c, r, kn, kEnd, 0.f, next) && (next & ~7L) > kn)
+        {
+          next &= ~7L;
+          n.skipped += std::uint64_t(next - kn);
+          kn = next;
+        }
+        k = kn;
+        return k < kEnd;
+      }
+      const F v = interpolate8<B, T, false>(c, q);
+      const I ok = in_range(c, v, B::ordered(v, live));
+      sum = B::add(sum, B::select(ok, v, B::set1(0.f)));
+      count = B::subi(count, ok);
+      n.samples += std::uint64_t(lanes);
+      k += 8;
+      return k < kEnd;
+    }
     // Two chunks a step where the ray has them (fewer turns of the ray loop); the sums per lane
     // are added in the same order as one chunk a step would add them.
     const I kEndV = B::set1i(std::int32_t(kEnd));

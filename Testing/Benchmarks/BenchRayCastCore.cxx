@@ -5,7 +5,7 @@
 //
 //   voxx-bench-raycast-core [--blend composite|maximum|average] [--sample-distance 1]
 //       [--size 512] [--frames 8] [--threads 1] [--block-size 4]
-//       [--no-cache]
+//       [--no-cache] [--average-range LO,HI]
 //
 // The sparse scene of voxx-bench-raycast (RayCastScenes.h) and its transfer function (a ramp
 // from 30; opacity 0.4 at 255 in composite, 1 otherwise), a pinhole camera like the VTK
@@ -19,12 +19,14 @@
 
 #include <algorithm>
 #include <chrono>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -48,7 +50,7 @@ int usage(const char* argv0)
 {
   std::fprintf(stderr,
     "usage: %s [--blend composite|maximum|average] [--sample-distance 1] [--size 512] [--frames 8] "
-    "[--threads 1] [--block-size 4] [--no-cache]\n",
+    "[--threads 1] [--block-size 4] [--no-cache] [--average-range LO,HI]\n",
     argv0);
   return 1;
 }
@@ -60,6 +62,8 @@ int main(int argc, char** argv)
   double sd = 1.0;
   bool useCache = true; // a RayCastCache across frames, as the mapper keeps one per volume
   int size = 512, frames = 8, threads = 1, blockSize = 4; // the mapper's automatic choice for 256^3
+  std::array<double, 2> averageRange{ -std::numeric_limits<double>::infinity(),
+    std::numeric_limits<double>::infinity() };
   for (int i = 1; i < argc; ++i)
   {
     const std::string a = argv[i];
@@ -83,6 +87,11 @@ int main(int argc, char** argv)
       threads = std::atoi(v);
     else if (a == "--block-size")
       blockSize = std::atoi(v);
+    else if (a == "--average-range")
+    {
+      if (std::sscanf(v, "%lf,%lf", &averageRange[0], &averageRange[1]) != 2 || !(averageRange[0] <= averageRange[1]))
+        return usage(argv[0]);
+    }
     else
       return usage(argv[0]);
   }
@@ -123,6 +132,7 @@ int main(int argc, char** argv)
     ch.rgb.push_back(float(0.6 * t));
   }
   P.channels = { ch };
+  P.averageRange = averageRange;
 
   std::vector<float> img(std::size_t(size) * size * 4);
   std::vector<double> wall, cpu;

@@ -547,13 +547,18 @@ void check_fast_kernel_invariance(double lo, double hi)
   const VolumeView view = make_volume_view(vol.data(), nx, ny, nz);
   BlockMinMaxGrid grid;
   ASSERT_EQ(grid.build(view), BlockMinMaxGrid::Status::Ok);
-  for (BlendMode mode : { BlendMode::Composite, BlendMode::Maximum, BlendMode::Average })
+  // The fourth variant: the average over a range (AverageIPScalarRange), which skips blocks
+  // holding no value in it.
+  for (int variant = 0; variant < 4; ++variant)
     for (double sd : { 1.0, 0.37 })
       for (double term : { 0.99, 1.0 })
       {
-        SCOPED_TRACE(std::to_string(int(mode)) + " sd " + std::to_string(sd) + " term " + std::to_string(term));
+        const BlendMode mode = variant == 0 ? BlendMode::Composite : variant == 1 ? BlendMode::Maximum : BlendMode::Average;
+        SCOPED_TRACE(std::to_string(variant) + " sd " + std::to_string(sd) + " term " + std::to_string(term));
         RayCastParams p = oblique_perspective(nx, ny, nz, 53, 47);
         p.blend = mode;
+        if (variant == 3)
+          p.averageRange = { lo + 0.3 * (hi - lo), hi };
         p.sampleDistance = sd;
         p.earlyTerminationOpacity = term;
         p.channels = { ramp_above(lo, hi, mode == BlendMode::Composite ? 0.6 : 1.0) };
@@ -576,7 +581,7 @@ void check_fast_kernel_invariance(double lo, double hi)
             ASSERT_TRUE(ray_cast(view, p, &grid, img.data(), &s1, err)) << err;
             EXPECT_EQ(std::memcmp(img.data(), ref.data(), n * sizeof(float)), 0)
               << "simd " << simd << " skip " << skip << ": the image must be bit for bit the same";
-            if (skip && mode != BlendMode::Average)
+            if (skip && variant != 2)
               EXPECT_GT(s1.samplesSkipped, 0u);
             if (!skip)
               EXPECT_EQ(s1.samples, s0.samples);
