@@ -743,6 +743,41 @@ TEST(RayCaster, AverageRangeAveragesOnlyTheSamplesInside)
           }
       }
   EXPECT_GT(blackColumns, 0); // the range 250-255 leaves columns with no sample inside
+
+  // Tables kept between frames follow a change of the range: a narrow range, then a wide one,
+  // through one cache, give the wide range's image as rendered afresh (a stale table would skip
+  // blocks that now count).
+  const int bn[3] = { 69, 45, 77 };
+  // Background 10, a cube of values 50-99 and one of 210-249: the narrow range sees only the
+  // second, the wide one both.
+  std::vector<std::uint8_t> blobs(std::size_t(bn[0]) * bn[1] * bn[2], 10);
+  for (int z = 20; z < 40; ++z)
+    for (int y = 10; y < 30; ++y)
+      for (int x = 0; x < 69; ++x)
+        if (x >= 10 && x < 30)
+          blobs[(std::size_t(z) * bn[1] + y) * bn[0] + x] = std::uint8_t(50 + (x * 7 + y * 3 + z) % 50);
+        else if (x >= 40 && x < 60)
+          blobs[(std::size_t(z) * bn[1] + y) * bn[0] + x] = std::uint8_t(210 + (x + y * 5 + z * 3) % 40);
+  const VolumeView bview = make_volume_view(blobs.data(), bn[0], bn[1], bn[2]);
+  BlockMinMaxGrid bgrid;
+  ASSERT_EQ(bgrid.build(bview), BlockMinMaxGrid::Status::Ok);
+  RayCastParams p = oblique_perspective(bn[0], bn[1], bn[2], 53, 47);
+  p.blend = BlendMode::Average;
+  p.channels = { ramp(0, 0, 255, 1.0) };
+  const std::size_t count = std::size_t(p.width) * p.height * 4;
+  std::vector<float> cached(count), fresh(count);
+  std::string err;
+  RayCastCache cache;
+  p.cache = &cache;
+  p.averageRange = { 200, 255 };
+  ASSERT_TRUE(ray_cast(bview, p, &bgrid, cached.data(), nullptr, err)) << err;
+  p.averageRange = { 40, 255 };
+  RayCastStats st;
+  ASSERT_TRUE(ray_cast(bview, p, &bgrid, cached.data(), &st, err)) << err;
+  EXPECT_GT(st.samplesSkipped, 0u);
+  p.cache = nullptr;
+  ASSERT_TRUE(ray_cast(bview, p, &bgrid, fresh.data(), nullptr, err)) << err;
+  EXPECT_EQ(std::memcmp(cached.data(), fresh.data(), count * sizeof(float)), 0);
 }
 
 // Early termination in the fast kernel: the ray stops at the sample that takes its opacity to
