@@ -14,30 +14,18 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from voxx_testing import grab_rgb, skip, texture_filter_matrix  # noqa: E402
+from voxx_testing import grab_rgb, offscreen_volume, skip, texture_filter_matrix  # noqa: E402
 
 if not os.environ.get("DISPLAY"):
     skip("no X display (run under xvfb-run)")
 
-import vtkmodules.vtkRenderingOpenGL2  # noqa: E402,F401  (render window factory)
-import vtkmodules.vtkRenderingVolumeOpenGL2  # noqa: E402,F401  (display helper factory)
 from vtkmodules.util.numpy_support import numpy_to_vtk  # noqa: E402
-from vtkmodules.vtkCommonDataModel import vtkImageData, vtkPiecewiseFunction  # noqa: E402
-from vtkmodules.vtkRenderingCore import (  # noqa: E402
-    vtkColorTransferFunction,
-    vtkRenderer,
-    vtkRenderWindow,
-    vtkVolume,
-    vtkVolumeProperty,
-)
-
-from voxx import vtkVoxxRayCastMapper  # noqa: E402
+from vtkmodules.vtkCommonDataModel import vtkImageData  # noqa: E402
 
 W = H = 32
 NZ = 20
-rng = np.random.default_rng(5)
+rng = np.random.default_rng(7)
 vol = (rng.integers(0, 256, (NZ, H, W)) * rng.integers(0, 256, (NZ, H, W)) // 255).astype(np.uint8)
-
 img = vtkImageData()
 img.SetDimensions(W, H, NZ)
 img.SetSpacing(0.7, 0.7, 1.3)
@@ -45,36 +33,14 @@ arr = numpy_to_vtk(vol.ravel(), deep=True)
 arr.SetName("intensity")
 img.GetPointData().SetScalars(arr)
 
-ctf = vtkColorTransferFunction()
-ctf.AddRGBPoint(0, 0.0, 0.3, 1.0)
-ctf.AddRGBPoint(255, 1.0, 1.0, 0.2)
-otf = vtkPiecewiseFunction()
-otf.AddPoint(0, 0.0)
-otf.AddPoint(255, 0.8)
-prop = vtkVolumeProperty()
-prop.SetColor(ctf)
-prop.SetScalarOpacity(otf)
+mapper, ren, win = offscreen_volume(img, [(0, 0.0, 0.3, 1.0), (255, 1.0, 1.0, 0.2)], [(0, 0.0), (255, 0.8)], (W, H))
+ctf, otf, prop, _ = win._voxx_keep
 # Nearest: a sample a hair off a voxel centre then still takes that voxel's value (with trilinear
 # interpolation such a sample can cross a bound of the range and change a column's count).
 prop.SetInterpolationTypeToNearest()
-
-mapper = vtkVoxxRayCastMapper()
-mapper.SetInputData(img)
 mapper.SetBlendModeToAverageIntensity()
 mapper.SetSampleDistance(1.3)
-mapper.AutoAdjustSampleDistancesOff()
 mapper.SetBackendToCPU()
-volume = vtkVolume()
-volume.SetMapper(mapper)
-volume.SetProperty(prop)
-
-ren = vtkRenderer()
-ren.AddVolume(volume)
-win = vtkRenderWindow()
-win.SetOffScreenRendering(1)
-win.SetMultiSamples(0)
-win.SetSize(W, H)
-win.AddRenderer(ren)
 b = img.GetBounds()
 cx, cy = 0.5 * (b[0] + b[1]), 0.5 * (b[2] + b[3])
 cam = ren.GetActiveCamera()
@@ -84,6 +50,7 @@ cam.SetPosition(cx, cy, b[5] + 100)
 cam.SetViewUp(0, 1, 0)
 cam.SetParallelScale(0.5 * (H - 1) * 0.7 * (1 - 1e-6))
 ren.ResetCameraClippingRange()
+
 fy, fx = texture_filter_matrix(H), texture_filter_matrix(W)
 default = mapper.GetAverageIPScalarRange()
 images = {}
