@@ -38,6 +38,14 @@
           Alpha: a ray stops once its opacity reaches this value (1 = never). Default: 0.99.
         </Documentation>
       </DoubleVectorProperty>
+      <DoubleVectorProperty name="VoxxMeanRange" command="SetAverageIPScalarRange"
+                            number_of_elements="2" default_values="-1e+38 1e+38">
+        <Documentation>
+          Mean: only samples whose values lie in this range (both ends included) are averaged,
+          per channel, e.g. to leave the air out of a CT's mean; a ray with none is black. With
+          a range, blocks holding no value in it are skipped. Default: every value.
+        </Documentation>
+      </DoubleVectorProperty>
       <IntVectorProperty name="VoxxEmptySpaceSkipping" command="SetEmptySpaceSkipping"
                          number_of_elements="1" default_values="1">
         <BooleanDomain name="bool" />
@@ -132,6 +140,7 @@
             <Property name="VoxxBlendMode" />
             <Property name="VoxxSampleDistance" />
             <Property name="VoxxEarlyTermination" />
+            <Property name="VoxxMeanRange" />
             <Property name="VoxxEmptySpaceSkipping" />
             <Property name="VoxxEmptySpaceBlockSize" />
             <Property name="VoxxThreads" />

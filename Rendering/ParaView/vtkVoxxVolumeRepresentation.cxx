@@ -162,6 +162,12 @@ void vtkVoxxVolumeRepresentation::SetEarlyTerminationOpacity(double v)
   this->Modified();
 }
 
+void vtkVoxxVolumeRepresentation::SetAverageIPScalarRange(double lo, double hi)
+{
+  this->GetVoxxMapper()->SetAverageIPScalarRange(lo, hi);
+  this->Modified();
+}
+
 void vtkVoxxVolumeRepresentation::SetEmptySpaceSkipping(int on)
 {
   this->GetVoxxMapper()->SetEmptySpaceSkipping(on);

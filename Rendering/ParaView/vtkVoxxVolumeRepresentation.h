@@ -78,6 +78,8 @@ public:
    * core), backend (0 Auto: CUDA when a device is present, 1 CPU, 2 CUDA; default Auto).
    */
   void SetEarlyTerminationOpacity(double v);
+  // Mean: only values in [lo, hi] are averaged (vtkVolumeMapper::SetAverageIPScalarRange).
+  void SetAverageIPScalarRange(double lo, double hi);
   void SetEmptySpaceSkipping(int on);
   void SetEmptySpaceBlockSize(int size);
   void SetNumberOfThreads(int n);

@@ -155,6 +155,13 @@ rep.VoxxBlendMode = "Maximum"
 mx = shot(v, "maximum")
 rep.VoxxBlendMode = "Mean"
 mean = shot(v, "mean")
+# The mean over a range reaches the mapper and changes the image (values 500-1000 only: brighter).
+assert list(rep.VoxxMeanRange) == [-1e38, 1e38], list(rep.VoxxMeanRange)
+rep.VoxxMeanRange = [500, 1000]
+mean_range = shot(v, "mean_range")
+assert list(mapper.GetAverageIPScalarRange()) == [500, 1000], mapper.GetAverageIPScalarRange()
+assert np.abs(mean_range - mean).mean() > 0.5
+rep.VoxxMeanRange = [-1e38, 1e38]
 rep.VoxxBlendMode = "Alpha"
 for a, b, what in ((alpha, mx, "alpha/maximum"), (mx, mean, "maximum/mean"),
                    (alpha, mean, "alpha/mean")):
