@@ -895,9 +895,7 @@ void vtkVoxxRayCastMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     {
       why = "the CUDA backend takes at most " + std::to_string(voxx::cuda::MaxClipPlanes) + " clipping planes";
     }
-    else if (params.blend == voxx::BlendMode::Average &&
-      (params.averageRange[0] > -std::numeric_limits<double>::infinity() ||
-        params.averageRange[1] < std::numeric_limits<double>::infinity()))
+    else if (voxx::averages_a_range(params))
     {
       why = "the CUDA backend averages every sample (no AverageIPScalarRange yet)";
     }

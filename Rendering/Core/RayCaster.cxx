@@ -1094,9 +1094,7 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
         active.push_back(ch);
     // Average with a range (AverageIPScalarRange): a block none of whose values can fall in the
     // range holds no sample that counts, so it is skipped as an invisible block is in composite.
-    const bool averageRange = P.blend == BlendMode::Average &&
-      (P.averageRange[0] > -std::numeric_limits<double>::infinity() ||
-        P.averageRange[1] < std::numeric_limits<double>::infinity());
+    const bool averageRange = averages_a_range(P);
     VisibleRanges ranges = visible_ranges(active, volume.components);
     if (averageRange)
       for (std::size_t c = 0; c < ranges.size(); ++c)
@@ -1258,8 +1256,7 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
     ctx.scale = float(ch.scale);
     ctx.last = float(ch.entries - 1);
     ctx.tStop = float(1.0 - P.earlyTerminationOpacity);
-    if (P.averageRange[0] > -std::numeric_limits<double>::infinity() ||
-      P.averageRange[1] < std::numeric_limits<double>::infinity())
+    if (averages_a_range(P))
     {
       // The float bounds that admit exactly the float samples inside the double range: the
       // smallest float >= lo and the largest float <= hi.

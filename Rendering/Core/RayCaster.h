@@ -138,6 +138,14 @@ struct RayCastStats
 // Renders into `rgba` (W × H × 4 floats, premultiplied, row y = 0 first). `grid` (may be null)
 // must have been built from `volume` when given. Returns false with `error` on bad arguments
 // (the image is then cleared).
+// Whether the blend is the mean over a range narrower than every value (averageRange set).
+inline bool averages_a_range(const RayCastParams& p)
+{
+  return p.blend == BlendMode::Average &&
+    (p.averageRange[0] > -std::numeric_limits<double>::infinity() ||
+      p.averageRange[1] < std::numeric_limits<double>::infinity());
+}
+
 bool ray_cast(const VolumeView& volume, const RayCastParams& params, const BlockMinMaxGrid* grid,
   float* rgba, RayCastStats* stats, std::string& error);
 

@@ -632,6 +632,22 @@ inline bool chunk_empty(const std::uint8_t* dist, typename B::I bidx, typename B
 // and their order depend on that ray alone, so marching a few neighbouring rays in turn (see
 // march_rays) gives each the image it would have alone, while the loads and the branches of one
 // ray overlap the others' and their samples share cache lines.
+// After an empty chunk ending at kn (the next chunk's start): deep in empty space (minDist >= 2),
+// the first chunk start past the empty region, counting what it passes over as skipped; kn
+// itself otherwise. Chunks start at multiples of 8, so the lanes keep their samples.
+inline long past_empty(const detail::FastContext& c, const detail::FastRay& r, long kn, long kEnd, int minDist,
+  detail::FastCounters& n)
+{
+  long next;
+  if (minDist >= 2 && kn < kEnd && block_at(c, r, kn, kEnd, 0.f, next) && (next & ~7L) > kn)
+  {
+    next &= ~7L;
+    n.skipped += std::uint64_t(next - kn);
+    return next;
+  }
+  return kn;
+}
+
 template <class B, typename T>
 struct CompositeMarch
 {
@@ -669,13 +685,7 @@ struct CompositeMarch
     {
       // Every sample of the chunk lies in an invisible block. Deep in empty space, jump.
       n.skipped += std::uint64_t(lanes);
-      long next;
-      if (curMin >= 2 && kn < kEnd && block_at(c, r, kn, kEnd, 0.f, next) && (next & ~7L) > kn)
-      {
-        next &= ~7L; // chunks start at multiples of 8 (see below)
-        n.skipped += std::uint64_t(next - kn);
-        kn = next;
-      }
+      kn = past_empty(c, r, kn, kEnd, curMin, n);
     }
     const I ksn = B::addi(B::set1i(std::int32_t(kn)), B::iota());
     q = cells8<B>(c, r, ksn);
@@ -883,14 +893,7 @@ struct AverageMarch
       if (chunk_empty<B>(r.dist, block8<B>(c, q), live, minDist))
       {
         n.skipped += std::uint64_t(lanes);
-        long kn = k + 8, next;
-        if (minDist >= 2 && kn < kEnd && block_at(c, r, kn, kEnd, 0.f, next) && (next & ~7L) > kn)
-        {
-          next &= ~7L;
-          n.skipped += std::uint64_t(next - kn);
-          kn = next;
-        }
-        k = kn;
+        k = past_empty(c, r, k + 8, kEnd, minDist, n);
         return k < kEnd;
       }
       const F v = interpolate8<B, T, false>(c, q);
