@@ -83,6 +83,38 @@ void for_each_face_neighbour(std::size_t j, const int box[3], F&& f)
   }
 }
 
+// A region's bounding box in the image (corner lo, size n) and its mask.
+struct RegionBox
+{
+  int lo[3], n[3];
+  std::size_t size() const { return std::size_t(n[0]) * n[1] * n[2]; }
+  // f(box index, image index) for every voxel of the box, x fastest.
+  template <class F>
+  void for_each(const int dims[3], F&& f) const
+  {
+    std::size_t i = 0;
+    for (int z = 0; z < n[2]; ++z)
+      for (int y = 0; y < n[1]; ++y)
+      {
+        const std::size_t row =
+          std::size_t(lo[0]) + std::size_t(dims[0]) * (std::size_t(y + lo[1]) + std::size_t(dims[1]) * std::size_t(z + lo[2]));
+        for (int x = 0; x < n[0]; ++x, ++i)
+          f(i, row + std::size_t(x));
+      }
+  }
+};
+
+// The box of region r (statistics s) and its mask: 1 where a box voxel belongs to r.
+RegionBox region_mask(const std::vector<std::int32_t>& regions, const int dims[3], const RegionStats& s,
+  std::int32_t r, std::vector<std::uint8_t>& mask)
+{
+  const RegionBox b{ { s.bounds[0], s.bounds[2], s.bounds[4] },
+    { s.bounds[1] - s.bounds[0] + 1, s.bounds[3] - s.bounds[2] + 1, s.bounds[5] - s.bounds[4] + 1 } };
+  mask.assign(b.size(), 0);
+  b.for_each(dims, [&](std::size_t i, std::size_t g) { mask[i] = regions[g] == r; });
+  return b;
+}
+
 // A region reaching two opposite faces of the image along two axes or more (or empty).
 bool is_background(const RegionStats& s, const int dims[3])
 {
@@ -168,7 +200,7 @@ double radius2(const Sym3& A, const double c[3], const double p[3])
 // each side has at least `minimumPiece` voxels and is 6-connected. `piece` gets 1 or 2 per region
 // voxel.
 bool ellipsoid_pair(const std::vector<std::uint8_t>& mask, const int box[3], const int imageLo[3], const int imageHi[3], const double spacing[3],
-  std::int64_t minimumPiece, double ratio, std::vector<std::uint8_t>& piece, double& oneError, double& twoError)
+  std::int64_t minimumPiece, double ratio, std::vector<std::uint8_t>& piece)
 {
   std::vector<std::array<double, 3>> pts;
   std::vector<std::size_t> where;
@@ -294,8 +326,6 @@ bool ellipsoid_pair(const std::vector<std::uint8_t>& mask, const int box[3], con
     err2 = err2b;
     side.swap(other);
   }
-  oneError = double(err1) / double(pts.size());
-  twoError = err2 >= 0 ? double(err2) / double(pts.size()) : std::numeric_limits<double>::infinity();
   if (err2 < 0 || !(double(err2) <= ratio * double(err1)))
     return false;
   // Each side 6-connected (a flood from its first voxel must reach all of it).
@@ -417,18 +447,9 @@ MapStatus split_touching_regions(std::vector<std::int32_t>& regions, std::int32_
       return MapStatus{ false, true, "aborted" };
     const std::int32_t r = candidates[c];
     const RegionStats& s = stats[std::size_t(r)];
-    const int lo[3] = { s.bounds[0], s.bounds[2], s.bounds[4] };
-    const int box[3] = { s.bounds[1] - s.bounds[0] + 1, s.bounds[3] - s.bounds[2] + 1, s.bounds[5] - s.bounds[4] + 1 };
-    const std::size_t bn = std::size_t(box[0]) * box[1] * box[2];
-    auto global = [&](int x, int y, int z) {
-      return std::size_t(x + lo[0]) + std::size_t(dims[0]) * (std::size_t(y + lo[1]) + std::size_t(dims[1]) * std::size_t(z + lo[2]));
-    };
-    mask.assign(bn, 0);
-    for (int z = 0; z < box[2]; ++z)
-      for (int y = 0; y < box[1]; ++y)
-        for (int x = 0; x < box[0]; ++x)
-          mask[std::size_t(x) + std::size_t(box[0]) * (std::size_t(y) + std::size_t(box[1]) * z)] =
-            regions[global(x, y, z)] == r;
+    const RegionBox rb = region_mask(regions, dims, s, r, mask);
+    const int* box = rb.n;
+    const std::size_t bn = rb.size();
     squared_distance_transform(mask, box, settings.spacing, depth);
     const double minimumDynamic = settings.minimumDynamicVoxels *
       std::min({ std::fabs(settings.spacing[0]), std::fabs(settings.spacing[1]), std::fabs(settings.spacing[2]) });
@@ -546,14 +567,10 @@ MapStatus split_touching_regions(std::vector<std::int32_t>& regions, std::int32_
     }
     if (seeds.size() < 2)
       continue;
-    for (int z = 0; z < box[2]; ++z)
-      for (int y = 0; y < box[1]; ++y)
-        for (int x = 0; x < box[0]; ++x)
-        {
-          const std::size_t i = std::size_t(x) + std::size_t(box[0]) * (std::size_t(y) + std::size_t(box[1]) * z);
-          if (mask[i] && piece[i] > 1)
-            regions[global(x, y, z)] = next + piece[i] - 1;
-        }
+    rb.for_each(dims, [&](std::size_t i, std::size_t g) {
+      if (mask[i] && piece[i] > 1)
+        regions[g] = next + piece[i] - 1;
+    });
     next += cores - 1;
     report.split += 1;
     report.piecesAdded += cores - 1;
@@ -576,31 +593,18 @@ MapStatus split_touching_regions(std::vector<std::int32_t>& regions, std::int32_
       if (is_background(s, dims) || s.voxels < 2 * settings.minimumPieceSize || s.voxels > settings.pairMaximumVoxels ||
         !(ellipsoid_fill(s, settings.spacing) < settings.pairFillBelow))
         continue;
-      const int lo[3] = { s.bounds[0], s.bounds[2], s.bounds[4] };
-      const int box[3] = { s.bounds[1] - s.bounds[0] + 1, s.bounds[3] - s.bounds[2] + 1, s.bounds[5] - s.bounds[4] + 1 };
-      auto global = [&](int x, int y, int z) {
-        return std::size_t(x + lo[0]) + std::size_t(dims[0]) * (std::size_t(y + lo[1]) + std::size_t(dims[1]) * std::size_t(z + lo[2]));
-      };
-      mask.assign(std::size_t(box[0]) * box[1] * box[2], 0);
-      std::size_t i = 0;
-      for (int z = 0; z < box[2]; ++z)
-        for (int y = 0; y < box[1]; ++y)
-          for (int x = 0; x < box[0]; ++x, ++i)
-            mask[i] = regions[global(x, y, z)] == r;
+      const RegionBox rb = region_mask(regions, dims, s, r, mask);
       std::vector<std::uint8_t> side;
-      double oneError = 0, twoError = 0;
-      const int imageLo[3] = { -lo[0], -lo[1], -lo[2] };
-      const int imageHi[3] = { dims[0] - lo[0], dims[1] - lo[1], dims[2] - lo[2] };
-      if (!ellipsoid_pair(mask, box, imageLo, imageHi, settings.spacing, settings.minimumPieceSize, settings.ellipsoidPairRatio, side,
-            oneError, twoError))
+      const int imageLo[3] = { -rb.lo[0], -rb.lo[1], -rb.lo[2] };
+      const int imageHi[3] = { dims[0] - rb.lo[0], dims[1] - rb.lo[1], dims[2] - rb.lo[2] };
+      if (!ellipsoid_pair(mask, rb.n, imageLo, imageHi, settings.spacing, settings.minimumPieceSize,
+            settings.ellipsoidPairRatio, side))
         continue;
       ++next;
-      i = 0;
-      for (int z = 0; z < box[2]; ++z)
-        for (int y = 0; y < box[1]; ++y)
-          for (int x = 0; x < box[0]; ++x, ++i)
-            if (side[i] == 2)
-              regions[global(x, y, z)] = next;
+      rb.for_each(dims, [&](std::size_t i, std::size_t g) {
+        if (side[i] == 2)
+          regions[g] = next;
+      });
       ++splitNow;
       report.pairSplits += 1;
       report.piecesAdded += 1;
