@@ -8,6 +8,7 @@ add_library(voxx_rendering_core STATIC
   RayCaster.cxx
   RayCaster.h
   RayCasterAvx2.cxx
+  RayCasterAvx512.cxx
   RayCasterKernel.h
   VolumeView.cxx
   VolumeView.h)
@@ -17,13 +18,15 @@ set_target_properties(voxx_rendering_core PROPERTIES POSITION_INDEPENDENT_CODE O
 find_package(Threads REQUIRED)
 target_link_libraries(voxx_rendering_core PUBLIC Threads::Threads)
 
-# The ray caster's fast kernel is compiled twice: portable (RayCaster.cxx) and for AVX2
-# (RayCasterAvx2.cxx, chosen at run time when the CPU has it). Both must do the same float
-# operations, so neither may contract a * b + c into a fused multiply-add.
+# The ray caster's fast kernel is compiled three times: portable (RayCaster.cxx), for AVX2
+# (RayCasterAvx2.cxx) and, for the mean, for AVX-512 (RayCasterAvx512.cxx), the last two chosen
+# at run time when the CPU has them. All must do the same float operations, so none may
+# contract a * b + c into a fused multiply-add.
 if (CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  set_source_files_properties(RayCaster.cxx RayCasterAvx2.cxx PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+  set_source_files_properties(RayCaster.cxx RayCasterAvx2.cxx RayCasterAvx512.cxx PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
   if (CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64|i[3-6]86)$")
     set_source_files_properties(RayCasterAvx2.cxx PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-mavx2")
-    target_compile_definitions(voxx_rendering_core PRIVATE VOXX_HAVE_AVX2_KERNEL=1)
+    set_source_files_properties(RayCasterAvx512.cxx PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-mavx512f;-mavx2")
+    target_compile_definitions(voxx_rendering_core PRIVATE VOXX_HAVE_AVX2_KERNEL=1 VOXX_HAVE_AVX512_KERNEL=1)
   endif ()
 endif ()

@@ -1194,6 +1194,7 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
 
   // The fast kernel where it applies (the choice depends on neither skipping nor threads).
   detail::FastRayFn fast = nullptr;
+  const char* kernel = "general";
   const bool fastApplies = P.interpolation == Interpolation::Linear && volume.components == 1 &&
     R.channels.size() == 1 && !P.cropping && volume.dims[0] >= 2 && volume.dims[1] >= 2 && volume.dims[2] >= 2 &&
     volume.voxel_count() < (std::size_t(1) << 31) - 16 && [&] {
@@ -1208,12 +1209,18 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
     }();
   if (fastApplies)
   {
-#if defined(VOXX_HAVE_AVX2_KERNEL)
-    if (P.simd && __builtin_cpu_supports("avx2"))
-      fast = detail::fast_ray_avx2(volume.type, P.blend);
+#if defined(VOXX_HAVE_AVX512_KERNEL)
+    if (P.simd && P.avx512 && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx2"))
+      if ((fast = detail::fast_ray_avx512(volume.type, P.blend)))
+        kernel = "avx512";
 #endif
-    if (!fast)
-      fast = detail::fast_ray_scalar(volume.type, P.blend);
+#if defined(VOXX_HAVE_AVX2_KERNEL)
+    if (!fast && P.simd && __builtin_cpu_supports("avx2"))
+      if ((fast = detail::fast_ray_avx2(volume.type, P.blend)))
+        kernel = "avx2";
+#endif
+    if (!fast && (fast = detail::fast_ray_scalar(volume.type, P.blend)))
+      kernel = "portable";
   }
   if (fast)
   {
@@ -1388,6 +1395,8 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
       if (T.skipMaximum)
         ctx.blockMaxF = T.blockMaxF.data();
     }
+    if (ctx.skip && std::strcmp(kernel, "avx512") == 0)
+      kernel = "avx2"; // the AVX-512 mean hands skipping rays to the AVX2 kernel
     on_threads(threads, [&](int t) { R.march_fast(fast, ctx, nextRow, rgba, perThread[std::size_t(t)]); });
   }
   else
@@ -1407,6 +1416,7 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
     st.raysCulled += s.raysCulled;
   }
   st.threads = threads;
+  st.kernel = kernel;
   return true;
 }
 

@@ -116,6 +116,9 @@ struct RayCastParams
   // cropping). It gives the same image as the portable kernel, bit for bit; false forces the
   // portable one (for tests and comparisons).
   bool simd = true;
+  // With simd: the mean without skipping on AVX-512 where the CPU has it (two rays a register;
+  // the same image bit for bit); false keeps it on AVX2 (for tests and comparisons).
+  bool avx512 = true;
   // Tables kept between frames (see RayCastCache); null = computed afresh every frame.
   RayCastCache* cache = nullptr;
   // Optional: the image also as 8-bit RGBA (W × H × 4 bytes, each value 255 v rounded and
@@ -133,6 +136,9 @@ struct RayCastStats
   // their samples count as skipped).
   std::uint64_t raysCulled = 0;
   int threads = 0;
+  // The code that marched the rays: "avx512" (the mean without skipping), "avx2", "portable"
+  // (the fast kernel's) or "general" (double precision: several channels, cropping, nearest).
+  const char* kernel = "";
 };
 
 // Renders into `rgba` (W × H × 4 floats, premultiplied, row y = 0 first). `grid` (may be null)

@@ -110,9 +110,11 @@ struct FastContext
 constexpr int kRayGroup = 4;
 using FastRayFn = void (*)(const FastContext&, const FastRay* rays, FastResult* results, int count, FastCounters&);
 
-// Null when the type or mode is not handled. The AVX2 one is null when it was not built.
+// Null when the type or mode is not handled. The AVX2 one is null when it was not built. The
+// AVX-512 one (RayCasterAvx512.cxx) handles the mean only (null otherwise, or when not built).
 FastRayFn fast_ray_scalar(ScalarType type, BlendMode mode);
 FastRayFn fast_ray_avx2(ScalarType type, BlendMode mode);
+FastRayFn fast_ray_avx512(ScalarType type, BlendMode mode);
 
 } // namespace detail
 } // namespace voxx

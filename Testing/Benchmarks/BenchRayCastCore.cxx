@@ -5,7 +5,10 @@
 //
 //   voxx-bench-raycast-core [--blend composite|maximum|average] [--sample-distance 1]
 //       [--size 512] [--frames 8] [--threads 1] [--block-size 4]
-//       [--no-cache] [--average-range LO,HI]
+//       [--no-cache] [--average-range LO,HI] [--no-avx512]
+//
+// --no-avx512 keeps the mean on the AVX2 kernel where the CPU has AVX-512 (RayCastParams::avx512),
+// for a side-by-side comparison; "kernel" in the output names the code that marched the rays.
 //
 // The sparse scene of voxx-bench-raycast (RayCastScenes.h) and its transfer function (a ramp
 // from 30; opacity 0.4 at 255 in composite, 1 otherwise), a pinhole camera like the VTK
@@ -50,7 +53,7 @@ int usage(const char* argv0)
 {
   std::fprintf(stderr,
     "usage: %s [--blend composite|maximum|average] [--sample-distance 1] [--size 512] [--frames 8] "
-    "[--threads 1] [--block-size 4] [--no-cache] [--average-range LO,HI]\n",
+    "[--threads 1] [--block-size 4] [--no-cache] [--average-range LO,HI] [--no-avx512]\n",
     argv0);
   return 1;
 }
@@ -61,6 +64,7 @@ int main(int argc, char** argv)
   std::string blend = "composite";
   double sd = 1.0;
   bool useCache = true; // a RayCastCache across frames, as the mapper keeps one per volume
+  bool avx512 = true;
   int size = 512, frames = 8, threads = 1, blockSize = 4; // the mapper's automatic choice for 256^3
   std::array<double, 2> averageRange{ -std::numeric_limits<double>::infinity(),
     std::numeric_limits<double>::infinity() };
@@ -70,6 +74,11 @@ int main(int argc, char** argv)
     if (a == "--no-cache")
     {
       useCache = false;
+      continue;
+    }
+    if (a == "--no-avx512")
+    {
+      avx512 = false;
       continue;
     }
     if (i + 1 >= argc)
@@ -116,6 +125,7 @@ int main(int argc, char** argv)
   P.threads = threads;
   voxx::RayCastCache cache;
   P.cache = useCache ? &cache : nullptr;
+  P.avx512 = avx512;
   P.blend = blend == "maximum" ? voxx::BlendMode::Maximum
                                : (blend == "average" ? voxx::BlendMode::Average : voxx::BlendMode::Composite);
   voxx::ChannelTransfer ch;
@@ -180,10 +190,10 @@ int main(int argc, char** argv)
   std::printf("{\"blend\": \"%s\", \"sample_distance\": %g, \"size\": %d, \"frames\": %d, \"threads\": %d, "
               "\"wall_ms\": %s, \"cpu_ms\": %s, \"min_wall_ms\": %.3f, \"median_wall_ms\": %.3f, "
               "\"min_cpu_ms\": %.3f, \"median_cpu_ms\": %.3f, \"rays\": %llu, \"rays_culled\": %llu, "
-              "\"samples\": %llu, \"samples_skipped\": %llu, \"image_hash\": \"%016llx\"}\n",
+              "\"samples\": %llu, \"samples_skipped\": %llu, \"kernel\": \"%s\", \"image_hash\": \"%016llx\"}\n",
     blend.c_str(), sd, size, frames, st.threads, list(wall).c_str(), list(cpu).c_str(),
     *std::min_element(wall.begin(), wall.end()), median(wall), *std::min_element(cpu.begin(), cpu.end()),
     median(cpu), (unsigned long long)st.rays, (unsigned long long)st.raysCulled, (unsigned long long)st.samples,
-    (unsigned long long)st.samplesSkipped, (unsigned long long)hash);
+    (unsigned long long)st.samplesSkipped, st.kernel, (unsigned long long)hash);
   return 0;
 }

@@ -572,15 +572,19 @@ void check_fast_kernel_invariance(double lo, double hi)
         p.emptySpaceSkipping = false;
         ASSERT_TRUE(ray_cast(view, p, &grid, ref.data(), &s0, err)) << err;
         EXPECT_GT(s0.rays, std::uint64_t(p.width * p.height / 2));
-        for (bool simd : { false, true })
+        // simd 0: portable, 1: AVX2, 2: AVX-512 where it applies (the mean without skipping);
+        // each falls back to the one before where the CPU lacks it.
+        for (int simd : { 0, 1, 2 })
           for (bool skip : { false, true })
           {
-            p.simd = simd;
+            p.simd = simd > 0;
+            p.avx512 = simd == 2;
             p.emptySpaceSkipping = skip;
             p.threads = 3;
             ASSERT_TRUE(ray_cast(view, p, &grid, img.data(), &s1, err)) << err;
             EXPECT_EQ(std::memcmp(img.data(), ref.data(), n * sizeof(float)), 0)
-              << "simd " << simd << " skip " << skip << ": the image must be bit for bit the same";
+              << "simd " << simd << " (" << s1.kernel << ") skip " << skip
+              << ": the image must be bit for bit the same";
             if (skip && variant != 2)
               EXPECT_GT(s1.samplesSkipped, 0u);
             if (!skip)
@@ -600,6 +604,72 @@ TEST(RayCaster, FastKernelSimdSkippingAndThreadsBitExact)
   check_fast_kernel_invariance<std::uint16_t>(0, 60000);
   check_fast_kernel_invariance<std::int16_t>(-1000, 3000);
   check_fast_kernel_invariance<float>(-2, 5);
+}
+
+// The mean on AVX-512 marches two rays a register; rays of every length (none, one chunk, a
+// chunk and a bit, long), in groups of every size (images of odd widths), NaN and infinite
+// samples, with and without a range: the same image bit for bit as the AVX2 kernel and the
+// portable one. Skipped where the CPU lacks AVX-512 (the invariance test above then runs the
+// same rays on AVX2).
+TEST(RayCaster, Avx512MeanEqualsAvx2AndPortable)
+{
+  RayCastParams probe;
+  {
+    std::vector<float> one(8 * 8 * 8, 1.f), img(4 * 4 * 4);
+    probe = oblique_perspective(8, 8, 8, 4, 4);
+    probe.blend = BlendMode::Average;
+    probe.channels = { ramp_above(0, 1, 1.0) };
+    RayCastStats st;
+    std::string err;
+    ASSERT_TRUE(ray_cast(make_volume_view(one.data(), 8, 8, 8), probe, nullptr, img.data(), &st, err)) << err;
+    if (std::strcmp(st.kernel, "avx512") != 0)
+      GTEST_SKIP() << "this CPU (or build) has no AVX-512 kernel; the mean ran on " << st.kernel;
+  }
+  std::mt19937 rng(41);
+  for (int dims : { 2, 3, 9, 17, 40 })
+  {
+    const int nx = dims, ny = dims + 1, nz = 2 * dims + 3;
+    std::vector<float> vol(std::size_t(nx) * ny * nz);
+    for (float& v : vol)
+      v = std::uniform_real_distribution<float>(-3, 7)(rng);
+    vol[vol.size() / 3] = std::numeric_limits<float>::quiet_NaN();
+    vol[vol.size() / 2] = std::numeric_limits<float>::infinity();
+    vol[vol.size() / 2 + 5] = -std::numeric_limits<float>::infinity();
+    const VolumeView view = make_volume_view(vol.data(), nx, ny, nz);
+    for (int width : { 1, 3, 5, 7, 33 })
+      for (bool ranged : { false, true })
+        for (double sd : { 1.0, 0.23 })
+        {
+          SCOPED_TRACE(std::to_string(dims) + " w " + std::to_string(width) + " range " + std::to_string(ranged) +
+            " sd " + std::to_string(sd));
+          RayCastParams p = oblique_perspective(nx, ny, nz, width, width + 2);
+          p.blend = BlendMode::Average;
+          p.sampleDistance = sd;
+          p.emptySpaceSkipping = false;
+          if (ranged)
+            p.averageRange = { -1.0, 4.0 };
+          p.channels = { ramp_above(-3, 7, 1.0) };
+          const std::size_t n = std::size_t(p.width) * p.height * 4;
+          std::vector<float> images[3];
+          const char* kernels[3] = {};
+          for (int path = 0; path < 3; ++path)
+          {
+            images[path].assign(n, -1.f);
+            p.simd = path > 0;
+            p.avx512 = path == 2;
+            p.threads = 1 + path;
+            RayCastStats st;
+            std::string err;
+            ASSERT_TRUE(ray_cast(view, p, nullptr, images[path].data(), &st, err)) << err;
+            kernels[path] = st.kernel;
+          }
+          EXPECT_STREQ(kernels[0], "portable");
+          EXPECT_STREQ(kernels[1], "avx2");
+          EXPECT_STREQ(kernels[2], "avx512");
+          EXPECT_EQ(std::memcmp(images[2].data(), images[1].data(), n * sizeof(float)), 0);
+          EXPECT_EQ(std::memcmp(images[2].data(), images[0].data(), n * sizeof(float)), 0);
+        }
+  }
 }
 
 // One component, one channel: the fast kernel against brute force along each axis (voxel
