@@ -56,6 +56,8 @@ inline RayCastParams from_cpu_params(const voxx::RayCastParams& p, Filtering fil
   q.croppingRegionFlags = p.croppingRegionFlags;
   q.clipPlanes = p.clipPlanes;
   q.tLimit = p.tLimit;
+  q.averageRange[0] = p.averageRange[0];
+  q.averageRange[1] = p.averageRange[1];
   return q;
 }
 

@@ -83,6 +83,8 @@ struct DevParams
   float4* outF;
   uchar4* out8;
   unsigned long long* counters; // rays, samples, skipped, terminated
+  int avgRange;         // mean: only samples in [avgLo, avgHi] count
+  float avgLo, avgHi;   // the float bounds that admit exactly the samples in the double range
 };
 
 // ---- texture fetches -----------------------------------------------------------------------------
@@ -561,7 +563,8 @@ __global__ void __launch_bounds__(BlockX* BlockY, 8) ray_cast_kernel(const DevPa
         for (int c = 0; c < 4 && c < nch; ++c)
         {
           const float v = C == 1 ? v4.x : component(v4, P.ch[c].comp);
-          if (v == v)
+          // NaN never counts, nor (with a range) a sample outside it; NaN bounds admit none.
+          if (v == v && (!P.avgRange || (v >= P.avgLo && v <= P.avgHi)))
           {
             part[c] += v;
             ++count[c];
@@ -679,9 +682,9 @@ void launch_interp(const DevParams& P, int interp, dim3 grid, dim3 block, cudaSt
 template <int C, int Mode>
 cudaError_t launch_mode(const DevParams& P, int interp, dim3 grid, dim3 block, cudaStream_t s)
 {
-  // The mean never skips.
-  if (Mode != int(BlendMode::Average) && P.skip)
-    launch_interp<C, Mode, Mode != int(BlendMode::Average)>(P, interp, grid, block, s);
+  // The mean skips only with an average range (blocks holding no value in it).
+  if (P.skip)
+    launch_interp<C, Mode, true>(P, interp, grid, block, s);
   else
     launch_interp<C, Mode, false>(P, interp, grid, block, s);
   return cudaGetLastError();
@@ -1445,12 +1448,34 @@ static Status render(Context::Impl& p, const RayCastParams& P, bool wantFloat, b
   for (int i = 0; i < 6; ++i)
     d.crop[i] = (P.croppingPlanes[i] - hf) / f;
   d.cropFlags = P.croppingRegionFlags;
+  // The mean over a range (RayCaster.cxx): the smallest float >= lo and the largest float <= hi
+  // admit exactly the float samples inside the double range.
+  const bool ranged = P.blend == BlendMode::Average &&
+    (P.averageRange[0] > -std::numeric_limits<double>::infinity() ||
+      P.averageRange[1] < std::numeric_limits<double>::infinity());
+  if (ranged)
+  {
+    float lo = float(P.averageRange[0]), hi = float(P.averageRange[1]);
+    if (double(lo) < P.averageRange[0])
+      lo = std::nextafter(lo, std::numeric_limits<float>::infinity());
+    if (double(hi) > P.averageRange[1])
+      hi = std::nextafter(hi, -std::numeric_limits<float>::infinity());
+    d.avgRange = 1;
+    d.avgLo = lo;
+    d.avgHi = hi;
+  }
 
   // Tables and skipping structures: rebuilt only when what they depend on changes.
   Hash h;
   h.add(int(P.blend));
   h.add(P.sampleDistance);
   h.add(P.emptySpaceSkipping);
+  h.add(ranged);
+  if (ranged)
+  {
+    h.add(P.averageRange[0]);
+    h.add(P.averageRange[1]);
+  }
   for (const ChannelTransfer* ch : active)
   {
     h.add(ch->component);
@@ -1509,11 +1534,34 @@ static Status render(Context::Impl& p, const RayCastParams& P, bool wantFloat, b
     p.skipMode = 0;
     const BlockMinMaxResult& grid = p.grid;
     const std::size_t nb = grid.block_count();
-    if (P.emptySpaceSkipping && nb > 0 && P.blend != BlendMode::Average)
+    if (P.emptySpaceSkipping && nb > 0 && (P.blend != BlendMode::Average || ranged))
     {
       std::vector<std::uint8_t> empty(nb, 0);
       const int gc = grid.components;
-      if (P.blend == BlendMode::Composite)
+      if (ranged)
+      {
+        // The mean over a range: blocks where no channel has a value in the range add nothing
+        // (a block's samples lie within its minimum and maximum; the range is widened by a hair
+        // against rounding). All-NaN blocks add nothing either.
+        const double lo = P.averageRange[0], hi = P.averageRange[1];
+        const double margin = 1e-5 *
+          std::max({ std::isfinite(lo) ? std::abs(lo) : 0.0, std::isfinite(hi) ? std::abs(hi) : 0.0, 1.0 });
+        bool anyEmpty = false;
+        for (std::size_t b = 0; b < nb; ++b)
+        {
+          bool needed = false;
+          for (int c = 0; c < nch && !needed; ++c)
+          {
+            const int comp = active[std::size_t(c)]->component;
+            const double mn = grid.min[b * gc + comp], mx = grid.max[b * gc + comp];
+            needed = mn <= mx && mx >= lo - margin && mn <= hi + margin; // NaN: not needed
+          }
+          empty[b] = needed ? 0 : 1;
+          anyEmpty = anyEmpty || !needed;
+        }
+        p.skipMode = anyEmpty ? 1 : 0;
+      }
+      else if (P.blend == BlendMode::Composite)
       {
         auto ranges = visible_ranges(active, p.components);
         double tableStep = std::numeric_limits<double>::infinity();

@@ -21,6 +21,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <limits>
 #include <vector>
 
 namespace voxx
@@ -173,6 +174,10 @@ struct RayCastParams
   int croppingRegionFlags = 0x0002000;             // bit r = rx + 3 ry + 9 rz: region r visible
   std::vector<std::array<double, 4>> clipPlanes;   // a i + b j + c k + d >= 0 is kept; at most MaxClipPlanes
   const float* tLimit = nullptr;                   // optional W × H limits of t (host memory)
+  // Mean: only samples with averageRange[0] <= value <= averageRange[1] are averaged, per
+  // channel (VTK's AverageIPScalarRange); a ray with none is black. With skipping, blocks that
+  // hold no value in the range are passed over.
+  double averageRange[2] = { -std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity() };
 };
 
 struct RayCastStats

@@ -23,6 +23,7 @@
 #include <ctime>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <random>
 #include <sstream>
 #include <string>
@@ -387,12 +388,20 @@ int main(int argc, char** argv)
     CHECK(cudaEventCreate(&e1));
     std::vector<unsigned char> floorImg(std::size_t(W) * H * 4);
 
-    for (vc::BlendMode mode : { vc::BlendMode::Composite, vc::BlendMode::Maximum, vc::BlendMode::Average })
+    // The fourth: the mean over the values of nonzero opacity only (AverageIPScalarRange
+    // 4000 and up, above the sparse scene's camera noise), which skips blocks holding none.
+    for (int m = 0; m < 4; ++m)
     {
-      const std::string modeName = mode == vc::BlendMode::Composite ? "composite" : (mode == vc::BlendMode::Maximum ? "maximum" : "mean");
+      const vc::BlendMode mode = m == 0 ? vc::BlendMode::Composite : (m == 1 ? vc::BlendMode::Maximum : vc::BlendMode::Average);
+      const std::string modeName = m == 0 ? "composite" : (m == 1 ? "maximum" : (m == 2 ? "mean" : "mean-range"));
       vc::RayCastParams p = base;
       p.blend = mode;
       p.channels = { transfer(sparse, mode) };
+      if (m == 3)
+      {
+        p.averageRange[0] = 4000;
+        p.averageRange[1] = std::numeric_limits<double>::infinity();
+      }
 
       // Floor LUT: the same table as ours (composite: opacity corrected for the step of 1).
       {

@@ -392,6 +392,87 @@ TEST(CudaRayCast, SparseBlobsWithAndWithoutSkippingMatchTheCpuCore)
       }
 }
 
+// The mean over a range (AverageIPScalarRange): only samples inside count, per channel; a ray
+// with none is black. Against the CPU core, with and without skipping (which passes over
+// blocks holding no value in the range), along the axes through voxel centres (bounds equal to
+// voxel values must count) and under perspective, one and two channels, a range no voxel
+// reaches, and a change of range between frames (the skipping tables follow it).
+TEST(CudaRayCast, AverageRangeMatchesTheCpuCore)
+{
+  VOXX_REQUIRE_GPU();
+  const int nx = 40, ny = 36, nz = 44;
+  std::vector<std::uint16_t> vol(std::size_t(nx) * ny * nz * 2);
+  std::mt19937 rng(5);
+  for (std::size_t i = 0; i < vol.size(); ++i)
+    vol[i] = std::uint16_t(rng() % 400); // background below every range but the first
+  for (int b = 0; b < 6; ++b)
+  {
+    const int cx = 5 + rng() % 30, cy = 5 + rng() % 26, cz = 5 + rng() % 34;
+    for (int z = cz - 3; z <= cz + 3; ++z)
+      for (int y = cy - 3; y <= cy + 3; ++y)
+        for (int x = cx - 3; x <= cx + 3; ++x)
+          for (int c = 0; c < 2; ++c)
+            vol[((std::size_t(z) * ny + y) * nx + x) * 2 + c] = std::uint16_t(1000 + rng() % 3000);
+  }
+  vol[0] = 1000; // a bound itself occurs
+  const auto view = voxx::make_volume_view(vol.data(), nx, ny, nz, 2);
+  vc::Context ctx;
+  ASSERT_TRUE(ctx.upload_volume(desc(vol, nx, ny, nz, 2)).ok);
+  const int n[3] = { nx, ny, nz };
+  const std::array<double, 2> ranges[] = { { 0, 1e9 }, { 1000, 2500 }, { 1200.5, 3999.5 }, { 5000, 6000 } };
+  for (const auto& range : ranges)
+    for (int camera = 0; camera < 4; ++camera) // along x, y, z; perspective
+      for (int channels = 1; channels <= 2; ++channels)
+        for (bool skip : { false, true })
+          for (vc::Filtering f : Both)
+          {
+            voxx::RayCastParams p;
+            if (camera < 3)
+              p = along_axis(camera, n);
+            else
+            {
+              p.width = 48;
+              p.height = 40;
+              p.near0 = { -10, -8, -20 };
+              p.nearDx = { 1.2, 0.1, 0 };
+              p.nearDy = { 0.05, 1.1, 0.1 };
+              p.far0 = { -2, 2, 70 };
+              p.farDx = p.nearDx;
+              p.farDy = p.nearDy;
+              p.sampleDistance = 0.7;
+            }
+            p.blend = voxx::BlendMode::Average;
+            p.averageRange = range;
+            p.channels = { ramp(0, 0, 4000, 1.0) };
+            if (channels == 2)
+              p.channels.push_back(ramp(1, 0, 4000, 0.5));
+            p.emptySpaceSkipping = skip;
+            const std::string label = "range " + std::to_string(range[0]) + " camera " + std::to_string(camera) +
+              " channels " + std::to_string(channels) + " skip " + std::to_string(skip);
+            // Hardware filtering scales 16-bit texels back by a float factor, so a sample equal
+            // to an integer bound may land an ulp beside it: its images are compared where the
+            // bounds are no voxel value.
+            if (f == vc::Filtering::Hardware && range[0] == 1000)
+              continue;
+            const auto r = compare(ctx, view, p, f, label, Tolerance);
+            if (!skip)
+              EXPECT_EQ(r.gpuSamples, r.cpuSamples) << label;
+            else if (range[0] >= 1000)
+              EXPECT_GT(r.gpuSkipped, 0u) << label << ": blocks of background hold no value in the range";
+          }
+  // A range no voxel reaches: black, whatever the skipping.
+  {
+    voxx::RayCastParams p = along_axis(2, n);
+    p.blend = voxx::BlendMode::Average;
+    p.averageRange = { 5000, 6000 };
+    p.channels = { ramp(0, 0, 4000, 1.0) };
+    std::vector<float> img(std::size_t(p.width) * p.height * 4, -1.f);
+    ASSERT_TRUE(ctx.ray_cast(to_cuda(p, vc::Filtering::Exact), img.data()).ok);
+    for (float v : img)
+      ASSERT_EQ(v, 0.f);
+  }
+}
+
 // Maximum intensity with the skipping tuner on (the default): the first four frames
 // alternate with and without the block grid, every frame gives the same image (bit for bit) and
 // the CPU's, and with the tuner off every frame uses the grid. Which way the tuner then keeps
