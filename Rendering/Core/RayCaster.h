@@ -119,6 +119,19 @@ struct RayCastParams
   // With simd: the mean without skipping on AVX-512 where the CPU has it (two rays a register;
   // the same image bit for bit); false keeps it on AVX2 (for tests and comparisons).
   bool avx512 = true;
+  // How the AVX2 and AVX-512 kernels read voxels and table entries: the CPU's gather
+  // instructions, or one plain load a lane put together in a register. The values, and so the
+  // image, are the same either way; only the speed differs. On a Zen 5 the dense 512^3 uint16
+  // composite takes 629 ms a frame on one thread with gathers and 497 ms with loads, while
+  // volumes that fit the caches run as fast or a little faster with gathers. Auto: loads on AMD
+  // CPUs for volumes above 64 MiB, gathers otherwise.
+  enum class Gathers
+  {
+    Auto,
+    Instructions,
+    Loads
+  };
+  Gathers gathers = Gathers::Auto;
   // Tables kept between frames (see RayCastCache); null = computed afresh every frame.
   RayCastCache* cache = nullptr;
   // Optional: the image also as 8-bit RGBA (W × H × 4 bytes, each value 255 v rounded and
@@ -137,7 +150,8 @@ struct RayCastStats
   std::uint64_t raysCulled = 0;
   int threads = 0;
   // The code that marched the rays: "avx512" (the mean without skipping), "avx2", "portable"
-  // (the fast kernel's) or "general" (double precision: several channels, cropping, nearest).
+  // (the fast kernel's) or "general" (double precision: several channels, cropping, nearest);
+  // "+loads" after the first two where they read with plain loads (RayCastParams::gathers).
   const char* kernel = "";
 };
 

@@ -107,13 +107,35 @@ struct Avx2Lanes
   static void storei(std::int32_t* p, I a) { _mm256_storeu_si256(reinterpret_cast<__m256i*>(p), a); }
 };
 
+// The same lanes reading with one plain load a lane (RayCastParams::gathers): the same values.
+struct Avx2LoadLanes : Avx2Lanes
+{
+  template <int S>
+  static I gather(const void* base, I idx)
+  {
+    alignas(32) std::int32_t o[8];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(o), idx);
+    const char* b = static_cast<const char*>(base);
+    std::int32_t v[8];
+    for (int l = 0; l < 8; ++l)
+      std::memcpy(&v[l], b + std::ptrdiff_t(o[l]) * S, 4);
+    return _mm256_setr_epi32(v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7]);
+  }
+  static F gatherf(const float* base, I idx)
+  {
+    alignas(32) std::int32_t o[8];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(o), idx);
+    return _mm256_setr_ps(base[o[0]], base[o[1]], base[o[2]], base[o[3]], base[o[4]], base[o[5]], base[o[6]], base[o[7]]);
+  }
+};
+
 } // namespace
 
 namespace detail
 {
-FastRayFn fast_ray_avx2(ScalarType type, BlendMode mode)
+FastRayFn fast_ray_avx2(ScalarType type, BlendMode mode, bool loads)
 {
-  return select_kernel<Avx2Lanes>(type, mode);
+  return loads ? select_kernel<Avx2LoadLanes>(type, mode) : select_kernel<Avx2Lanes>(type, mode);
 }
 } // namespace detail
 } // namespace voxx
@@ -124,7 +146,7 @@ namespace voxx
 {
 namespace detail
 {
-FastRayFn fast_ray_avx2(ScalarType, BlendMode)
+FastRayFn fast_ray_avx2(ScalarType, BlendMode, bool)
 {
   return nullptr;
 }

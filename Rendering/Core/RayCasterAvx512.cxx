@@ -64,17 +64,31 @@ struct Avx512Lanes
   static F gatherf(const float* base, I idx) { return _mm512_i32gather_ps(idx, base, 4); }
 };
 
-using B16 = Avx512Lanes;
-
-template <typename T>
-constexpr ScalarType scalar_type_of()
+// The same lanes reading with one plain load a lane (RayCastParams::gathers): the same values.
+struct Avx512LoadLanes : Avx512Lanes
 {
-  return std::is_same<T, std::uint8_t>::value ? ScalarType::UInt8
-    : std::is_same<T, std::int8_t>::value     ? ScalarType::Int8
-    : std::is_same<T, std::uint16_t>::value   ? ScalarType::UInt16
-    : std::is_same<T, std::int16_t>::value    ? ScalarType::Int16
-                                              : ScalarType::Float32;
-}
+  template <int S>
+  static I gather(const void* base, I idx)
+  {
+    alignas(64) std::int32_t o[16];
+    _mm512_store_si512(o, idx);
+    const char* b = static_cast<const char*>(base);
+    alignas(64) std::int32_t v[16];
+    for (int l = 0; l < 16; ++l)
+      std::memcpy(&v[l], b + std::ptrdiff_t(o[l]) * S, 4);
+    return _mm512_load_si512(v);
+  }
+  static F gatherf(const float* base, I idx)
+  {
+    alignas(64) std::int32_t o[16];
+    _mm512_store_si512(o, idx);
+    alignas(64) float v[16];
+    for (int l = 0; l < 16; ++l)
+      v[l] = base[o[l]];
+    return _mm512_load_ps(v);
+  }
+};
+
 
 // Two rays' values in the two halves: lanes 0-7 a, lanes 8-15 b.
 inline __m512 pair_ps(float a, float b)
@@ -88,12 +102,13 @@ inline __m512i pair_epi32(std::int32_t a, std::int32_t b)
 }
 
 // cells8 of RayCasterKernel.h for two rays: the same operations lane for lane.
-inline Cells<B16> cells_pair(const detail::FastContext& c, const detail::FastRay& a, const detail::FastRay& b,
+template <class L>
+inline Cells<L> cells_pair(const detail::FastContext& c, const detail::FastRay& a, const detail::FastRay& b,
   __m512i ks)
 {
   const __m512 kf = _mm512_cvtepi32_ps(ks);
   const __m512 zero = _mm512_setzero_ps();
-  Cells<B16> q;
+  Cells<L> q;
   q.fx = _mm512_add_ps(pair_ps(a.base[0], b.base[0]), _mm512_mul_ps(kf, pair_ps(a.dp[0], b.dp[0])));
   q.fy = _mm512_add_ps(pair_ps(a.base[1], b.base[1]), _mm512_mul_ps(kf, pair_ps(a.dp[1], b.dp[1])));
   q.fz = _mm512_add_ps(pair_ps(a.base[2], b.base[2]), _mm512_mul_ps(kf, pair_ps(a.dp[2], b.dp[2])));
@@ -112,7 +127,7 @@ inline Cells<B16> cells_pair(const detail::FastContext& c, const detail::FastRay
 // The mean of two rays (b may be a ray with no samples). Per lane: sum += (ok ? v : 0) and
 // count += ok, chunk after chunk from each ray's kFirst, as AverageMarch does; a ray that has
 // ended adds zeros, which leaves its sums as they are.
-template <typename T>
+template <class L, typename T>
 void mean_pair(const detail::FastContext& c, const detail::FastRay& a, const detail::FastRay& b, bool hasB,
   detail::FastResult& ra, detail::FastResult* rb, detail::FastCounters& n)
 {
@@ -131,7 +146,7 @@ void mean_pair(const detail::FastContext& c, const detail::FastRay& a, const det
   while (kA < endA || kB < endB)
   {
     const __m512i ks = _mm512_add_epi32(pair_epi32(std::int32_t(kA), std::int32_t(kB)), iota);
-    const __m512 v = interpolate8<B16, T, false>(c, cells_pair(c, a, b, ks));
+    const __m512 v = interpolate8<L, T, false>(c, cells_pair<L>(c, a, b, ks));
     __mmask16 ok = _mm512_cmp_ps_mask(v, v, _CMP_ORD_Q) & _mm512_cmplt_epi32_mask(ks, kEnd);
     if (c.averageRange)
       ok &= _mm512_cmp_ps_mask(lo, v, _CMP_LE_OQ) & _mm512_cmp_ps_mask(v, hi, _CMP_LE_OQ);
@@ -159,54 +174,56 @@ void mean_pair(const detail::FastContext& c, const detail::FastRay& a, const det
   }
 }
 
-template <typename T>
-void march_mean_pairs(const detail::FastContext& c, const detail::FastRay* rays, detail::FastResult* res, int count,
-  detail::FastCounters& n)
-{
-  for (int i = 0; i < count; i += 2)
-  {
-    const bool hasB = i + 1 < count;
-    mean_pair<T>(c, rays[i], rays[hasB ? i + 1 : i], hasB, res[i], hasB ? &res[i + 1] : nullptr, n);
-  }
-}
-
-// With skipping, the AVX2 kernel (per-ray control flow).
-template <typename T>
+// With skipping, the AVX2 kernel (per-ray control flow), reading as this one does.
+template <class L, typename T>
 void march_mean(const detail::FastContext& c, const detail::FastRay* rays, detail::FastResult* res, int count,
   detail::FastCounters& n)
 {
   if (c.skip)
   {
-    static const detail::FastRayFn perRay = detail::fast_ray_avx2(scalar_type_of<T>(), BlendMode::Average);
+    static const detail::FastRayFn perRay =
+      detail::fast_ray_avx2(voxx::scalar_type_of<T>(), BlendMode::Average, std::is_same<L, Avx512LoadLanes>::value);
     perRay(c, rays, res, count, n);
     return;
   }
-  march_mean_pairs<T>(c, rays, res, count, n);
+  for (int i = 0; i < count; i += 2)
+  {
+    const bool hasB = i + 1 < count;
+    mean_pair<L, T>(c, rays[i], rays[hasB ? i + 1 : i], hasB, res[i], hasB ? &res[i + 1] : nullptr, n);
+  }
+}
+
+using FastRayFnPtr = detail::FastRayFn;
+
+template <class L>
+FastRayFnPtr select_mean(ScalarType type)
+{
+  switch (type)
+  {
+    case ScalarType::UInt8:
+      return &march_mean<L, std::uint8_t>;
+    case ScalarType::Int8:
+      return &march_mean<L, std::int8_t>;
+    case ScalarType::UInt16:
+      return &march_mean<L, std::uint16_t>;
+    case ScalarType::Int16:
+      return &march_mean<L, std::int16_t>;
+    case ScalarType::Float32:
+      return &march_mean<L, float>;
+    default:
+      return nullptr;
+  }
 }
 
 } // namespace
 
 namespace detail
 {
-FastRayFn fast_ray_avx512(ScalarType type, BlendMode mode)
+FastRayFn fast_ray_avx512(ScalarType type, BlendMode mode, bool loads)
 {
-  if (mode != BlendMode::Average || !fast_ray_avx2(type, mode))
+  if (mode != BlendMode::Average || !fast_ray_avx2(type, mode, loads))
     return nullptr;
-  switch (type)
-  {
-    case ScalarType::UInt8:
-      return &march_mean<std::uint8_t>;
-    case ScalarType::Int8:
-      return &march_mean<std::int8_t>;
-    case ScalarType::UInt16:
-      return &march_mean<std::uint16_t>;
-    case ScalarType::Int16:
-      return &march_mean<std::int16_t>;
-    case ScalarType::Float32:
-      return &march_mean<float>;
-    default:
-      return nullptr;
-  }
+  return loads ? select_mean<Avx512LoadLanes>(type) : select_mean<Avx512Lanes>(type);
 }
 } // namespace detail
 } // namespace voxx
@@ -217,7 +234,7 @@ namespace voxx
 {
 namespace detail
 {
-FastRayFn fast_ray_avx512(ScalarType, BlendMode)
+FastRayFn fast_ray_avx512(ScalarType, BlendMode, bool)
 {
   return nullptr;
 }

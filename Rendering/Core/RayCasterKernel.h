@@ -112,9 +112,10 @@ using FastRayFn = void (*)(const FastContext&, const FastRay* rays, FastResult* 
 
 // Null when the type or mode is not handled. The AVX2 one is null when it was not built. The
 // AVX-512 one (RayCasterAvx512.cxx) handles the mean only (null otherwise, or when not built).
+// `loads`: lanes read with plain loads instead of gather instructions (the same values).
 FastRayFn fast_ray_scalar(ScalarType type, BlendMode mode);
-FastRayFn fast_ray_avx2(ScalarType type, BlendMode mode);
-FastRayFn fast_ray_avx512(ScalarType type, BlendMode mode);
+FastRayFn fast_ray_avx2(ScalarType type, BlendMode mode, bool loads);
+FastRayFn fast_ray_avx512(ScalarType type, BlendMode mode, bool loads);
 
 } // namespace detail
 } // namespace voxx

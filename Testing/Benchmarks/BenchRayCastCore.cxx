@@ -5,10 +5,11 @@
 //
 //   voxx-bench-raycast-core [--blend composite|maximum|average] [--sample-distance 1]
 //       [--size 512] [--frames 8] [--threads 1] [--block-size 4]
-//       [--no-cache] [--average-range LO,HI] [--no-avx512]
+//       [--no-cache] [--average-range LO,HI] [--no-avx512] [--gathers auto|instructions|loads]
 //
-// --no-avx512 keeps the mean on the AVX2 kernel where the CPU has AVX-512 (RayCastParams::avx512),
-// for a side-by-side comparison; "kernel" in the output names the code that marched the rays.
+// --no-avx512 keeps the mean on the AVX2 kernel where the CPU has AVX-512 (RayCastParams::avx512)
+// and --gathers chooses how the SIMD kernels read (RayCastParams::gathers), for side-by-side
+// comparisons; "kernel" in the output names the code that marched the rays.
 //
 // The sparse scene of voxx-bench-raycast (RayCastScenes.h) and its transfer function (a ramp
 // from 30; opacity 0.4 at 255 in composite, 1 otherwise), a pinhole camera like the VTK
@@ -53,7 +54,8 @@ int usage(const char* argv0)
 {
   std::fprintf(stderr,
     "usage: %s [--blend composite|maximum|average] [--sample-distance 1] [--size 512] [--frames 8] "
-    "[--threads 1] [--block-size 4] [--no-cache] [--average-range LO,HI] [--no-avx512]\n",
+    "[--threads 1] [--block-size 4] [--no-cache] [--average-range LO,HI] [--no-avx512]\n"
+    "       [--gathers auto|instructions|loads]\n",
     argv0);
   return 1;
 }
@@ -65,6 +67,7 @@ int main(int argc, char** argv)
   double sd = 1.0;
   bool useCache = true; // a RayCastCache across frames, as the mapper keeps one per volume
   bool avx512 = true;
+  voxx::RayCastParams::Gathers gathers = voxx::RayCastParams::Gathers::Auto;
   int size = 512, frames = 8, threads = 1, blockSize = 4; // the mapper's automatic choice for 256^3
   std::array<double, 2> averageRange{ -std::numeric_limits<double>::infinity(),
     std::numeric_limits<double>::infinity() };
@@ -86,6 +89,18 @@ int main(int argc, char** argv)
     const char* v = argv[++i];
     if (a == "--blend")
       blend = v;
+    else if (a == "--gathers")
+    {
+      const std::string g = v;
+      if (g == "auto")
+        gathers = voxx::RayCastParams::Gathers::Auto;
+      else if (g == "instructions")
+        gathers = voxx::RayCastParams::Gathers::Instructions;
+      else if (g == "loads")
+        gathers = voxx::RayCastParams::Gathers::Loads;
+      else
+        return usage(argv[0]);
+    }
     else if (a == "--sample-distance")
       sd = std::atof(v);
     else if (a == "--size")
@@ -126,6 +141,7 @@ int main(int argc, char** argv)
   voxx::RayCastCache cache;
   P.cache = useCache ? &cache : nullptr;
   P.avx512 = avx512;
+  P.gathers = gathers;
   P.blend = blend == "maximum" ? voxx::BlendMode::Maximum
                                : (blend == "average" ? voxx::BlendMode::Average : voxx::BlendMode::Composite);
   voxx::ChannelTransfer ch;

@@ -572,13 +572,15 @@ void check_fast_kernel_invariance(double lo, double hi)
         p.emptySpaceSkipping = false;
         ASSERT_TRUE(ray_cast(view, p, &grid, ref.data(), &s0, err)) << err;
         EXPECT_GT(s0.rays, std::uint64_t(p.width * p.height / 2));
-        // simd 0: portable, 1: AVX2, 2: AVX-512 where it applies (the mean without skipping);
-        // each falls back to the one before where the CPU lacks it.
-        for (int simd : { 0, 1, 2 })
+        // simd 0: portable; 1, 2: AVX2 reading with gathers or loads; 3, 4: the same on AVX-512
+        // where it applies (the mean without skipping). Each falls back to AVX2 or the portable
+        // kernel where the CPU lacks it.
+        for (int simd : { 0, 1, 2, 3, 4 })
           for (bool skip : { false, true })
           {
             p.simd = simd > 0;
-            p.avx512 = simd == 2;
+            p.avx512 = simd >= 3;
+            p.gathers = simd % 2 ? RayCastParams::Gathers::Instructions : RayCastParams::Gathers::Loads;
             p.emptySpaceSkipping = skip;
             p.threads = 3;
             ASSERT_TRUE(ray_cast(view, p, &grid, img.data(), &s1, err)) << err;
@@ -618,6 +620,7 @@ TEST(RayCaster, Avx512MeanEqualsAvx2AndPortable)
     std::vector<float> one(8 * 8 * 8, 1.f), img(4 * 4 * 4);
     probe = oblique_perspective(8, 8, 8, 4, 4);
     probe.blend = BlendMode::Average;
+    probe.gathers = RayCastParams::Gathers::Instructions;
     probe.channels = { ramp_above(0, 1, 1.0) };
     RayCastStats st;
     std::string err;
@@ -650,24 +653,23 @@ TEST(RayCaster, Avx512MeanEqualsAvx2AndPortable)
             p.averageRange = { -1.0, 4.0 };
           p.channels = { ramp_above(-3, 7, 1.0) };
           const std::size_t n = std::size_t(p.width) * p.height * 4;
-          std::vector<float> images[3];
-          const char* kernels[3] = {};
-          for (int path = 0; path < 3; ++path)
+          // portable; AVX2 with gathers, with loads; AVX-512 with gathers, with loads
+          const char* expected[5] = { "portable", "avx2", "avx2+loads", "avx512", "avx512+loads" };
+          std::vector<float> images[5];
+          for (int path = 0; path < 5; ++path)
           {
             images[path].assign(n, -1.f);
             p.simd = path > 0;
-            p.avx512 = path == 2;
-            p.threads = 1 + path;
+            p.avx512 = path >= 3;
+            p.gathers = path % 2 ? RayCastParams::Gathers::Instructions : RayCastParams::Gathers::Loads;
+            p.threads = 1 + path % 3;
             RayCastStats st;
             std::string err;
             ASSERT_TRUE(ray_cast(view, p, nullptr, images[path].data(), &st, err)) << err;
-            kernels[path] = st.kernel;
+            EXPECT_STREQ(st.kernel, expected[path]);
+            EXPECT_EQ(std::memcmp(images[path].data(), images[0].data(), n * sizeof(float)), 0)
+              << expected[path] << " against the portable kernel";
           }
-          EXPECT_STREQ(kernels[0], "portable");
-          EXPECT_STREQ(kernels[1], "avx2");
-          EXPECT_STREQ(kernels[2], "avx512");
-          EXPECT_EQ(std::memcmp(images[2].data(), images[1].data(), n * sizeof(float)), 0);
-          EXPECT_EQ(std::memcmp(images[2].data(), images[0].data(), n * sizeof(float)), 0);
         }
   }
 }
