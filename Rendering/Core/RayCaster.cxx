@@ -1195,11 +1195,6 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
   // The fast kernel where it applies (the choice depends on neither skipping nor threads).
   detail::FastRayFn fast = nullptr;
   const char* kernel = "general";
-  // RayCastParams::Gathers::Auto: plain loads on AMD CPUs for volumes above this size. Measured
-  // on a Zen 5 (2026-12-24, the mapper, 2 threads): 512^3 uint16 (256 MiB) composite 309-348
-  // against 371-441 ms a frame with gathers, mean 133-150 against 157-163; the 256^3 uint8 (16
-  // MiB) and 256 x 256 x 108 int16 (14 MiB) scenes 0-6 % slower with loads.
-  constexpr std::size_t kLoadsAboveBytes = std::size_t(64) << 20;
   const bool fastApplies = P.interpolation == Interpolation::Linear && volume.components == 1 &&
     R.channels.size() == 1 && !P.cropping && volume.dims[0] >= 2 && volume.dims[1] >= 2 && volume.dims[2] >= 2 &&
     volume.voxel_count() < (std::size_t(1) << 31) - 16 && [&] {
@@ -1215,11 +1210,9 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
   if (fastApplies)
   {
 #if defined(VOXX_HAVE_AVX2_KERNEL)
-    // Plain loads read the same values as gathers (RayCastParams::gathers); on AMD CPUs they are
-    // faster once the volume is much larger than the caches.
+    // Plain loads read the same values as gathers (RayCastParams::gathers), faster on AMD CPUs.
     const bool loads = P.gathers == RayCastParams::Gathers::Loads ||
-      (P.gathers == RayCastParams::Gathers::Auto && __builtin_cpu_is("amd") &&
-        volume.voxel_count() * std::size_t(volume.components) * scalar_type_size(volume.type) > kLoadsAboveBytes);
+      (P.gathers == RayCastParams::Gathers::Auto && __builtin_cpu_is("amd"));
 #endif
 #if defined(VOXX_HAVE_AVX512_KERNEL)
     if (P.simd && P.avx512 && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx2"))

@@ -120,11 +120,13 @@ struct RayCastParams
   // the same image bit for bit); false keeps it on AVX2 (for tests and comparisons).
   bool avx512 = true;
   // How the AVX2 and AVX-512 kernels read voxels and table entries: the CPU's gather
-  // instructions, or one plain load a lane put together in a register. The values, and so the
-  // image, are the same either way; only the speed differs. On a Zen 5 the dense 512^3 uint16
-  // composite takes 629 ms a frame on one thread with gathers and 497 ms with loads, while
-  // volumes that fit the caches run as fast or a little faster with gathers. Auto: loads on AMD
-  // CPUs for volumes above 64 MiB, gathers otherwise.
+  // instructions, or one plain load a lane put together in a register (the composite's table
+  // entries one 16-byte load each). The values, and so the image, are the same either way; only
+  // the speed differs. On a 2-core AMD EPYC (Zen 5; voxx-bench-raycast-core --gathers, 2 threads,
+  // 2026-12-24) loads took the dense 512^3 uint16 composite from 363-365 to 253-256 ms a frame
+  // and its maximum from 117 to 108, the sparse 256^3 composite from 27.2-27.4 to 25.3-25.8,
+  // and left the rest within 3 %. Auto: loads on AMD CPUs, gathers elsewhere (Intel's are fast;
+  // not measured here).
   enum class Gathers
   {
     Auto,

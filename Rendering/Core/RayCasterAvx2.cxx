@@ -16,6 +16,7 @@ namespace
 
 struct Avx2Lanes
 {
+  static constexpr bool kLut4 = false; // see CompositeMarch
   using F = __m256;
   using I = __m256i;
   static F set1(float x) { return _mm256_set1_ps(x); }
@@ -126,6 +127,27 @@ struct Avx2LoadLanes : Avx2Lanes
     alignas(32) std::int32_t o[8];
     _mm256_store_si256(reinterpret_cast<__m256i*>(o), idx);
     return _mm256_setr_ps(base[o[0]], base[o[1]], base[o[2]], base[o[3]], base[o[4]], base[o[5]], base[o[6]], base[o[7]]);
+  }
+  // The table entries (opacity, r, g, b) at lut + idx: one 16-byte load a lane, transposed.
+  static constexpr bool kLut4 = true;
+  static void lut4(const float* lut, I idx, F& a, F& r, F& g, F& b)
+  {
+    alignas(32) std::int32_t o[8];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(o), idx);
+    // Rows of lanes l and l + 4 side by side; the two 4 x 4 transposes below keep lanes 0-3 in
+    // the low half and 4-7 in the high half.
+    const F t0 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(lut + o[0])), _mm_loadu_ps(lut + o[4]), 1);
+    const F t1 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(lut + o[1])), _mm_loadu_ps(lut + o[5]), 1);
+    const F t2 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(lut + o[2])), _mm_loadu_ps(lut + o[6]), 1);
+    const F t3 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(lut + o[3])), _mm_loadu_ps(lut + o[7]), 1);
+    const F u0 = _mm256_unpacklo_ps(t0, t1); // a0 a1 r0 r1 | a4 a5 r4 r5
+    const F u1 = _mm256_unpackhi_ps(t0, t1); // g0 g1 b0 b1 | g4 g5 b4 b5
+    const F u2 = _mm256_unpacklo_ps(t2, t3); // a2 a3 r2 r3 | a6 a7 r6 r7
+    const F u3 = _mm256_unpackhi_ps(t2, t3); // g2 g3 b2 b3 | g6 g7 b6 b7
+    a = _mm256_shuffle_ps(u0, u2, _MM_SHUFFLE(1, 0, 1, 0));
+    r = _mm256_shuffle_ps(u0, u2, _MM_SHUFFLE(3, 2, 3, 2));
+    g = _mm256_shuffle_ps(u1, u3, _MM_SHUFFLE(1, 0, 1, 0));
+    b = _mm256_shuffle_ps(u1, u3, _MM_SHUFFLE(3, 2, 3, 2));
   }
 };
 

@@ -133,6 +133,7 @@ namespace
 // min(a, b) = a < b ? a : b, max(a, b) = a > b ? a : b (the second operand when unordered).
 struct ScalarLanes
 {
+  static constexpr bool kLut4 = false; // see CompositeMarch
   struct F
   {
     float v[8];
@@ -708,7 +709,14 @@ struct CompositeMarch
       return k < kEnd;
     }
     const I e = B::template slli<2>(B::cvtt(x));
-    const F a = B::keep(B::gatherf(c.lut, e), v, live);
+    // Lanes that read with loads take each entry's four values at once (B::lut4); gathers take
+    // the colours only where some opacity is positive.
+    F lutA, lutR, lutG, lutB;
+    if constexpr (B::kLut4)
+      B::lut4(c.lut, e, lutA, lutR, lutG, lutB);
+    else
+      lutA = B::gatherf(c.lut, e);
+    const F a = B::keep(lutA, v, live);
     if (!B::any_positive(a))
     {
       n.samples += std::uint64_t(lanes);
@@ -737,8 +745,13 @@ struct CompositeMarch
       taken = endLane + 1;
     }
     w = B::keep(w, v, live); // lanes past the ray or NaN: no colour
-    B::hsum3_add(B::mul(w, B::gatherf(c.lut + 1, e)), B::mul(w, B::gatherf(c.lut + 2, e)),
-      B::mul(w, B::gatherf(c.lut + 3, e)), C);
+    if constexpr (!B::kLut4)
+    {
+      lutR = B::gatherf(c.lut + 1, e);
+      lutG = B::gatherf(c.lut + 2, e);
+      lutB = B::gatherf(c.lut + 3, e);
+    }
+    B::hsum3_add(B::mul(w, lutR), B::mul(w, lutG), B::mul(w, lutB), C);
     Tr = Tr * B::lane(inc, endLane);
     n.samples += std::uint64_t(taken);
     if (ends)

@@ -106,29 +106,8 @@ vtkSmartPointer<vtkImageData> make_dense()
   img->SetDimensions(n, n, n);
   img->SetSpacing(1, 1, 1);
   img->AllocateScalars(VTK_UNSIGNED_SHORT, 1);
-  auto* p = static_cast<std::uint16_t*>(img->GetScalarPointer());
-  // Separable smooth structure: a(x, y) + b(y, z) + c(z, x) and noise; values 8000–56000.
-  std::vector<float> a(std::size_t(n) * n), b(std::size_t(n) * n), c(std::size_t(n) * n);
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j)
-    {
-      a[std::size_t(i) * n + j] = float(8000 * std::sin(i * 0.031) * std::cos(j * 0.023));
-      b[std::size_t(i) * n + j] = float(7000 * std::sin(i * 0.017 + j * 0.027));
-      c[std::size_t(i) * n + j] = float(6000 * std::cos(i * 0.041 - j * 0.013));
-    }
-  for (int z = 0; z < n; ++z)
-    for (int y = 0; y < n; ++y)
-    {
-      std::uint16_t* row = p + (std::size_t(z) * n + y) * n;
-      const float byz = b[std::size_t(y) * n + z];
-      for (int x = 0; x < n; ++x)
-      {
-        const std::uint32_t h = hash32(std::uint32_t((z * n + y) * n + x));
-        const float noise = float(h & 0xFFF) - 2048.0f; // ±2048
-        const float val = 32000 + a[std::size_t(x) * n + y] + byz + c[std::size_t(z) * n + x] + noise;
-        row[x] = std::uint16_t(std::clamp(val, 0.0f, 65535.0f));
-      }
-    }
+  const std::vector<std::uint16_t> v = voxx_bench::dense_phantom(n);
+  std::copy(v.begin(), v.end(), static_cast<std::uint16_t*>(img->GetScalarPointer()));
   return img;
 }
 

@@ -3,7 +3,7 @@
 // own changes on a shared machine, where the whole-mapper benchmark (voxx-bench-raycast, driven by
 // Documentation/benchmarks/raycast/run_raycast_benchmark.py) is the one that compares mappers.
 //
-//   voxx-bench-raycast-core [--blend composite|maximum|average] [--sample-distance 1]
+//   voxx-bench-raycast-core [--scene sparse|dense] [--blend composite|maximum|average] [--sample-distance 1]
 //       [--size 512] [--frames 8] [--threads 1] [--block-size 4]
 //       [--no-cache] [--average-range LO,HI] [--no-avx512] [--gathers auto|instructions|loads]
 //
@@ -12,7 +12,9 @@
 // comparisons; "kernel" in the output names the code that marched the rays.
 //
 // The sparse scene of voxx-bench-raycast (RayCastScenes.h) and its transfer function (a ramp
-// from 30; opacity 0.4 at 255 in composite, 1 otherwise), a pinhole camera like the VTK
+// from 30; opacity 0.4 at 255 in composite, 1 otherwise), or with --scene dense its 512³ uint16
+// phantom and an opacity ramp like its (0.001 - 0.004 - 0.03 over 0 - 30000 - 65535 in composite,
+// 0.3 - 0.6 - 1 otherwise; block size 8 as the mapper chooses there), a pinhole camera like the VTK
 // benchmark's (reset to the bounding sphere, elevation 20, view angle 30 / 1.4) orbiting 360
 // degrees in `frames` steps after one warm-up frame. Prints one JSON object: per-frame wall and
 // process CPU milliseconds, their minimum and median, the last frame's statistics and an FNV-1a
@@ -53,7 +55,7 @@ double median(std::vector<double> v)
 int usage(const char* argv0)
 {
   std::fprintf(stderr,
-    "usage: %s [--blend composite|maximum|average] [--sample-distance 1] [--size 512] [--frames 8] "
+    "usage: %s [--scene sparse|dense] [--blend composite|maximum|average] [--sample-distance 1] [--size 512] [--frames 8] "
     "[--threads 1] [--block-size 4] [--no-cache] [--average-range LO,HI] [--no-avx512]\n"
     "       [--gathers auto|instructions|loads]\n",
     argv0);
@@ -63,10 +65,10 @@ int usage(const char* argv0)
 
 int main(int argc, char** argv)
 {
-  std::string blend = "composite";
+  std::string blend = "composite", scene = "sparse";
   double sd = 1.0;
   bool useCache = true; // a RayCastCache across frames, as the mapper keeps one per volume
-  bool avx512 = true;
+  bool avx512 = true, blockSizeGiven = false;
   voxx::RayCastParams::Gathers gathers = voxx::RayCastParams::Gathers::Auto;
   int size = 512, frames = 8, threads = 1, blockSize = 4; // the mapper's automatic choice for 256^3
   std::array<double, 2> averageRange{ -std::numeric_limits<double>::infinity(),
@@ -89,6 +91,8 @@ int main(int argc, char** argv)
     const char* v = argv[++i];
     if (a == "--blend")
       blend = v;
+    else if (a == "--scene")
+      scene = v;
     else if (a == "--gathers")
     {
       const std::string g = v;
@@ -110,7 +114,10 @@ int main(int argc, char** argv)
     else if (a == "--threads")
       threads = std::atoi(v);
     else if (a == "--block-size")
+    {
       blockSize = std::atoi(v);
+      blockSizeGiven = true;
+    }
     else if (a == "--average-range")
     {
       if (std::sscanf(v, "%lf,%lf", &averageRange[0], &averageRange[1]) != 2 || !(averageRange[0] <= averageRange[1]))
@@ -119,16 +126,24 @@ int main(int argc, char** argv)
     else
       return usage(argv[0]);
   }
-  if ((blend != "composite" && blend != "maximum" && blend != "average") || !(sd > 0) || size < 1 || size > 8192 ||
+  if ((blend != "composite" && blend != "maximum" && blend != "average") || (scene != "sparse" && scene != "dense") ||
+    !(sd > 0) || size < 1 || size > 8192 ||
     frames < 1 || threads < 0 || blockSize < 1 || blockSize > 256)
     return usage(argv[0]);
 
-  const int n = 256;
-  const std::vector<std::uint8_t> vol = voxx_bench::sparse_nuclei(n);
-  const voxx::VolumeView view = voxx::make_volume_view(vol.data(), n, n, n);
+  const bool dense = scene == "dense";
+  const int n = dense ? 512 : 256;
+  std::vector<std::uint8_t> sparseVol;
+  std::vector<std::uint16_t> denseVol;
+  if (dense)
+    denseVol = voxx_bench::dense_phantom(n);
+  else
+    sparseVol = voxx_bench::sparse_nuclei(n);
+  const voxx::VolumeView view = dense ? voxx::make_volume_view(denseVol.data(), n, n, n)
+                                      : voxx::make_volume_view(sparseVol.data(), n, n, n);
   voxx::BlockMinMaxGrid grid;
   voxx::BlockMinMaxGrid::Options gridOptions;
-  gridOptions.blockSize = blockSize;
+  gridOptions.blockSize = dense && !blockSizeGiven ? 8 : blockSize;
   if (grid.build(view, gridOptions) != voxx::BlockMinMaxGrid::Status::Ok)
   {
     std::fprintf(stderr, "block grid: %s\n", grid.error().c_str());
@@ -146,8 +161,18 @@ int main(int argc, char** argv)
                                : (blend == "average" ? voxx::BlendMode::Average : voxx::BlendMode::Composite);
   voxx::ChannelTransfer ch;
   ch.rangeMin = 0;
-  ch.rangeMax = 255;
-  for (int i = 0; i < 256; ++i)
+  ch.rangeMax = dense ? 65535 : 255;
+  for (int i = 0; i < 256 && dense; ++i)
+  {
+    const double x = 65535.0 * i / 255, t = double(i) / 255;
+    const bool comp = P.blend == voxx::BlendMode::Composite;
+    const double lo = comp ? 0.001 : 0.3, mid = comp ? 0.004 : 0.6, top = comp ? 0.03 : 1.0;
+    ch.opacity.push_back(float(x <= 30000 ? lo + (mid - lo) * x / 30000 : mid + (top - mid) * (x - 30000) / 35535));
+    ch.rgb.push_back(float(0.9 * t));
+    ch.rgb.push_back(float(0.3 + 0.5 * t));
+    ch.rgb.push_back(float(0.9 - 0.6 * t));
+  }
+  for (int i = 0; i < 256 && !dense; ++i)
   {
     const double x = double(i);
     const double top = P.blend == voxx::BlendMode::Composite ? 0.4 : 1.0;
@@ -203,11 +228,11 @@ int main(int argc, char** argv)
     }
     return s + "]";
   };
-  std::printf("{\"blend\": \"%s\", \"sample_distance\": %g, \"size\": %d, \"frames\": %d, \"threads\": %d, "
+  std::printf("{\"scene\": \"%s\", \"blend\": \"%s\", \"sample_distance\": %g, \"size\": %d, \"frames\": %d, \"threads\": %d, "
               "\"wall_ms\": %s, \"cpu_ms\": %s, \"min_wall_ms\": %.3f, \"median_wall_ms\": %.3f, "
               "\"min_cpu_ms\": %.3f, \"median_cpu_ms\": %.3f, \"rays\": %llu, \"rays_culled\": %llu, "
               "\"samples\": %llu, \"samples_skipped\": %llu, \"kernel\": \"%s\", \"image_hash\": \"%016llx\"}\n",
-    blend.c_str(), sd, size, frames, st.threads, list(wall).c_str(), list(cpu).c_str(),
+    scene.c_str(), blend.c_str(), sd, size, frames, st.threads, list(wall).c_str(), list(cpu).c_str(),
     *std::min_element(wall.begin(), wall.end()), median(wall), *std::min_element(cpu.begin(), cpu.end()),
     median(cpu), (unsigned long long)st.rays, (unsigned long long)st.raysCulled, (unsigned long long)st.samples,
     (unsigned long long)st.samplesSkipped, st.kernel, (unsigned long long)hash);

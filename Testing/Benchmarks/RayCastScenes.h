@@ -1,5 +1,5 @@
-// The ray-cast benchmarks' sparse scene, VTK-free, shared by voxx-bench-raycast (VTK mappers side
-// by side) and voxx-bench-raycast-core (the Rendering core alone).
+// The ray-cast benchmarks' sparse and dense scenes, VTK-free, shared by voxx-bench-raycast (VTK
+// mappers side by side) and voxx-bench-raycast-core (the Rendering core alone).
 #pragma once
 
 #include "BenchUtil.h"
@@ -44,6 +44,36 @@ inline std::vector<std::uint8_t> sparse_nuclei(int n = 256)
     const double noise = double(hash32(std::uint32_t(i) * 2654435761U) & 0xFF) / 255.0;
     p[i] = std::uint8_t(std::clamp(std::lround(v[i] + 2 + 12 * noise), 0L, 255L));
   }
+  return p;
+}
+
+// n³ uint16 (x fastest): separable smooth structure a(x, y) + b(y, z) + c(z, x) around 32000
+// plus noise of ±2048, values 8000-56000, visible everywhere under the benchmarks' transfer
+// functions. Deterministic.
+inline std::vector<std::uint16_t> dense_phantom(int n = 512)
+{
+  std::vector<std::uint16_t> p(std::size_t(n) * n * n);
+  std::vector<float> a(std::size_t(n) * n), b(std::size_t(n) * n), c(std::size_t(n) * n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+    {
+      a[std::size_t(i) * n + j] = float(8000 * std::sin(i * 0.031) * std::cos(j * 0.023));
+      b[std::size_t(i) * n + j] = float(7000 * std::sin(i * 0.017 + j * 0.027));
+      c[std::size_t(i) * n + j] = float(6000 * std::cos(i * 0.041 - j * 0.013));
+    }
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+    {
+      std::uint16_t* row = p.data() + (std::size_t(z) * n + y) * n;
+      const float byz = b[std::size_t(y) * n + z];
+      for (int x = 0; x < n; ++x)
+      {
+        const std::uint32_t h = hash32(std::uint32_t((z * n + y) * n + x));
+        const float noise = float(h & 0xFFF) - 2048.0f; // ±2048
+        const float val = 32000 + a[std::size_t(x) * n + y] + byz + c[std::size_t(z) * n + x] + noise;
+        row[x] = std::uint16_t(std::clamp(val, 0.0f, 65535.0f));
+      }
+    }
   return p;
 }
 
