@@ -680,23 +680,34 @@ struct CompositeMarch
   {
     const I kEndV = B::set1i(std::int32_t(kEnd));
     const long lanes = kEnd - k < 8 ? kEnd - k : 8;
-    const I live = B::lt(B::addi(B::set1i(std::int32_t(k)), B::iota()), kEndV);
-    const Cells<B> cur = q;
-    const bool curEmpty = empty;
-    const int curMin = minDist;
-    long kn = k + 8;
-    if (curEmpty)
+    const I ks = B::addi(B::set1i(std::int32_t(k)), B::iota());
+    const I live = B::lt(ks, kEndV);
+    Cells<B> cur;
+    if (!c.skip)
     {
-      // Every sample of the chunk lies in an invisible block. Deep in empty space, jump.
-      n.skipped += std::uint64_t(lanes);
-      kn = past_empty(c, r, kn, kEnd, curMin, n);
+      // Nothing to skip: the cells of this chunk now (the same values as one chunk ahead).
+      cur = cells8<B>(c, r, ks);
+      k += 8;
     }
-    const I ksn = B::addi(B::set1i(std::int32_t(kn)), B::iota());
-    q = cells8<B>(c, r, ksn);
-    empty = c.skip && chunk_empty<B>(r.dist, block8<B>(c, q), B::lt(ksn, kEndV), minDist);
-    k = kn;
-    if (curEmpty)
-      return k < kEnd;
+    else
+    {
+      cur = q;
+      const bool curEmpty = empty;
+      const int curMin = minDist;
+      long kn = k + 8;
+      if (curEmpty)
+      {
+        // Every sample of the chunk lies in an invisible block. Deep in empty space, jump.
+        n.skipped += std::uint64_t(lanes);
+        kn = past_empty(c, r, kn, kEnd, curMin, n);
+      }
+      const I ksn = B::addi(B::set1i(std::int32_t(kn)), B::iota());
+      q = cells8<B>(c, r, ksn);
+      empty = chunk_empty<B>(r.dist, block8<B>(c, q), B::lt(ksn, kEndV), minDist);
+      k = kn;
+      if (curEmpty)
+        return k < kEnd;
+    }
     const F zero = B::set1(0.f);
     const F v = interpolate8<B, T, false>(c, cur);
     F x = B::add(B::mul(B::sub(v, B::set1(c.lo)), B::set1(c.scale)), B::set1(0.5f));
