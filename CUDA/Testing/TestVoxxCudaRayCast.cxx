@@ -117,6 +117,21 @@ voxx::RayCastParams oblique_perspective(int nx, int ny, int nz, int W, int H)
   return p;
 }
 
+// A 48 x 40 perspective view of the 40 x 36 x 44 blob volumes below, rays slightly oblique.
+voxx::RayCastParams blob_perspective()
+{
+  voxx::RayCastParams p;
+  p.width = 48;
+  p.height = 40;
+  p.near0 = { -10, -8, -20 };
+  p.nearDx = { 1.2, 0.1, 0 };
+  p.nearDy = { 0.05, 1.1, 0.1 };
+  p.far0 = { -2, 2, 70 };
+  p.farDx = p.nearDx;
+  p.farDy = p.nearDy;
+  return p;
+}
+
 std::vector<std::uint8_t> random_volume(int nx, int ny, int nz, int nc, unsigned seed)
 {
   std::mt19937 rng(seed);
@@ -364,15 +379,7 @@ TEST(CudaRayCast, SparseBlobsWithAndWithoutSkippingMatchTheCpuCore)
     for (bool skip : { false, true })
       for (vc::Filtering f : Both)
       {
-        voxx::RayCastParams p;
-        p.width = 48;
-        p.height = 40;
-        p.near0 = { -10, -8, -20 };
-        p.nearDx = { 1.2, 0.1, 0 };
-        p.nearDy = { 0.05, 1.1, 0.1 };
-        p.far0 = { -2, 2, 70 };
-        p.farDx = p.nearDx;
-        p.farDy = p.nearDy;
+        voxx::RayCastParams p = blob_perspective();
         p.blend = mode;
         voxx::ChannelTransfer t = ramp(0, 0, 4000, 0.5);
         for (int i = 0; i < 40; ++i)
@@ -431,14 +438,7 @@ TEST(CudaRayCast, AverageRangeMatchesTheCpuCore)
               p = along_axis(camera, n);
             else
             {
-              p.width = 48;
-              p.height = 40;
-              p.near0 = { -10, -8, -20 };
-              p.nearDx = { 1.2, 0.1, 0 };
-              p.nearDy = { 0.05, 1.1, 0.1 };
-              p.far0 = { -2, 2, 70 };
-              p.farDx = p.nearDx;
-              p.farDy = p.nearDy;
+              p = blob_perspective();
               p.sampleDistance = 0.7;
             }
             p.blend = voxx::BlendMode::Average;
@@ -450,9 +450,12 @@ TEST(CudaRayCast, AverageRangeMatchesTheCpuCore)
             const std::string label = "range " + std::to_string(range[0]) + " camera " + std::to_string(camera) +
               " channels " + std::to_string(channels) + " skip " + std::to_string(skip);
             // Hardware filtering scales 16-bit texels back by a float factor, so a sample equal
-            // to an integer bound may land an ulp beside it: its images are compared where the
-            // bounds are no voxel value.
-            if (f == vc::Filtering::Hardware && range[0] == 1000)
+            // to an integer bound may land an ulp beside it, and between voxel centres its 8-bit
+            // weights move samples by up to ~1/256 of their corners' differences, enough to put
+            // one on the other side of a bound and change that ray's mean by a whole sample: it
+            // is compared along the axes (samples on voxel centres) where no bound is a voxel
+            // value. Exact filtering is compared everywhere.
+            if (f == vc::Filtering::Hardware && (range[0] == 1000 || camera == 3))
               continue;
             const auto r = compare(ctx, view, p, f, label, Tolerance);
             if (!skip)
