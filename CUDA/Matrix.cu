@@ -93,24 +93,34 @@ __global__ void __launch_bounds__(32 * RowsPerBlock) matrix_bits_kernel(
   const int z1 = min(z0 + chunk, PZ);
   const bool active = x < PX;
 
-  // The voxel (vx, vy, vz), `outside` outside the image.
-  auto label = [&](int vx, int vy, int vz) -> std::int32_t {
-    if (vx < 0 || vy < 0 || vz < 0 || vx >= nx || vy >= ny || vz >= nz)
-    {
-      return outside;
-    }
-    return static_cast<std::int32_t>(__ldg(regions + static_cast<std::size_t>(vx) +
-      static_cast<std::size_t>(nx) * (static_cast<std::size_t>(vy) + static_cast<std::size_t>(ny) * vz)));
+  // The four voxel columns a pointel row reads: (x, y) and (x, y - 1), and for lane 0 also
+  // (x - 1, y) and (x - 1, y - 1) (the other lanes take those from the lane below). A column
+  // outside the image reads `outside` at every z; offsets are only dereferenced inside.
+  const std::size_t planeV = static_cast<std::size_t>(nx) * ny;
+  const bool xIn = x < nx, x1In = x >= 1 && x - 1 < nx, yIn = y < ny, y1In = y >= 1 && y - 1 < ny;
+  const std::size_t offA = static_cast<std::size_t>(x) + static_cast<std::size_t>(nx) * y;
+  const std::size_t offB = offA - nx, offA0 = offA - 1, offB0 = offA - nx - 1;
+  const bool inA = xIn && yIn, inB = xIn && y1In, inA0 = x1In && yIn, inB0 = x1In && y1In;
+  auto at = [&](std::size_t off, bool in, int vz) -> std::int32_t {
+    return in && vz >= 0 && vz < nz ? static_cast<std::int32_t>(__ldg(regions + off + planeV * vz)) : outside;
   };
 
   // Names as intervoxel::pointel_bits: a (x, y, z), b (x, y - 1, z), c (x, y, z - 1),
   // d (x, y - 1, z - 1); a0 .. d0 the same at x - 1 (from lane - 1; lane 0 loads its own).
-  std::int32_t c = label(x, y, z0 - 1), d = label(x, y - 1, z0 - 1);
+  std::int32_t c = at(offA, inA, z0 - 1), d = at(offB, inB, z0 - 1);
   std::int32_t c0 = __shfl_up_sync(FullMask, c, 1), d0 = __shfl_up_sync(FullMask, d, 1);
   if (lane == 0)
   {
-    c0 = label(x - 1, y, z0 - 1);
-    d0 = label(x - 1, y - 1, z0 - 1);
+    c0 = at(offA0, inA0, z0 - 1);
+    d0 = at(offB0, inB0, z0 - 1);
+  }
+  // The next plane's voxels are loaded one iteration ahead, so that their latency overlaps the
+  // bits of the current plane.
+  std::int32_t aNext = at(offA, inA, z0), bNext = at(offB, inB, z0), a0Next = 0, b0Next = 0;
+  if (lane == 0)
+  {
+    a0Next = at(offA0, inA0, z0);
+    b0Next = at(offB0, inB0, z0);
   }
   const std::size_t plane = static_cast<std::size_t>(PX) * PY;
   std::size_t p = static_cast<std::size_t>(x) +
@@ -118,12 +128,23 @@ __global__ void __launch_bounds__(32 * RowsPerBlock) matrix_bits_kernel(
   unsigned long long tests = 0;
   for (int z = z0; z < z1; ++z, p += plane)
   {
-    const std::int32_t a = label(x, y, z), b = label(x, y - 1, z);
+    const std::int32_t a = aNext, b = bNext;
+    const std::int32_t a0Own = a0Next, b0Own = b0Next;
+    if (z + 1 < z1) // the same for the whole warp
+    {
+      aNext = at(offA, inA, z + 1);
+      bNext = at(offB, inB, z + 1);
+      if (lane == 0)
+      {
+        a0Next = at(offA0, inA0, z + 1);
+        b0Next = at(offB0, inB0, z + 1);
+      }
+    }
     std::int32_t a0 = __shfl_up_sync(FullMask, a, 1), b0 = __shfl_up_sync(FullMask, b, 1);
     if (lane == 0)
     {
-      a0 = label(x - 1, y, z);
-      b0 = label(x - 1, y - 1, z);
+      a0 = a0Own;
+      b0 = b0Own;
     }
     std::int32_t two = 0, degree = 0;
     std::uint8_t bits = iv::pointel_bits(a, a0, b, b0, c, c0, d, d0, two, degree);

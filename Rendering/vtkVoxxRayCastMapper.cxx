@@ -895,10 +895,6 @@ void vtkVoxxRayCastMapper::Render(vtkRenderer* ren, vtkVolume* vol)
     {
       why = "the CUDA backend takes at most " + std::to_string(voxx::cuda::MaxClipPlanes) + " clipping planes";
     }
-    else if (voxx::averages_a_range(params))
-    {
-      why = "the CUDA backend averages every sample (no AverageIPScalarRange yet)";
-    }
     else
     {
       if (!in.Cuda)

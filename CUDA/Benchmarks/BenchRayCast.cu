@@ -475,7 +475,7 @@ int main(int argc, char** argv)
             return 2;
           }
         }
-        if (!v.skip && v.term == 1.0)
+        if (!v.skip && v.term == 1.0 && m != 3) // the floor averages every sample: no range
         {
           // Same samples as the floor: the images must agree (to the 8-bit rounding).
           int worst = 0;
