@@ -117,8 +117,9 @@ voxx::RayCastParams oblique_perspective(int nx, int ny, int nz, int W, int H)
   return p;
 }
 
-// A 48 x 40 perspective view of the 40 x 36 x 44 blob volumes below, rays slightly oblique.
-voxx::RayCastParams blob_perspective()
+// A 48 x 40 oblique parallel view (the far plane's pixel vectors are the near plane's) of the
+// 40 x 36 x 44 blob volumes below.
+voxx::RayCastParams blob_oblique_view()
 {
   voxx::RayCastParams p;
   p.width = 48;
@@ -379,7 +380,7 @@ TEST(CudaRayCast, SparseBlobsWithAndWithoutSkippingMatchTheCpuCore)
     for (bool skip : { false, true })
       for (vc::Filtering f : Both)
       {
-        voxx::RayCastParams p = blob_perspective();
+        voxx::RayCastParams p = blob_oblique_view();
         p.blend = mode;
         voxx::ChannelTransfer t = ramp(0, 0, 4000, 0.5);
         for (int i = 0; i < 40; ++i)
@@ -401,8 +402,8 @@ TEST(CudaRayCast, SparseBlobsWithAndWithoutSkippingMatchTheCpuCore)
 
 // The mean over a range (AverageIPScalarRange): only samples inside count, per channel; a ray
 // with none is black. Against the CPU core, with and without skipping (which passes over
-// blocks holding no value in the range), along the axes through voxel centres and under
-// perspective, one and two channels, a range no voxel reaches, and a change of range between
+// blocks holding no value in the range), along the axes through voxel centres and in an
+// oblique parallel view, one and two channels, a range no voxel reaches, and a change of range between
 // frames (the skipping tables follow it). The bounds are half-integers: a sample equal to a
 // bound is counted by both, but the CPU's and the GPU's interpolations may differ by an ulp
 // (measured on an H200: a voxel of value 1000 under the range [1000, 2500] was counted by one
@@ -431,7 +432,7 @@ TEST(CudaRayCast, AverageRangeMatchesTheCpuCore)
   const int n[3] = { nx, ny, nz };
   const std::array<double, 2> ranges[] = { { 0, 1e9 }, { 999.5, 2500.5 }, { 1200.5, 3999.5 }, { 5000, 6000 } };
   for (const auto& range : ranges)
-    for (int camera = 0; camera < 4; ++camera) // along x, y, z; perspective
+    for (int camera = 0; camera < 4; ++camera) // along x, y, z; oblique
       for (int channels = 1; channels <= 2; ++channels)
         for (bool skip : { false, true })
           for (vc::Filtering f : Both)
@@ -441,7 +442,7 @@ TEST(CudaRayCast, AverageRangeMatchesTheCpuCore)
               p = along_axis(camera, n);
             else
             {
-              p = blob_perspective();
+              p = blob_oblique_view();
               p.sampleDistance = 0.7;
             }
             p.blend = voxx::BlendMode::Average;
