@@ -1361,6 +1361,7 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
       // chunk would only cost time. (The maximum still skips blocks below the running maximum.)
       if (T.skipComposite && T.needed == nb)
         ctx.skip = 0;
+      ctx.anyEmpty = T.needed < nb;
       // The octants of the ray directions: d is affine in the pixel coordinates, so each of its
       // components takes its extreme values at the image's corners. Rounding may still give a
       // ray of a near-zero component another sign: it takes a computed octant instead (any

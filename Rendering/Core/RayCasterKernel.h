@@ -101,6 +101,9 @@ struct FastContext
   const float* blockMaxF = nullptr; // blockMax rounded up to float (NaN stays NaN)
   // An upper bound of |float sample point − exact point| (voxels), see block_at.
   double faceSlack = 0;
+  // Maximum: whether any block is empty whatever the running maximum (dist > 0 somewhere); when
+  // none is, the chunk test reads no dist (all zero).
+  bool anyEmpty = true;
   // Average: only samples in [averageLo, averageHi] count (RayCastParams::averageRange).
   bool averageRange = false;
   float averageLo = 0, averageHi = 0;
@@ -788,7 +791,7 @@ template <class B>
 inline bool chunk_below(const detail::FastContext& c, const std::uint8_t* dist, typename B::I bidx,
   typename B::I live, float runMax, int& minDist)
 {
-  const typename B::I d = B::andi(B::template gather<1>(dist, bidx), 0xFF);
+  const typename B::I d = c.anyEmpty ? B::andi(B::template gather<1>(dist, bidx), 0xFF) : B::set1i(0);
   const typename B::I low = B::le(B::gatherf(c.blockMaxF, bidx), B::set1(runMax));
   return B::all_positive(B::select_i(B::and_not(low, live), d, B::set1i(255)), minDist);
 }
