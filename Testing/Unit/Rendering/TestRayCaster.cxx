@@ -548,12 +548,15 @@ void check_fast_kernel_invariance(double lo, double hi)
   BlockMinMaxGrid grid;
   ASSERT_EQ(grid.build(view), BlockMinMaxGrid::Status::Ok);
   // The fourth variant: the average over a range (AverageIPScalarRange), which skips blocks
-  // holding no value in it.
-  for (int variant = 0; variant < 4; ++variant)
+  // holding no value in it. The fifth: the maximum with every value but the lowest visible, so
+  // that no block is empty and only the running maximum lets blocks be passed over.
+  for (int variant = 0; variant < 5; ++variant)
     for (double sd : { 1.0, 0.37 })
       for (double term : { 0.99, 1.0 })
       {
-        const BlendMode mode = variant == 0 ? BlendMode::Composite : variant == 1 ? BlendMode::Maximum : BlendMode::Average;
+        const BlendMode mode = variant == 0 ? BlendMode::Composite
+          : (variant == 1 || variant == 4) ? BlendMode::Maximum
+                                            : BlendMode::Average;
         SCOPED_TRACE(std::to_string(variant) + " sd " + std::to_string(sd) + " term " + std::to_string(term));
         RayCastParams p = oblique_perspective(nx, ny, nz, 53, 47);
         p.blend = mode;
@@ -561,7 +564,7 @@ void check_fast_kernel_invariance(double lo, double hi)
           p.averageRange = { lo + 0.3 * (hi - lo), hi };
         p.sampleDistance = sd;
         p.earlyTerminationOpacity = term;
-        p.channels = { ramp_above(lo, hi, mode == BlendMode::Composite ? 0.6 : 1.0) };
+        p.channels = { variant == 4 ? ramp(0, lo, hi, 1.0) : ramp_above(lo, hi, mode == BlendMode::Composite ? 0.6 : 1.0) };
         const std::size_t n = std::size_t(p.width) * p.height * 4;
         std::vector<float> ref(n), img(n);
         std::string err;
