@@ -19,9 +19,9 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
-#include <limits>
 #include <vector>
 
 namespace voxx
