@@ -1195,6 +1195,7 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
   // The fast kernel where it applies (the choice depends on neither skipping nor threads).
   detail::FastRayFn fast = nullptr;
   const char* kernel = "general";
+  bool onAvx512 = false;
   const bool fastApplies = P.interpolation == Interpolation::Linear && volume.components == 1 &&
     R.channels.size() == 1 && !P.cropping && volume.dims[0] >= 2 && volume.dims[1] >= 2 && volume.dims[2] >= 2 &&
     volume.voxel_count() < (std::size_t(1) << 31) - 16 && [&] {
@@ -1207,17 +1208,20 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
         double(volume.dims[1]) * volume.dims[1] + double(volume.dims[2]) * volume.dims[2]);
       return diag / P.sampleDistance < double(1 << 23);
     }();
+#if defined(VOXX_HAVE_AVX2_KERNEL)
+  // Plain loads read the same values as gathers (RayCastParams::gathers), faster on AMD CPUs.
+  const bool loads = P.gathers == RayCastParams::Gathers::Loads ||
+    (P.gathers == RayCastParams::Gathers::Auto && __builtin_cpu_is("amd"));
+#endif
   if (fastApplies)
   {
-#if defined(VOXX_HAVE_AVX2_KERNEL)
-    // Plain loads read the same values as gathers (RayCastParams::gathers), faster on AMD CPUs.
-    const bool loads = P.gathers == RayCastParams::Gathers::Loads ||
-      (P.gathers == RayCastParams::Gathers::Auto && __builtin_cpu_is("amd"));
-#endif
 #if defined(VOXX_HAVE_AVX512_KERNEL)
     if (P.simd && P.avx512 && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx2"))
       if ((fast = detail::fast_ray_avx512(volume.type, P.blend, loads)))
+      {
         kernel = loads ? "avx512+loads" : "avx512";
+        onAvx512 = true;
+      }
 #endif
 #if defined(VOXX_HAVE_AVX2_KERNEL)
     if (!fast && P.simd && __builtin_cpu_supports("avx2"))
@@ -1401,8 +1405,15 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
       if (T.skipMaximum)
         ctx.blockMaxF = T.blockMaxF.data();
     }
-    if (ctx.skip && std::strncmp(kernel, "avx512", 6) == 0) // it hands skipping rays to AVX2
-      kernel = std::strcmp(kernel, "avx512") == 0 ? "avx2" : "avx2+loads";
+#if defined(VOXX_HAVE_AVX512_KERNEL)
+    // The AVX-512 mean marches rays in pairs without skipping; a skipping frame (an average
+    // range) goes to the AVX2 kernel, whose control flow is per ray.
+    if (ctx.skip && onAvx512)
+    {
+      fast = detail::fast_ray_avx2(volume.type, P.blend, loads);
+      kernel = loads ? "avx2+loads" : "avx2";
+    }
+#endif
     on_threads(threads, [&](int t) { R.march_fast(fast, ctx, nextRow, rgba, perThread[std::size_t(t)]); });
   }
   else

@@ -7,7 +7,7 @@
 // the image is the same bit for bit; only twice as many samples go through each instruction.
 //
 // The mean with skipping (an average range whose blocks can be passed over) stays on the AVX2
-// kernel: its control flow is per ray. This file is compiled with -mavx512f -ffp-contract=off
+// kernel (RayCaster.cxx chooses it once the skipping is known): its control flow is per ray. This file is compiled with -mavx512f -ffp-contract=off
 // and only called when the CPU has AVX-512F.
 #define VOXX_RAYCAST_KERNEL_IMPL
 #include "RayCasterKernel.h"
@@ -106,22 +106,9 @@ template <class L>
 inline Cells<L> cells_pair(const detail::FastContext& c, const detail::FastRay& a, const detail::FastRay& b,
   __m512i ks)
 {
-  const __m512 kf = _mm512_cvtepi32_ps(ks);
-  const __m512 zero = _mm512_setzero_ps();
-  Cells<L> q;
-  q.fx = _mm512_add_ps(pair_ps(a.base[0], b.base[0]), _mm512_mul_ps(kf, pair_ps(a.dp[0], b.dp[0])));
-  q.fy = _mm512_add_ps(pair_ps(a.base[1], b.base[1]), _mm512_mul_ps(kf, pair_ps(a.dp[1], b.dp[1])));
-  q.fz = _mm512_add_ps(pair_ps(a.base[2], b.base[2]), _mm512_mul_ps(kf, pair_ps(a.dp[2], b.dp[2])));
-  q.fx = _mm512_min_ps(_mm512_max_ps(q.fx, zero), _mm512_set1_ps(c.xmax));
-  q.fy = _mm512_min_ps(_mm512_max_ps(q.fy, zero), _mm512_set1_ps(c.ymax));
-  q.fz = _mm512_min_ps(_mm512_max_ps(q.fz, zero), _mm512_set1_ps(c.zmax));
-  q.i = _mm512_min_epi32(_mm512_cvttps_epi32(q.fx), _mm512_set1_epi32(c.imax));
-  q.j = _mm512_min_epi32(_mm512_cvttps_epi32(q.fy), _mm512_set1_epi32(c.jmax));
-  q.k = _mm512_min_epi32(_mm512_cvttps_epi32(q.fz), _mm512_set1_epi32(c.kmax));
-  q.fx = _mm512_sub_ps(q.fx, _mm512_cvtepi32_ps(q.i));
-  q.fy = _mm512_sub_ps(q.fy, _mm512_cvtepi32_ps(q.j));
-  q.fz = _mm512_sub_ps(q.fz, _mm512_cvtepi32_ps(q.k));
-  return q;
+  const __m512 base[3] = { pair_ps(a.base[0], b.base[0]), pair_ps(a.base[1], b.base[1]), pair_ps(a.base[2], b.base[2]) };
+  const __m512 dp[3] = { pair_ps(a.dp[0], b.dp[0]), pair_ps(a.dp[1], b.dp[1]), pair_ps(a.dp[2], b.dp[2]) };
+  return cells_at<L>(c, _mm512_cvtepi32_ps(ks), base, dp);
 }
 
 // The mean of two rays (b may be a ray with no samples). Per lane: sum += (ok ? v : 0) and
@@ -174,18 +161,12 @@ void mean_pair(const detail::FastContext& c, const detail::FastRay& a, const det
   }
 }
 
-// With skipping, the AVX2 kernel (per-ray control flow), reading as this one does.
+// Rays in pairs. Only for the mean without skipping (FastContext::skip 0): RayCaster.cxx gives
+// skipping frames to the AVX2 kernel, whose control flow is per ray.
 template <class L, typename T>
 void march_mean(const detail::FastContext& c, const detail::FastRay* rays, detail::FastResult* res, int count,
   detail::FastCounters& n)
 {
-  if (c.skip)
-  {
-    static const detail::FastRayFn perRay =
-      detail::fast_ray_avx2(voxx::scalar_type_of<T>(), BlendMode::Average, std::is_same<L, Avx512LoadLanes>::value);
-    perRay(c, rays, res, count, n);
-    return;
-  }
   for (int i = 0; i < count; i += 2)
   {
     const bool hasB = i + 1 < count;

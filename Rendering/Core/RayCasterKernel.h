@@ -481,16 +481,18 @@ struct Cells
   typename B::I i, j, k;
 };
 
+// The cells of the sample points base + kf · dp (per lane; cells8 broadcasts one ray's base and
+// dp, the AVX-512 mean two rays').
 template <class B>
-inline Cells<B> cells8(const detail::FastContext& c, const detail::FastRay& r, typename B::I ks)
+inline Cells<B> cells_at(const detail::FastContext& c, typename B::F kf, const typename B::F base[3],
+  const typename B::F dp[3])
 {
   using F = typename B::F;
-  const F kf = B::cvt(ks);
   const F zero = B::set1(0.f);
   Cells<B> q;
-  q.fx = B::add(B::set1(r.base[0]), B::mul(kf, B::set1(r.dp[0])));
-  q.fy = B::add(B::set1(r.base[1]), B::mul(kf, B::set1(r.dp[1])));
-  q.fz = B::add(B::set1(r.base[2]), B::mul(kf, B::set1(r.dp[2])));
+  q.fx = B::add(base[0], B::mul(kf, dp[0]));
+  q.fy = B::add(base[1], B::mul(kf, dp[1]));
+  q.fz = B::add(base[2], B::mul(kf, dp[2]));
   q.fx = B::min(B::max(q.fx, zero), B::set1(c.xmax));
   q.fy = B::min(B::max(q.fy, zero), B::set1(c.ymax));
   q.fz = B::min(B::max(q.fz, zero), B::set1(c.zmax));
@@ -501,6 +503,16 @@ inline Cells<B> cells8(const detail::FastContext& c, const detail::FastRay& r, t
   q.fy = B::sub(q.fy, B::cvt(q.j));
   q.fz = B::sub(q.fz, B::cvt(q.k));
   return q;
+}
+
+// The cells of the samples ks (8 lanes) of a ray: corner indices and weights.
+template <class B>
+inline Cells<B> cells8(const detail::FastContext& c, const detail::FastRay& r, typename B::I ks)
+{
+  using F = typename B::F;
+  const F base[3] = { B::set1(r.base[0]), B::set1(r.base[1]), B::set1(r.base[2]) };
+  const F dp[3] = { B::set1(r.dp[0]), B::set1(r.dp[1]), B::set1(r.dp[2]) };
+  return cells_at<B>(c, B::cvt(ks), base, dp);
 }
 
 // The block of each lane's cell (the cell's eight voxels all belong to that block).
