@@ -61,7 +61,8 @@ add_library(voxx_cuda STATIC
   VoxxCuda.h)
 target_include_directories(voxx_cuda PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 # Header-only, VTK-free algorithms shared with the CPU cores: Rendering/Core/ChessboardDistance.h,
-# Filters/Core/Convolution/ConvolutionArithmetic.h, Filters/Core/CMap/IntervoxelGeometry.h.
+# Rendering/Core/AverageRange.h, Filters/Core/Convolution/ConvolutionArithmetic.h,
+# Filters/Core/CMap/IntervoxelGeometry.h.
 target_include_directories(voxx_cuda PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/../Rendering/Core"
   "${CMAKE_CURRENT_SOURCE_DIR}/../Filters/Core")
 # The convolution repeats the CPU core's float/double operations in their order: no a * b + c may

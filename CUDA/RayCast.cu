@@ -19,6 +19,7 @@
 // One thread casts one ray; a block covers 16 × 8 pixels.
 #include "Internal.cuh"
 
+#include "AverageRange.h"       // Rendering/Core: the mean's range as the CPU core restricts it
 #include "ChessboardDistance.h" // Rendering/Core: the same distance field as the CPU core
 
 #include <algorithm>
@@ -1448,21 +1449,12 @@ static Status render(Context::Impl& p, const RayCastParams& P, bool wantFloat, b
   for (int i = 0; i < 6; ++i)
     d.crop[i] = (P.croppingPlanes[i] - hf) / f;
   d.cropFlags = P.croppingRegionFlags;
-  // The mean over a range (RayCaster.cxx): the smallest float >= lo and the largest float <= hi
-  // admit exactly the float samples inside the double range.
-  const bool ranged = P.blend == BlendMode::Average &&
-    (P.averageRange[0] > -std::numeric_limits<double>::infinity() ||
-      P.averageRange[1] < std::numeric_limits<double>::infinity());
+  // The mean over a range, with the CPU core's float bounds (Rendering/Core/AverageRange.h).
+  const bool ranged = P.blend == BlendMode::Average && restricts_average(P.averageRange[0], P.averageRange[1]);
   if (ranged)
   {
-    float lo = float(P.averageRange[0]), hi = float(P.averageRange[1]);
-    if (double(lo) < P.averageRange[0])
-      lo = std::nextafter(lo, std::numeric_limits<float>::infinity());
-    if (double(hi) > P.averageRange[1])
-      hi = std::nextafter(hi, -std::numeric_limits<float>::infinity());
     d.avgRange = 1;
-    d.avgLo = lo;
-    d.avgHi = hi;
+    float_average_bounds(P.averageRange[0], P.averageRange[1], d.avgLo, d.avgHi);
   }
 
   // Tables and skipping structures: rebuilt only when what they depend on changes.

@@ -1,5 +1,6 @@
 # VTK-free core of Voxx::Rendering: plain C++17, namespace voxx (no VTK include may appear here).
 add_library(voxx_rendering_core STATIC
+  AverageRange.h
   BlockMinMaxGrid.cxx
   BlockMinMaxGrid.h
   ChannelLut.cxx

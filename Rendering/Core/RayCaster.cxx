@@ -1274,16 +1274,8 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
     ctx.tStop = float(1.0 - P.earlyTerminationOpacity);
     if (averages_a_range(P))
     {
-      // The float bounds that admit exactly the float samples inside the double range: the
-      // smallest float >= lo and the largest float <= hi.
-      float lo = float(P.averageRange[0]), hi = float(P.averageRange[1]);
-      if (double(lo) < P.averageRange[0])
-        lo = std::nextafter(lo, std::numeric_limits<float>::infinity());
-      if (double(hi) > P.averageRange[1])
-        hi = std::nextafter(hi, -std::numeric_limits<float>::infinity());
       ctx.averageRange = true;
-      ctx.averageLo = lo;
-      ctx.averageHi = hi;
+      float_average_bounds(P.averageRange[0], P.averageRange[1], ctx.averageLo, ctx.averageHi);
     }
     {
       int first = 0;

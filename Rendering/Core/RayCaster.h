@@ -16,6 +16,7 @@
 // box, clipping planes and the depth limit).
 #pragma once
 
+#include "AverageRange.h"
 #include "BlockMinMaxGrid.h"
 #include "VolumeView.h"
 
@@ -157,17 +158,15 @@ struct RayCastStats
   const char* kernel = "";
 };
 
-// Renders into `rgba` (W × H × 4 floats, premultiplied, row y = 0 first). `grid` (may be null)
-// must have been built from `volume` when given. Returns false with `error` on bad arguments
-// (the image is then cleared).
 // Whether the blend is the mean over a range narrower than every value (averageRange set).
 inline bool averages_a_range(const RayCastParams& p)
 {
-  return p.blend == BlendMode::Average &&
-    (p.averageRange[0] > -std::numeric_limits<double>::infinity() ||
-      p.averageRange[1] < std::numeric_limits<double>::infinity());
+  return p.blend == BlendMode::Average && restricts_average(p.averageRange[0], p.averageRange[1]);
 }
 
+// Renders into `rgba` (W × H × 4 floats, premultiplied, row y = 0 first). `grid` (may be null)
+// must have been built from `volume` when given. Returns false with `error` on bad arguments
+// (the image is then cleared).
 bool ray_cast(const VolumeView& volume, const RayCastParams& params, const BlockMinMaxGrid* grid,
   float* rgba, RayCastStats* stats, std::string& error);
 
