@@ -499,15 +499,10 @@ TEST(CudaRayCast, MaximumSkipTunerAlternatesAndKeepsTheImage)
   const auto view = voxx::make_volume_view(vol.data(), nx, ny, nz);
   vc::Context ctx;
   ASSERT_TRUE(ctx.upload_volume(desc(vol, nx, ny, nz)).ok);
-  voxx::RayCastParams p;
+  voxx::RayCastParams p = blob_oblique_view(); // wider, and deeper for this longer volume
   p.width = 56;
   p.height = 48;
-  p.near0 = { -10, -8, -20 };
-  p.nearDx = { 1.2, 0.1, 0 };
-  p.nearDy = { 0.05, 1.1, 0.1 };
   p.far0 = { -2, 2, 90 };
-  p.farDx = p.nearDx;
-  p.farDy = p.nearDy;
   p.blend = voxx::BlendMode::Maximum;
   p.channels = { ramp_above(0, 2000, 0.5) }; // zero opacity below 400
   p.sampleDistance = 0.7;

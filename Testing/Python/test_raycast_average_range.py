@@ -14,24 +14,14 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from voxx_testing import grab_rgb, offscreen_volume, skip, texture_filter_matrix  # noqa: E402
+from voxx_testing import grab_rgb, offscreen_volume, random_test_image, skip, texture_filter_matrix  # noqa: E402
 
 if not os.environ.get("DISPLAY"):
     skip("no X display (run under xvfb-run)")
 
-from vtkmodules.util.numpy_support import numpy_to_vtk  # noqa: E402
-from vtkmodules.vtkCommonDataModel import vtkImageData  # noqa: E402
-
 W = H = 32
 NZ = 20
-rng = np.random.default_rng(7)
-vol = (rng.integers(0, 256, (NZ, H, W)) * rng.integers(0, 256, (NZ, H, W)) // 255).astype(np.uint8)
-img = vtkImageData()
-img.SetDimensions(W, H, NZ)
-img.SetSpacing(0.7, 0.7, 1.3)
-arr = numpy_to_vtk(vol.ravel(), deep=True)
-arr.SetName("intensity")
-img.GetPointData().SetScalars(arr)
+vol, img = random_test_image(7, W, H, NZ)
 
 mapper, ren, win = offscreen_volume(img, [(0, 0.0, 0.3, 1.0), (255, 1.0, 1.0, 0.2)], [(0, 0.0), (255, 0.8)], (W, H))
 ctf, otf, prop, _ = win._voxx_keep

@@ -13,15 +13,14 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from voxx_testing import grab_rgb, skip, texture_filter_matrix  # noqa: E402
+from voxx_testing import grab_rgb, random_test_image, skip, texture_filter_matrix  # noqa: E402
 
 if not os.environ.get("DISPLAY"):
     skip("no X display (run under xvfb-run)")
 
 import vtkmodules.vtkRenderingOpenGL2  # noqa: E402,F401  (render window factory)
 import vtkmodules.vtkRenderingVolumeOpenGL2  # noqa: E402,F401  (display helper factory)
-from vtkmodules.util.numpy_support import numpy_to_vtk  # noqa: E402
-from vtkmodules.vtkCommonDataModel import vtkImageData, vtkPiecewiseFunction  # noqa: E402
+from vtkmodules.vtkCommonDataModel import vtkPiecewiseFunction  # noqa: E402
 from vtkmodules.vtkRenderingCore import (  # noqa: E402
     vtkColorTransferFunction,
     vtkRenderer,
@@ -34,15 +33,7 @@ from voxx import vtkVoxxRayCastMapper  # noqa: E402
 
 W = H = 32
 NZ = 20
-rng = np.random.default_rng(5)
-vol = (rng.integers(0, 256, (NZ, H, W)) * rng.integers(0, 256, (NZ, H, W)) // 255).astype(np.uint8)
-
-img = vtkImageData()
-img.SetDimensions(W, H, NZ)
-img.SetSpacing(0.7, 0.7, 1.3)
-arr = numpy_to_vtk(vol.ravel(), deep=True)
-arr.SetName("intensity")
-img.GetPointData().SetScalars(arr)
+vol, img = random_test_image(5, W, H, NZ)
 
 ctf = vtkColorTransferFunction()
 ctf.AddRGBPoint(0, 0.0, 0.3, 1.0)

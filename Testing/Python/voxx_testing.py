@@ -60,6 +60,24 @@ def texture_filter_matrix(n):
     return m
 
 
+def random_test_image(seed, w=32, h=32, nz=20, spacing=(0.7, 0.7, 1.3)):
+    """A small uint8 volume (numpy array (nz, h, w)) of products of two uniform draws (mostly dim,
+    some bright) and its vtkImageData (point scalars "intensity", the given spacing)."""
+    import numpy as np
+    from vtkmodules.util.numpy_support import numpy_to_vtk
+    from vtkmodules.vtkCommonDataModel import vtkImageData
+
+    rng = np.random.default_rng(seed)
+    vol = (rng.integers(0, 256, (nz, h, w)) * rng.integers(0, 256, (nz, h, w)) // 255).astype(np.uint8)
+    img = vtkImageData()
+    img.SetDimensions(w, h, nz)
+    img.SetSpacing(*spacing)
+    arr = numpy_to_vtk(vol.ravel(), deep=True)
+    arr.SetName("intensity")
+    img.GetPointData().SetScalars(arr)
+    return vol, img
+
+
 def offscreen_volume(image, colors, opacities, size):
     """vtkVoxxRayCastMapper on `image` in an offscreen window of `size` (w, h), trilinear, the
     colour points [(value, r, g, b)] and opacity points [(value, a)] given, automatic sample
