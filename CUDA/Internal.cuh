@@ -149,11 +149,12 @@ struct Context::Impl
   detail::DeviceBuffer tLimit, outF, out8, counters;
   unsigned char* pinned = nullptr;
   std::size_t pinnedCapacity = 0;
-  cudaEvent_t evStart = nullptr, evStop = nullptr;
+  cudaEvent_t evStart = nullptr, evStop = nullptr, evMid = nullptr; // evMid: after the matrix's kernel 1
 
   // ---- filters (Convolution.cu, Matrix.cu) ---------------------------------------------------
   detail::DeviceBuffer convIn, convOut, convTmp, convWeights; // convolve()
   detail::DeviceBuffer matRegions, matMatrix, matWork;         // intervoxel_matrix()
+  std::size_t matChainCapacity = Context::AutoChainListCapacity; // set_matrix_chain_list_capacity()
 
   Status reserve(detail::DeviceBuffer& b, std::size_t bytes)
   {
@@ -265,7 +266,7 @@ struct Context::Impl
     {
       s = f;
     }
-    for (cudaEvent_t* ev : { &this->evStart, &this->evStop })
+    for (cudaEvent_t* ev : { &this->evStart, &this->evStop, &this->evMid })
     {
       if (*ev)
       {

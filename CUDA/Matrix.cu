@@ -26,14 +26,24 @@
 // is hooked, by compare-and-swap, only under one that precedes it). A set's root is therefore a
 // vertex whenever the set touches one, and otherwise the smallest index of a vertexless loop.
 // Kernel 3 (loop_close_kernel) gives every non-vertex root the vertex bit: the CPU's choice.
+// Every non-vertex end of such a linel is a pointel of degree 2 (a chain pointel), and kernel 1
+// lists those with their two linels' directions (warp-aggregated appends), so the loop pass can
+// work on that list alone (chain_union_kernel, chain_close_kernel): on few regions or Voronoi
+// cells at most a few million entries instead of two passes over a byte per pointel. Where the list would overflow (noisy labels, or a capacity set
+// low) kernels 2 and 3 walk the whole matrix instead; the count, read back after kernel 1, decides. Each
+// warp appends once per ZBatch planes, and stops appending (only counts) once it finds the list
+// full, so overflowing costs few atomics.
+//
+// Kernel 1's warps load the voxels of ZBatch planes at once (that many loads in flight a
+// thread), and a warp whose 32 pointels all lie inside one region skips pointel_bits.
 //
 // The same kernels make the matrix of an 8- or 16-bit label image directly (the twin of
 // voxx::intervoxel_matrix_of_labels): every bit compares two face-adjacent voxels, equal labels
 // there meaning one region, so only the value standing for outside changes (-1 instead of 0).
 //
 // Device memory: the region image (4 bytes a voxel; a label image: 1 or 2), the matrix (1 byte a pointel) and the
-// work buffer (two counters, then the union-find's parent per pointel: 4 bytes a pointel, written
-// only where a pointel has an edge).
+// work buffer (three counters, then the union-find's parent per pointel: 4 bytes a pointel, written
+// only where a pointel has an edge; then the chain list, 8 bytes an entry, by default 1 per 16 pointels).
 #include "Internal.cuh"
 
 #include "CMap/IntervoxelGeometry.h"
@@ -55,6 +65,7 @@ namespace iv = voxx::intervoxel;
 constexpr unsigned FullMask = 0xffffffffu;
 constexpr int RowsPerBlock = 8;       // kernel 1: warps per block, one pointel row each
 constexpr int MaxChunk = 32;          // kernel 1: pointels along z per thread, at most
+constexpr int ZBatch = 4;             // kernel 1: planes whose voxels are loaded together
 constexpr int LoopThreads = 256;      // kernels 2 and 3: threads per block (4 pointels each)
 constexpr std::size_t CountersBytes = 256; // the counters' slot at the start of the work buffer
 constexpr std::uint32_t EdgeBits4 = 0x38383838u; // kEdgeX | kEdgeY | kEdgeZ in each byte of a word
@@ -63,6 +74,7 @@ struct MatrixCounters
 {
   unsigned long long degreeTwoTests;
   unsigned long long loopsClosed;
+  unsigned long long chainPointels; // pointels on edges without a vertex, listed or not
 };
 
 // ---- kernel 1: face, edge and vertex bits ----------------------------------------------------
@@ -75,7 +87,8 @@ template <class T>
 __global__ void __launch_bounds__(32 * RowsPerBlock) matrix_bits_kernel(
   const T* __restrict__ regions, std::int32_t outside, int nx, int ny, int nz, int chunk,
   unsigned long long tilesX, unsigned long long tilesY, std::uint8_t* __restrict__ matrix,
-  std::uint32_t* __restrict__ parent, MatrixCounters* __restrict__ counters)
+  std::uint32_t* __restrict__ parent, unsigned long long* __restrict__ chainList,
+  unsigned long long chainCapacity, MatrixCounters* __restrict__ counters)
 {
   const unsigned long long tile = blockIdx.x;
   const int tx = static_cast<int>(tile % tilesX);
@@ -114,53 +127,114 @@ __global__ void __launch_bounds__(32 * RowsPerBlock) matrix_bits_kernel(
     c0 = at(offA0, inA0, z0 - 1);
     d0 = at(offB0, inB0, z0 - 1);
   }
-  // The next plane's voxels are loaded one iteration ahead, so that their latency overlaps the
-  // bits of the current plane.
-  std::int32_t aNext = at(offA, inA, z0), bNext = at(offB, inB, z0), a0Next = 0, b0Next = 0;
-  if (lane == 0)
-  {
-    a0Next = at(offA0, inA0, z0);
-    b0Next = at(offB0, inB0, z0);
-  }
   const std::size_t plane = static_cast<std::size_t>(PX) * PY;
   std::size_t p = static_cast<std::size_t>(x) +
     static_cast<std::size_t>(PX) * (static_cast<std::size_t>(y) + static_cast<std::size_t>(PY) * z0);
   unsigned long long tests = 0;
-  for (int z = z0; z < z1; ++z, p += plane)
+  unsigned long long unlisted = 0; // chain pointels met after this warp found the list full
+  bool listFull = false;           // the same for the whole warp
+  for (int zb = z0; zb < z1; zb += ZBatch)
   {
-    const std::int32_t a = aNext, b = bNext;
-    const std::int32_t a0Own = a0Next, b0Own = b0Next;
-    if (z + 1 < z1) // the same for the whole warp
+    // The voxels of ZBatch planes are loaded before any is used, so that each thread has that
+    // many loads in flight (planes past z1 read nothing the loop uses).
+    std::int32_t A[ZBatch], B[ZBatch], A0[ZBatch], B0[ZBatch];
+    unsigned chainDirs[ZBatch], chainBallot[ZBatch];
+#pragma unroll
+    for (int k = 0; k < ZBatch; ++k)
     {
-      aNext = at(offA, inA, z + 1);
-      bNext = at(offB, inB, z + 1);
+      A[k] = at(offA, inA, zb + k);
+      B[k] = at(offB, inB, zb + k);
+      A0[k] = B0[k] = 0;
       if (lane == 0)
       {
-        a0Next = at(offA0, inA0, z + 1);
-        b0Next = at(offB0, inB0, z + 1);
+        A0[k] = at(offA0, inA0, zb + k);
+        B0[k] = at(offB0, inB0, zb + k);
       }
     }
-    std::int32_t a0 = __shfl_up_sync(FullMask, a, 1), b0 = __shfl_up_sync(FullMask, b, 1);
-    if (lane == 0)
+#pragma unroll
+    for (int k = 0; k < ZBatch; ++k)
     {
-      a0 = a0Own;
-      b0 = b0Own;
-    }
-    std::int32_t two = 0, degree = 0;
-    std::uint8_t bits = iv::pointel_bits(a, a0, b, b0, c, c0, d, d0, two, degree);
-    if (active)
-    {
-      tests += two; // counted; no test: such a pointel never needs a vertex (see the header)
-      matrix[p] = bits;
-      if (degree != 0)
+      chainDirs[k] = chainBallot[k] = 0;
+      if (zb + k >= z1) // the same for the whole warp
       {
-        parent[p] = static_cast<std::uint32_t>(p);
+        continue;
+      }
+      const std::int32_t a = A[k], b = B[k];
+      std::int32_t a0 = __shfl_up_sync(FullMask, a, 1), b0 = __shfl_up_sync(FullMask, b, 1);
+      if (lane == 0)
+      {
+        a0 = A0[k];
+        b0 = B0[k];
+      }
+      // Inside one region (all eight voxels equal) a pointel has no bit; pointel_bits says so
+      // too, but a warp whose 32 pointels are all such skips its arithmetic.
+      const bool inside = (a == b) & (a == a0) & (a == b0) & (a == c) & (c == d) & (c == c0) & (c == d0);
+      std::uint8_t bits = 0;
+      std::int32_t two = 0, degree = 0;
+      unsigned dirs = 0;
+      if (!inside)
+      {
+        bits = iv::pointel_bits(a, a0, b, b0, c, c0, d, d0, two, degree, &dirs);
+      }
+      // A pointel on an edge without a vertex (degree 2) goes on the chain list (below).
+      const bool chain = active && degree == 2;
+      chainDirs[k] = chain ? dirs : 0u; // a chain pointel has two directions, so never 0
+      chainBallot[k] = __ballot_sync(FullMask, chain);
+      if (active)
+      {
+        const std::size_t pk = p + k * plane;
+        tests += two; // counted; no test: such a pointel never needs a vertex (see the header)
+        matrix[pk] = bits;
+        if (degree != 0)
+        {
+          parent[pk] = static_cast<std::uint32_t>(pk);
+        }
+      }
+      c = a;
+      c0 = a0;
+      d = b;
+      d0 = b0;
+    }
+    // The batch's chain pointels: one append for the warp (one atomic), in plane then lane order.
+    // Once the list is full the warp only counts (the count decides the loop pass and is reported).
+    unsigned batchChains = 0;
+#pragma unroll
+    for (int k = 0; k < ZBatch; ++k)
+    {
+      batchChains += __popc(chainBallot[k]);
+    }
+    if (batchChains) // the same for the whole warp
+    {
+      if (listFull)
+      {
+        unlisted += batchChains;
+      }
+      else
+      {
+        unsigned long long base = 0;
+        if (lane == 0)
+        {
+          base = atomicAdd(&counters->chainPointels, static_cast<unsigned long long>(batchChains));
+        }
+        base = __shfl_sync(FullMask, base, 0);
+        listFull = base + batchChains >= chainCapacity;
+        unsigned long long slot = base;
+#pragma unroll
+        for (int k = 0; k < ZBatch; ++k)
+        {
+          if (chainDirs[k])
+          {
+            const unsigned long long entry = slot + __popc(chainBallot[k] & ((1u << lane) - 1u));
+            if (entry < chainCapacity)
+            {
+              chainList[entry] = (static_cast<unsigned long long>(p + k * plane) << 8) | chainDirs[k];
+            }
+          }
+          slot += __popc(chainBallot[k]);
+        }
       }
     }
-    c = a;
-    c0 = a0;
-    d = b;
-    d0 = b0;
+    p += ZBatch * plane;
   }
   for (int offset = 16; offset > 0; offset >>= 1)
   {
@@ -169,6 +243,10 @@ __global__ void __launch_bounds__(32 * RowsPerBlock) matrix_bits_kernel(
   if (lane == 0 && tests)
   {
     atomicAdd(&counters->degreeTwoTests, tests);
+  }
+  if (lane == 0 && unlisted)
+  {
+    atomicAdd(&counters->chainPointels, unlisted);
   }
 }
 
@@ -316,6 +394,53 @@ __global__ void loop_close_kernel(std::uint8_t* __restrict__ matrix, const std::
   }
 }
 
+// The same two steps on the chain list, one entry a thread: every non-vertex end of a linel that
+// kernel 2 unites is a chain pointel, so uniting each listed pointel with the far ends of its two
+// edge linels, leaving (bits 0-2 of its directions) or arriving (bits 3-5), unites the same
+// linels, hence the same sets and roots; and every listed pointel has edges and no vertex bit.
+__global__ void chain_union_kernel(const std::uint8_t* __restrict__ matrix, std::uint32_t* parent,
+  std::uint32_t strideY, std::uint32_t strideZ, const unsigned long long* __restrict__ chainList,
+  unsigned long long n)
+{
+  const unsigned long long i = static_cast<unsigned long long>(blockIdx.x) * blockDim.x + threadIdx.x;
+  if (i >= n)
+  {
+    return;
+  }
+  const std::uint32_t stride[3] = { 1u, strideY, strideZ };
+  const unsigned long long e = chainList[i];
+  const std::uint32_t q = static_cast<std::uint32_t>(e >> 8);
+  const unsigned dirs = static_cast<unsigned>(e & 0xffu);
+  for (int a = 0; a < 3; ++a)
+  {
+    if (dirs & (1u << a))
+    {
+      unite(parent, matrix, q, q + stride[a]);
+    }
+    if (dirs & (8u << a))
+    {
+      unite(parent, matrix, q, q - stride[a]);
+    }
+  }
+}
+
+__global__ void chain_close_kernel(std::uint8_t* __restrict__ matrix, const std::uint32_t* __restrict__ parent,
+  const unsigned long long* __restrict__ chainList, unsigned long long n, MatrixCounters* __restrict__ counters)
+{
+  const unsigned long long i = static_cast<unsigned long long>(blockIdx.x) * blockDim.x + threadIdx.x;
+  const std::uint32_t q = i < n ? static_cast<std::uint32_t>(chainList[i] >> 8) : 0;
+  const bool closes = i < n && parent[q] == q;
+  if (closes)
+  {
+    matrix[q] = static_cast<std::uint8_t>(matrix[q] | kVertex);
+  }
+  const unsigned closed = __popc(__ballot_sync(FullMask, closes));
+  if ((threadIdx.x & 31) == 0 && closed)
+  {
+    atomicAdd(&counters->loopsClosed, static_cast<unsigned long long>(closed));
+  }
+}
+
 } // namespace
 
 // The pass for voxel values of type T (see matrix_bits_kernel); `what` is the error for a null input.
@@ -358,7 +483,11 @@ Status Context::matrix_pass(const T* regions, std::int32_t outside, const char* 
   const unsigned long long P = PX * PY * PZ;
   const std::size_t voxels = static_cast<std::size_t>(nx) * ny * nz;
   const std::size_t regionBytes = voxels * sizeof(T);
-  const std::size_t workBytes = CountersBytes + P * sizeof(std::uint32_t);
+  // The chain list: as set (set_matrix_chain_list_capacity), else one entry per 16 pointels.
+  const unsigned long long chainCapacity =
+    this->P->matChainCapacity == AutoChainListCapacity ? P / 16 : std::min<unsigned long long>(this->P->matChainCapacity, P);
+  const std::size_t parentBytes = P * sizeof(std::uint32_t);
+  const std::size_t workBytes = CountersBytes + (parentBytes + 7) / 8 * 8 + chainCapacity * sizeof(unsigned long long);
 
   Status s = this->make_current();
   if (!s.ok)
@@ -383,6 +512,9 @@ Status Context::matrix_pass(const T* regions, std::int32_t outside, const char* 
   std::uint8_t* dMatrix = static_cast<std::uint8_t*>(p.matMatrix.ptr);
   MatrixCounters* dCounters = static_cast<MatrixCounters*>(p.matWork.ptr);
   std::uint32_t* dParent = reinterpret_cast<std::uint32_t*>(static_cast<char*>(p.matWork.ptr) + CountersBytes);
+  // After the parents, at a multiple of 8 bytes (CountersBytes and 4 P rounded up).
+  unsigned long long* dChains = reinterpret_cast<unsigned long long*>(
+    static_cast<char*>(p.matWork.ptr) + CountersBytes + (parentBytes + 7) / 8 * 8);
 
   // Kernel 1's tiles: enough z slabs to fill the GPU a few times over, at most MaxChunk planes each.
   int sms = 0;
@@ -401,30 +533,50 @@ Status Context::matrix_pass(const T* regions, std::int32_t outside, const char* 
   }
 
   // Upload.
-  float uploadMs = 0, kernelMs = 0, downloadMs = 0;
+  float uploadMs = 0, kernelMs = 0, bitsMs = 0, downloadMs = 0;
   VOXX_CUDA_CHECK(cudaEventRecord(p.evStart, p.stream));
   VOXX_CUDA_CHECK(cudaMemcpyAsync(dRegions, regions, regionBytes, cudaMemcpyHostToDevice, p.stream));
   VOXX_CUDA_CHECK(cudaEventRecord(p.evStop, p.stream));
   VOXX_CUDA_CHECK(cudaEventSynchronize(p.evStop));
   VOXX_CUDA_CHECK(cudaEventElapsedTime(&uploadMs, p.evStart, p.evStop));
 
-  // The three kernels.
+  // The three kernels. Kernel 1's counters decide, on the host, which loop pass runs: on the chain
+  // list when every chain pointel is on it, else over the whole matrix (one small read-back).
   VOXX_CUDA_CHECK(cudaEventRecord(p.evStart, p.stream));
   VOXX_CUDA_CHECK(cudaMemsetAsync(dCounters, 0, sizeof(MatrixCounters), p.stream));
   matrix_bits_kernel<T><<<static_cast<unsigned int>(tiles), dim3(32, RowsPerBlock), 0, p.stream>>>(
-    dRegions, outside, nx, ny, nz, chunk, tilesX, tilesY, dMatrix, dParent, dCounters);
+    dRegions, outside, nx, ny, nz, chunk, tilesX, tilesY, dMatrix, dParent, dChains, chainCapacity, dCounters);
   VOXX_CUDA_CHECK(cudaGetLastError());
-  loop_union_kernel<<<static_cast<unsigned int>(loopBlocks), LoopThreads, 0, p.stream>>>(
-    dMatrix, dParent, P, static_cast<std::uint32_t>(PX), static_cast<std::uint32_t>(PX * PY));
-  VOXX_CUDA_CHECK(cudaGetLastError());
-  loop_close_kernel<<<static_cast<unsigned int>(loopBlocks), LoopThreads, 0, p.stream>>>(
-    dMatrix, dParent, P, dCounters);
-  VOXX_CUDA_CHECK(cudaGetLastError());
-  VOXX_CUDA_CHECK(cudaEventRecord(p.evStop, p.stream));
-  MatrixCounters counters{ 0, 0 };
+  VOXX_CUDA_CHECK(cudaEventRecord(p.evMid, p.stream));
+  MatrixCounters counters{ 0, 0, 0 };
   VOXX_CUDA_CHECK(cudaMemcpyAsync(&counters, dCounters, sizeof(counters), cudaMemcpyDeviceToHost, p.stream));
   VOXX_CUDA_CHECK(cudaStreamSynchronize(p.stream)); // kernel faults surface here
+  const unsigned long long chains = counters.chainPointels;
+  const bool listed = chains <= chainCapacity;
+  if (listed && chains > 0)
+  {
+    const unsigned long long blocks = (chains + LoopThreads - 1) / LoopThreads; // <= P / 256
+    chain_union_kernel<<<static_cast<unsigned int>(blocks), LoopThreads, 0, p.stream>>>(
+      dMatrix, dParent, static_cast<std::uint32_t>(PX), static_cast<std::uint32_t>(PX * PY), dChains, chains);
+    VOXX_CUDA_CHECK(cudaGetLastError());
+    chain_close_kernel<<<static_cast<unsigned int>(blocks), LoopThreads, 0, p.stream>>>(
+      dMatrix, dParent, dChains, chains, dCounters);
+    VOXX_CUDA_CHECK(cudaGetLastError());
+  }
+  else if (!listed)
+  {
+    loop_union_kernel<<<static_cast<unsigned int>(loopBlocks), LoopThreads, 0, p.stream>>>(
+      dMatrix, dParent, P, static_cast<std::uint32_t>(PX), static_cast<std::uint32_t>(PX * PY));
+    VOXX_CUDA_CHECK(cudaGetLastError());
+    loop_close_kernel<<<static_cast<unsigned int>(loopBlocks), LoopThreads, 0, p.stream>>>(
+      dMatrix, dParent, P, dCounters);
+    VOXX_CUDA_CHECK(cudaGetLastError());
+  }
+  VOXX_CUDA_CHECK(cudaEventRecord(p.evStop, p.stream));
+  VOXX_CUDA_CHECK(cudaMemcpyAsync(&counters, dCounters, sizeof(counters), cudaMemcpyDeviceToHost, p.stream));
+  VOXX_CUDA_CHECK(cudaStreamSynchronize(p.stream));
   VOXX_CUDA_CHECK(cudaEventElapsedTime(&kernelMs, p.evStart, p.evStop));
+  VOXX_CUDA_CHECK(cudaEventElapsedTime(&bitsMs, p.evStart, p.evMid));
 
   // Download.
   VOXX_CUDA_CHECK(cudaEventRecord(p.evStart, p.stream));
@@ -437,12 +589,23 @@ Status Context::matrix_pass(const T* regions, std::int32_t outside, const char* 
   {
     stats->uploadMilliseconds = uploadMs;
     stats->kernelMilliseconds = kernelMs;
+    stats->bitsMilliseconds = bitsMs;
     stats->downloadMilliseconds = downloadMs;
     stats->degreeTwoTests = counters.degreeTwoTests;
     stats->loopsClosed = counters.loopsClosed;
+    stats->chainPointels = counters.chainPointels;
+    stats->chainsListed = listed;
     stats->deviceBytes = regionBytes + P + workBytes;
   }
   return Status::success();
+}
+
+void Context::set_matrix_chain_list_capacity(std::size_t entries)
+{
+  if (this->P) // not a moved-from context
+  {
+    this->P->matChainCapacity = entries;
+  }
 }
 
 Status Context::intervoxel_matrix(const std::int32_t* regions, const int dims[3], std::uint8_t* matrix,

@@ -260,6 +260,7 @@ Status Context::initialize(int device)
   VOXX_CUDA_CHECK(cudaStreamCreateWithFlags(&this->P->stream, cudaStreamNonBlocking));
   VOXX_CUDA_CHECK(cudaEventCreate(&this->P->evStart));
   VOXX_CUDA_CHECK(cudaEventCreate(&this->P->evStop));
+  VOXX_CUDA_CHECK(cudaEventCreate(&this->P->evMid));
   this->P->device = device;
   return Status::success();
 }

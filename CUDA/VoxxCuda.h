@@ -294,6 +294,9 @@ struct MatrixStats
   std::uint64_t degreeTwoTests = 0; // degree-2 pointels off straight runs (counted; they need no test)
   std::uint64_t loopsClosed = 0;    // vertices added to closed chains
   std::size_t deviceBytes = 0;
+  double bitsMilliseconds = 0;       // the first kernel alone (face, edge and vertex bits)
+  std::uint64_t chainPointels = 0;   // pointels on edges without a vertex (degree 2)
+  bool chainsListed = false;         // the loop pass worked on the list of those pointels
 };
 
 class Context
@@ -368,6 +371,14 @@ public:
     MatrixStats* stats = nullptr);
   Status intervoxel_matrix_of_labels(const std::uint8_t* labels, const int dims[3], std::uint8_t* matrix,
     MatrixStats* stats = nullptr);
+
+  // The loop pass of intervoxel_matrix (closing vertexless loops) works on a list of the chain
+  // pointels (on edges, without a vertex) that the first kernel makes, when they all fit on it;
+  // when there are more, it walks the whole matrix instead. Both give the same matrix. The list
+  // holds AutoChainListCapacity: one entry (8 bytes of device memory) per 16 pointels; 0: always
+  // walk the whole matrix. Takes effect at the next call.
+  static constexpr std::size_t AutoChainListCapacity = ~std::size_t(0);
+  void set_matrix_chain_list_capacity(std::size_t entries);
 
   // Frees device buffers and the volume (the stream stays). Returns the first error met.
   Status release();

@@ -19,6 +19,9 @@
 // From the labels (the same uint16 volume, no region image): Context::intervoxel_matrix_of_labels
 // (2 bytes a voxel uploaded instead of 4; "labels_*") and the CPU's intervoxel_matrix_of_labels
 // ("labels_cpu_ms"); "identical" also requires both of their matrices to be the region image's.
+// "gpu_bits_kernel_ms": the first kernel alone; "chain_pointels" and "chains_listed": the loop
+// pass's list (MatrixStats); "gpu_kernel_ms_whole_matrix_loops": the same pass with the list off
+// (Context::set_matrix_chain_list_capacity(0)), its matrix also required to be the CPU's.
 #include "BenchMatrix.h"
 
 #include "VoxxCuda.h"
@@ -186,7 +189,7 @@ std::string bench_matrix_json(const std::vector<int>& sizes, int repeats, int cp
       // GPU: a warm-up call, then `repeats`; `call` runs one pass into `into` with stats `st`.
       struct GpuTimes
       {
-        std::vector<double> kernel, upload, download, e2e;
+        std::vector<double> kernel, bits, upload, download, e2e;
         vc::MatrixStats st;
       };
       auto time_gpu = [&](const char* what, std::vector<std::uint8_t>& into, GpuTimes& t, const auto& call) {
@@ -203,6 +206,7 @@ std::string bench_matrix_json(const std::vector<int>& sizes, int repeats, int cp
           if (r == 0)
             continue;
           t.kernel.push_back(t.st.kernelMilliseconds);
+          t.bits.push_back(t.st.bitsMilliseconds);
           t.upload.push_back(t.st.uploadMilliseconds);
           t.download.push_back(t.st.downloadMilliseconds);
           t.e2e.push_back(e2e);
@@ -229,6 +233,12 @@ std::string bench_matrix_json(const std::vector<int>& sizes, int repeats, int cp
       std::vector<double> cpuMs;
       time_gpu("GPU", gpu, G, [&](std::uint8_t* m, vc::MatrixStats* st) { return ctx.intervoxel_matrix(regions.data(), dims, m, st); });
       time_cpu("CPU", cpu, cpuMs, [&](std::vector<std::uint8_t>& m) { return voxx::compute_intervoxel_matrix(regions.data(), dims, m, opt); });
+      // The loop pass over the whole matrix instead of the chain list (the same matrix).
+      std::vector<std::uint8_t> gpuW(error.empty() ? pointels : 0);
+      GpuTimes W;
+      ctx.set_matrix_chain_list_capacity(0);
+      time_gpu("GPU, loops over the whole matrix", gpuW, W, [&](std::uint8_t* m, vc::MatrixStats* st) { return ctx.intervoxel_matrix(regions.data(), dims, m, st); });
+      ctx.set_matrix_chain_list_capacity(vc::Context::AutoChainListCapacity);
       std::vector<std::int32_t>().swap(regions);
       // The same matrix from the uint16 labels (no region image): GPU, then the CPU's labels way.
       std::vector<std::uint8_t> gpuL(error.empty() ? pointels : 0), cpuFromLabels;
@@ -249,7 +259,7 @@ std::string bench_matrix_json(const std::vector<int>& sizes, int repeats, int cp
       if (error.empty())
       {
         const bool same = cpu.size() == gpu.size() && std::memcmp(cpu.data(), gpu.data(), cpu.size()) == 0 &&
-          gpuL == cpu && cpuFromLabels == cpu;
+          gpuL == cpu && gpuW == cpu && cpuFromLabels == cpu;
         std::size_t differing = 0;
         for (std::size_t i = 0; !same && i < cpu.size(); ++i)
           differing += cpu[i] != gpu[i];
@@ -265,6 +275,9 @@ std::string bench_matrix_json(const std::vector<int>& sizes, int repeats, int cp
           << ", \"cpu_threads\": " << threadsUsed << ", \"cpu_repeats\": " << cpuRepeats
           << ", \"cpu_voxels_per_s\": " << num(voxels / (c * 1e-3), 0) << ", \"cpu_over_gpu_kernel\": " << num(c / k, 2)
           << ", \"identical\": " << (same ? "true" : "false") << ", \"differing_pointels\": " << differing
+          << ", \"gpu_bits_kernel_ms\": " << num(median(G.bits)) << ", \"chain_pointels\": " << st.chainPointels
+          << ", \"chains_listed\": " << (st.chainsListed ? "true" : "false")
+          << ", \"gpu_kernel_ms_whole_matrix_loops\": " << num(median(W.kernel))
           << ", \"degree_two_tests\": " << st.degreeTwoTests << ", \"loops_closed\": " << st.loopsClosed
           << ", \"device_bytes\": " << st.deviceBytes << ", \"floor_bytes_moved\": " << 2 * floorBytes
           << ", \"floor_ms\": " << num(floorMs) << ", \"kernel_over_floor\": " << num(floorMs > 0 ? k / floorMs : NAN, 3)
@@ -272,9 +285,12 @@ std::string bench_matrix_json(const std::vector<int>& sizes, int repeats, int cp
           << ", \"labels_end_to_end_ms\": " << num(median(e2eL)) << ", \"labels_device_bytes\": " << L.st.deviceBytes
           << ", \"labels_cpu_ms\": " << num(median(cpuL))
           << ", \"labels_cpu_ms_all\": " << list(cpuL);
-        std::printf("%-12s %5d %10.3f %10.3f %9.2f %9.2f %9.2f %10.1f %9.1f %6s | labels: kernel %.3f upload %.2f e2e %.2f (regions e2e %.2f) CPU %.1f\n",
+        std::printf("%-12s %5d %10.3f %10.3f %9.2f %9.2f %9.2f %10.1f %9.1f %6s | bits %.3f, %llu chain pointels%s, "
+                    "whole-matrix loops %.3f | labels: kernel %.3f upload %.2f e2e %.2f (regions e2e %.2f) CPU %.1f\n",
           scene, n, floorMs, k, floorMs > 0 ? k / floorMs : 0.0, median(uploadMs), median(downloadMs), c, c / k,
-          same ? "yes" : "NO", median(kernelL), median(uploadL), median(e2eL), median(e2eMs), median(cpuL));
+          same ? "yes" : "NO", median(G.bits), static_cast<unsigned long long>(st.chainPointels),
+          st.chainsListed ? " (listed)" : " (not listed)", median(W.kernel), median(kernelL), median(uploadL),
+          median(e2eL), median(e2eMs), median(cpuL));
       }
       else
         std::printf("%-12s %5d  failed: %s\n", scene, n, error.c_str());

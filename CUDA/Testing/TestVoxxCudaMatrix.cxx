@@ -309,6 +309,7 @@ struct Model
 {
   std::vector<std::uint8_t> matrix;
   std::uint64_t degreeTwoTests = 0, loopsClosed = 0;
+  std::uint64_t chainPointels = 0; // pointels of degree 2 (on edges, no vertex bit from kernel 1)
 };
 
 // What Matrix.cu computes, sequentially: per pointel pointel_bits (the `two` pointels counted,
@@ -340,6 +341,7 @@ Model host_model(const std::vector<std::int32_t>& R, const int dims[3])
         std::int32_t two = 0, degree = 0;
         const std::uint8_t bits = iv::pointel_bits(a, a0, b, b0, c, c0, d, d0, two, degree);
         out.degreeTwoTests += std::uint64_t(two); // counted, not tested (as Matrix.cu)
+        out.chainPointels += degree == 2;
         out.matrix[p] = bits;
         parent[p] = std::uint32_t(p);
       }
@@ -610,8 +612,10 @@ void compare_on_gpu(vc::Context& ctx, const Case& c, vc::MatrixStats* statsOut =
   const Model model = host_model(R, c.dims);
   EXPECT_EQ(st.degreeTwoTests, model.degreeTwoTests);
   EXPECT_EQ(st.loopsClosed, model.loopsClosed);
+  EXPECT_EQ(st.chainPointels, model.chainPointels);
   EXPECT_GE(st.deviceBytes, c.voxels() * 4 + c.pointels());
   EXPECT_GE(st.kernelMilliseconds, 0.0);
+  EXPECT_GE(st.kernelMilliseconds, st.bitsMilliseconds);
   if (statsOut)
     *statsOut = st;
 }
@@ -633,6 +637,47 @@ TEST(CudaMatrix, RandomSmallVolumes)
   compare_on_gpu(ctx, make_case("flat 6x3x1", 6, 3, 1));
   compare_on_gpu(ctx, make_case("line 1x1x11", 1, 1, 11));
   compare_on_gpu(ctx, make_case("row 300x1x1", 300, 1, 1));
+}
+
+// The loop pass on the chain list and on the whole matrix give the same matrix: each case with
+// the list off (capacity 0), one entry short of its chain pointels (the list overflows: whole
+// matrix), exactly as many (the list), and the default.
+TEST(CudaMatrix, LoopPassOnTheChainListAndOnTheWholeMatrix)
+{
+  VOXX_REQUIRE_GPU();
+  vc::Context ctx;
+  std::mt19937 rng(kSeed + 7);
+  std::vector<Case> cases;
+  cases.push_back(disc_between_slabs(24));
+  cases.push_back(torus_across_slabs(40));
+  cases.push_back(balls_on_slabs(rng, 40, 3));
+  cases.push_back(voronoi(rng, 48, 60));
+  cases.push_back(noise(rng, 24, 3));
+  std::uint64_t listed = 0, walked = 0;
+  for (const Case& c : cases)
+  {
+    SCOPED_TRACE(c.name);
+    const Model model = host_model(regions_of(c), c.dims);
+    ASSERT_GT(model.chainPointels, 0u) << "every case has chains";
+    const std::size_t n = static_cast<std::size_t>(model.chainPointels);
+    const std::pair<std::size_t, bool> runs[] = { { 0, false }, { n - 1, false }, { n, true },
+      { vc::Context::AutoChainListCapacity, model.chainPointels <= c.pointels() / 16 } };
+    for (const auto& run : runs)
+    {
+      SCOPED_TRACE("capacity " + std::to_string(run.first));
+      ctx.set_matrix_chain_list_capacity(run.first);
+      vc::MatrixStats st;
+      compare_on_gpu(ctx, c, &st);
+      if (HasFatalFailure())
+        return;
+      EXPECT_EQ(st.chainsListed, run.second);
+      (st.chainsListed ? listed : walked) += 1;
+    }
+  }
+  EXPECT_GE(listed, cases.size());
+  EXPECT_GE(walked, 2 * cases.size());
+  std::printf("[ chains     ] %llu runs on the list, %llu on the whole matrix\n",
+    static_cast<unsigned long long>(listed), static_cast<unsigned long long>(walked));
 }
 
 TEST(CudaMatrix, Blobs)

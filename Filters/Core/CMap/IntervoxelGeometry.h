@@ -59,6 +59,8 @@ namespace intervoxel
 // the pointel's edge degree over its six linels (three leaving along +x, +y, +z, three arriving)
 // is neither 0 nor 2. `two` is set where that degree is 2 and the pointel is not inside a straight
 // run of one edge (those pointels take the exact test, needs_vertex); `degree` is the degree.
+// Where `dirs` is given it gets the pointel's edge linels: bits 0-2 those leaving along +x, +y,
+// +z, bits 3-5 those arriving from -x, -y, -z.
 // Every comparison is between two face-adjacent voxels, so the bits are the same whether the
 // values are region ids or the labels the regions were made from (6-connected components of
 // equal labels: two face-adjacent voxels have equal labels exactly when they share a region).
@@ -68,7 +70,7 @@ namespace intervoxel
 // or labels widened so that the value standing for "outside" is none of theirs.
 template <class T>
 VOXX_HOST_DEVICE static inline std::uint8_t pointel_bits(T a, T a0, T b, T b0, T c, T c0, T d, T d0,
-  std::int32_t& two, std::int32_t& degree)
+  std::int32_t& two, std::int32_t& degree, unsigned* dirs = nullptr)
 {
   static_assert(kFaceX == 1 && kFaceY == 2 && kFaceZ == 4 && kEdgeX == 8 && kEdgeY == 16 &&
       kEdgeZ == 32 && kVertex == 64,
@@ -95,6 +97,10 @@ VOXX_HOST_DEVICE static inline std::uint8_t pointel_bits(T a, T a0, T b, T b0, T
     std::uint8_t(aa | (ab << 1) | (ca << 2) | (ex << 3) | (ey << 4) | (ez << 5) | (vertex << 6));
   two = (deg == 2) & !straight;
   degree = deg;
+  if (dirs)
+  {
+    *dirs = unsigned(ex | (ey << 1) | (ez << 2) | (mx << 3) | (my << 4) | (mz << 5));
+  }
   return bits;
 }
 
