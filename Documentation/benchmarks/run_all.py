@@ -167,41 +167,53 @@ def when(j):
     return "%s, %s cores; %s" % (m.get("cpu", "?"), m.get("cores", "?"), m.get("date", "?"))
 
 
+def newest(paths, keep=lambda j: True):
+    """The newest of the JSON files (by their "date": file names sort by card before date) that
+    `keep` accepts, loaded, and its path; (None, None) when none does."""
+    best = (None, None)
+    for p in paths:
+        j = json.load(open(p))
+        if keep(j) and (best[0] is None or j.get("date", "") > best[0].get("date", "")):
+            best = (j, p)
+    return best
+
+
 def cuda_summary(raycast, filters):
-    """Tables of the newest GPU runs (the last file of each kind, names sort by date and time)."""
+    """Tables of the newest GPU runs: the ray caster's, the newest convolution with at least two
+    sizes and the newest matrix pass (one run may time the matrix alone)."""
     L = []
     if raycast:
-        j = json.load(open(raycast[-1]))
+        j, path = newest(raycast)
         L += ["**Ray casting** (%s, %s, `%s`): %dx%dx%d %s to %dx%d, %d samples per ray; kernel against the "
               "floor (a minimal hardware-filtered texture ray marcher on the same card) and end-to-end frames/s "
               "(kernel, 8-bit conversion, read-back). Targets: kernel <= 1.5x floor, >= 300 frames/s."
-              % (j["device"], j["date"], os.path.basename(raycast[-1]), j["volume"][0], j["volume"][1],
+              % (j["device"], j["date"], os.path.basename(path), j["volume"][0], j["volume"][1],
                  j["volume"][2], j["type"], j["image"][0], j["image"][1], j["samples_per_ray"]), "",
               "| scene | mode | variant | kernel ms | kernel / floor | frames/s |", "|---|---|---|---:|---:|---:|"]
         for r in j["results"]:
             L.append("| %s | %s | %s | %.2f | %.2f | %.0f |" % (r["scene"], r["mode"], r["variant"], r["kernel_ms"],
                                                               r["kernel_over_floor"], r["fps"]))
         L.append("")
-    if filters:
-        j = json.load(open(filters[-1]))
-        L += ["**Filters** (%s, %s, `%s`; CPU: the same host's %d threads; every GPU output identical to the CPU's):"
-              % (j.get("device", "?"), j.get("date", "?"), os.path.basename(filters[-1]), j.get("cpu_threads", 0)), ""]
-        conv = j.get("convolution", {}).get("cases", [])
-        if conv:
+    for what, keep in (("convolution", lambda j: len(j.get("convolution", {}).get("cases", [])) >= 2),
+                       ("matrix", lambda j: any("gpu_kernel_ms" in r for r in j.get("matrix", [])))):
+        j, path = newest(filters, keep)
+        if j is None:
+            continue
+        L += ["**Filters, %s** (%s, %s, `%s`; CPU: the same host's %d threads; every GPU output identical to the CPU's):"
+              % (what, j.get("device", "?"), j.get("date", "?"), os.path.basename(path), j.get("cpu_threads", 0)), ""]
+        if what == "convolution":
             L += ["| %s, %s | GPU kernel ms | x floor | GPU end to end ms | CPU ms |" % (j["convolution"]["kernel"], j["convolution"]["type"]),
                   "|---|---:|---:|---:|---:|"]
-            for r in conv:
+            for r in j["convolution"]["cases"]:
                 L.append("| %d^3 | %.2f | %.1f | %.1f | %.1f |" % (r["n"], r["kernel_ms"], r["kernel_over_floor"],
                                                                   r["end_to_end_ms"], r["cpu_ms"]))
-            L.append("")
-        mat = j.get("matrix", [])
-        if mat:
+        else:
             L += ["| matrix pass | GPU kernel ms | G voxels/s | x floor | CPU ms |", "|---|---:|---:|---:|---:|"]
-            for r in mat:
+            for r in j["matrix"]:
                 if "gpu_kernel_ms" in r:
                     L.append("| %s %d^3 | %.2f | %.1f | %.1f | %.1f |" % (r["scene"], r["n"], r["gpu_kernel_ms"],
                              r["gpu_voxels_per_s"] / 1e9, r["kernel_over_floor"], r["cpu_ms"]))
-            L.append("")
+        L.append("")
     return L
 
 
