@@ -433,6 +433,9 @@ inline void to_8bit(const RayCastParams& P, const float* rgba, int x0, int y0, i
 struct SkipTables
 {
   bool skipComposite = false, skipMaximum = false;
+  // The mean without a range, on integer samples (fast kernel only, FastContext::averageZeros):
+  // visibleBlocks marks the blocks holding a value other than 0.
+  bool skipZeros = false;
   std::vector<std::uint8_t> visibleBlocks; // composite skipping
   std::vector<double> blockMax;            // maximum skipping: per block, per prepared channel
   // Macro blocks of 4³ blocks: their visibility (composite) or maxima (maximum).
@@ -806,7 +809,25 @@ void Renderer::march_fast(detail::FastRayFn fn, const detail::FastContext& ctx, 
   detail::FastRay rays[detail::kRayGroup];
   detail::FastResult results[detail::kRayGroup];
   float* outs[detail::kRayGroup];
+  long zerosOutside[detail::kRayGroup]; // the mean's samples outside the span (averageZeros)
   int grouped = 0;
+  // A single channel's colour for value (maximum, mean), as the general kernel makes it.
+  auto shade = [&](double value, float* out) {
+    const int idx = table_index(ch, value);
+    double a = ch.opacity[idx] * ch.weight;
+    double cr = a * ch.rgb[3 * idx], cg = a * ch.rgb[3 * idx + 1], cb = a * ch.rgb[3 * idx + 2];
+    if (a > 1)
+    {
+      cr /= a;
+      cg /= a;
+      cb /= a;
+      a = 1;
+    }
+    out[0] = float(cr);
+    out[1] = float(cg);
+    out[2] = float(cb);
+    out[3] = float(a);
+  };
   // Maximum: where the last ray of the previous group found its maximum (see FastRay::hint).
   long hint = -1;
   auto flush = [&]() {
@@ -834,24 +855,12 @@ void Renderer::march_fast(detail::FastRayFn fn, const detail::FastContext& ctx, 
       }
       else
       {
-        if (res.count == 0)
+        const long n = res.count + zerosOutside[i];
+        if (n == 0)
           continue;
-        value = res.sum / double(res.count);
+        value = res.sum / double(n);
       }
-      const int idx = table_index(ch, value);
-      double a = ch.opacity[idx] * ch.weight;
-      double cr = a * ch.rgb[3 * idx], cg = a * ch.rgb[3 * idx + 1], cb = a * ch.rgb[3 * idx + 2];
-      if (a > 1)
-      {
-        cr /= a;
-        cg /= a;
-        cb /= a;
-        a = 1;
-      }
-      out[0] = float(cr);
-      out[1] = float(cg);
-      out[2] = float(cb);
-      out[3] = float(a);
+      shade(value, out);
     }
     if (mode == BlendMode::Maximum)
       hint = results[grouped - 1].argChunk;
@@ -889,14 +898,17 @@ void Renderer::march_fast(detail::FastRayFn fn, const detail::FastContext& ctx, 
         if (!(sp[0] <= sp[1]) || kFirst > kLast)
         {
           // The ray meets no block that must be sampled: nothing to see (composite: no
-          // opacity; maximum: every value below the lowest of nonzero opacity). The pixel
-          // stays 0.
+          // opacity; maximum: every value below the lowest of nonzero opacity; the mean over a
+          // range: no sample in it). The pixel stays 0. The mean of zeros (averageZeros) is 0.
           counters.skipped += std::uint64_t(g.kLast + 1);
           ++counters.culled;
+          if (ctx.averageZeros)
+            shade(0.0 / double(g.kLast + 1), out);
           continue;
         }
         counters.skipped += std::uint64_t(kFirst + (g.kLast - kLast));
       }
+      zerosOutside[grouped] = ctx.averageZeros ? kFirst + (g.kLast - kLast) : 0;
       detail::FastRay& ray = rays[grouped];
       ray.hint = hint;
       for (int a = 0; a < 3; ++a)
@@ -1105,9 +1117,14 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
         if (used)
           ranges[c].push_back(ValueInterval{ P.averageRange[0], P.averageRange[1] });
       }
+    // The mean without a range on integer samples of one channel: the blocks all of whose values
+    // are 0 hold only samples that are exactly 0, which the fast kernel counts without taking.
+    const ScalarType ty = volume.type;
+    const bool averageZeros = P.blend == BlendMode::Average && !averageRange && active.size() == 1 &&
+      ty != ScalarType::Float32 && ty != ScalarType::Float64;
     // Everything the tables below depend on besides the grid: the blend mode, the channels'
     // components and table ranges, and where their opacities are nonzero (or the average range).
-    std::vector<double> signature{ double(int(P.blend)), averageRange ? 1.0 : 0.0 };
+    std::vector<double> signature{ double(int(P.blend)), averageRange ? 1.0 : (averageZeros ? 2.0 : 0.0) };
     for (const ChannelTransfer& ch : active)
     {
       signature.insert(signature.end(), { double(ch.component), ch.rangeMin, ch.rangeMax, double(ch.opacity.size()) });
@@ -1162,6 +1179,15 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
           for (int bi = 0; bi < R.bdx; ++bi)
             if (T.visibleBlocks[(std::size_t(bk) * R.bdy + bj) * R.bdx + bi])
               T.macroVisible[(std::size_t(bk >> 2) * R.mdy + (bj >> 2)) * R.mdx + (bi >> 2)] = 1;
+    }
+    else if (!reuse && averageZeros)
+    {
+      const std::size_t nb = grid->block_count();
+      const int comp = active.front().component;
+      T.visibleBlocks.resize(nb);
+      for (std::size_t b = 0; b < nb; ++b)
+        T.visibleBlocks[b] = grid->min(b, comp) == 0 && grid->max(b, comp) == 0 ? 0 : 1;
+      T.skipZeros = true;
     }
     else if (!reuse && P.blend == BlendMode::Maximum)
     {
@@ -1295,9 +1321,10 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
     }
     std::vector<float> spans;
     SkipTables& T = *R.tables;
-    if (grid && (T.skipComposite || T.skipMaximum))
+    if (grid && (T.skipComposite || T.skipMaximum || T.skipZeros))
     {
-      ctx.skip = T.skipComposite ? 1 : 2;
+      ctx.skip = T.skipComposite || T.skipZeros ? 1 : 2;
+      ctx.averageZeros = T.skipZeros;
       ctx.shift = R.shift;
       ctx.bdx = R.bdx;
       ctx.bdy = R.bdy;
@@ -1313,7 +1340,7 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
         // nonzero opacity (widened by a hair, as for composite): a ray whose maximum stays
         // there is black whatever that maximum is.
         T.empty.assign(nb, 0);
-        if (T.skipComposite)
+        if (T.skipComposite || T.skipZeros)
         {
           for (std::size_t b = 0; b < nb; ++b)
             T.empty[b] = T.visibleBlocks[b] ? 0 : 1;
@@ -1355,8 +1382,18 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
       }
       // Composite with no empty block at all (dense data): nothing to skip, and the test per
       // chunk would only cost time. (The maximum still skips blocks below the running maximum.)
-      if (T.skipComposite && T.needed == nb)
+      // The mean skips zeros only where most blocks hold nothing else: its skipping kernel (AVX2)
+      // takes about 3 times as long a sample as the AVX-512 mean, which samples everything, and
+      // 2 times as long as the AVX2 mean without the chunk test (the thresholded sparse scene,
+      // voxx-bench-raycast-core --scene masked, 24 % of its blocks holding a nonzero value:
+      // 57 ms against 52 on AVX-512 and 79 on AVX2, 2 threads on a Zen 5). So: at most 1/8 of
+      // the blocks to sample on an AVX-512 CPU, at most half elsewhere.
+      const std::size_t zeroLimit = onAvx512 ? nb / 8 : nb / 2;
+      if ((T.skipComposite && T.needed == nb) || (T.skipZeros && T.needed > zeroLimit))
+      {
         ctx.skip = 0;
+        ctx.averageZeros = false;
+      }
       ctx.anyEmpty = T.needed < nb;
       // The octants of the ray directions: d is affine in the pixel coordinates, so each of its
       // components takes its extreme values at the image's corners. Rounding may still give a

@@ -107,6 +107,9 @@ struct FastContext
   // Average: only samples in [averageLo, averageHi] count (RayCastParams::averageRange).
   bool averageRange = false;
   float averageLo = 0, averageHi = 0;
+  // Average without a range, on integer samples: the empty blocks are those whose every value
+  // is 0, where every sample is exactly 0; the samples passed over there count, adding nothing.
+  bool averageZeros = false;
 };
 
 // Marches `count` rays (1 to kRayGroup) in turn; each gets the result it would get alone.
@@ -897,6 +900,7 @@ struct AverageMarch
   long k = 0, kEnd = 0;
   F sum;
   I count;
+  long zeros = 0; // samples passed over that count as 0 (FastContext::averageZeros)
 
   // The lanes of `ok` whose samples lie in the average range (all of them without a range).
   static I in_range(const detail::FastContext& c, F v, I ok)
@@ -914,6 +918,7 @@ struct AverageMarch
     kEnd = r.kLast + 1;
     sum = B::set1(0.f);
     count = B::set1i(0);
+    zeros = 0;
     if (!c.skip && k < kEnd)
       n.samples += std::uint64_t(kEnd - k);
     return k < kEnd;
@@ -926,7 +931,9 @@ struct AverageMarch
       // With an average range: chunks whose samples all lie in blocks that hold no value in
       // the range add nothing and are passed over (deep in such space, jumped), one chunk a
       // step; chunks start at multiples of 8 as without skipping, so every lane sums the same
-      // samples in the same order and the image is the same bit for bit.
+      // samples in the same order and the image is the same bit for bit. Without a range
+      // (averageZeros) the blocks passed over hold only zeros: their samples, exactly 0, would
+      // each add +0 to a lane's sum (which never changes it) and count one, so they are counted.
       const I ks = B::addi(B::set1i(std::int32_t(k)), B::iota());
       const I live = B::lt(ks, B::set1i(std::int32_t(kEnd)));
       const Cells<B> q = cells8<B>(c, r, ks);
@@ -935,7 +942,10 @@ struct AverageMarch
       if (chunk_empty<B>(r.dist, block8<B>(c, q), live, minDist))
       {
         n.skipped += std::uint64_t(lanes);
-        k = past_empty(c, r, k + 8, kEnd, minDist, n);
+        const long next = past_empty(c, r, k + 8, kEnd, minDist, n);
+        if (c.averageZeros)
+          zeros += (next < kEnd ? next : kEnd) - k;
+        k = next;
         return k < kEnd;
       }
       const F v = interpolate8<B, T, false>(c, q);
@@ -983,7 +993,7 @@ struct AverageMarch
       cnt += cn[l];
     }
     res.sum = total;
-    res.count = cnt;
+    res.count = cnt + zeros;
   }
 };
 

@@ -3,16 +3,19 @@
 // own changes on a shared machine, where the whole-mapper benchmark (voxx-bench-raycast, driven by
 // Documentation/benchmarks/raycast/run_raycast_benchmark.py) is the one that compares mappers.
 //
-//   voxx-bench-raycast-core [--scene sparse|dense] [--blend composite|maximum|average] [--sample-distance 1]
+//   voxx-bench-raycast-core [--scene sparse|masked|dense] [--blend composite|maximum|average] [--sample-distance 1]
 //       [--size 512] [--frames 8] [--threads 1] [--block-size 4]
-//       [--no-cache] [--average-range LO,HI] [--no-avx512] [--gathers auto|instructions|loads]
+//       [--no-cache] [--no-skipping] [--average-range LO,HI] [--no-avx512] [--gathers auto|instructions|loads]
 //
 // --no-avx512 keeps the mean on the AVX2 kernel where the CPU has AVX-512 (RayCastParams::avx512)
 // and --gathers chooses how the SIMD kernels read (RayCastParams::gathers), for side-by-side
 // comparisons; "kernel" in the output names the code that marched the rays.
 //
+// --no-skipping turns empty-space skipping off (RayCastParams::emptySpaceSkipping).
+//
 // The sparse scene of voxx-bench-raycast (RayCastScenes.h) and its transfer function (a ramp
-// from 30; opacity 0.4 at 255 in composite, 1 otherwise), or with --scene dense its 512³ uint16
+// from 30; opacity 0.4 at 255 in composite, 1 otherwise); --scene masked: the same with the
+// background (every value below 16) set to 0, as a thresholded stack; or with --scene dense its 512³ uint16
 // phantom and an opacity ramp like its (0.001 - 0.004 - 0.03 over 0 - 30000 - 65535 in composite,
 // 0.3 - 0.6 - 1 otherwise; block size 8 as the mapper chooses there), a pinhole camera like the VTK
 // benchmark's (reset to the bounding sphere, elevation 20, view angle 30 / 1.4) orbiting 360
@@ -55,8 +58,8 @@ double median(std::vector<double> v)
 int usage(const char* argv0)
 {
   std::fprintf(stderr,
-    "usage: %s [--scene sparse|dense] [--blend composite|maximum|average] [--sample-distance 1] [--size 512] [--frames 8] "
-    "[--threads 1] [--block-size 4] [--no-cache] [--average-range LO,HI] [--no-avx512]\n"
+    "usage: %s [--scene sparse|masked|dense] [--blend composite|maximum|average] [--sample-distance 1] [--size 512] [--frames 8] "
+    "[--threads 1] [--block-size 4] [--no-cache] [--no-skipping] [--average-range LO,HI] [--no-avx512]\n"
     "       [--gathers auto|instructions|loads]\n",
     argv0);
   return 1;
@@ -68,7 +71,7 @@ int main(int argc, char** argv)
   std::string blend = "composite", scene = "sparse";
   double sd = 1.0;
   bool useCache = true; // a RayCastCache across frames, as the mapper keeps one per volume
-  bool avx512 = true, blockSizeGiven = false;
+  bool avx512 = true, blockSizeGiven = false, skipping = true;
   voxx::RayCastParams::Gathers gathers = voxx::RayCastParams::Gathers::Auto;
   int size = 512, frames = 8, threads = 1, blockSize = 4; // the mapper's automatic choice for 256^3
   std::array<double, 2> averageRange{ -std::numeric_limits<double>::infinity(),
@@ -84,6 +87,11 @@ int main(int argc, char** argv)
     if (a == "--no-avx512")
     {
       avx512 = false;
+      continue;
+    }
+    if (a == "--no-skipping")
+    {
+      skipping = false;
       continue;
     }
     if (i + 1 >= argc)
@@ -126,7 +134,7 @@ int main(int argc, char** argv)
     else
       return usage(argv[0]);
   }
-  if ((blend != "composite" && blend != "maximum" && blend != "average") || (scene != "sparse" && scene != "dense") ||
+  if ((blend != "composite" && blend != "maximum" && blend != "average") || (scene != "sparse" && scene != "masked" && scene != "dense") ||
     !(sd > 0) || size < 1 || size > 8192 ||
     frames < 1 || threads < 0 || blockSize < 1 || blockSize > 256)
     return usage(argv[0]);
@@ -139,6 +147,9 @@ int main(int argc, char** argv)
     denseVol = voxx_bench::dense_phantom(n);
   else
     sparseVol = voxx_bench::sparse_nuclei(n);
+  if (scene == "masked")
+    for (std::uint8_t& v : sparseVol)
+      v = v < 16 ? 0 : v;
   const voxx::VolumeView view = dense ? voxx::make_volume_view(denseVol.data(), n, n, n)
                                       : voxx::make_volume_view(sparseVol.data(), n, n, n);
   voxx::BlockMinMaxGrid grid;
@@ -156,6 +167,7 @@ int main(int argc, char** argv)
   voxx::RayCastCache cache;
   P.cache = useCache ? &cache : nullptr;
   P.avx512 = avx512;
+  P.emptySpaceSkipping = skipping;
   P.gathers = gathers;
   P.blend = blend == "maximum" ? voxx::BlendMode::Maximum
                                : (blend == "average" ? voxx::BlendMode::Average : voxx::BlendMode::Composite);

@@ -368,7 +368,10 @@ TEST(RayCaster, SkippingAndThreadsDoNotChangeTheImage)
     }
     else
     {
-      EXPECT_EQ(s1.samples, s0.samples) << "the mean needs every sample";
+      // The mean may pass over the blocks of zeros (where few blocks hold anything else, see
+      // MeanPassesOverBlocksOfZerosBitExact), counting their samples; none is lost.
+      EXPECT_LE(s1.samples, s0.samples);
+      EXPECT_EQ(s1.samples + s1.samplesSkipped, s0.samples);
     }
   }
 }
@@ -1002,6 +1005,94 @@ RayCastParams pinhole(const V3d& eye, const V3d& target, int W, int H, double fo
   const V3d up = std::abs(f[1]) < 0.9 * l ? V3d{ 0, 1, 0 } : V3d{ 1, 0, 0 };
   EXPECT_TRUE(set_pinhole_camera(p, eye, target, up, fov, nearD, farD));
   return p;
+}
+
+// A few small blobs of values in [lo, hi] (signed where lo < 0) in zeros, in the type T: almost
+// every block holds only zeros.
+template <typename T>
+std::vector<T> blobs_in_zeros(int nx, int ny, int nz, double lo, double hi, unsigned seed)
+{
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<T> v(std::size_t(nx) * ny * nz, T(0));
+  for (int b = 0; b < 3; ++b)
+  {
+    const int cx = 3 + int(u(rng) * (nx - 6)), cy = 3 + int(u(rng) * (ny - 6)), cz = 3 + int(u(rng) * (nz - 6));
+    for (int z = cz - 2; z <= cz + 2; ++z)
+      for (int y = cy - 2; y <= cy + 2; ++y)
+        for (int x = cx - 2; x <= cx + 2; ++x)
+          v[(std::size_t(z) * ny + y) * nx + x] = T(std::lround(lo + u(rng) * (hi - lo)));
+  }
+  return v;
+}
+
+// The mean without a range on integer samples passes over the blocks that hold only zeros and
+// counts their samples (every one exactly 0): the same image bit for bit as without skipping,
+// on every kernel, for the rays that are culled whole (their pixel is the colour of 0, here
+// visible) and those cut to their span; fewer samples taken, none lost from the count. Float
+// volumes (NaN would not count) sample everything.
+template <typename T>
+void check_mean_over_zeros(double lo, double hi, bool skips)
+{
+  SCOPED_TRACE(scalar_type_name(scalar_type_of<T>()));
+  const int nx = 61, ny = 50, nz = 67;
+  const std::vector<T> vol = blobs_in_zeros<T>(nx, ny, nz, lo, hi, 17);
+  const VolumeView view = make_volume_view(vol.data(), nx, ny, nz);
+  BlockMinMaxGrid grid;
+  ASSERT_EQ(grid.build(view), BlockMinMaxGrid::Status::Ok);
+  const V3d c = { 0.5 * (nx - 1), 0.5 * (ny - 1), 0.5 * (nz - 1) };
+  std::vector<RayCastParams> views;
+  views.push_back(oblique_perspective(nx, ny, nz, 45, 38));
+  views.push_back(pinhole({ c[0] + 40, c[1] - 70, c[2] - 140 }, c, 41, 37, 30, 1.0, 400.0));
+  std::uint64_t culled[2][3] = {};
+  for (std::size_t vi = 0; vi < views.size(); ++vi)
+    for (bool zeroVisible : { true, false })
+      for (int path = 0; path < 3; ++path) // portable, AVX2, AVX-512 where there is one
+      {
+        SCOPED_TRACE("view " + std::to_string(vi) + " zero visible " + std::to_string(zeroVisible) + " path " +
+          std::to_string(path));
+        RayCastParams p = views[vi];
+        p.blend = BlendMode::Average;
+        p.sampleDistance = 0.6;
+        ChannelTransfer t = ramp(0, lo, hi, 1.0);
+        if (zeroVisible)
+          for (float& o : t.opacity)
+            o = std::max(o, 0.25f); // the mean of zeros (a culled ray) gets a colour
+        p.channels = { t };
+        p.simd = path > 0;
+        p.avx512 = path == 2;
+        p.threads = 1 + path % 2;
+        const std::size_t n = std::size_t(p.width) * p.height * 4;
+        std::vector<float> ref(n, -1.f), img(n, -2.f);
+        RayCastStats s0, s1;
+        std::string err;
+        p.emptySpaceSkipping = false;
+        ASSERT_TRUE(ray_cast(view, p, &grid, ref.data(), &s0, err)) << err;
+        p.emptySpaceSkipping = true;
+        ASSERT_TRUE(ray_cast(view, p, &grid, img.data(), &s1, err)) << err;
+        EXPECT_EQ(std::memcmp(img.data(), ref.data(), n * sizeof(float)), 0) << s1.kernel;
+        EXPECT_EQ(s1.samples + s1.samplesSkipped, s0.samples);
+        if (skips)
+        {
+          // Culled rays, of which zeroVisible's pixels must have the colour of 0 to equal ref.
+          EXPECT_LT(s1.samples, s0.samples / 4) << s1.kernel << ": the zeros should be passed over";
+          culled[zeroVisible][path] += s1.raysCulled;
+        }
+        else
+          EXPECT_EQ(s1.samples, s0.samples);
+      }
+  for (int v = 0; v < 2 && skips; ++v)
+    for (int path = 0; path < 3; ++path)
+      EXPECT_GT(culled[v][path], 0u) << "some rays meet no nonzero block (path " << path << ")";
+}
+
+TEST(RayCaster, MeanPassesOverBlocksOfZerosBitExact)
+{
+  check_mean_over_zeros<std::uint8_t>(10, 255, true);
+  check_mean_over_zeros<std::uint16_t>(100, 60000, true);
+  check_mean_over_zeros<std::int16_t>(-3000, 3000, true);
+  check_mean_over_zeros<std::int16_t>(-3000, -10, true); // blocks of zeros and negatives: max 0
+  check_mean_over_zeros<float>(-2, 5, false);
 }
 
 template <typename T>
