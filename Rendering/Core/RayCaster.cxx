@@ -452,12 +452,49 @@ struct SkipTables
 
 } // namespace
 
+namespace
+{
+// Whether the fast kernel can march a volume of this shape under P (one component and one
+// channel aside): linear interpolation, no cropping, at least 2 voxels along each axis, and
+// sample indices that stay exact in single precision (and in 32 bits): at most 2^23 samples per
+// ray, bounded by the world diagonal of the box over the sample distance.
+bool fast_kernel_can_march(const VolumeView& volume, const RayCastParams& P)
+{
+  if (P.interpolation != Interpolation::Linear || P.cropping || volume.dims[0] < 2 || volume.dims[1] < 2 ||
+    volume.dims[2] < 2 || volume.voxel_count() >= (std::size_t(1) << 31) - 16 ||
+    !detail::fast_ray_scalar(volume.type, P.blend))
+    return false;
+  double m2 = 0;
+  for (double m : P.indexToWorld)
+    m2 += m * m;
+  const double diag = std::sqrt(m2) * std::sqrt(double(volume.dims[0]) * volume.dims[0] +
+    double(volume.dims[1]) * volume.dims[1] + double(volume.dims[2]) * volume.dims[2]);
+  return diag / P.sampleDistance < double(1 << 23);
+}
+
+// One component of a volume of several, copied out contiguously, with its own block grid, for
+// the per-channel passes of the maximum and the mean (ray_cast_channels); kept in the cache
+// while the volume's grid is the same build.
+struct ComponentCopy
+{
+  const void* data = nullptr;
+  std::array<int, 3> dims{};
+  int components = 0, component = -1, blockSize = 0;
+  ScalarType type = ScalarType::UInt8;
+  std::uint64_t gridSerial = 0;
+  std::vector<unsigned char> bytes;
+  BlockMinMaxGrid grid;
+  RayCastCache cache; // the channel pass's own tables
+};
+} // namespace
+
 struct RayCastCache::State
 {
   std::uint64_t serial = 0; // of the grid the tables come from; 0: none (no grid has serial 0)
   std::vector<double> signature;
   SkipTables tables;
   std::uint64_t hits = 0, misses = 0;
+  std::vector<std::unique_ptr<ComponentCopy>> components; // see ray_cast_channels
 };
 
 RayCastCache::RayCastCache()
@@ -469,6 +506,7 @@ void RayCastCache::clear()
 {
   this->S->serial = 0;
   this->S->tables = SkipTables();
+  this->S->components.clear();
 }
 std::uint64_t RayCastCache::hits() const
 {
@@ -1014,6 +1052,124 @@ VisibleRanges visible_ranges(const std::vector<ChannelTransfer>& channels, int c
   return ranges;
 }
 
+namespace
+{
+// The maximum and the mean of several components: each channel's value depends on its own
+// component alone, so each channel is marched on its own by the fast kernel, over a contiguous
+// copy of its component with a block grid of its own (the same block size), and the colours
+// are added as the general loop adds them (opacity × weight and premultiplied colour per
+// channel, the sum's colour divided by its opacity where that passes 1). With every weight at
+// most 1 a channel's own colour is that sum's term (its opacity never passes 1 alone). The
+// images agree with the general loop's within the fast kernel's single precision.
+bool ray_cast_channels(const VolumeView& volume, const RayCastParams& P, const BlockMinMaxGrid* grid,
+  float* rgba, RayCastStats& st, std::string& error)
+{
+  const std::size_t pixels = std::size_t(P.width) * P.height;
+  const std::size_t es = scalar_type_size(volume.type);
+  const std::size_t voxels = volume.voxel_count();
+  const bool skipping = grid && P.emptySpaceSkipping && !grid->empty();
+  std::vector<float> part(pixels * 4);
+  bool first = true;
+  for (const ChannelTransfer& ch : P.channels)
+  {
+    if (!(ch.weight > 0))
+      continue;
+    // The copy: from the cache where it is of this volume, component and grid build (the
+    // mapper builds a new grid whenever the data change); made here otherwise.
+    ComponentCopy local;
+    ComponentCopy* cc = &local;
+    if (P.cache && skipping)
+    {
+      auto& list = P.cache->state().components;
+      cc = nullptr;
+      for (auto& c : list)
+        if (c->component == ch.component)
+          cc = c.get();
+      if (!cc)
+      {
+        list.push_back(std::make_unique<ComponentCopy>());
+        cc = list.back().get();
+      }
+    }
+    const std::array<int, 3> dims{ volume.dims[0], volume.dims[1], volume.dims[2] };
+    const bool same = cc->data == volume.data && cc->dims == dims && cc->components == volume.components &&
+      cc->component == ch.component && cc->type == volume.type && cc->gridSerial == (skipping ? grid->serial() : 0) &&
+      cc->blockSize == (skipping ? grid->block_size() : 0) && !cc->bytes.empty();
+    if (!same)
+    {
+      cc->bytes.resize(voxels * es);
+      const unsigned char* src = static_cast<const unsigned char*>(volume.data) + std::size_t(ch.component) * es;
+      const std::size_t stride = std::size_t(volume.components) * es;
+      for (std::size_t i = 0; i < voxels; ++i)
+        std::memcpy(&cc->bytes[i * es], src + i * stride, es);
+      cc->data = volume.data;
+      cc->dims = dims;
+      cc->components = volume.components;
+      cc->component = ch.component;
+      cc->type = volume.type;
+      cc->gridSerial = skipping ? grid->serial() : 0;
+      cc->blockSize = skipping ? grid->block_size() : 0;
+      cc->cache.clear();
+      if (skipping)
+      {
+        BlockMinMaxGrid::Options o;
+        o.blockSize = grid->block_size();
+        o.maxThreads = P.threads;
+        VolumeView v = volume;
+        v.data = cc->bytes.data();
+        v.components = 1;
+        if (cc->grid.build(v, o) != BlockMinMaxGrid::Status::Ok)
+        {
+          error = "ray_cast: the block grid of component " + std::to_string(ch.component) + ": " + cc->grid.error();
+          cc->bytes.clear();
+          return false;
+        }
+      }
+    }
+    VolumeView v = volume;
+    v.data = cc->bytes.data();
+    v.components = 1;
+    RayCastParams q = P;
+    q.channels = { ch };
+    q.channels[0].component = 0;
+    q.rgba8 = nullptr;
+    q.cache = &cc->cache;
+    RayCastStats s;
+    if (!ray_cast(v, q, skipping ? &cc->grid : nullptr, part.data(), &s, error))
+      return false;
+    for (std::size_t i = 0; i < pixels * 4; ++i)
+      rgba[i] += part[i];
+    // As the general loop counts them, a sample position once for every channel: the positions
+    // the busiest pass took (samples + skipped is the same in every pass); culled, the rays the
+    // least culling pass left out (those no pass cast are at most as many).
+    if (first || s.samples > st.samples)
+    {
+      st.samples = s.samples;
+      st.samplesSkipped = s.samplesSkipped;
+    }
+    st.rays = first ? s.rays : st.rays;
+    st.raysCulled = first ? s.raysCulled : std::min(st.raysCulled, s.raysCulled);
+    st.raysTerminatedEarly = 0; // no termination in the maximum and the mean
+    st.threads = s.threads;
+    st.kernel = s.kernel;
+    first = false;
+  }
+  for (std::size_t i = 0; i < pixels; ++i)
+  {
+    float* o = rgba + 4 * i;
+    if (o[3] > 1.f)
+    {
+      o[0] /= o[3];
+      o[1] /= o[3];
+      o[2] /= o[3];
+      o[3] = 1.f;
+    }
+  }
+  to_8bit(P, rgba, 0, 0, P.width, P.height);
+  return true;
+}
+} // namespace
+
 bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMaxGrid* grid,
   float* rgba, RayCastStats* stats, std::string& error)
 {
@@ -1083,6 +1239,14 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
   if (R.channels.empty())
   {
     return true; // every weight 0: nothing to see, a defined (empty) image
+  }
+  // The maximum and the mean of several components: a fast-kernel pass per channel (see
+  // ray_cast_channels), where the fast kernel can march the volume and no weight passes 1.
+  if (P.channelPasses && volume.components > 1 && (P.blend == BlendMode::Maximum || P.blend == BlendMode::Average) &&
+    fast_kernel_can_march(volume, P) &&
+    std::all_of(P.channels.begin(), P.channels.end(), [](const ChannelTransfer& c) { return !(c.weight > 1); }))
+  {
+    return ray_cast_channels(volume, P, grid, rgba, st, error);
   }
   SkipTables localTables;
   R.tables = &localTables;
@@ -1222,18 +1386,7 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
   detail::FastRayFn fast = nullptr;
   const char* kernel = "general";
   bool onAvx512 = false;
-  const bool fastApplies = P.interpolation == Interpolation::Linear && volume.components == 1 &&
-    R.channels.size() == 1 && !P.cropping && volume.dims[0] >= 2 && volume.dims[1] >= 2 && volume.dims[2] >= 2 &&
-    volume.voxel_count() < (std::size_t(1) << 31) - 16 && [&] {
-      // Sample indices must stay exact in single precision (and in 32 bits): at most 2^23
-      // samples per ray, bounded by the world diagonal of the box over the sample distance.
-      double m2 = 0;
-      for (double m : P.indexToWorld)
-        m2 += m * m;
-      const double diag = std::sqrt(m2) * std::sqrt(double(volume.dims[0]) * volume.dims[0] +
-        double(volume.dims[1]) * volume.dims[1] + double(volume.dims[2]) * volume.dims[2]);
-      return diag / P.sampleDistance < double(1 << 23);
-    }();
+  const bool fastApplies = volume.components == 1 && R.channels.size() == 1 && fast_kernel_can_march(volume, P);
 #if defined(VOXX_HAVE_AVX2_KERNEL)
   // Plain loads read the same values as gathers (RayCastParams::gathers), faster on AMD CPUs.
   const bool loads = P.gathers == RayCastParams::Gathers::Loads ||

@@ -120,6 +120,12 @@ struct RayCastParams
   // With simd: the mean without skipping on AVX-512 where the CPU has it (two rays a register;
   // the same image bit for bit); false keeps it on AVX2 (for tests and comparisons).
   bool avx512 = true;
+  // The maximum and the mean of a volume of several components: march each channel on its own
+  // with the fast kernel, over a contiguous copy of its component (kept in `cache`), and add the
+  // channels' colours. The image agrees with the general double-precision loop's within single
+  // precision; false forces that loop (for tests and comparisons). Used where the fast kernel
+  // can march the volume (trilinear, no cropping) and no channel weight passes 1.
+  bool channelPasses = true;
   // How the AVX2 and AVX-512 kernels read voxels and table entries: the CPU's gather
   // instructions, or one plain load a lane put together in a register (the composite's table
   // entries one 16-byte load each). The values, and so the image, are the same either way; only
@@ -153,7 +159,8 @@ struct RayCastStats
   std::uint64_t raysCulled = 0;
   int threads = 0;
   // The code that marched the rays: "avx512" (the mean without skipping), "avx2", "portable"
-  // (the fast kernel's) or "general" (double precision: several channels, cropping, nearest);
+  // (the fast kernel's; with several components in the maximum and the mean, the last channel
+  // pass's) or "general" (double precision: several channels in composite, cropping, nearest);
   // "+loads" after the first two where they read with plain loads (RayCastParams::gathers).
   const char* kernel = "";
 };

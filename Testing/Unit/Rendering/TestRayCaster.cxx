@@ -1095,6 +1095,123 @@ TEST(RayCaster, MeanPassesOverBlocksOfZerosBitExact)
   check_mean_over_zeros<float>(-2, 5, false);
 }
 
+// Several components in the maximum and the mean: the per-channel fast passes against the
+// general double-precision loop (RayCastParams::channelPasses = false), within single precision
+// (1e-4 per channel; 0.5/255 on float data, a table bin), for 2 and 3 components of every fast sample type (float with NaN and
+// infinities), with a channel of weight 0 and one sharing another's component, skipping on and
+// off, the mean with and without a range; one cache kept across frames, data changed in place
+// with a new grid (the copies must follow), and the 8-bit image.
+template <typename T>
+void check_channel_passes(double lo, double hi)
+{
+  SCOPED_TRACE(scalar_type_name(scalar_type_of<T>()));
+  const int nx = 37, ny = 29, nz = 41;
+  for (int nc : { 2, 3 })
+  {
+    std::vector<T> vol(std::size_t(nx) * ny * nz * nc);
+    for (int c = 0; c < nc; ++c)
+    {
+      const std::vector<T> one = blob_volume<T>(nx, ny, nz, lo, hi, unsigned(7 + 3 * c));
+      for (std::size_t i = 0; i < one.size(); ++i)
+        vol[i * nc + c] = one[i];
+    }
+    const VolumeView view = make_volume_view(vol.data(), nx, ny, nz, nc);
+    BlockMinMaxGrid grid;
+    ASSERT_EQ(grid.build(view), BlockMinMaxGrid::Status::Ok);
+    for (BlendMode mode : { BlendMode::Maximum, BlendMode::Average })
+      for (int variant = 0; variant < 3; ++variant)
+      {
+        SCOPED_TRACE(std::to_string(nc) + " components, mode " + std::to_string(int(mode)) + ", variant " +
+          std::to_string(variant));
+        RayCastParams p = oblique_perspective(nx, ny, nz, 33, 27);
+        p.blend = mode;
+        p.sampleDistance = 0.7;
+        p.channels.clear();
+        for (int c = 0; c < nc; ++c)
+        {
+          ChannelTransfer t = ramp_above(lo, hi, 0.6);
+          t.component = c;
+          t.weight = c == 1 && variant == 2 ? 0.0 : 0.5 + 0.25 * c; // variant 2: a channel left out
+          for (std::size_t i = 0; i < t.rgb.size(); i += 3)
+            t.rgb[i + std::size_t(c % 3)] = 1.f; // a colour of its own
+          p.channels.push_back(t);
+        }
+        if (variant == 1)
+        {
+          ChannelTransfer t = p.channels[0]; // a fourth channel on component 0, another table
+          t.opacity.assign(t.opacity.size(), 0.3f);
+          t.weight = 0.4;
+          p.channels.push_back(t);
+          if (mode == BlendMode::Average)
+            p.averageRange = { lo + 0.2 * (hi - lo), hi };
+        }
+        p.emptySpaceSkipping = variant != 2;
+        const std::size_t n = std::size_t(p.width) * p.height * 4;
+        std::vector<float> ref(n), img(n, -1.f);
+        std::vector<std::uint8_t> ref8(n), img8(n);
+        RayCastStats s0, s1;
+        std::string err;
+        p.channelPasses = false;
+        p.rgba8 = ref8.data();
+        ASSERT_TRUE(ray_cast(view, p, &grid, ref.data(), &s0, err)) << err;
+        EXPECT_STREQ(s0.kernel, "general");
+        p.channelPasses = true;
+        p.rgba8 = img8.data();
+        RayCastCache cache;
+        p.cache = &cache;
+        for (int frame = 0; frame < 2; ++frame)
+        {
+          ASSERT_TRUE(ray_cast(view, p, &grid, img.data(), &s1, err)) << err;
+          EXPECT_STRNE(s1.kernel, "general");
+          float worst = 0;
+          for (std::size_t i = 0; i < n; ++i)
+            worst = std::max(worst, std::abs(img[i] - ref[i]));
+          // Integers: within 1e-4. Floats: a value within rounding of a table bin's edge may
+          // fall in the next bin in single precision (as in the one-channel fast kernel).
+          EXPECT_LE(worst, std::is_floating_point<T>::value ? 0.5f / 255 : 1e-4f) << "frame " << frame;
+          int worst8 = 0;
+          for (std::size_t i = 0; i < n; ++i)
+            worst8 = std::max(worst8, std::abs(int(img8[i]) - int(ref8[i])));
+          EXPECT_LE(worst8, 1) << "frame " << frame;
+          if (mode == BlendMode::Average) // (the maximum's fast kernel also samples a hint chunk)
+            EXPECT_EQ(s1.samples + s1.samplesSkipped, s0.samples + s0.samplesSkipped);
+          EXPECT_EQ(s1.rays, s0.rays);
+        }
+      }
+    // The data change in place and the grid is built again: the cached copies follow.
+    RayCastParams p = oblique_perspective(nx, ny, nz, 33, 27);
+    p.blend = BlendMode::Maximum;
+    for (int c = 0; c < nc; ++c)
+    {
+      ChannelTransfer t = ramp_above(lo, hi, 0.6);
+      t.component = c;
+      p.channels.push_back(t);
+    }
+    RayCastCache cache;
+    p.cache = &cache;
+    const std::size_t n = std::size_t(p.width) * p.height * 4;
+    std::vector<float> before(n), after(n), fresh(n);
+    std::string err;
+    ASSERT_TRUE(ray_cast(view, p, &grid, before.data(), nullptr, err)) << err;
+    for (std::size_t i = 0; i < vol.size(); i += 5)
+      vol[i] = T(hi);
+    ASSERT_EQ(grid.build(view), BlockMinMaxGrid::Status::Ok);
+    ASSERT_TRUE(ray_cast(view, p, &grid, after.data(), nullptr, err)) << err;
+    p.cache = nullptr;
+    ASSERT_TRUE(ray_cast(view, p, &grid, fresh.data(), nullptr, err)) << err;
+    EXPECT_EQ(std::memcmp(after.data(), fresh.data(), n * sizeof(float)), 0) << "a stale copy was used";
+    EXPECT_NE(std::memcmp(after.data(), before.data(), n * sizeof(float)), 0) << "the change should show";
+  }
+}
+
+TEST(RayCaster, ChannelPassesMatchTheGeneralLoop)
+{
+  check_channel_passes<std::uint8_t>(0, 255);
+  check_channel_passes<std::uint16_t>(0, 60000);
+  check_channel_passes<std::int16_t>(-1000, 3000);
+  check_channel_passes<float>(-2, 5);
+}
+
 template <typename T>
 void check_culling(double lo, double hi)
 {
