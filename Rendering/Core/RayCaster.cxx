@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <new>
 #include <thread>
 
 namespace voxx
@@ -1061,14 +1062,27 @@ namespace
 // channel, the sum's colour divided by its opacity where that passes 1). With every weight at
 // most 1 a channel's own colour is that sum's term (its opacity never passes 1 alone). The
 // images agree with the general loop's within the fast kernel's single precision.
+// Where the copies cannot be allocated it leaves rgba as it was, sets `noMemory` and returns
+// true: the caller then renders with the general loop, which needs no copy.
 bool ray_cast_channels(const VolumeView& volume, const RayCastParams& P, const BlockMinMaxGrid* grid,
-  float* rgba, RayCastStats& st, std::string& error)
+  float* rgba, RayCastStats& st, std::string& error, bool& noMemory)
 {
+  noMemory = false;
   const std::size_t pixels = std::size_t(P.width) * P.height;
   const std::size_t es = scalar_type_size(volume.type);
   const std::size_t voxels = volume.voxel_count();
   const bool skipping = grid && P.emptySpaceSkipping && !grid->empty();
-  std::vector<float> part(pixels * 4);
+  std::vector<float> part, sum;
+  try
+  {
+    part.resize(pixels * 4);
+    sum.assign(pixels * 4, 0.f);
+  }
+  catch (const std::bad_alloc&)
+  {
+    noMemory = true;
+    return true;
+  }
   bool first = true;
   for (const ChannelTransfer& ch : P.channels)
   {
@@ -1097,7 +1111,17 @@ bool ray_cast_channels(const VolumeView& volume, const RayCastParams& P, const B
       cc->blockSize == (skipping ? grid->block_size() : 0) && !cc->bytes.empty();
     if (!same)
     {
-      cc->bytes.resize(voxels * es);
+      try
+      {
+        cc->bytes.resize(voxels * es);
+      }
+      catch (const std::bad_alloc&)
+      {
+        if (P.cache)
+          P.cache->state().components.clear(); // give back what the other copies hold
+        noMemory = true;
+        return true;
+      }
       const unsigned char* src = static_cast<const unsigned char*>(volume.data) + std::size_t(ch.component) * es;
       const std::size_t stride = std::size_t(volume.components) * es;
       for (std::size_t i = 0; i < voxels; ++i)
@@ -1138,7 +1162,7 @@ bool ray_cast_channels(const VolumeView& volume, const RayCastParams& P, const B
     if (!ray_cast(v, q, skipping ? &cc->grid : nullptr, part.data(), &s, error))
       return false;
     for (std::size_t i = 0; i < pixels * 4; ++i)
-      rgba[i] += part[i];
+      sum[i] += part[i];
     // As the general loop counts them, a sample position once for every channel: the positions
     // the busiest pass took (samples + skipped is the same in every pass); culled, the rays the
     // least culling pass left out (those no pass cast are at most as many).
@@ -1154,6 +1178,7 @@ bool ray_cast_channels(const VolumeView& volume, const RayCastParams& P, const B
     st.kernel = s.kernel;
     first = false;
   }
+  std::copy(sum.begin(), sum.end(), rgba);
   for (std::size_t i = 0; i < pixels; ++i)
   {
     float* o = rgba + 4 * i;
@@ -1246,7 +1271,12 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
     fast_kernel_can_march(volume, P) &&
     std::all_of(P.channels.begin(), P.channels.end(), [](const ChannelTransfer& c) { return !(c.weight > 1); }))
   {
-    return ray_cast_channels(volume, P, grid, rgba, st, error);
+    bool noMemory = false;
+    if (!ray_cast_channels(volume, P, grid, rgba, st, error, noMemory))
+      return false;
+    if (!noMemory)
+      return true;
+    st = RayCastStats(); // no memory for the copies: the general loop, which needs none
   }
   SkipTables localTables;
   R.tables = &localTables;
