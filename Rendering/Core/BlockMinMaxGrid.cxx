@@ -126,6 +126,37 @@ BlockMinMaxGrid::Status BlockMinMaxGrid::fail(Status s, const std::string& text)
   return s;
 }
 
+namespace
+{
+// Serials of grid builds: unique within the process, never 0.
+std::uint64_t next_serial()
+{
+  static std::atomic<std::uint64_t> builds{ 0 };
+  return ++builds;
+}
+} // namespace
+
+bool BlockMinMaxGrid::component_grid(int component, BlockMinMaxGrid& out) const
+{
+  out.clear();
+  if (this->empty() || component < 0 || component >= this->Components)
+    return false;
+  const std::size_t nb = this->block_count();
+  out.Min.resize(nb);
+  out.Max.resize(nb);
+  for (std::size_t b = 0; b < nb; ++b)
+  {
+    out.Min[b] = this->min(b, component);
+    out.Max[b] = this->max(b, component);
+  }
+  out.BlockSize = this->BlockSize;
+  out.Components = 1;
+  out.VolumeDims = this->VolumeDims;
+  out.BlockDims = this->BlockDims;
+  out.Serial = next_serial();
+  return true;
+}
+
 void BlockMinMaxGrid::clear()
 {
   this->Min.clear();
@@ -243,8 +274,7 @@ BlockMinMaxGrid::Status BlockMinMaxGrid::build(const VolumeView& volume, const O
   this->ThreadsUsed = threads;
   this->Min = std::move(mins);
   this->Max = std::move(maxs);
-  static std::atomic<std::uint64_t> builds{ 0 };
-  this->Serial = ++builds;
+  this->Serial = next_serial();
   return Status::Ok;
 }
 

@@ -70,6 +70,11 @@ public:
   bool empty() const { return this->Min.empty(); }
   void clear();
 
+  // Makes `out` the grid of one component of this grid's volume, as build() would make it from
+  // that component alone (the same blocks, minima and maxima), without reading the volume; with
+  // a serial of its own. False (and `out` empty) when this grid is empty or has no such component.
+  bool component_grid(int component, BlockMinMaxGrid& out) const;
+
   int block_size() const { return this->BlockSize; }
   // A number unique to this build of this grid within the process (0: empty grid): caches of
   // things derived from the grid (RayCastCache) compare it to know that the grid is the same.

@@ -473,14 +473,15 @@ bool fast_kernel_can_march(const VolumeView& volume, const RayCastParams& P)
   return diag / P.sampleDistance < double(1 << 23);
 }
 
-// One component of a volume of several, copied out contiguously, with its own block grid, for
+// One component of a volume of several, copied out contiguously, with its grid (the volume
+// grid's minima and maxima of that component, BlockMinMaxGrid::component_grid), for
 // the per-channel passes of the maximum and the mean (ray_cast_channels); kept in the cache
 // while the volume's grid is the same build.
 struct ComponentCopy
 {
   const void* data = nullptr;
   std::array<int, 3> dims{};
-  int components = 0, component = -1, blockSize = 0;
+  int components = 0, component = -1;
   ScalarType type = ScalarType::UInt8;
   std::uint64_t gridSerial = 0;
   std::vector<unsigned char> bytes;
@@ -1057,7 +1058,7 @@ namespace
 {
 // The maximum and the mean of several components: each channel's value depends on its own
 // component alone, so each channel is marched on its own by the fast kernel, over a contiguous
-// copy of its component with a block grid of its own (the same block size), and the colours
+// copy of its component with that component's grid (BlockMinMaxGrid::component_grid), and the colours
 // are added as the general loop adds them (opacity × weight and premultiplied colour per
 // channel, the sum's colour divided by its opacity where that passes 1). With every weight at
 // most 1 a channel's own colour is that sum's term (its opacity never passes 1 alone). The
@@ -1071,7 +1072,12 @@ bool ray_cast_channels(const VolumeView& volume, const RayCastParams& P, const B
   const std::size_t pixels = std::size_t(P.width) * P.height;
   const std::size_t es = scalar_type_size(volume.type);
   const std::size_t voxels = volume.voxel_count();
-  const bool skipping = grid && P.emptySpaceSkipping && !grid->empty();
+  // Skipping as ray_cast would skip: with a grid of this volume.
+  const bool skipping = grid && P.emptySpaceSkipping && !grid->empty() && grid->components() == volume.components &&
+    grid->volume_dims()[0] == volume.dims[0] && grid->volume_dims()[1] == volume.dims[1] &&
+    grid->volume_dims()[2] == volume.dims[2];
+  const std::uint64_t gridSerial = skipping ? grid->serial() : 0;
+  const std::array<int, 3> dims{ volume.dims[0], volume.dims[1], volume.dims[2] };
   std::vector<float> part, sum;
   try
   {
@@ -1105,10 +1111,8 @@ bool ray_cast_channels(const VolumeView& volume, const RayCastParams& P, const B
         cc = list.back().get();
       }
     }
-    const std::array<int, 3> dims{ volume.dims[0], volume.dims[1], volume.dims[2] };
     const bool same = cc->data == volume.data && cc->dims == dims && cc->components == volume.components &&
-      cc->component == ch.component && cc->type == volume.type && cc->gridSerial == (skipping ? grid->serial() : 0) &&
-      cc->blockSize == (skipping ? grid->block_size() : 0) && !cc->bytes.empty();
+      cc->component == ch.component && cc->type == volume.type && cc->gridSerial == gridSerial && !cc->bytes.empty();
     if (!same)
     {
       try
@@ -1131,24 +1135,10 @@ bool ray_cast_channels(const VolumeView& volume, const RayCastParams& P, const B
       cc->components = volume.components;
       cc->component = ch.component;
       cc->type = volume.type;
-      cc->gridSerial = skipping ? grid->serial() : 0;
-      cc->blockSize = skipping ? grid->block_size() : 0;
+      cc->gridSerial = gridSerial;
       cc->cache.clear();
       if (skipping)
-      {
-        BlockMinMaxGrid::Options o;
-        o.blockSize = grid->block_size();
-        o.maxThreads = P.threads;
-        VolumeView v = volume;
-        v.data = cc->bytes.data();
-        v.components = 1;
-        if (cc->grid.build(v, o) != BlockMinMaxGrid::Status::Ok)
-        {
-          error = "ray_cast: the block grid of component " + std::to_string(ch.component) + ": " + cc->grid.error();
-          cc->bytes.clear();
-          return false;
-        }
-      }
+        grid->component_grid(ch.component, cc->grid); // the component was checked by ray_cast
     }
     VolumeView v = volume;
     v.data = cc->bytes.data();
@@ -1171,9 +1161,9 @@ bool ray_cast_channels(const VolumeView& volume, const RayCastParams& P, const B
       st.samples = s.samples;
       st.samplesSkipped = s.samplesSkipped;
     }
-    st.rays = first ? s.rays : st.rays;
     st.raysCulled = first ? s.raysCulled : std::min(st.raysCulled, s.raysCulled);
-    st.raysTerminatedEarly = 0; // no termination in the maximum and the mean
+    if (first)
+      st.rays = s.rays;
     st.threads = s.threads;
     st.kernel = s.kernel;
     first = false;
@@ -1313,9 +1303,8 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
       }
     // The mean without a range on integer samples of one channel: the blocks all of whose values
     // are 0 hold only samples that are exactly 0, which the fast kernel counts without taking.
-    const ScalarType ty = volume.type;
     const bool averageZeros = P.blend == BlendMode::Average && !averageRange && active.size() == 1 &&
-      ty != ScalarType::Float32 && ty != ScalarType::Float64;
+      volume.type != ScalarType::Float32 && volume.type != ScalarType::Float64;
     // Everything the tables below depend on besides the grid: the blend mode, the channels'
     // components and table ranges, and where their opacities are nonzero (or the average range).
     std::vector<double> signature{ double(int(P.blend)), averageRange ? 1.0 : (averageZeros ? 2.0 : 0.0) };

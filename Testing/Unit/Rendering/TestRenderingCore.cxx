@@ -155,6 +155,47 @@ TEST(BlockMinMaxGrid, MatchesBruteForceFloatWithNaN)
   check_against_brute_force<double>(rng, 0.05);
 }
 
+// component_grid gives what build() gives for that component copied out alone.
+TEST(BlockMinMaxGrid, ComponentGridEqualsTheGridOfTheComponent)
+{
+  const int nx = 21, ny = 10, nz = 13, nc = 3;
+  std::mt19937 rng(11);
+  std::vector<float> v(std::size_t(nx) * ny * nz * nc);
+  for (float& x : v)
+    x = std::uniform_real_distribution<float>(-5, 5)(rng);
+  v[7 * nc + 1] = std::numeric_limits<float>::quiet_NaN();
+  BlockMinMaxGrid::Options o;
+  o.blockSize = 4;
+  BlockMinMaxGrid all;
+  ASSERT_EQ(all.build(voxx::make_volume_view(v.data(), nx, ny, nz, nc), o), BlockMinMaxGrid::Status::Ok);
+  for (int c = 0; c < nc; ++c)
+  {
+    std::vector<float> one(std::size_t(nx) * ny * nz);
+    for (std::size_t i = 0; i < one.size(); ++i)
+      one[i] = v[i * nc + std::size_t(c)];
+    BlockMinMaxGrid ref, part;
+    ASSERT_EQ(ref.build(voxx::make_volume_view(one.data(), nx, ny, nz), o), BlockMinMaxGrid::Status::Ok);
+    ASSERT_TRUE(all.component_grid(c, part));
+    EXPECT_EQ(part.components(), 1);
+    EXPECT_EQ(part.block_size(), ref.block_size());
+    EXPECT_EQ(part.volume_dims(), ref.volume_dims());
+    EXPECT_EQ(part.block_dims(), ref.block_dims());
+    ASSERT_EQ(part.block_count(), ref.block_count());
+    for (std::size_t b = 0; b < ref.block_count(); ++b)
+    {
+      const double m0 = ref.min(b, 0), m1 = part.min(b, 0), x0 = ref.max(b, 0), x1 = part.max(b, 0);
+      EXPECT_TRUE(m0 == m1 || (m0 != m0 && m1 != m1)) << "component " << c << " block " << b;
+      EXPECT_TRUE(x0 == x1 || (x0 != x0 && x1 != x1)) << "component " << c << " block " << b;
+    }
+    EXPECT_NE(part.serial(), 0u);
+    EXPECT_NE(part.serial(), all.serial());
+  }
+  BlockMinMaxGrid none;
+  EXPECT_FALSE(all.component_grid(nc, none));
+  EXPECT_TRUE(none.empty());
+  EXPECT_FALSE(BlockMinMaxGrid().component_grid(0, none));
+}
+
 TEST(BlockMinMaxGrid, OverlapCoversTheNextVoxel)
 {
   // One bright voxel on a block border (x = 8) is in block 0 (as its overlap) and block 1.
