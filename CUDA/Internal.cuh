@@ -68,11 +68,9 @@ struct Context::Impl
   cudaArray_t array = nullptr;
   cudaTextureObject_t texLinear = 0; // trilinear (normalised float for integer types)
   cudaTextureObject_t texPoint = 0;  // point, element type
-  // One-component volumes, when the card has room: texel (i, j, k) holds the voxels (i, j, k),
-  // (i + 1, j, k), (i, j + 1, k) and (i + 1, j + 1, k) (indices clamped to the volume), so that
-  // exact interpolation takes two point fetches instead of eight. Four times the volume.
-  cudaArray_t quadArray = nullptr;
-  cudaTextureObject_t texQuad = 0;
+  // When the card has room: the volume again in linear memory (x fastest, the array's element
+  // type and components), which exact interpolation reads with eight plain loads a sample.
+  void* voxels = nullptr;
   int dims[3] = { 0, 0, 0 };
   int components = 0;    // of the volume
   int texComponents = 0; // of the texture: 1, 2 or 4 (3 are padded to 4)
@@ -190,7 +188,7 @@ struct Context::Impl
   Status free_volume()
   {
     Status first;
-    for (cudaTextureObject_t* t : { &this->texLinear, &this->texPoint, &this->texQuad })
+    for (cudaTextureObject_t* t : { &this->texLinear, &this->texPoint })
     {
       if (*t)
       {
@@ -202,17 +200,23 @@ struct Context::Impl
         *t = 0;
       }
     }
-    for (cudaArray_t* a : { &this->array, &this->quadArray })
+    if (this->array)
     {
-      if (*a)
+      const cudaError_t e = cudaFreeArray(this->array);
+      if (e != cudaSuccess && first.ok)
       {
-        const cudaError_t e = cudaFreeArray(*a);
-        if (e != cudaSuccess && first.ok)
-        {
-          first = detail::cuda_failure("cudaFreeArray", e, __FILE__, __LINE__);
-        }
-        *a = nullptr;
+        first = detail::cuda_failure("cudaFreeArray", e, __FILE__, __LINE__);
       }
+      this->array = nullptr;
+    }
+    if (this->voxels)
+    {
+      const cudaError_t e = cudaFree(this->voxels);
+      if (e != cudaSuccess && first.ok)
+      {
+        first = detail::cuda_failure("cudaFree", e, __FILE__, __LINE__);
+      }
+      this->voxels = nullptr;
     }
     free_into(this->gridMax, first);
     free_into(this->macroMax, first);

@@ -65,7 +65,11 @@ struct DevParams
   int nx, ny, nz;
   float xmax, ymax, zmax;
   int imax, jmax, kmax;
-  cudaTextureObject_t texLinear, texPoint, texQuad; // texQuad: 0 when there is none
+  float fimax, fjmax, fkmax; // the same as floats
+  cudaTextureObject_t texLinear, texPoint;
+  const void* voxels; // the linear copy (Context::Impl::voxels), null when there is none
+  int slice;          // nx · ny
+  int oy, oz;         // the elements from a voxel to its neighbour along y and z (1 along x)
   int type; // SampleType
   float valueScale;
   int nch;
@@ -182,58 +186,13 @@ __device__ inline float clampf_cpu(float p, float pmax)
   return f < pmax ? f : pmax;
 }
 
-// The quad texel (i, j, k) of a one-component volume (see Context::Impl::texQuad): voxels
-// (i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1) of layer k, as floats (exact values).
-__device__ inline float4 quad_texel(const DevParams& P, int i, int j, int k)
-{
-  const float x = i + 0.5f, y = j + 0.5f, z = k + 0.5f;
-  switch (P.type)
-  {
-    case int(SampleType::UInt8):
-    {
-      const uchar4 v = tex3D<uchar4>(P.texQuad, x, y, z);
-      return make_float4(v.x, v.y, v.z, v.w);
-    }
-    case int(SampleType::UInt16):
-    {
-      const ushort4 v = tex3D<ushort4>(P.texQuad, x, y, z);
-      return make_float4(v.x, v.y, v.z, v.w);
-    }
-    case int(SampleType::Int16):
-    {
-      const short4 v = tex3D<short4>(P.texQuad, x, y, z);
-      return make_float4(v.x, v.y, v.z, v.w);
-    }
-    default:
-      return tex3D<float4>(P.texQuad, x, y, z);
-  }
-}
-
-// The CPU fast kernel's trilinear interpolation (RayCasterKernel.h interpolate8), exactly.
+// The CPU fast kernel's trilinear interpolation of the eight corner values (RayCasterKernel.h
+// interpolate8), operation for operation.
 template <int C>
-__device__ inline float4 exact_linear(const DevParams& P, float px, float py, float pz)
+__device__ inline float4 trilinear8(const float4 (&v)[8], float fx, float fy, float fz)
 {
-  float fx = clampf_cpu(px, P.xmax), fy = clampf_cpu(py, P.ymax), fz = clampf_cpu(pz, P.zmax);
-  const int i = min(int(fx), P.imax), j = min(int(fy), P.jmax), k = min(int(fz), P.kmax);
-  fx = __fsub_rn(fx, float(i));
-  fy = __fsub_rn(fy, float(j));
-  fz = __fsub_rn(fz, float(k));
-  if (C == 1 && P.texQuad)
-  {
-    // The same eight values from two fetches, interpolated in the same order.
-    const float4 q0 = quad_texel(P, i, j, k), q1 = quad_texel(P, i, j, k + 1);
-    const float c00 = lerp_rn(q0.x, q0.y, fx);
-    const float c10 = lerp_rn(q0.z, q0.w, fx);
-    const float c01 = lerp_rn(q1.x, q1.y, fx);
-    const float c11 = lerp_rn(q1.z, q1.w, fx);
-    const float c0 = lerp_rn(c00, c10, fy);
-    const float c1 = lerp_rn(c01, c11, fy);
-    return make_float4(lerp_rn(c0, c1, fz), 0.f, 0.f, 0.f);
-  }
-  const float4 v000 = texel<C>(P, i, j, k), v100 = texel<C>(P, i + 1, j, k);
-  const float4 v010 = texel<C>(P, i, j + 1, k), v110 = texel<C>(P, i + 1, j + 1, k);
-  const float4 v001 = texel<C>(P, i, j, k + 1), v101 = texel<C>(P, i + 1, j, k + 1);
-  const float4 v011 = texel<C>(P, i, j + 1, k + 1), v111 = texel<C>(P, i + 1, j + 1, k + 1);
+  const float4 &v000 = v[0], &v100 = v[1], &v010 = v[2], &v110 = v[3];
+  const float4 &v001 = v[4], &v101 = v[5], &v011 = v[6], &v111 = v[7];
   const float a000[4] = { v000.x, v000.y, v000.z, v000.w }, a100[4] = { v100.x, v100.y, v100.z, v100.w };
   const float a010[4] = { v010.x, v010.y, v010.z, v010.w }, a110[4] = { v110.x, v110.y, v110.z, v110.w };
   const float a001[4] = { v001.x, v001.y, v001.z, v001.w }, a101[4] = { v101.x, v101.y, v101.z, v101.w };
@@ -254,6 +213,142 @@ __device__ inline float4 exact_linear(const DevParams& P, float px, float py, fl
     }
   }
   return make_float4(out[0], out[1], out[2], out[3]);
+}
+
+// The cell of point p (RayCasterKernel.h): its lower corner and the fractions inside it.
+struct Cell
+{
+  int i, j, k;
+  float fx, fy, fz;
+};
+
+__device__ inline Cell cell_at(const DevParams& P, float px, float py, float pz)
+{
+  Cell c;
+  c.fx = clampf_cpu(px, P.xmax);
+  c.fy = clampf_cpu(py, P.ymax);
+  c.fz = clampf_cpu(pz, P.zmax);
+  c.i = min(int(c.fx), P.imax);
+  c.j = min(int(c.fy), P.jmax);
+  c.k = min(int(c.fz), P.kmax);
+  c.fx = __fsub_rn(c.fx, float(c.i));
+  c.fy = __fsub_rn(c.fy, float(c.j));
+  c.fz = __fsub_rn(c.fz, float(c.k));
+  return c;
+}
+
+// Exact trilinear interpolation from the texture: eight point fetches (the volume's own array;
+// used when the linear copy did not fit). The texture clamps i + 1 on an axis of one voxel.
+template <int C>
+__device__ inline float4 exact_linear(const DevParams& P, float px, float py, float pz)
+{
+  const Cell c = cell_at(P, px, py, pz);
+  const float4 v[8] = { texel<C>(P, c.i, c.j, c.k), texel<C>(P, c.i + 1, c.j, c.k), texel<C>(P, c.i, c.j + 1, c.k),
+    texel<C>(P, c.i + 1, c.j + 1, c.k), texel<C>(P, c.i, c.j, c.k + 1), texel<C>(P, c.i + 1, c.j, c.k + 1),
+    texel<C>(P, c.i, c.j + 1, c.k + 1), texel<C>(P, c.i + 1, c.j + 1, c.k + 1) };
+  return trilinear8<C>(v, c.fx, c.fy, c.fz);
+}
+
+// A voxel of the linear copy: C elements of type T (3 components are padded to 4).
+template <typename T, int C>
+struct Voxel;
+template <> struct Voxel<unsigned char, 1> { using V = unsigned char; };
+template <> struct Voxel<unsigned char, 2> { using V = uchar2; };
+template <> struct Voxel<unsigned char, 4> { using V = uchar4; };
+template <> struct Voxel<unsigned short, 1> { using V = unsigned short; };
+template <> struct Voxel<unsigned short, 2> { using V = ushort2; };
+template <> struct Voxel<unsigned short, 4> { using V = ushort4; };
+template <> struct Voxel<short, 1> { using V = short; };
+template <> struct Voxel<short, 2> { using V = short2; };
+template <> struct Voxel<short, 4> { using V = short4; };
+template <> struct Voxel<float, 1> { using V = float; };
+template <> struct Voxel<float, 2> { using V = float2; };
+template <> struct Voxel<float, 4> { using V = float4; };
+
+// Element values as floats, exactly, without the conversion unit (an eighth of the FP32 rate on
+// sm_90, and eight values a sample): an integer v below 2^23 is the float 2^23 + v with v in its
+// mantissa bits, and subtracting 2^23 is exact. int16 is first shifted by 2^15 (the low 16 bits
+// xor 0x8000).
+__device__ inline float exact_float(unsigned char v)
+{
+  return __fsub_rn(__int_as_float(0x4B000000 | int(v)), 8388608.f);
+}
+__device__ inline float exact_float(unsigned short v)
+{
+  return __fsub_rn(__int_as_float(0x4B000000 | int(v)), 8388608.f);
+}
+__device__ inline float exact_float(short v)
+{
+  return __fsub_rn(__int_as_float(0x4B000000 | ((int(v) & 0xFFFF) ^ 0x8000)), 8421376.f); // 2^23 + 2^15
+}
+__device__ inline float exact_float(float v)
+{
+  return v;
+}
+template <typename S>
+__device__ inline float4 as_float4(S v)
+{
+  return make_float4(exact_float(v), 0.f, 0.f, 0.f);
+}
+template <typename S2>
+__device__ inline float4 as_float4_2(S2 v)
+{
+  return make_float4(exact_float(v.x), exact_float(v.y), 0.f, 0.f);
+}
+template <typename S4>
+__device__ inline float4 as_float4_4(S4 v)
+{
+  return make_float4(exact_float(v.x), exact_float(v.y), exact_float(v.z), exact_float(v.w));
+}
+__device__ inline float4 as_float4(uchar2 v) { return as_float4_2(v); }
+__device__ inline float4 as_float4(ushort2 v) { return as_float4_2(v); }
+__device__ inline float4 as_float4(short2 v) { return as_float4_2(v); }
+__device__ inline float4 as_float4(float2 v) { return as_float4_2(v); }
+__device__ inline float4 as_float4(uchar4 v) { return as_float4_4(v); }
+__device__ inline float4 as_float4(ushort4 v) { return as_float4_4(v); }
+__device__ inline float4 as_float4(short4 v) { return as_float4_4(v); }
+__device__ inline float4 as_float4(float4 v) { return v; }
+
+// floor(c) for 0 <= c < 2^23, as an int and as a float, without the conversion unit: c + 2^23
+// rounded toward zero is 2^23 + floor(c), exactly.
+__device__ inline int floor_small(float c, float& f)
+{
+  const float t = __fadd_rz(c, 8388608.f);
+  f = __fsub_rn(t, 8388608.f);
+  return __float_as_int(t) - 0x4B000000;
+}
+
+// cell_at with the same results (int(c) of a clamped c >= 0 is its floor; min on the int and on
+// the float agree), from FP32 and integer operations only.
+__device__ inline Cell cell_at_fast(const DevParams& P, float px, float py, float pz)
+{
+  Cell c;
+  const float cx = clampf_cpu(px, P.xmax), cy = clampf_cpu(py, P.ymax), cz = clampf_cpu(pz, P.zmax);
+  float gx, gy, gz;
+  c.i = min(floor_small(cx, gx), P.imax);
+  c.j = min(floor_small(cy, gy), P.jmax);
+  c.k = min(floor_small(cz, gz), P.kmax);
+  c.fx = __fsub_rn(cx, fminf(gx, P.fimax));
+  c.fy = __fsub_rn(cy, fminf(gy, P.fjmax));
+  c.fz = __fsub_rn(cz, fminf(gz, P.fkmax));
+  return c;
+}
+
+// Exact trilinear interpolation from the linear copy: eight plain loads through the read-only
+// cache, no branch on the type (T is the kernel's), no conversion instruction; the same values
+// as the texture's fetches. The copy exists only where every axis has two voxels or more.
+template <int C, typename T>
+__device__ inline float4 exact_linear_copy(const DevParams& P, float px, float py, float pz)
+{
+  using V = typename Voxel<T, C>::V;
+  const Cell c = cell_at_fast(P, px, py, pz);
+  const V* p = static_cast<const V*>(P.voxels) + ((long long)c.k * P.slice + (c.j * P.nx + c.i));
+  const V* q = p + P.oz;
+  const int oy = P.oy;
+  const float4 v[8] = { as_float4(__ldg(p)), as_float4(__ldg(p + 1)), as_float4(__ldg(p + oy)),
+    as_float4(__ldg(p + oy + 1)), as_float4(__ldg(q)), as_float4(__ldg(q + 1)), as_float4(__ldg(q + oy)),
+    as_float4(__ldg(q + oy + 1)) };
+  return trilinear8<C>(v, c.fx, c.fy, c.fz);
 }
 
 // The CPU's nearest voxel: int(max(p, 0) + 0.5), at most n − 1.
@@ -388,11 +483,43 @@ __device__ inline unsigned char to_byte(float v)
   return (unsigned char)(v >= 1.0f ? 255 : (v > 0.0f ? int(v * 255.0f + 0.5f) : 0));
 }
 
-// Interp: 0 nearest, 1 hardware trilinear, 2 exact trilinear. Skip: the block grid is consulted
-// (a kernel without it keeps fewer registers live). At most 64 registers: 8 blocks of 128 threads
-// per multiprocessor, enough warps in flight to cover the texture fetches.
-template <int C, int Mode, int Interp, bool Skip>
-__global__ void __launch_bounds__(BlockX* BlockY, 8) ray_cast_kernel(const DevParams P)
+// Samples fetched before any is blended (exact and nearest interpolation): their loads are in
+// flight together.
+#ifndef VOXX_RAY_BATCH
+#define VOXX_RAY_BATCH 4
+#endif
+#ifndef VOXX_RAY_MIN_BLOCKS
+#define VOXX_RAY_MIN_BLOCKS 8
+#endif
+#ifndef VOXX_RAY_MIN_BLOCKS_SKIP
+#define VOXX_RAY_MIN_BLOCKS_SKIP 6
+#endif
+constexpr int Batch = VOXX_RAY_BATCH;
+
+// The value at sample point p. Interp: 0 nearest, 1 hardware trilinear, 2 exact trilinear, from
+// the linear copy of element type T, or (T void) from the texture's point fetches.
+template <int C, int Interp, typename T>
+__device__ inline float4 fetch(const DevParams& P, float px, float py, float pz)
+{
+  if constexpr (Interp == 0)
+    return nearest<C>(P, px, py, pz);
+  else if constexpr (Interp == 1)
+    return hardware_linear<C>(P, px, py, pz);
+  else if constexpr (std::is_void<T>::value)
+    return exact_linear<C>(P, px, py, pz);
+  else
+    return exact_linear_copy<C, T>(P, px, py, pz);
+}
+
+// Skip: the block grid is consulted. Without it at most 64 registers (8 blocks of 128 threads per
+// multiprocessor); with it 80 (6 blocks): the ray's doubles that the grid's tests need would
+// otherwise spill.
+// The samples between two looks at the grid are fetched Batch at a time, all of a batch's loads
+// issued before the first is blended; then they are blended one by one in order, exactly as one
+// at a time (a batch's samples past the run, past a cropped sample or past early termination
+// are fetched and dropped).
+template <int C, int Mode, int Interp, bool Skip, typename T>
+__global__ void __launch_bounds__(BlockX* BlockY, Skip ? VOXX_RAY_MIN_BLOCKS_SKIP : VOXX_RAY_MIN_BLOCKS) ray_cast_kernel(const DevParams P)
 {
   const int x = blockIdx.x * BlockX + threadIdx.x;
   const int y = blockIdx.y * BlockY + threadIdx.y;
@@ -417,6 +544,10 @@ __global__ void __launch_bounds__(BlockX* BlockY, 8) ray_cast_kernel(const DevPa
     // rays far below that).
     const int kEnd = int(g.kLast < (1 << 24) ? g.kLast + 1 : (1 << 24));
     const int nch = P.nch;
+    // Samples fetched together: the hardware filter's one fetch a sample gains nothing from it
+    // (measured, H100: it lost 7 %).
+    constexpr int B = Interp == 1 ? 1 : Batch;
+    constexpr bool MayBeNaN = !std::is_integral<T>::value; // samples of an integer copy never are
     float Tr = 1.f, Cr = 0.f, Cg = 0.f, Cb = 0.f; // composite
     float runMax[4] = { -INFINITY, -INFINITY, -INFINITY, -INFINITY };
     float part[4] = { 0.f, 0.f, 0.f, 0.f }; // mean: float partial sums, flushed to double
@@ -425,14 +556,15 @@ __global__ void __launch_bounds__(BlockX* BlockY, 8) ray_cast_kernel(const DevPa
     int count[4] = { 0, 0, 0, 0 };
     int kCheck = 0; // the next sample at which the block grid is consulted
     int k = 0;
+    bool stop = false; // early termination
     while (k < kEnd)
     {
-      const float kf = float(k);
-      const float px = __fadd_rn(base[0], __fmul_rn(kf, dp[0]));
-      const float py = __fadd_rn(base[1], __fmul_rn(kf, dp[1]));
-      const float pz = __fadd_rn(base[2], __fmul_rn(kf, dp[2]));
       if (Skip && k >= kCheck)
       {
+        const float kf = float(k);
+        const float px = __fadd_rn(base[0], __fmul_rn(kf, dp[0]));
+        const float py = __fadd_rn(base[1], __fmul_rn(kf, dp[1]));
+        const float pz = __fadd_rn(base[2], __fmul_rn(kf, dp[2]));
         // RayCasterKernel.h block_at: the region around sample k that may be passed over.
         const int b0 = cell_of(px, P.xmax, P.imax) >> P.shift;
         const int b1 = cell_of(py, P.ymax, P.jmax) >> P.shift;
@@ -504,84 +636,112 @@ __global__ void __launch_bounds__(BlockX* BlockY, 8) ray_cast_kernel(const DevPa
         }
         kCheck = kn; // samples before kn lie in this block: no need to look again
       }
-      ++k;
-      if (P.cropping && cropped_out(P, px, py, pz))
-        continue;
-      ++nSamples;
-      const float4 v4 = Interp == 0 ? nearest<C>(P, px, py, pz)
-                                    : (Interp == 1 ? hardware_linear<C>(P, px, py, pz) : exact_linear<C>(P, px, py, pz));
-      if (Mode == int(BlendMode::Composite))
+      // Samples k .. runEnd − 1 lie where the grid was consulted (all of them without skipping).
+      const int runEnd = Skip ? kCheck : kEnd;
+      const float kfLast = float(runEnd - 1);
+      while (k < runEnd)
       {
-        float a = 0.f, cr = 0.f, cg = 0.f, cb = 0.f;
+        float4 val[B];
+        bool use[B];
+        const float kf0 = float(k);
 #pragma unroll
-        for (int c = 0; c < 4 && c < nch; ++c)
+        for (int u = 0; u < B; ++u)
         {
-          const float v = C == 1 ? v4.x : component(v4, P.ch[c].comp);
-          if (v != v)
-            continue; // NaN: no contribution
-          float e = __fadd_rn(__fmul_rn(__fsub_rn(v, P.ch[c].lo), P.ch[c].scale), 0.5f);
-          e = e > 0.f ? e : 0.f;
-          e = e < P.ch[c].last ? e : P.ch[c].last;
-          const float4 L = __ldg(&P.lut[P.ch[c].lut + int(e)]);
-          a += L.x;
-          cr += L.y;
-          cg += L.z;
-          cb += L.w;
+          // float(min(k + u, runEnd − 1)): sample indices are exact in float.
+          const float kf = u == 0 ? kf0 : fminf(__fadd_rn(kf0, float(u)), kfLast);
+          const float px = __fadd_rn(base[0], __fmul_rn(kf, dp[0]));
+          const float py = __fadd_rn(base[1], __fmul_rn(kf, dp[1]));
+          const float pz = __fadd_rn(base[2], __fmul_rn(kf, dp[2]));
+          use[u] = k + u < runEnd && !(P.cropping && cropped_out(P, px, py, pz));
+          val[u] = fetch<C, Interp, T>(P, px, py, pz);
         }
-        if (a > 1.f)
+#pragma unroll
+        for (int u = 0; u < B; ++u)
         {
-          const float s = 1.f / a;
-          cr *= s;
-          cg *= s;
-          cb *= s;
-          a = 1.f;
-        }
-        if (a > 0.f)
-        {
-          Cr += Tr * cr;
-          Cg += Tr * cg;
-          Cb += Tr * cb;
-          Tr *= 1.f - a;
-          if (Tr <= P.tStop)
+          if (!use[u])
+            continue;
+          ++nSamples;
+          if (Mode == int(BlendMode::Composite))
           {
-            nTerminated = 1;
-            break;
+            float a = 0.f, cr = 0.f, cg = 0.f, cb = 0.f;
+#pragma unroll
+            for (int c = 0; c < 4 && c < nch; ++c)
+            {
+              const float v = C == 1 ? val[u].x : component(val[u], P.ch[c].comp);
+              if (MayBeNaN && v != v)
+                continue; // NaN: no contribution
+              float e = __fadd_rn(__fmul_rn(__fsub_rn(v, P.ch[c].lo), P.ch[c].scale), 0.5f);
+              e = e > 0.f ? e : 0.f;
+              e = e < P.ch[c].last ? e : P.ch[c].last;
+              float unused;
+              const float4 L = __ldg(&P.lut[P.ch[c].lut + floor_small(e, unused)]); // int(e), e >= 0
+              a += L.x;
+              cr += L.y;
+              cg += L.z;
+              cb += L.w;
+            }
+            if (a > 1.f)
+            {
+              const float s = 1.f / a;
+              cr *= s;
+              cg *= s;
+              cb *= s;
+              a = 1.f;
+            }
+            if (a > 0.f)
+            {
+              Cr += Tr * cr;
+              Cg += Tr * cg;
+              Cb += Tr * cb;
+              Tr *= 1.f - a;
+              if (Tr <= P.tStop)
+              {
+                nTerminated = 1;
+                stop = true;
+                break;
+              }
+            }
+          }
+          else if (Mode == int(BlendMode::Maximum))
+          {
+#pragma unroll
+            for (int c = 0; c < 4 && c < nch; ++c)
+            {
+              const float v = C == 1 ? val[u].x : component(val[u], P.ch[c].comp);
+              runMax[c] = v > runMax[c] ? v : runMax[c]; // NaN: ignored
+            }
+          }
+          else
+          {
+#pragma unroll
+            for (int c = 0; c < 4 && c < nch; ++c)
+            {
+              const float v = C == 1 ? val[u].x : component(val[u], P.ch[c].comp);
+              // NaN never counts, nor (with a range) a sample outside it; NaN bounds admit none.
+              if ((!MayBeNaN || v == v) && (!P.avgRange || (v >= P.avgLo && v <= P.avgHi)))
+              {
+                part[c] += v;
+                ++count[c];
+              }
+            }
+            if (++partCount == 256)
+            {
+#pragma unroll
+              for (int c = 0; c < 4 && c < nch; ++c)
+              {
+                sum[c] += double(part[c]);
+                part[c] = 0.f;
+              }
+              partCount = 0;
+            }
           }
         }
+        if (stop)
+          break;
+        k = k + B < runEnd ? k + B : runEnd;
       }
-      else if (Mode == int(BlendMode::Maximum))
-      {
-#pragma unroll
-        for (int c = 0; c < 4 && c < nch; ++c)
-        {
-          const float v = C == 1 ? v4.x : component(v4, P.ch[c].comp);
-          runMax[c] = v > runMax[c] ? v : runMax[c]; // NaN: ignored
-        }
-      }
-      else
-      {
-#pragma unroll
-        for (int c = 0; c < 4 && c < nch; ++c)
-        {
-          const float v = C == 1 ? v4.x : component(v4, P.ch[c].comp);
-          // NaN never counts, nor (with a range) a sample outside it; NaN bounds admit none.
-          if (v == v && (!P.avgRange || (v >= P.avgLo && v <= P.avgHi)))
-          {
-            part[c] += v;
-            ++count[c];
-          }
-        }
-        if (++partCount == 256)
-        {
-#pragma unroll
-          for (int c = 0; c < 4 && c < nch; ++c)
-          {
-            sum[c] += double(part[c]);
-            part[c] = 0.f;
-          }
-          partCount = 0;
-        }
-      }
+      if (stop)
+        break;
     }
     if (Mode == int(BlendMode::Composite))
     {
@@ -669,13 +829,23 @@ void launch_interp(const DevParams& P, int interp, dim3 grid, dim3 block, cudaSt
   switch (interp)
   {
     case 0:
-      ray_cast_kernel<C, Mode, 0, Skip><<<grid, block, 0, s>>>(P);
+      ray_cast_kernel<C, Mode, 0, Skip, void><<<grid, block, 0, s>>>(P);
       break;
     case 1:
-      ray_cast_kernel<C, Mode, 1, Skip><<<grid, block, 0, s>>>(P);
+      ray_cast_kernel<C, Mode, 1, Skip, void><<<grid, block, 0, s>>>(P);
       break;
     default:
-      ray_cast_kernel<C, Mode, 2, Skip><<<grid, block, 0, s>>>(P);
+      // Exact: from the linear copy, one kernel per element type; else the texture's fetches.
+      if (!P.voxels)
+        ray_cast_kernel<C, Mode, 2, Skip, void><<<grid, block, 0, s>>>(P);
+      else if (P.type == int(SampleType::UInt8))
+        ray_cast_kernel<C, Mode, 2, Skip, unsigned char><<<grid, block, 0, s>>>(P);
+      else if (P.type == int(SampleType::UInt16))
+        ray_cast_kernel<C, Mode, 2, Skip, unsigned short><<<grid, block, 0, s>>>(P);
+      else if (P.type == int(SampleType::Int16))
+        ray_cast_kernel<C, Mode, 2, Skip, short><<<grid, block, 0, s>>>(P);
+      else
+        ray_cast_kernel<C, Mode, 2, Skip, float><<<grid, block, 0, s>>>(P);
       break;
   }
 }
@@ -702,27 +872,6 @@ cudaError_t launch_comps(const DevParams& P, int mode, int interp, dim3 grid, di
       return launch_mode<C, int(BlendMode::Maximum)>(P, interp, grid, block, s);
     default:
       return launch_mode<C, int(BlendMode::Average)>(P, interp, grid, block, s);
-  }
-}
-
-// ---- the quad texture of a one-component volume (Context::Impl::texQuad) -----------------------
-
-template <typename T4, typename T>
-__global__ void quad_kernel(cudaTextureObject_t point, cudaSurfaceObject_t quad, int nx, int ny, int nz)
-{
-  const int i = blockIdx.x * blockDim.x + threadIdx.x, j = blockIdx.y * blockDim.y + threadIdx.y;
-  if (i >= nx || j >= ny)
-    return;
-  const float x0 = i + 0.5f, x1 = min(i + 1, nx - 1) + 0.5f, y0 = j + 0.5f, y1 = min(j + 1, ny - 1) + 0.5f;
-  for (int k = blockIdx.z; k < nz; k += gridDim.z)
-  {
-    const float z = k + 0.5f;
-    T4 q;
-    q.x = tex3D<T>(point, x0, y0, z);
-    q.y = tex3D<T>(point, x1, y0, z);
-    q.z = tex3D<T>(point, x0, y1, z);
-    q.w = tex3D<T>(point, x1, y1, z);
-    surf3Dwrite(q, quad, i * int(sizeof(T4)), j, k);
   }
 }
 
@@ -1008,70 +1157,6 @@ Status Context::upload_volume(const VolumeDesc& v, UploadStats* stats, const Upl
 
 namespace
 {
-// The quad texture of a one-component volume already in p.array (texPoint made), when the card
-// has room for it and 256 MiB to spare; otherwise none (exact filtering then takes eight fetches
-// a sample). Not made under a memory limit (UploadOptions tests, the downsampled fallback).
-Status build_quad(Context::Impl& p, const VolumeDesc& v)
-{
-  const std::size_t es = sample_size(v.type);
-  const std::size_t quadBytes = std::size_t(v.dims[0]) * v.dims[1] * v.dims[2] * 4 * es;
-  std::size_t freeBytes = 0, totalBytes = 0;
-  VOXX_CUDA_CHECK(cudaMemGetInfo(&freeBytes, &totalBytes));
-  if (freeBytes < quadBytes + (std::size_t(256) << 20))
-    return Status::success();
-  const cudaChannelFormatDesc desc = channel_desc(v.type, 4);
-  const cudaExtent extent = make_cudaExtent(std::size_t(v.dims[0]), std::size_t(v.dims[1]), std::size_t(v.dims[2]));
-  cudaError_t e = cudaMalloc3DArray(&p.quadArray, &desc, extent, cudaArraySurfaceLoadStore);
-  if (e == cudaErrorMemoryAllocation)
-  {
-    p.quadArray = nullptr;
-    (void)cudaGetLastError(); // not sticky; go on without the quad texture
-    return Status::success();
-  }
-  if (e != cudaSuccess)
-  {
-    p.quadArray = nullptr;
-    return cuda_failure("cudaMalloc3DArray (quad texture)", e, __FILE__, __LINE__);
-  }
-  cudaResourceDesc res = {};
-  res.resType = cudaResourceTypeArray;
-  res.res.array.array = p.quadArray;
-  cudaSurfaceObject_t surf = 0;
-  VOXX_CUDA_CHECK(cudaCreateSurfaceObject(&surf, &res));
-  const dim3 block(32, 8), grid((v.dims[0] + 31) / 32, (v.dims[1] + 7) / 8, std::min(v.dims[2], 64));
-  switch (v.type)
-  {
-    case SampleType::UInt8:
-      quad_kernel<uchar4, unsigned char><<<grid, block, 0, p.stream>>>(p.texPoint, surf, v.dims[0], v.dims[1], v.dims[2]);
-      break;
-    case SampleType::UInt16:
-      quad_kernel<ushort4, unsigned short><<<grid, block, 0, p.stream>>>(p.texPoint, surf, v.dims[0], v.dims[1], v.dims[2]);
-      break;
-    case SampleType::Int16:
-      quad_kernel<short4, short><<<grid, block, 0, p.stream>>>(p.texPoint, surf, v.dims[0], v.dims[1], v.dims[2]);
-      break;
-    default:
-      quad_kernel<float4, float><<<grid, block, 0, p.stream>>>(p.texPoint, surf, v.dims[0], v.dims[1], v.dims[2]);
-      break;
-  }
-  e = cudaGetLastError();
-  if (e == cudaSuccess)
-    e = cudaStreamSynchronize(p.stream);
-  const cudaError_t d = cudaDestroySurfaceObject(surf);
-  if (e != cudaSuccess)
-    return cuda_failure("quad_kernel", e, __FILE__, __LINE__);
-  if (d != cudaSuccess)
-    return cuda_failure("cudaDestroySurfaceObject", d, __FILE__, __LINE__);
-  cudaTextureDesc td = {};
-  for (int a = 0; a < 3; ++a)
-    td.addressMode[a] = cudaAddressModeClamp;
-  td.normalizedCoords = 0;
-  td.filterMode = cudaFilterModePoint;
-  td.readMode = cudaReadModeElementType;
-  VOXX_CUDA_CHECK(cudaCreateTextureObject(&p.texQuad, &res, &td, nullptr));
-  return Status::success();
-}
-
 Status upload_full(Context::Impl& p, const VolumeDesc& v, UploadStats* stats)
 {
   const auto start = std::chrono::steady_clock::now();
@@ -1133,17 +1218,48 @@ Status upload_full(Context::Impl& p, const VolumeDesc& v, UploadStats* stats)
     }
   }
   const std::size_t rowBytes = std::size_t(v.dims[0]) * C * es;
-  if (C == v.components)
+  const std::size_t layer = std::size_t(v.dims[0]) * v.dims[1];
+  const std::size_t copyBytes = layer * v.dims[2] * C * es;
+  // The linear copy that exact interpolation reads with plain loads, when the card has room for
+  // it beside the array and 256 MiB to spare (never under a memory limit: the UploadOptions tests
+  // and the downsampled fallback) and every axis has two voxels or more (the x neighbour is then
+  // always the next element). Without it exact interpolation takes eight point fetches.
+  if (p.memoryLimit == 0 && v.dims[0] > 1 && v.dims[1] > 1 && v.dims[2] > 1 &&
+    freeBytes >= needed + copyBytes + (std::size_t(256) << 20))
   {
-    cudaMemcpy3DParms cp = {};
-    cp.srcPtr = make_cudaPitchedPtr(const_cast<void*>(v.data), rowBytes, std::size_t(v.dims[0]), std::size_t(v.dims[1]));
-    cp.dstArray = p.array;
-    cp.extent = extent;
-    cp.kind = cudaMemcpyHostToDevice;
-    const cudaError_t e = cudaMemcpy3DAsync(&cp, p.stream);
+    const cudaError_t e = cudaMalloc(&p.voxels, copyBytes);
     if (e != cudaSuccess)
     {
-      Status s = cuda_failure("cudaMemcpy3DAsync", e, __FILE__, __LINE__);
+      p.voxels = nullptr;
+      if (e != cudaErrorMemoryAllocation)
+      {
+        Status s = cuda_failure("cudaMalloc (linear copy)", e, __FILE__, __LINE__);
+        p.free_volume();
+        return s;
+      }
+      (void)cudaGetLastError(); // not sticky: go on without the copy
+    }
+  }
+  // Layers z0 .. z0 + nz − 1 (C components each) from host memory into the copy, or straight
+  // into the array when there is none.
+  auto copy_layers = [&](const void* src, int z0, int nz) -> cudaError_t {
+    if (p.voxels)
+      return cudaMemcpyAsync(static_cast<unsigned char*>(p.voxels) + std::size_t(z0) * layer * C * es, src,
+        layer * std::size_t(nz) * C * es, cudaMemcpyHostToDevice, p.stream);
+    cudaMemcpy3DParms cp = {};
+    cp.srcPtr = make_cudaPitchedPtr(const_cast<void*>(src), rowBytes, std::size_t(v.dims[0]), std::size_t(v.dims[1]));
+    cp.dstArray = p.array;
+    cp.dstPos = make_cudaPos(0, 0, std::size_t(z0));
+    cp.extent = make_cudaExtent(std::size_t(v.dims[0]), std::size_t(v.dims[1]), std::size_t(nz));
+    cp.kind = cudaMemcpyHostToDevice;
+    return cudaMemcpy3DAsync(&cp, p.stream);
+  };
+  if (C == v.components)
+  {
+    const cudaError_t e = copy_layers(v.data, 0, v.dims[2]);
+    if (e != cudaSuccess)
+    {
+      Status s = cuda_failure(p.voxels ? "cudaMemcpyAsync (linear copy)" : "cudaMemcpy3DAsync", e, __FILE__, __LINE__);
       p.free_volume();
       return s;
     }
@@ -1151,7 +1267,6 @@ Status upload_full(Context::Impl& p, const VolumeDesc& v, UploadStats* stats)
   else
   {
     // Three components: padded to four, a slab of layers at a time.
-    const std::size_t layer = std::size_t(v.dims[0]) * v.dims[1];
     const int slab = int(std::max<std::size_t>(1, (std::size_t(16) << 20) / std::max<std::size_t>(1, layer * C * es)));
     std::vector<unsigned char> staging(layer * std::size_t(std::min(slab, v.dims[2])) * C * es, 0);
     for (int z0 = 0; z0 < v.dims[2]; z0 += slab)
@@ -1160,21 +1275,31 @@ Status upload_full(Context::Impl& p, const VolumeDesc& v, UploadStats* stats)
       const unsigned char* src = static_cast<const unsigned char*>(v.data) + std::size_t(z0) * layer * 3 * es;
       for (std::size_t i = 0; i < layer * std::size_t(nz); ++i)
         std::memcpy(&staging[i * 4 * es], src + i * 3 * es, 3 * es);
-      cudaMemcpy3DParms cp = {};
-      cp.srcPtr = make_cudaPitchedPtr(staging.data(), rowBytes, std::size_t(v.dims[0]), std::size_t(v.dims[1]));
-      cp.dstArray = p.array;
-      cp.dstPos = make_cudaPos(0, 0, std::size_t(z0));
-      cp.extent = make_cudaExtent(std::size_t(v.dims[0]), std::size_t(v.dims[1]), std::size_t(nz));
-      cp.kind = cudaMemcpyHostToDevice;
-      cudaError_t e = cudaMemcpy3DAsync(&cp, p.stream);
+      cudaError_t e = copy_layers(staging.data(), z0, nz);
       if (e == cudaSuccess)
         e = cudaStreamSynchronize(p.stream); // the staging buffer is reused
       if (e != cudaSuccess)
       {
-        Status s = cuda_failure("cudaMemcpy3DAsync", e, __FILE__, __LINE__);
+        Status s = cuda_failure(p.voxels ? "cudaMemcpyAsync (linear copy)" : "cudaMemcpy3DAsync", e, __FILE__, __LINE__);
         p.free_volume();
         return s;
       }
+    }
+  }
+  if (p.voxels)
+  {
+    // The array from the copy, on the device.
+    cudaMemcpy3DParms cp = {};
+    cp.srcPtr = make_cudaPitchedPtr(p.voxels, rowBytes, std::size_t(v.dims[0]), std::size_t(v.dims[1]));
+    cp.dstArray = p.array;
+    cp.extent = extent;
+    cp.kind = cudaMemcpyDeviceToDevice;
+    const cudaError_t e = cudaMemcpy3DAsync(&cp, p.stream);
+    if (e != cudaSuccess)
+    {
+      Status s = cuda_failure("cudaMemcpy3DAsync (array from the linear copy)", e, __FILE__, __LINE__);
+      p.free_volume();
+      return s;
     }
   }
   cudaResourceDesc res = {};
@@ -1198,15 +1323,6 @@ Status upload_full(Context::Impl& p, const VolumeDesc& v, UploadStats* stats)
     Status s = cuda_failure("cudaCreateTextureObject", e, __FILE__, __LINE__);
     p.free_volume();
     return s;
-  }
-  if (C == 1 && p.memoryLimit == 0)
-  {
-    const Status q = build_quad(p, v);
-    if (!q.ok)
-    {
-      p.free_volume();
-      return q;
-    }
   }
   p.dims[0] = v.dims[0];
   p.dims[1] = v.dims[1];
@@ -1321,9 +1437,9 @@ Status upload_full(Context::Impl& p, const VolumeDesc& v, UploadStats* stats)
   if (stats)
   {
     stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    stats->bytes = std::size_t(v.dims[0]) * v.dims[1] * v.dims[2] * (C + (p.quadArray ? 4 : 0)) * es;
+    stats->bytes = copyBytes * (p.voxels ? 2 : 1);
     stats->blocks = blocks;
-    stats->quadTexture = p.quadArray != nullptr;
+    stats->linearCopy = p.voxels != nullptr;
   }
   return Status::success();
 }
@@ -1440,7 +1556,13 @@ static Status render(Context::Impl& p, const RayCastParams& P, bool wantFloat, b
   d.kmax = std::max(d.nz - 2, 0);
   d.texLinear = p.texLinear;
   d.texPoint = p.texPoint;
-  d.texQuad = p.texQuad;
+  d.fimax = float(d.imax);
+  d.fjmax = float(d.jmax);
+  d.fkmax = float(d.kmax);
+  d.voxels = p.voxels;
+  d.slice = d.nx * d.ny;
+  d.oy = d.nx;
+  d.oz = d.slice;
   d.type = int(p.type);
   d.valueScale = p.valueScale;
   d.nch = nch;

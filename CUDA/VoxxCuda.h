@@ -193,9 +193,9 @@ struct RayCastStats
 struct UploadStats
 {
   double seconds = 0;          // host → 3D texture and the block grid, wall clock
-  std::size_t bytes = 0;       // bytes on the device (the array, 3 components padded to 4; and for one
-                               // component, when it fits, the 4x larger quad texture of exact filtering)
-  bool quadTexture = false;    // exact filtering reads 2 texels a sample (one component; else 8)
+  std::size_t bytes = 0;       // bytes of the volume on the device (the array, 3 components padded to
+                               // 4; and, when it fits, the linear copy of the same size)
+  bool linearCopy = false;     // exact filtering reads the linear copy (plain loads; else point fetches)
   std::size_t blocks = 0;      // blocks of the grid
   int downsample = 1;          // the factor the volume was reduced by on every axis (1: not)
 };

@@ -316,6 +316,8 @@ int main(int argc, char** argv)
   {
     std::string scene;
     double seconds, gbPerS, occupancy;
+    std::size_t deviceBytes;
+    bool linearCopy;
   };
   std::vector<UploadRecord> uploads;
   double floorDiffMax = 0;
@@ -356,9 +358,13 @@ int main(int argc, char** argv)
         return 2;
       }
     }
-    uploads.push_back({ sceneName, us.seconds, us.bytes / us.seconds / 1e9, occupancy });
-    std::cout << "upload (3D texture + block grid): " << us.seconds * 1e3 << " ms for " << (us.bytes >> 20)
-              << " MiB (" << us.bytes / us.seconds / 1e9 << " GB/s)\n";
+    // The rate is of the volume read from the host; the device holds the array and, when it
+    // fits, the linear copy of exact interpolation (us.bytes).
+    const double hostBytes = double(vol.size() * sizeof(std::uint16_t));
+    uploads.push_back({ sceneName, us.seconds, hostBytes / us.seconds / 1e9, occupancy, us.bytes, us.linearCopy });
+    std::cout << "upload (array, linear copy " << (us.linearCopy ? "yes" : "no") << ", block grid): " << us.seconds * 1e3
+              << " ms for " << (std::size_t(hostBytes) >> 20) << " MiB from the host (" << hostBytes / us.seconds / 1e9
+              << " GB/s), " << (us.bytes >> 20) << " MiB on the device\n";
 
     // The floor's own texture of the same data.
     cudaArray_t arr;
@@ -561,7 +567,8 @@ int main(int argc, char** argv)
     o << "  \"uploads\": [\n";
     for (std::size_t i = 0; i < uploads.size(); ++i)
       o << "    {\"scene\": \"" << uploads[i].scene << "\", \"seconds\": " << uploads[i].seconds
-        << ", \"gb_per_s\": " << uploads[i].gbPerS << ", \"occupancy\": " << uploads[i].occupancy << "}"
+        << ", \"gb_per_s\": " << uploads[i].gbPerS << ", \"device_bytes\": " << uploads[i].deviceBytes
+        << ", \"linear_copy\": " << (uploads[i].linearCopy ? "true" : "false") << ", \"occupancy\": " << uploads[i].occupancy << "}"
         << (i + 1 < uploads.size() ? "," : "") << "\n";
     o << "  ],\n  \"results\": [\n";
     for (std::size_t i = 0; i < results.size(); ++i)

@@ -742,42 +742,80 @@ TEST(CudaRayCast, EdgeCasesGiveTheCpuCoresImages)
   }
 }
 
-// Exact filtering of a one-component volume reads a quad texture (two fetches a sample) when the
-// card has room; without it (here: under a memory limit) eight point fetches. Both give the
-// same image to the bit, for every sample type.
+// Exact filtering reads the volume's linear copy (eight plain loads a sample) when the card has
+// room for it; without it (here: under a memory limit) eight point fetches of the texture. Both
+// give the same image to the bit: every sample type, 1 to 4 components, cropping, every mode.
 template <typename T>
-void quad_and_eight_fetches_agree(double lo, double hi)
+void copy_and_texture_agree(const std::vector<T>& vol, int nx, int ny, int nz, int nc,
+  const std::vector<voxx::ChannelTransfer>& channels, const std::string& label)
+{
+  vc::Context withCopy, without;
+  vc::UploadStats s1, s2;
+  ASSERT_TRUE(withCopy.upload_volume(desc(vol, nx, ny, nz, nc), &s1).ok) << label;
+  without.set_memory_limit(std::size_t(1) << 30);
+  ASSERT_TRUE(without.upload_volume(desc(vol, nx, ny, nz, nc), &s2).ok) << label;
+  EXPECT_TRUE(s1.linearCopy) << label;
+  EXPECT_FALSE(s2.linearCopy) << label;
+  EXPECT_EQ(s1.bytes, 2 * s2.bytes) << label;
+  for (voxx::BlendMode mode : { voxx::BlendMode::Composite, voxx::BlendMode::Maximum, voxx::BlendMode::Average })
+    for (bool crop : { false, true })
+    {
+      voxx::RayCastParams p = oblique_perspective(nx, ny, nz, 45, 39);
+      p.blend = mode;
+      p.sampleDistance = 0.45;
+      p.channels = channels;
+      if (crop)
+      {
+        p.cropping = true;
+        // The centre region only; on an axis of one voxel it spans the voxel.
+        auto planes = [](int n, double a, double b) { return n > 1 ? std::array<double, 2>{ a * (n - 1), b * (n - 1) }
+                                                                   : std::array<double, 2>{ -0.5, 0.5 }; };
+        const auto cx = planes(nx, 0.3, 0.7), cy = planes(ny, 0.25, 0.8), cz = planes(nz, 0.2, 0.6);
+        p.croppingPlanes = { cx[0], cx[1], cy[0], cy[1], cz[0], cz[1] };
+        p.croppingRegionFlags = 0x0002000;
+      }
+      const std::size_t n = std::size_t(p.width) * p.height * 4;
+      std::vector<float> a(n, -1.f), b(n, -2.f);
+      vc::RayCastStats sa, sb;
+      ASSERT_TRUE(withCopy.ray_cast(to_cuda(p, vc::Filtering::Exact), a.data(), &sa).ok) << label;
+      ASSERT_TRUE(without.ray_cast(to_cuda(p, vc::Filtering::Exact), b.data(), &sb).ok) << label;
+      EXPECT_EQ(0, std::memcmp(a.data(), b.data(), n * sizeof(float))) << label << " mode " << int(mode) << " crop " << crop;
+      EXPECT_EQ(sa.samples, sb.samples) << label << " mode " << int(mode) << " crop " << crop;
+      EXPECT_GT(sa.samples, 0u) << label;
+    }
+}
+
+template <typename T>
+void copy_and_texture_agree_types(double lo, double hi)
 {
   const int nx = 41, ny = 37, nz = 29;
   const auto vol = blob_volume<T>(nx, ny, nz, lo, hi, 7, false);
-  vc::Context withQuad, without;
-  vc::UploadStats s1, s2;
-  ASSERT_TRUE(withQuad.upload_volume(desc(vol, nx, ny, nz), &s1).ok);
-  without.set_memory_limit(std::size_t(1) << 30);
-  ASSERT_TRUE(without.upload_volume(desc(vol, nx, ny, nz), &s2).ok);
-  EXPECT_TRUE(s1.quadTexture);
-  EXPECT_FALSE(s2.quadTexture);
-  for (voxx::BlendMode mode : { voxx::BlendMode::Composite, voxx::BlendMode::Maximum, voxx::BlendMode::Average })
-  {
-    voxx::RayCastParams p = oblique_perspective(nx, ny, nz, 45, 39);
-    p.blend = mode;
-    p.sampleDistance = 0.45;
-    p.channels = { ramp_above(lo, hi, 0.6) };
-    const std::size_t n = std::size_t(p.width) * p.height * 4;
-    std::vector<float> a(n, -1.f), b(n, -2.f);
-    ASSERT_TRUE(withQuad.ray_cast(to_cuda(p, vc::Filtering::Exact), a.data()).ok);
-    ASSERT_TRUE(without.ray_cast(to_cuda(p, vc::Filtering::Exact), b.data()).ok);
-    EXPECT_EQ(0, std::memcmp(a.data(), b.data(), n * sizeof(float))) << "mode " << int(mode);
-  }
+  copy_and_texture_agree(vol, nx, ny, nz, 1, { ramp_above(lo, hi, 0.6) }, "one component");
+  // A volume one voxel thick on some axis has no copy: the texture clamps the neighbour there.
+  vc::Context thin;
+  vc::UploadStats st;
+  const auto slab = blob_volume<T>(23, 19, 1, lo, hi, 11, false);
+  ASSERT_TRUE(thin.upload_volume(desc(slab, 23, 19, 1), &st).ok);
+  EXPECT_FALSE(st.linearCopy);
 }
 
-TEST(CudaRayCast, QuadTextureGivesTheEightFetchImage)
+TEST(CudaRayCast, LinearCopyGivesTheTextureFetchImage)
 {
   VOXX_REQUIRE_GPU();
-  quad_and_eight_fetches_agree<std::uint8_t>(0, 255);
-  quad_and_eight_fetches_agree<std::uint16_t>(0, 60000);
-  quad_and_eight_fetches_agree<std::int16_t>(-20000, 30000);
-  quad_and_eight_fetches_agree<float>(-1, 3);
+  copy_and_texture_agree_types<std::uint8_t>(0, 255);
+  copy_and_texture_agree_types<std::uint16_t>(0, 60000);
+  copy_and_texture_agree_types<std::int16_t>(-20000, 30000);
+  copy_and_texture_agree_types<float>(-1, 3);
+  // Several components (3 are padded to 4 in both the array and the copy).
+  const int nx = 33, ny = 27, nz = 21;
+  for (int nc = 2; nc <= 4; ++nc)
+  {
+    const auto vol = smooth_volume(nx, ny, nz, nc);
+    std::vector<voxx::ChannelTransfer> channels;
+    for (int c = 0; c < nc; ++c)
+      channels.push_back(ramp(c, 0, 60000, 0.5));
+    copy_and_texture_agree(vol, nx, ny, nz, nc, channels, std::to_string(nc) + " components");
+  }
 }
 
 // The 8-bit image is the CPU image converted as the VTK mapper converts it (within one step of 255
