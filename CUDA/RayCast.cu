@@ -518,7 +518,7 @@ __device__ inline float4 fetch(const DevParams& P, float px, float py, float pz)
 // issued before the first is blended; then they are blended one by one in order, exactly as one
 // at a time (a batch's samples past the run, past a cropped sample or past early termination
 // are fetched and dropped).
-template <int C, int Mode, int Interp, bool Skip, typename T>
+template <int C, int Mode, int Interp, bool Skip, typename T, bool Single>
 __global__ void __launch_bounds__(BlockX* BlockY, Skip ? VOXX_RAY_MIN_BLOCKS_SKIP : VOXX_RAY_MIN_BLOCKS) ray_cast_kernel(const DevParams P)
 {
   const int x = blockIdx.x * BlockX + threadIdx.x;
@@ -543,7 +543,7 @@ __global__ void __launch_bounds__(BlockX* BlockY, Skip ? VOXX_RAY_MIN_BLOCKS_SKI
     // Sample indices stay exact in float up to 2^24 (the mapper's sample distance limit keeps
     // rays far below that).
     const int kEnd = int(g.kLast < (1 << 24) ? g.kLast + 1 : (1 << 24));
-    const int nch = P.nch;
+    const int nch = Single ? 1 : P.nch; // Single: one channel, known when compiled
     // Samples fetched together: the hardware filter's one fetch a sample gains nothing from it
     // (measured, H100: it lost 7 %).
     constexpr int B = Interp == 1 ? 1 : Batch;
@@ -823,31 +823,47 @@ __global__ void __launch_bounds__(BlockX* BlockY, Skip ? VOXX_RAY_MIN_BLOCKS_SKI
   }
 }
 
-template <int C, int Mode, bool Skip>
-void launch_interp(const DevParams& P, int interp, dim3 grid, dim3 block, cudaStream_t s)
+template <int C, int Mode, bool Skip, bool Single>
+void launch_interp_single(const DevParams& P, int interp, dim3 grid, dim3 block, cudaStream_t s)
 {
   switch (interp)
   {
     case 0:
-      ray_cast_kernel<C, Mode, 0, Skip, void><<<grid, block, 0, s>>>(P);
+      ray_cast_kernel<C, Mode, 0, Skip, void, Single><<<grid, block, 0, s>>>(P);
       break;
     case 1:
-      ray_cast_kernel<C, Mode, 1, Skip, void><<<grid, block, 0, s>>>(P);
+      ray_cast_kernel<C, Mode, 1, Skip, void, Single><<<grid, block, 0, s>>>(P);
       break;
     default:
       // Exact: from the linear copy, one kernel per element type; else the texture's fetches.
       if (!P.voxels)
-        ray_cast_kernel<C, Mode, 2, Skip, void><<<grid, block, 0, s>>>(P);
+        ray_cast_kernel<C, Mode, 2, Skip, void, Single><<<grid, block, 0, s>>>(P);
       else if (P.type == int(SampleType::UInt8))
-        ray_cast_kernel<C, Mode, 2, Skip, unsigned char><<<grid, block, 0, s>>>(P);
+        ray_cast_kernel<C, Mode, 2, Skip, unsigned char, Single><<<grid, block, 0, s>>>(P);
       else if (P.type == int(SampleType::UInt16))
-        ray_cast_kernel<C, Mode, 2, Skip, unsigned short><<<grid, block, 0, s>>>(P);
+        ray_cast_kernel<C, Mode, 2, Skip, unsigned short, Single><<<grid, block, 0, s>>>(P);
       else if (P.type == int(SampleType::Int16))
-        ray_cast_kernel<C, Mode, 2, Skip, short><<<grid, block, 0, s>>>(P);
+        ray_cast_kernel<C, Mode, 2, Skip, short, Single><<<grid, block, 0, s>>>(P);
       else
-        ray_cast_kernel<C, Mode, 2, Skip, float><<<grid, block, 0, s>>>(P);
+        ray_cast_kernel<C, Mode, 2, Skip, float, Single><<<grid, block, 0, s>>>(P);
       break;
   }
+}
+
+// One component read by one channel (the usual case) has its own kernels: the loops over the
+// channels then vanish when compiled.
+template <int C, int Mode, bool Skip>
+void launch_interp(const DevParams& P, int interp, dim3 grid, dim3 block, cudaStream_t s)
+{
+  if constexpr (C == 1)
+  {
+    if (P.nch == 1)
+    {
+      launch_interp_single<C, Mode, Skip, true>(P, interp, grid, block, s);
+      return;
+    }
+  }
+  launch_interp_single<C, Mode, Skip, false>(P, interp, grid, block, s);
 }
 
 template <int C, int Mode>
