@@ -818,6 +818,34 @@ TEST(CudaRayCast, LinearCopyGivesTheTextureFetchImage)
   }
 }
 
+// One component read by two channels (two transfer functions on the same values): the kernels
+// for several channels on one component, which the one-channel kernels leave to this case.
+TEST(CudaRayCast, TwoChannelsOnOneComponentMatchTheCpuCore)
+{
+  VOXX_REQUIRE_GPU();
+  const int nx = 40, ny = 36, nz = 44;
+  const auto vol = blob_volume<std::uint16_t>(nx, ny, nz, 0, 60000, 5, false);
+  const auto view = voxx::make_volume_view(vol.data(), nx, ny, nz);
+  vc::Context ctx;
+  ASSERT_TRUE(ctx.upload_volume(desc(vol, nx, ny, nz)).ok);
+  for (voxx::BlendMode mode : { voxx::BlendMode::Composite, voxx::BlendMode::Maximum, voxx::BlendMode::Average })
+    for (bool skip : { false, true })
+      for (vc::Filtering f : Both)
+      {
+        voxx::RayCastParams p = oblique_perspective(nx, ny, nz, 44, 40);
+        p.blend = mode;
+        p.sampleDistance = 0.6;
+        p.emptySpaceSkipping = skip;
+        p.channels = { ramp_above(0, 60000, 0.5), ramp(0, 0, 60000, 0.3) };
+        p.channels[1].weight = 0.7;
+        const Comparison r = compare(ctx, view, p, f,
+          "two channels on one component, mode " + std::to_string(int(mode)) + (skip ? " skip" : ""));
+        EXPECT_GT(r.gpuSamples, 0u);
+        if (!skip)
+          EXPECT_EQ(r.gpuSamples, r.cpuSamples);
+      }
+}
+
 // The 8-bit image is the CPU image converted as the VTK mapper converts it (within one step of 255
 // where the two floats straddle a rounding boundary).
 TEST(CudaRayCast, Rgba8IsTheConvertedImage)
