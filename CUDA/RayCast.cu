@@ -42,6 +42,7 @@ namespace
 
 constexpr int BlockX = 16, BlockY = 8;
 constexpr int MacroShift = 2; // macro blocks of 4³ blocks, as the CPU core
+constexpr std::size_t MaxTableEntries = std::size_t(1) << 22; // per channel
 
 struct DevChannel
 {
@@ -1483,6 +1484,9 @@ Status check_params(const RayCastParams& P, int components)
     const std::size_t n = ch.opacity.size();
     if (n < 1 || ch.rgb.size() != 3 * n || !(ch.rangeMax >= ch.rangeMin))
       return Status::failure("voxx::cuda::ray_cast: a transfer table needs N opacities, 3N colours and rangeMin <= rangeMax");
+    if (n > MaxTableEntries) // the kernel's table index (floor_small) is exact below 2^23
+      return Status::failure("voxx::cuda::ray_cast: a transfer table of " + std::to_string(n) +
+        " entries; the GPU path takes at most " + std::to_string(MaxTableEntries));
   }
   return Status::success();
 }

@@ -908,6 +908,13 @@ TEST(CudaRayCast, BadArgumentsAreErrors)
   p.channels[0].component = 0;
   p.clipPlanes.resize(vc::MaxClipPlanes + 1);
   EXPECT_FALSE(ctx.ray_cast(p, img.data()).ok);
+  p.clipPlanes.clear();
+  // A table beyond 2^22 entries (the kernel's index is exact only below 2^23): refused, named.
+  p.channels[0].opacity.assign((std::size_t(1) << 22) + 1, 0.5f);
+  p.channels[0].rgb.assign(3 * p.channels[0].opacity.size(), 1.f);
+  s = ctx.ray_cast(p, img.data());
+  EXPECT_FALSE(s.ok);
+  EXPECT_NE(s.message.find("entries"), std::string::npos) << s.message;
 }
 
 // A volume larger than the (pretended) free memory: a clear error with outOfMemory set, nothing
