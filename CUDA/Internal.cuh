@@ -70,7 +70,7 @@ struct Context::Impl
   cudaTextureObject_t texPoint = 0;  // point, element type
   // When the card has room: the volume again in linear memory (x fastest, the array's element
   // type and components), which exact interpolation reads with eight plain loads a sample.
-  void* voxels = nullptr;
+  detail::DeviceBuffer voxels;
   int dims[3] = { 0, 0, 0 };
   int components = 0;    // of the volume
   int texComponents = 0; // of the texture: 1, 2 or 4 (3 are padded to 4)
@@ -166,7 +166,12 @@ struct Context::Impl
       b.ptr = nullptr;
       b.capacity = 0;
     }
-    VOXX_CUDA_CHECK(cudaMalloc(&b.ptr, bytes));
+    const cudaError_t e = cudaMalloc(&b.ptr, bytes);
+    if (e != cudaSuccess)
+    {
+      b.ptr = nullptr; // a failed allocation leaves an empty buffer
+      return detail::cuda_failure("cudaMalloc", e, __FILE__, __LINE__);
+    }
     b.capacity = bytes;
     return Status::success();
   }
@@ -209,15 +214,7 @@ struct Context::Impl
       }
       this->array = nullptr;
     }
-    if (this->voxels)
-    {
-      const cudaError_t e = cudaFree(this->voxels);
-      if (e != cudaSuccess && first.ok)
-      {
-        first = detail::cuda_failure("cudaFree", e, __FILE__, __LINE__);
-      }
-      this->voxels = nullptr;
-    }
+    free_into(this->voxels, first);
     free_into(this->gridMax, first);
     free_into(this->macroMax, first);
     this->grid = BlockMinMaxResult();

@@ -69,8 +69,7 @@ struct DevParams
   float fimax, fjmax, fkmax; // the same as floats
   cudaTextureObject_t texLinear, texPoint;
   const void* voxels; // the linear copy (Context::Impl::voxels), null when there is none
-  int slice;          // nx · ny
-  int oy, oz;         // the elements from a voxel to its neighbour along y and z (1 along x)
+  int slice;          // nx · ny: the elements from a voxel to its z neighbour (nx to its y one)
   int type; // SampleType
   float valueScale;
   int nch;
@@ -344,8 +343,8 @@ __device__ inline float4 exact_linear_copy(const DevParams& P, float px, float p
   using V = typename Voxel<T, C>::V;
   const Cell c = cell_at_fast(P, px, py, pz);
   const V* p = static_cast<const V*>(P.voxels) + ((long long)c.k * P.slice + (c.j * P.nx + c.i));
-  const V* q = p + P.oz;
-  const int oy = P.oy;
+  const V* q = p + P.slice;
+  const int oy = P.nx;
   const float4 v[8] = { as_float4(__ldg(p)), as_float4(__ldg(p + 1)), as_float4(__ldg(p + oy)),
     as_float4(__ldg(p + oy + 1)), as_float4(__ldg(q)), as_float4(__ldg(q + 1)), as_float4(__ldg(q + oy)),
     as_float4(__ldg(q + oy + 1)) };
@@ -1244,24 +1243,19 @@ Status upload_full(Context::Impl& p, const VolumeDesc& v, UploadStats* stats)
   if (p.memoryLimit == 0 && v.dims[0] > 1 && v.dims[1] > 1 && v.dims[2] > 1 &&
     freeBytes >= needed + copyBytes + (std::size_t(256) << 20))
   {
-    const cudaError_t e = cudaMalloc(&p.voxels, copyBytes);
-    if (e != cudaSuccess)
+    const Status a = p.reserve(p.voxels, copyBytes);
+    if (!a.ok && !a.outOfMemory)
     {
-      p.voxels = nullptr;
-      if (e != cudaErrorMemoryAllocation)
-      {
-        Status s = cuda_failure("cudaMalloc (linear copy)", e, __FILE__, __LINE__);
-        p.free_volume();
-        return s;
-      }
-      (void)cudaGetLastError(); // not sticky: go on without the copy
+      p.free_volume();
+      return a;
     }
+    // Out of memory: not sticky (cuda_failure cleared it); go on without the copy.
   }
   // Layers z0 .. z0 + nz − 1 (C components each) from host memory into the copy, or straight
   // into the array when there is none.
   auto copy_layers = [&](const void* src, int z0, int nz) -> cudaError_t {
-    if (p.voxels)
-      return cudaMemcpyAsync(static_cast<unsigned char*>(p.voxels) + std::size_t(z0) * layer * C * es, src,
+    if (p.voxels.ptr)
+      return cudaMemcpyAsync(static_cast<unsigned char*>(p.voxels.ptr) + std::size_t(z0) * layer * C * es, src,
         layer * std::size_t(nz) * C * es, cudaMemcpyHostToDevice, p.stream);
     cudaMemcpy3DParms cp = {};
     cp.srcPtr = make_cudaPitchedPtr(const_cast<void*>(src), rowBytes, std::size_t(v.dims[0]), std::size_t(v.dims[1]));
@@ -1276,7 +1270,7 @@ Status upload_full(Context::Impl& p, const VolumeDesc& v, UploadStats* stats)
     const cudaError_t e = copy_layers(v.data, 0, v.dims[2]);
     if (e != cudaSuccess)
     {
-      Status s = cuda_failure(p.voxels ? "cudaMemcpyAsync (linear copy)" : "cudaMemcpy3DAsync", e, __FILE__, __LINE__);
+      Status s = cuda_failure(p.voxels.ptr ? "cudaMemcpyAsync (linear copy)" : "cudaMemcpy3DAsync", e, __FILE__, __LINE__);
       p.free_volume();
       return s;
     }
@@ -1297,17 +1291,17 @@ Status upload_full(Context::Impl& p, const VolumeDesc& v, UploadStats* stats)
         e = cudaStreamSynchronize(p.stream); // the staging buffer is reused
       if (e != cudaSuccess)
       {
-        Status s = cuda_failure(p.voxels ? "cudaMemcpyAsync (linear copy)" : "cudaMemcpy3DAsync", e, __FILE__, __LINE__);
+        Status s = cuda_failure(p.voxels.ptr ? "cudaMemcpyAsync (linear copy)" : "cudaMemcpy3DAsync", e, __FILE__, __LINE__);
         p.free_volume();
         return s;
       }
     }
   }
-  if (p.voxels)
+  if (p.voxels.ptr)
   {
     // The array from the copy, on the device.
     cudaMemcpy3DParms cp = {};
-    cp.srcPtr = make_cudaPitchedPtr(p.voxels, rowBytes, std::size_t(v.dims[0]), std::size_t(v.dims[1]));
+    cp.srcPtr = make_cudaPitchedPtr(p.voxels.ptr, rowBytes, std::size_t(v.dims[0]), std::size_t(v.dims[1]));
     cp.dstArray = p.array;
     cp.extent = extent;
     cp.kind = cudaMemcpyDeviceToDevice;
@@ -1454,9 +1448,9 @@ Status upload_full(Context::Impl& p, const VolumeDesc& v, UploadStats* stats)
   if (stats)
   {
     stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    stats->bytes = copyBytes * (p.voxels ? 2 : 1);
+    stats->bytes = copyBytes * (p.voxels.ptr ? 2 : 1);
     stats->blocks = blocks;
-    stats->linearCopy = p.voxels != nullptr;
+    stats->linearCopy = p.voxels.ptr != nullptr;
   }
   return Status::success();
 }
@@ -1579,10 +1573,8 @@ static Status render(Context::Impl& p, const RayCastParams& P, bool wantFloat, b
   d.fimax = float(d.imax);
   d.fjmax = float(d.jmax);
   d.fkmax = float(d.kmax);
-  d.voxels = p.voxels;
+  d.voxels = p.voxels.ptr;
   d.slice = d.nx * d.ny;
-  d.oy = d.nx;
-  d.oz = d.slice;
   d.type = int(p.type);
   d.valueScale = p.valueScale;
   d.nch = nch;
