@@ -71,6 +71,16 @@ struct Context::Impl
   // When the card has room: the volume again in linear memory (x fastest, the array's element
   // type and components), which exact interpolation reads with eight plain loads a sample.
   detail::DeviceBuffer voxels;
+  // One-component volumes, when the card has room and the slices fit a 2D texture: the slices
+  // tiled side by side in a 2D array made for gathers, which exact interpolation reads with two
+  // gathers (2×2 voxels each) a sample; it replaces the linear copy. texGather reads element
+  // values; texGatherNorm (uint8 and uint16 only) normalised floats, for Filtering::Float. gatherOrigin holds, per
+  // cell layer k, the texture coordinates of slices k and k + 1 (+1: a gather there returns
+  // voxels 0 and 1 of each axis).
+  cudaArray_t gatherArray = nullptr;
+  cudaTextureObject_t texGather = 0, texGatherNorm = 0;
+  detail::DeviceBuffer gatherOrigin;
+  std::size_t gatherBytes = 0;
   int dims[3] = { 0, 0, 0 };
   int components = 0;    // of the volume
   int texComponents = 0; // of the texture: 1, 2 or 4 (3 are padded to 4)
@@ -193,7 +203,8 @@ struct Context::Impl
   Status free_volume()
   {
     Status first;
-    for (cudaTextureObject_t* t : { &this->texLinear, &this->texPoint })
+    for (cudaTextureObject_t* t : { &this->texLinear, &this->texPoint, &this->texGather,
+           &this->texGatherNorm })
     {
       if (*t)
       {
@@ -214,7 +225,18 @@ struct Context::Impl
       }
       this->array = nullptr;
     }
+    if (this->gatherArray)
+    {
+      const cudaError_t e = cudaFreeArray(this->gatherArray);
+      if (e != cudaSuccess && first.ok)
+      {
+        first = detail::cuda_failure("cudaFreeArray (gather texture)", e, __FILE__, __LINE__);
+      }
+      this->gatherArray = nullptr;
+    }
+    this->gatherBytes = 0;
     free_into(this->voxels, first);
+    free_into(this->gatherOrigin, first);
     free_into(this->gridMax, first);
     free_into(this->macroMax, first);
     this->grid = BlockMinMaxResult();

@@ -69,6 +69,10 @@ struct DevParams
   float fimax, fjmax, fkmax; // the same as floats
   cudaTextureObject_t texLinear, texPoint;
   const void* voxels; // the linear copy (Context::Impl::voxels), null when there is none
+  cudaTextureObject_t texGather; // the gather texture (Context::Impl::texGather), 0 when there is none
+  cudaTextureObject_t texGatherNorm; // the same as normalised floats (uint8, uint16)
+  float xBelow, yBelow, zBelow;  // the largest floats below n − 1 (Filtering::Float's clamp)
+  const float4* gatherOrigin;    // per cell layer k: (x, y) of slices k and k + 1 in it, + 1
   int slice;          // nx · ny: the elements from a voxel to its z neighbour (nx to its y one)
   int type; // SampleType
   float valueScale;
@@ -351,6 +355,99 @@ __device__ inline float4 exact_linear_copy(const DevParams& P, float px, float p
   return trilinear8<C>(v, c.fx, c.fy, c.fz);
 }
 
+// The four voxels (i, j + 1), (i + 1, j + 1), (i + 1, j), (i, j) around the unnormalised
+// texture coordinate (i + 1, j + 1) of a 2D texture of one component: one gather (tld4, the
+// bilinear footprint, exact element values; CUDA has tex2Dgather for this, but it returns the
+// element type, and the values are wanted as 32-bit integers). Integer values as exact floats
+// without the conversion unit, as exact_float does.
+template <typename T>
+__device__ inline float4 gather4(cudaTextureObject_t t, float x, float y);
+template <>
+__device__ inline float4 gather4<float>(cudaTextureObject_t t, float x, float y)
+{
+  float4 r;
+  asm("tld4.r.2d.v4.f32.f32 {%0, %1, %2, %3}, [%4, {%5, %6}];"
+      : "=f"(r.x), "=f"(r.y), "=f"(r.z), "=f"(r.w)
+      : "l"(t), "f"(x), "f"(y));
+  return r;
+}
+__device__ inline float4 gather4_u32(cudaTextureObject_t t, float x, float y, int bias, float fbias)
+{
+  int a, b, c, d;
+  asm("tld4.r.2d.v4.u32.f32 {%0, %1, %2, %3}, [%4, {%5, %6}];"
+      : "=r"(a), "=r"(b), "=r"(c), "=r"(d)
+      : "l"(t), "f"(x), "f"(y));
+  return make_float4(__fsub_rn(__int_as_float(bias + a), fbias), __fsub_rn(__int_as_float(bias + b), fbias),
+    __fsub_rn(__int_as_float(bias + c), fbias), __fsub_rn(__int_as_float(bias + d), fbias));
+}
+template <>
+__device__ inline float4 gather4<unsigned char>(cudaTextureObject_t t, float x, float y)
+{
+  return gather4_u32(t, x, y, 0x4B000000, 8388608.f); // 2^23 + v
+}
+template <>
+__device__ inline float4 gather4<unsigned short>(cudaTextureObject_t t, float x, float y)
+{
+  return gather4_u32(t, x, y, 0x4B000000, 8388608.f);
+}
+template <>
+__device__ inline float4 gather4<short>(cudaTextureObject_t t, float x, float y)
+{
+  // Sign-extended v: 2^23 + 2^15 + v, in [2^23, 2^23 + 2^16).
+  return gather4_u32(t, x, y, 0x4B008000, 8421376.f);
+}
+
+// Exact trilinear interpolation from the gather texture (one component): the cell's 2×2 voxels
+// in slices k and k + 1, two gathers, then the same lerps as the linear copy's. The cell is
+// cell_at_fast's; the voxels are the same elements, so the value is the same to the bit.
+template <typename T>
+__device__ inline float4 exact_gather(const DevParams& P, float px, float py, float pz)
+{
+  const float cx = clampf_cpu(px, P.xmax), cy = clampf_cpu(py, P.ymax), cz = clampf_cpu(pz, P.zmax);
+  float gx, gy, gz;
+  floor_small(cx, gx);
+  floor_small(cy, gy);
+  const int k = min(floor_small(cz, gz), P.kmax);
+  gx = fminf(gx, P.fimax);
+  gy = fminf(gy, P.fjmax);
+  const float fx = __fsub_rn(cx, gx), fy = __fsub_rn(cy, gy), fz = __fsub_rn(cz, fminf(gz, P.fkmax));
+  const float4 o = __ldg(&P.gatherOrigin[k]);
+  // Integers below 2^24: the sums are exact.
+  const float4 a = gather4<T>(P.texGather, __fadd_rn(gx, o.x), __fadd_rn(gy, o.y));
+  const float4 b = gather4<T>(P.texGather, __fadd_rn(gx, o.z), __fadd_rn(gy, o.w));
+  const float4 v[8] = { make_float4(a.w, 0.f, 0.f, 0.f), make_float4(a.z, 0.f, 0.f, 0.f),
+    make_float4(a.x, 0.f, 0.f, 0.f), make_float4(a.y, 0.f, 0.f, 0.f), make_float4(b.w, 0.f, 0.f, 0.f),
+    make_float4(b.z, 0.f, 0.f, 0.f), make_float4(b.x, 0.f, 0.f, 0.f), make_float4(b.y, 0.f, 0.f, 0.f) };
+  return trilinear8<1>(v, fx, fy, fz);
+}
+
+// Filtering::Float from the gather texture (one component): the same cell and voxels, but the
+// point clamped below n − 1 (so the cell needs no clamp), the voxels of uint8 and uint16 read as
+// normalised floats (the texture converts them) and scaled once after the lerps, and lerps of one
+// fused multiply-add. The value is within a few units in the last place of the exact one.
+template <typename T>
+__device__ inline float4 float_gather(const DevParams& P, float px, float py, float pz)
+{
+  const float cx = fminf(fmaxf(px, 0.f), P.xBelow), cy = fminf(fmaxf(py, 0.f), P.yBelow),
+              cz = fminf(fmaxf(pz, 0.f), P.zBelow);
+  float gx, gy, gz;
+  floor_small(cx, gx);
+  floor_small(cy, gy);
+  const int k = floor_small(cz, gz);
+  const float fx = cx - gx, fy = cy - gy, fz = cz - gz;
+  const float4 o = __ldg(&P.gatherOrigin[k]);
+  constexpr bool Norm = std::is_same<T, unsigned char>::value || std::is_same<T, unsigned short>::value;
+  using G = typename std::conditional<Norm, float, T>::type;
+  const cudaTextureObject_t t = Norm ? P.texGatherNorm : P.texGather;
+  const float4 a = gather4<G>(t, gx + o.x, gy + o.y);
+  const float4 b = gather4<G>(t, gx + o.z, gy + o.w);
+  auto lerp = [](float u, float w, float f) { return fmaf(f, w - u, u); };
+  const float c00 = lerp(a.w, a.z, fx), c10 = lerp(a.x, a.y, fx);
+  const float c01 = lerp(b.w, b.z, fx), c11 = lerp(b.x, b.y, fx);
+  const float v = lerp(lerp(c00, c10, fy), lerp(c01, c11, fy), fz);
+  return make_float4(Norm ? v * P.valueScale : v, 0.f, 0.f, 0.f);
+}
+
 // The CPU's nearest voxel: int(max(p, 0) + 0.5), at most n − 1.
 template <int C>
 __device__ inline float4 nearest(const DevParams& P, float px, float py, float pz)
@@ -495,9 +592,15 @@ __device__ inline unsigned char to_byte(float v)
 #define VOXX_RAY_MIN_BLOCKS_SKIP 6
 #endif
 constexpr int Batch = VOXX_RAY_BATCH;
+#ifndef VOXX_RAY_BATCH_FLOAT
+#define VOXX_RAY_BATCH_FLOAT 2
+#endif
+constexpr int BatchFloat = VOXX_RAY_BATCH_FLOAT; // Filtering::Float: gathers, as the hardware's fetches
 
 // The value at sample point p. Interp: 0 nearest, 1 hardware trilinear, 2 exact trilinear, from
-// the linear copy of element type T, or (T void) from the texture's point fetches.
+// the linear copy of element type T, or (T void) from the texture's point fetches; 3 exact
+// trilinear from the gather texture (one component; T the volume's element type: whether NaNs can
+// occur); 4 Filtering::Float from the gather texture.
 template <int C, int Interp, typename T>
 __device__ inline float4 fetch(const DevParams& P, float px, float py, float pz)
 {
@@ -505,6 +608,16 @@ __device__ inline float4 fetch(const DevParams& P, float px, float py, float pz)
     return nearest<C>(P, px, py, pz);
   else if constexpr (Interp == 1)
     return hardware_linear<C>(P, px, py, pz);
+  else if constexpr (Interp == 3)
+  {
+    static_assert(C == 1, "the gather texture has one component");
+    return exact_gather<T>(P, px, py, pz);
+  }
+  else if constexpr (Interp == 4)
+  {
+    static_assert(C == 1, "the gather texture has one component");
+    return float_gather<T>(P, px, py, pz);
+  }
   else if constexpr (std::is_void<T>::value)
     return exact_linear<C>(P, px, py, pz);
   else
@@ -546,7 +659,7 @@ __global__ void __launch_bounds__(BlockX* BlockY, Skip ? VOXX_RAY_MIN_BLOCKS_SKI
     const int nch = Single ? 1 : P.nch; // Single: one channel, known when compiled
     // Samples fetched together: the hardware filter's one fetch a sample gains nothing from it
     // (measured, H100: it lost 7 %).
-    constexpr int B = Interp == 1 ? 1 : Batch;
+    constexpr int B = Interp == 1 ? 1 : (Interp == 4 ? BatchFloat : Batch);
     constexpr bool MayBeNaN = !std::is_integral<T>::value; // samples of an integer copy never are
     float Tr = 1.f, Cr = 0.f, Cg = 0.f, Cb = 0.f; // composite
     float runMax[4] = { -INFINITY, -INFINITY, -INFINITY, -INFINITY };
@@ -562,9 +675,10 @@ __global__ void __launch_bounds__(BlockX* BlockY, Skip ? VOXX_RAY_MIN_BLOCKS_SKI
       if (Skip && k >= kCheck)
       {
         const float kf = float(k);
-        const float px = __fadd_rn(base[0], __fmul_rn(kf, dp[0]));
-        const float py = __fadd_rn(base[1], __fmul_rn(kf, dp[1]));
-        const float pz = __fadd_rn(base[2], __fmul_rn(kf, dp[2]));
+        // Filtering::Float: one fused multiply-add (the CPU's two roundings otherwise).
+        const float px = Interp == 4 ? fmaf(kf, dp[0], base[0]) : __fadd_rn(base[0], __fmul_rn(kf, dp[0]));
+        const float py = Interp == 4 ? fmaf(kf, dp[1], base[1]) : __fadd_rn(base[1], __fmul_rn(kf, dp[1]));
+        const float pz = Interp == 4 ? fmaf(kf, dp[2], base[2]) : __fadd_rn(base[2], __fmul_rn(kf, dp[2]));
         // RayCasterKernel.h block_at: the region around sample k that may be passed over.
         const int b0 = cell_of(px, P.xmax, P.imax) >> P.shift;
         const int b1 = cell_of(py, P.ymax, P.jmax) >> P.shift;
@@ -649,9 +763,10 @@ __global__ void __launch_bounds__(BlockX* BlockY, Skip ? VOXX_RAY_MIN_BLOCKS_SKI
         {
           // float(min(k + u, runEnd − 1)): sample indices are exact in float.
           const float kf = u == 0 ? kf0 : fminf(__fadd_rn(kf0, float(u)), kfLast);
-          const float px = __fadd_rn(base[0], __fmul_rn(kf, dp[0]));
-          const float py = __fadd_rn(base[1], __fmul_rn(kf, dp[1]));
-          const float pz = __fadd_rn(base[2], __fmul_rn(kf, dp[2]));
+          // Filtering::Float: one fused multiply-add (the CPU's two roundings otherwise).
+          const float px = Interp == 4 ? fmaf(kf, dp[0], base[0]) : __fadd_rn(base[0], __fmul_rn(kf, dp[0]));
+          const float py = Interp == 4 ? fmaf(kf, dp[1], base[1]) : __fadd_rn(base[1], __fmul_rn(kf, dp[1]));
+          const float pz = Interp == 4 ? fmaf(kf, dp[2], base[2]) : __fadd_rn(base[2], __fmul_rn(kf, dp[2]));
           use[u] = k + u < runEnd && !(P.cropping && cropped_out(P, px, py, pz));
           val[u] = fetch<C, Interp, T>(P, px, py, pz);
         }
@@ -834,8 +949,42 @@ void launch_interp_single(const DevParams& P, int interp, dim3 grid, dim3 block,
     case 1:
       ray_cast_kernel<C, Mode, 1, Skip, void, Single><<<grid, block, 0, s>>>(P);
       break;
+    case 4:
+      // Float: from the gather texture; without it as Exact.
+      if constexpr (C == 1)
+      {
+        if (P.texGather)
+        {
+          if (P.type == int(SampleType::UInt8))
+            ray_cast_kernel<C, Mode, 4, Skip, unsigned char, Single><<<grid, block, 0, s>>>(P);
+          else if (P.type == int(SampleType::UInt16))
+            ray_cast_kernel<C, Mode, 4, Skip, unsigned short, Single><<<grid, block, 0, s>>>(P);
+          else if (P.type == int(SampleType::Int16))
+            ray_cast_kernel<C, Mode, 4, Skip, short, Single><<<grid, block, 0, s>>>(P);
+          else
+            ray_cast_kernel<C, Mode, 4, Skip, float, Single><<<grid, block, 0, s>>>(P);
+          break;
+        }
+      }
+      [[fallthrough]];
     default:
-      // Exact: from the linear copy, one kernel per element type; else the texture's fetches.
+      // Exact: from the gather texture or the linear copy, one kernel per element type; else
+      // the texture's fetches.
+      if constexpr (C == 1)
+      {
+        if (P.texGather)
+        {
+          if (P.type == int(SampleType::UInt8))
+            ray_cast_kernel<C, Mode, 3, Skip, unsigned char, Single><<<grid, block, 0, s>>>(P);
+          else if (P.type == int(SampleType::UInt16))
+            ray_cast_kernel<C, Mode, 3, Skip, unsigned short, Single><<<grid, block, 0, s>>>(P);
+          else if (P.type == int(SampleType::Int16))
+            ray_cast_kernel<C, Mode, 3, Skip, short, Single><<<grid, block, 0, s>>>(P);
+          else
+            ray_cast_kernel<C, Mode, 3, Skip, float, Single><<<grid, block, 0, s>>>(P);
+          break;
+        }
+      }
       if (!P.voxels)
         ray_cast_kernel<C, Mode, 2, Skip, void, Single><<<grid, block, 0, s>>>(P);
       else if (P.type == int(SampleType::UInt8))
@@ -1062,7 +1211,7 @@ Status Context::release_volume()
 
 namespace
 {
-Status upload_full(Context::Impl& p, const VolumeDesc& v, UploadStats* stats);
+Status upload_full(Context::Impl& p, const VolumeDesc& v, UploadStats* stats, const UploadOptions& options);
 
 // Block mean by `f` on every axis (NaNs ignored; a block of NaNs stays NaN), same type.
 template <typename T>
@@ -1121,7 +1270,7 @@ Status Context::upload_volume(const VolumeDesc& v, UploadStats* stats, const Upl
       return s;
   }
   Impl* p = this->P.get();
-  Status s = upload_full(*p, v, stats);
+  Status s = upload_full(*p, v, stats, options);
   if (s.ok || !s.outOfMemory || !options.downsampleToFit)
     return s;
   // Too large: the smallest factor whose copy fits (the memory check comes before any allocation).
@@ -1154,7 +1303,7 @@ Status Context::upload_volume(const VolumeDesc& v, UploadStats* stats, const Upl
         break;
     }
     d.data = copy.data();
-    Status t = upload_full(*p, d, stats);
+    Status t = upload_full(*p, d, stats, options);
     if (t.ok)
     {
       p->factor = f;
@@ -1173,7 +1322,109 @@ Status Context::upload_volume(const VolumeDesc& v, UploadStats* stats, const Upl
 
 namespace
 {
-Status upload_full(Context::Impl& p, const VolumeDesc& v, UploadStats* stats)
+// The gather texture of a one-component volume, from its linear copy (on the device), which it
+// then replaces: the slices side by side, `across` to a row of tiles, in a 2D array made for
+// gathers. Not made (success, the copy stays) when a slice or the tiles exceed the card's
+// largest gather texture or there is no room for it beside `room` − 256 MiB; out of memory
+// likewise (not sticky). Other failures come back after the partial texture is freed.
+Status make_gather_texture(Context::Impl& p, const VolumeDesc& v, const cudaChannelFormatDesc& desc,
+  const cudaDeviceProp& prop, std::size_t room)
+{
+  const int nx = v.dims[0], ny = v.dims[1], nz = v.dims[2];
+  const int maxW = prop.maxTexture2DGather[0], maxH = prop.maxTexture2DGather[1];
+  if (nx < 2 || ny < 2 || nz < 2 || nx > maxW || ny > maxH)
+    return Status::success();
+  const int across = std::min(nz, maxW / nx);
+  const int down = (nz + across - 1) / across;
+  if (static_cast<long long>(down) * ny > maxH)
+    return Status::success();
+  const std::size_t es = sample_size(v.type);
+  const std::size_t W = std::size_t(across) * nx, H = std::size_t(down) * ny;
+  const std::size_t bytes = W * H * es;
+  if (bytes + (std::size_t(256) << 20) > room)
+    return Status::success();
+  auto undo = [&p](Status s) {
+    for (cudaTextureObject_t* t : { &p.texGather, &p.texGatherNorm })
+    {
+      if (*t)
+        cudaDestroyTextureObject(*t);
+      *t = 0;
+    }
+    if (p.gatherArray)
+      cudaFreeArray(p.gatherArray);
+    p.gatherArray = nullptr;
+    Status ignored;
+    Context::Impl::free_into(p.gatherOrigin, ignored);
+    if (s.outOfMemory)
+      return Status::success(); // the copy stays
+    return s;
+  };
+  cudaError_t e = cudaMallocArray(&p.gatherArray, &desc, W, H, cudaArrayTextureGather);
+  if (e != cudaSuccess)
+  {
+    p.gatherArray = nullptr;
+    Status s = cuda_failure("cudaMallocArray (gather texture)", e, __FILE__, __LINE__);
+    s.outOfMemory = s.outOfMemory || e == cudaErrorMemoryAllocation;
+    return undo(s);
+  }
+  const std::size_t row = std::size_t(nx) * es, slice = row * std::size_t(ny);
+  const unsigned char* src = static_cast<const unsigned char*>(p.voxels.ptr);
+  for (int k = 0; k < nz && e == cudaSuccess; ++k)
+  {
+    e = cudaMemcpy2DToArrayAsync(p.gatherArray, std::size_t(k % across) * row, std::size_t(k / across) * ny,
+      src + std::size_t(k) * slice, row, row, std::size_t(ny), cudaMemcpyDeviceToDevice, p.stream);
+  }
+  if (e != cudaSuccess)
+    return undo(cuda_failure("cudaMemcpy2DToArrayAsync (gather texture)", e, __FILE__, __LINE__));
+  // Per cell layer k (0 .. nz − 2): slice k's and k + 1's tile corners, + 1 (below 2^24: exact).
+  std::vector<float4> origin(std::size_t(nz - 1));
+  for (int k = 0; k + 1 < nz; ++k)
+  {
+    origin[std::size_t(k)] = make_float4(float((k % across) * nx + 1), float((k / across) * ny + 1),
+      float(((k + 1) % across) * nx + 1), float(((k + 1) / across) * ny + 1));
+  }
+  {
+    const Status r = p.reserve(p.gatherOrigin, origin.size() * sizeof(float4));
+    if (!r.ok)
+      return undo(r);
+  }
+  e = cudaMemcpyAsync(p.gatherOrigin.ptr, origin.data(), origin.size() * sizeof(float4), cudaMemcpyHostToDevice,
+    p.stream);
+  if (e == cudaSuccess)
+    e = cudaStreamSynchronize(p.stream); // origin is freed on return; the copy is freed below
+  if (e != cudaSuccess)
+    return undo(cuda_failure("cudaMemcpyAsync (gather origins)", e, __FILE__, __LINE__));
+  cudaResourceDesc res = {};
+  res.resType = cudaResourceTypeArray;
+  res.res.array.array = p.gatherArray;
+  cudaTextureDesc td = {};
+  td.addressMode[0] = td.addressMode[1] = cudaAddressModeClamp;
+  td.normalizedCoords = 0;
+  td.filterMode = cudaFilterModePoint;
+  td.readMode = cudaReadModeElementType;
+  e = cudaCreateTextureObject(&p.texGather, &res, &td, nullptr);
+  if (e != cudaSuccess)
+  {
+    p.texGather = 0;
+    return undo(cuda_failure("cudaCreateTextureObject (gather texture)", e, __FILE__, __LINE__));
+  }
+  if (v.type == SampleType::UInt8 || v.type == SampleType::UInt16)
+  {
+    td.readMode = cudaReadModeNormalizedFloat; // Filtering::Float
+    e = cudaCreateTextureObject(&p.texGatherNorm, &res, &td, nullptr);
+    if (e != cudaSuccess)
+    {
+      p.texGatherNorm = 0;
+      return undo(cuda_failure("cudaCreateTextureObject (normalised gather texture)", e, __FILE__, __LINE__));
+    }
+  }
+  p.gatherBytes = bytes;
+  Status freed;
+  Context::Impl::free_into(p.voxels, freed);
+  return freed;
+}
+
+Status upload_full(Context::Impl& p, const VolumeDesc& v, UploadStats* stats, const UploadOptions& options)
 {
   const auto start = std::chrono::steady_clock::now();
   if (!v.data)
@@ -1312,6 +1563,15 @@ Status upload_full(Context::Impl& p, const VolumeDesc& v, UploadStats* stats)
       p.free_volume();
       return s;
     }
+    if (C == 1 && options.exactGather)
+    {
+      const Status g = make_gather_texture(p, v, desc, prop, freeBytes - std::min(freeBytes, needed + copyBytes));
+      if (!g.ok)
+      {
+        p.free_volume();
+        return g;
+      }
+    }
   }
   cudaResourceDesc res = {};
   res.resType = cudaResourceTypeArray;
@@ -1448,9 +1708,10 @@ Status upload_full(Context::Impl& p, const VolumeDesc& v, UploadStats* stats)
   if (stats)
   {
     stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    stats->bytes = copyBytes * (p.voxels.ptr ? 2 : 1);
+    stats->bytes = copyBytes + (p.voxels.ptr ? copyBytes : 0) + p.gatherBytes;
     stats->blocks = blocks;
     stats->linearCopy = p.voxels.ptr != nullptr;
+    stats->gather = p.texGather != 0;
   }
   return Status::success();
 }
@@ -1574,6 +1835,12 @@ static Status render(Context::Impl& p, const RayCastParams& P, bool wantFloat, b
   d.fjmax = float(d.jmax);
   d.fkmax = float(d.kmax);
   d.voxels = p.voxels.ptr;
+  d.texGather = p.texGather;
+  d.texGatherNorm = p.texGatherNorm;
+  d.xBelow = std::nextafter(d.xmax, 0.f);
+  d.yBelow = std::nextafter(d.ymax, 0.f);
+  d.zBelow = std::nextafter(d.zmax, 0.f);
+  d.gatherOrigin = static_cast<const float4*>(p.gatherOrigin.ptr);
   d.slice = d.nx * d.ny;
   d.type = int(p.type);
   d.valueScale = p.valueScale;
@@ -1846,7 +2113,9 @@ static Status render(Context::Impl& p, const RayCastParams& P, bool wantFloat, b
     VOXX_CUDA_CHECK(cudaMemsetAsync(p.counters.ptr, 0, 4 * sizeof(unsigned long long), p.stream));
     d.counters = static_cast<unsigned long long*>(p.counters.ptr);
   }
-  const int interp = P.interpolation == Interpolation::Nearest ? 0 : (P.filtering == Filtering::Hardware ? 1 : 2);
+  const int interp = P.interpolation == Interpolation::Nearest
+    ? 0
+    : (P.filtering == Filtering::Hardware ? 1 : (P.filtering == Filtering::Float ? 4 : 2));
   const dim3 block(BlockX, BlockY);
   const dim3 grid((P.width + BlockX - 1) / BlockX, (P.height + BlockY - 1) / BlockY);
   VOXX_CUDA_CHECK(cudaEventRecord(p.evStart, p.stream));

@@ -317,10 +317,11 @@ int main(int argc, char** argv)
     std::string scene;
     double seconds, gbPerS, occupancy;
     std::size_t deviceBytes;
-    bool linearCopy;
+    bool linearCopy, gather;
   };
   std::vector<UploadRecord> uploads;
   double floorDiffMax = 0;
+  bool gatherCopyIdentical = true;
 
   for (int scene = 0; scene < 2; ++scene)
   {
@@ -340,8 +341,12 @@ int main(int argc, char** argv)
     d.dims[2] = nz;
     d.components = 1;
 
-    vc::Context ctx;
-    vc::Status s = ctx.initialize(0);
+    // ctx as the mapper uploads (the gather texture, where it fits); ctxCopy with the linear
+    // copy instead, for the variant "exact-copy" (the same image).
+    vc::Context ctxMain, ctxCopy;
+    vc::Status s = ctxMain.initialize(0);
+    if (s.ok)
+      s = ctxCopy.initialize(0);
     if (!s.ok)
     {
       std::cerr << s.message << "\n";
@@ -351,7 +356,7 @@ int main(int argc, char** argv)
     vc::UploadStats us;
     for (int rep = 0; rep < 2; ++rep)
     {
-      s = ctx.upload_volume(d, &us);
+      s = ctxMain.upload_volume(d, &us);
       if (!s.ok)
       {
         std::cerr << s.message << "\n";
@@ -361,8 +366,22 @@ int main(int argc, char** argv)
     // The rate is of the volume read from the host; the device holds the array and, when it
     // fits, the linear copy of exact interpolation (us.bytes).
     const double hostBytes = double(vol.size() * sizeof(std::uint16_t));
-    uploads.push_back({ sceneName, us.seconds, hostBytes / us.seconds / 1e9, occupancy, us.bytes, us.linearCopy });
-    std::cout << "upload (array, linear copy " << (us.linearCopy ? "yes" : "no") << ", block grid): " << us.seconds * 1e3
+    uploads.push_back(
+      { sceneName, us.seconds, hostBytes / us.seconds / 1e9, occupancy, us.bytes, us.linearCopy, us.gather });
+    {
+      vc::UploadOptions copyOnly;
+      copyOnly.exactGather = false;
+      vc::UploadStats cs;
+      s = ctxCopy.upload_volume(d, &cs, copyOnly);
+      if (!s.ok)
+      {
+        std::cerr << s.message << "\n";
+        return 2;
+      }
+      std::cout << "second context: linear copy " << (cs.linearCopy ? "yes" : "no") << "\n";
+    }
+    std::cout << "upload (array, linear copy " << (us.linearCopy ? "yes" : "no") << ", gather texture "
+              << (us.gather ? "yes" : "no") << ", block grid): " << us.seconds * 1e3
               << " ms for " << (std::size_t(hostBytes) >> 20) << " MiB from the host (" << hostBytes / us.seconds / 1e9
               << " GB/s), " << (us.bytes >> 20) << " MiB on the device\n";
 
@@ -453,17 +472,26 @@ int main(int argc, char** argv)
         bool skip;
         double term;
         vc::Filtering filtering;
+        bool copy; // rendered from ctxCopy (the linear copy)
       };
       // "exact": as the mapper renders by default (exact filtering, skipping, termination);
       // "exact-no-skip": the same without empty-space skipping (what skipping costs or saves);
       // "hardware": the default with the texture unit's filtering; "no-skip-no-termination":
       // hardware filtering and every sample taken (the floor's work).
-      const Variant variants[] = { { "exact", true, 0.99, vc::Filtering::Exact },
-        { "exact-no-skip", false, 0.99, vc::Filtering::Exact },
-        { "hardware", true, 0.99, vc::Filtering::Hardware },
-        { "no-skip-no-termination", false, 1.0, vc::Filtering::Hardware } };
+      // "exact-copy": the default read from the linear copy instead of the gather texture;
+      // "float": Filtering::Float (full-precision weights with fused multiply-adds; not to the
+      // bit), with and without skipping.
+      const Variant variants[] = { { "exact", true, 0.99, vc::Filtering::Exact, false },
+        { "exact-copy", true, 0.99, vc::Filtering::Exact, true },
+        { "float", true, 0.99, vc::Filtering::Float, false },
+        { "float-no-skip", false, 0.99, vc::Filtering::Float, false },
+        { "exact-no-skip", false, 0.99, vc::Filtering::Exact, false },
+        { "hardware", true, 0.99, vc::Filtering::Hardware, false },
+        { "no-skip-no-termination", false, 1.0, vc::Filtering::Hardware, false } };
+      std::vector<unsigned char> exactImg;
       for (const Variant& v : variants)
       {
+        vc::Context& ctx = v.copy ? ctxCopy : ctxMain;
         p.emptySpaceSkipping = v.skip;
         p.maximumSkipTuning = true; // the maximum keeps the faster of with and without the grid
         p.earlyTerminationOpacity = v.term;
@@ -480,6 +508,17 @@ int main(int argc, char** argv)
             std::cerr << s.message << "\n";
             return 2;
           }
+        }
+        // The gather texture and the linear copy give the same image (bit for bit in float;
+        // here the 8-bit one).
+        if (std::string(v.name) == "exact")
+          exactImg.assign(img, img + std::size_t(W) * H * 4);
+        else if (v.copy)
+        {
+          const bool same = exactImg.size() == std::size_t(W) * H * 4 && std::memcmp(exactImg.data(), img, exactImg.size()) == 0;
+          gatherCopyIdentical = gatherCopyIdentical && same;
+          std::cout << "  " << modeName << ": gather texture and linear copy images " << (same ? "identical" : "DIFFER")
+                    << "\n";
         }
         if (!v.skip && v.term == 1.0 && m != 3) // the floor averages every sample: no range
         {
@@ -564,11 +603,13 @@ int main(int argc, char** argv)
     o << "  \"image\": [" << W << ", " << H << "],\n  \"samples_per_ray\": " << nz << ",\n";
     o << "  \"frames_per_case\": " << frames << ",\n";
     o << "  \"floor_vs_ours_max_8bit_difference\": " << floorDiffMax << ",\n";
+    o << "  \"gather_vs_copy_identical\": " << (gatherCopyIdentical ? "true" : "false") << ",\n";
     o << "  \"uploads\": [\n";
     for (std::size_t i = 0; i < uploads.size(); ++i)
       o << "    {\"scene\": \"" << uploads[i].scene << "\", \"seconds\": " << uploads[i].seconds
         << ", \"gb_per_s\": " << uploads[i].gbPerS << ", \"device_bytes\": " << uploads[i].deviceBytes
-        << ", \"linear_copy\": " << (uploads[i].linearCopy ? "true" : "false") << ", \"occupancy\": " << uploads[i].occupancy << "}"
+        << ", \"linear_copy\": " << (uploads[i].linearCopy ? "true" : "false")
+        << ", \"gather_texture\": " << (uploads[i].gather ? "true" : "false") << ", \"occupancy\": " << uploads[i].occupancy << "}"
         << (i + 1 < uploads.size() ? "," : "") << "\n";
     o << "  ],\n  \"results\": [\n";
     for (std::size_t i = 0; i < results.size(); ++i)
@@ -584,6 +625,11 @@ int main(int argc, char** argv)
     }
     o << "  ]\n}\n";
     std::cout << "wrote " << jsonPath << "\n";
+  }
+  if (!gatherCopyIdentical)
+  {
+    std::cerr << "the gather texture's image differs from the linear copy's\n";
+    return 4;
   }
   return 0;
 }

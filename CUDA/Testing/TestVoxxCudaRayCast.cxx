@@ -247,7 +247,8 @@ Comparison compare(vc::Context& ctx, const voxx::VolumeView& view, const voxx::R
   r.gpuSkipped = gs.samplesSkipped;
   r.cpuRays = cs.rays;
   r.gpuRays = gs.rays;
-  std::cout << "[ compare ] " << label << (f == vc::Filtering::Hardware ? " hardware" : " exact")
+  std::cout << "[ compare ] " << label
+            << (f == vc::Filtering::Hardware ? " hardware" : (f == vc::Filtering::Float ? " float" : " exact"))
             << ": max |cpu - gpu| = " << r.maxDiff * 255 << "/255, mean " << r.meanDiff * 255
             << "/255; samples cpu " << cs.samples << " gpu " << gs.samples << " (gpu skipped " << gs.samplesSkipped
             << ")\n";
@@ -275,7 +276,8 @@ vc::VolumeDesc desc(const std::vector<T>& v, int nx, int ny, int nz, int nc = 1)
   return d;
 }
 
-const vc::Filtering Both[] = { vc::Filtering::Exact, vc::Filtering::Hardware };
+// Every filtering: Float, where the volume has one component, from the gather texture (else as Exact).
+const vc::Filtering Filterings[] = { vc::Filtering::Exact, vc::Filtering::Hardware, vc::Filtering::Float };
 
 // ---- tests ------------------------------------------------------------------------------------------
 
@@ -293,7 +295,7 @@ TEST(CudaRayCast, AxisAlignedScenesMatchTheCpuCore)
   for (int axis = 0; axis < 3; ++axis)
     for (voxx::BlendMode mode : { voxx::BlendMode::Maximum, voxx::BlendMode::Average, voxx::BlendMode::Composite })
       for (voxx::Interpolation interp : { voxx::Interpolation::Linear, voxx::Interpolation::Nearest })
-        for (vc::Filtering f : Both)
+        for (vc::Filtering f : Filterings)
         {
           voxx::RayCastParams p = along_axis(axis, n);
           p.blend = mode;
@@ -323,7 +325,7 @@ TEST(CudaRayCast, AnisotropicStepAndPerspectiveMatchTheCpuCore)
     p.channels = { ramp(0, 0, 255, 0.2) };
     p.earlyTerminationOpacity = 1.0;
     for (double sd : { 2.5, 1.25 })
-      for (vc::Filtering f : Both)
+      for (vc::Filtering f : Filterings)
       {
         p.sampleDistance = sd;
         const auto r = compare(ctx, voxx::make_volume_view(vol.data(), nx, ny, nz), p, f, "anisotropic sd " + std::to_string(sd));
@@ -349,7 +351,7 @@ TEST(CudaRayCast, AnisotropicStepAndPerspectiveMatchTheCpuCore)
     p.channels = { ramp(0, 0, 255, 0.1) };
     p.earlyTerminationOpacity = 1.0;
     for (double sd : { 1.0, 0.5, 0.125 })
-      for (vc::Filtering f : Both)
+      for (vc::Filtering f : Filterings)
       {
         p.sampleDistance = sd;
         const auto r = compare(ctx, voxx::make_volume_view(vol.data(), n, n, n), p, f, "perspective sd " + std::to_string(sd));
@@ -378,7 +380,7 @@ TEST(CudaRayCast, SparseBlobsWithAndWithoutSkippingMatchTheCpuCore)
   ASSERT_TRUE(ctx.upload_volume(desc(vol, nx, ny, nz)).ok);
   for (voxx::BlendMode mode : { voxx::BlendMode::Composite, voxx::BlendMode::Maximum, voxx::BlendMode::Average })
     for (bool skip : { false, true })
-      for (vc::Filtering f : Both)
+      for (vc::Filtering f : Filterings)
       {
         voxx::RayCastParams p = blob_oblique_view();
         p.blend = mode;
@@ -435,7 +437,7 @@ TEST(CudaRayCast, AverageRangeMatchesTheCpuCore)
     for (int camera = 0; camera < 4; ++camera) // along x, y, z; oblique
       for (int channels = 1; channels <= 2; ++channels)
         for (bool skip : { false, true })
-          for (vc::Filtering f : Both)
+          for (vc::Filtering f : Filterings)
           {
             voxx::RayCastParams p;
             if (camera < 3)
@@ -507,7 +509,7 @@ TEST(CudaRayCast, MaximumSkipTunerAlternatesAndKeepsTheImage)
   p.channels = { ramp_above(0, 2000, 0.5) }; // zero opacity below 400
   p.sampleDistance = 0.7;
   p.emptySpaceSkipping = true;
-  for (vc::Filtering f : Both)
+  for (vc::Filtering f : Filterings)
   {
     compare(ctx, view, p, f, "skip tuner scene"); // the CPU's image, the grid on
     const std::size_t n = std::size_t(p.width) * p.height * 4;
@@ -614,7 +616,7 @@ TEST(CudaRayCast, CroppingClippingDepthAndWeightsMatchTheCpuCore)
   std::vector<float> limit;
   for (voxx::BlendMode mode : { voxx::BlendMode::Composite, voxx::BlendMode::Maximum, voxx::BlendMode::Average })
     for (int variant = 0; variant < 4; ++variant)
-      for (vc::Filtering f : Both)
+      for (vc::Filtering f : Filterings)
       {
         voxx::RayCastParams p = oblique_perspective(nx, ny, nz, 41, 37);
         p.blend = mode;
@@ -668,7 +670,7 @@ TEST(CudaRayCast, ThreeAndFourComponentsMatchTheCpuCore)
     vc::Context ctx;
     ASSERT_TRUE(ctx.upload_volume(desc(vol, nx, ny, nz, nc)).ok);
     for (voxx::BlendMode mode : { voxx::BlendMode::Composite, voxx::BlendMode::Maximum, voxx::BlendMode::Average })
-      for (vc::Filtering f : Both)
+      for (vc::Filtering f : Filterings)
       {
         voxx::RayCastParams p = oblique_perspective(nx, ny, nz, 37, 33);
         p.blend = mode;
@@ -689,7 +691,7 @@ TEST(CudaRayCast, EarlyTerminationAndOpaqueTables)
   vc::Context ctx;
   ASSERT_TRUE(ctx.upload_volume(desc(vol, n, n, n)).ok);
   for (double term : { 0.5, 0.9, 0.99 })
-    for (vc::Filtering f : Both)
+    for (vc::Filtering f : Filterings)
     {
       voxx::RayCastParams p = oblique_perspective(n, n, n, 40, 40);
       p.earlyTerminationOpacity = term;
@@ -710,7 +712,7 @@ TEST(CudaRayCast, EdgeCasesGiveTheCpuCoresImages)
     ASSERT_TRUE(ctx.upload_volume(desc(one, 1, 1, 1)).ok);
     voxx::RayCastParams p = down_z(16, 16, 1);
     p.channels = { ramp(0, 0, 255, 1.0) };
-    for (vc::Filtering f : Both)
+    for (vc::Filtering f : Filterings)
       compare(ctx, voxx::make_volume_view(one.data(), 1, 1, 1), p, f, "1x1x1");
   }
   // Camera inside the volume, and NaN/inf under exact filtering.
@@ -742,21 +744,31 @@ TEST(CudaRayCast, EdgeCasesGiveTheCpuCoresImages)
   }
 }
 
-// Exact filtering reads the volume's linear copy (eight plain loads a sample) when the card has
-// room for it; without it (here: under a memory limit) eight point fetches of the texture. Both
-// give the same image to the bit: every sample type, 1 to 4 components, cropping, every mode.
+// Exact filtering reads, when the card has room, the gather texture (one component: two gathers
+// a sample) or else the volume's linear copy (eight plain loads a sample); without either (here:
+// under a memory limit) eight point fetches of the texture. All give the same image to the bit:
+// every sample type, 1 to 4 components, cropping, every mode.
 template <typename T>
 void copy_and_texture_agree(const std::vector<T>& vol, int nx, int ny, int nz, int nc,
   const std::vector<voxx::ChannelTransfer>& channels, const std::string& label)
 {
-  vc::Context withCopy, without;
-  vc::UploadStats s1, s2;
-  ASSERT_TRUE(withCopy.upload_volume(desc(vol, nx, ny, nz, nc), &s1).ok) << label;
+  vc::Context withGather, withCopy, without;
+  vc::UploadStats s0, s1, s2;
+  vc::UploadOptions copyOnly;
+  copyOnly.exactGather = false;
+  ASSERT_TRUE(withGather.upload_volume(desc(vol, nx, ny, nz, nc), &s0).ok) << label;
+  ASSERT_TRUE(withCopy.upload_volume(desc(vol, nx, ny, nz, nc), &s1, copyOnly).ok) << label;
   without.set_memory_limit(std::size_t(1) << 30);
   ASSERT_TRUE(without.upload_volume(desc(vol, nx, ny, nz, nc), &s2).ok) << label;
+  // One component: the gather texture replaces the copy; several: the copy.
+  EXPECT_EQ(s0.gather, nc == 1) << label;
+  EXPECT_EQ(s0.linearCopy, nc != 1) << label;
   EXPECT_TRUE(s1.linearCopy) << label;
+  EXPECT_FALSE(s1.gather) << label;
   EXPECT_FALSE(s2.linearCopy) << label;
+  EXPECT_FALSE(s2.gather) << label;
   EXPECT_EQ(s1.bytes, 2 * s2.bytes) << label;
+  EXPECT_GE(s0.bytes, 2 * s2.bytes) << label; // the tiles' area may exceed the volume's
   for (voxx::BlendMode mode : { voxx::BlendMode::Composite, voxx::BlendMode::Maximum, voxx::BlendMode::Average })
     for (bool crop : { false, true })
     {
@@ -775,12 +787,16 @@ void copy_and_texture_agree(const std::vector<T>& vol, int nx, int ny, int nz, i
         p.croppingRegionFlags = 0x0002000;
       }
       const std::size_t n = std::size_t(p.width) * p.height * 4;
-      std::vector<float> a(n, -1.f), b(n, -2.f);
-      vc::RayCastStats sa, sb;
+      std::vector<float> g(n, -3.f), a(n, -1.f), b(n, -2.f);
+      vc::RayCastStats sg, sa, sb;
+      const std::string what = label + " mode " + std::to_string(int(mode)) + " crop " + std::to_string(crop);
+      ASSERT_TRUE(withGather.ray_cast(to_cuda(p, vc::Filtering::Exact), g.data(), &sg).ok) << label;
       ASSERT_TRUE(withCopy.ray_cast(to_cuda(p, vc::Filtering::Exact), a.data(), &sa).ok) << label;
       ASSERT_TRUE(without.ray_cast(to_cuda(p, vc::Filtering::Exact), b.data(), &sb).ok) << label;
-      EXPECT_EQ(0, std::memcmp(a.data(), b.data(), n * sizeof(float))) << label << " mode " << int(mode) << " crop " << crop;
-      EXPECT_EQ(sa.samples, sb.samples) << label << " mode " << int(mode) << " crop " << crop;
+      EXPECT_EQ(0, std::memcmp(a.data(), b.data(), n * sizeof(float))) << what << ": copy against texture fetches";
+      EXPECT_EQ(0, std::memcmp(g.data(), b.data(), n * sizeof(float))) << what << ": gathers against texture fetches";
+      EXPECT_EQ(sa.samples, sb.samples) << what;
+      EXPECT_EQ(sg.samples, sb.samples) << what;
       EXPECT_GT(sa.samples, 0u) << label;
     }
 }
@@ -820,6 +836,52 @@ TEST(CudaRayCast, LinearCopyGivesTheTextureFetchImage)
 
 // One component read by two channels (two transfer functions on the same values): the kernels
 // for several channels on one component, which the one-channel kernels leave to this case.
+// The gather texture tiles the slices in rows of tiles (as many as the card's largest gather
+// texture takes across): with slices 4100 voxels wide, a few to a row, a cell's two slices are
+// often in different rows, and the last row is partly empty. Against the point fetches, bit for
+// bit, and against the CPU core within the bound.
+TEST(CudaRayCast, GatherTilesOverSeveralRowsGiveTheSameImage)
+{
+  VOXX_REQUIRE_GPU();
+  const int nx = 4100, ny = 6, nz = 17;
+  const auto vol = blob_volume<std::uint16_t>(nx, ny, nz, 0, 60000, 3, false);
+  vc::Context withGather, without;
+  vc::UploadStats s0, s2;
+  ASSERT_TRUE(withGather.upload_volume(desc(vol, nx, ny, nz), &s0).ok);
+  without.set_memory_limit(std::size_t(1) << 30);
+  ASSERT_TRUE(without.upload_volume(desc(vol, nx, ny, nz), &s2).ok);
+  ASSERT_TRUE(s0.gather);
+  ASSERT_FALSE(s2.gather || s2.linearCopy);
+  EXPECT_GT(s0.bytes, 2 * s2.bytes); // the last row of tiles is partly empty
+  const auto view = voxx::make_volume_view(vol.data(), nx, ny, nz);
+  for (voxx::BlendMode mode : { voxx::BlendMode::Composite, voxx::BlendMode::Maximum, voxx::BlendMode::Average })
+  {
+    // Down y through the thin axis, the image spanning x (4100) and z (17).
+    voxx::RayCastParams p;
+    p.width = 410;
+    p.height = 34;
+    const double sx = double(nx - 1) / p.width, sz = double(nz - 1) / p.height;
+    p.near0 = { 0.3, -1.0, 0.2 };
+    p.far0 = { 0.3 + 2.0, double(ny), 0.2 + 0.5 };
+    p.nearDx = p.farDx = { sx, 0, 0 };
+    p.nearDy = p.farDy = { 0, 0, sz };
+    p.sampleDistance = 0.37;
+    p.blend = mode;
+    p.channels = { ramp_above(0, 60000, 0.6) };
+    p.emptySpaceSkipping = false;
+    const std::size_t n = std::size_t(p.width) * p.height * 4;
+    std::vector<float> g(n, -3.f), b(n, -2.f);
+    vc::RayCastStats sg, sb;
+    ASSERT_TRUE(withGather.ray_cast(to_cuda(p, vc::Filtering::Exact), g.data(), &sg).ok);
+    ASSERT_TRUE(without.ray_cast(to_cuda(p, vc::Filtering::Exact), b.data(), &sb).ok);
+    EXPECT_EQ(0, std::memcmp(g.data(), b.data(), n * sizeof(float))) << "mode " << int(mode);
+    EXPECT_EQ(sg.samples, sb.samples);
+    EXPECT_GT(sg.samples, 0u);
+    compare(withGather, view, p, vc::Filtering::Exact, "gather rows, mode " + std::to_string(int(mode)));
+    compare(withGather, view, p, vc::Filtering::Float, "gather rows, mode " + std::to_string(int(mode)));
+  }
+}
+
 TEST(CudaRayCast, TwoChannelsOnOneComponentMatchTheCpuCore)
 {
   VOXX_REQUIRE_GPU();
@@ -830,7 +892,7 @@ TEST(CudaRayCast, TwoChannelsOnOneComponentMatchTheCpuCore)
   ASSERT_TRUE(ctx.upload_volume(desc(vol, nx, ny, nz)).ok);
   for (voxx::BlendMode mode : { voxx::BlendMode::Composite, voxx::BlendMode::Maximum, voxx::BlendMode::Average })
     for (bool skip : { false, true })
-      for (vc::Filtering f : Both)
+      for (vc::Filtering f : Filterings)
       {
         voxx::RayCastParams p = oblique_perspective(nx, ny, nz, 44, 40);
         p.blend = mode;
@@ -841,7 +903,9 @@ TEST(CudaRayCast, TwoChannelsOnOneComponentMatchTheCpuCore)
         const Comparison r = compare(ctx, view, p, f,
           "two channels on one component, mode " + std::to_string(int(mode)) + (skip ? " skip" : ""));
         EXPECT_GT(r.gpuSamples, 0u);
-        if (!skip)
+        // The same samples without skipping; with hardware filtering the opacities differ a
+        // little, so the composite's early termination may fall on another sample.
+        if (!skip && (f == vc::Filtering::Exact || mode != voxx::BlendMode::Composite))
           EXPECT_EQ(r.gpuSamples, r.cpuSamples);
       }
 }

@@ -39,6 +39,12 @@ def main(path, figure=None):
         variants = [("exact", "ours, exact filtering (default)")]
         if "exact-no-skip" in names:
             variants.append(("exact-no-skip", "ours, exact, no skipping"))
+        # Since 2026-12-25 08:2x: "exact" reads the gather texture, "exact-copy" the linear
+        # copy, and "float" is Filtering::Float.
+        if "exact-copy" in names:
+            variants.append(("exact-copy", "ours, exact, from the linear copy"))
+        if "float" in names:
+            variants.append(("float", "ours, float filtering"))
         variants += [("hardware", "ours, hardware filtering"),
                      ("no-skip-no-termination", "ours, hardware, every sample")]
     else:
@@ -98,9 +104,16 @@ def main(path, figure=None):
             r["frame_ms"], r["fps"], r["samples_per_frame"], r["gsamples_per_s"], grid))
     lines += ["", "Upload (host → 3D texture, block grid on the device):", ""]
     for u in data["uploads"]:
-        lines.append("- %s: %.1f ms (%.2f GB/s)" % (u["scene"], u["seconds"] * 1e3, u["gb_per_s"]))
+        extra = ""
+        if "device_bytes" in u:
+            extra = ", %d MiB on the device (%s)" % (u["device_bytes"] >> 20, "gather texture" if u.get("gather_texture")
+                                                    else ("linear copy" if u.get("linear_copy") else "array only"))
+        lines.append("- %s: %.1f ms (%.2f GB/s from the host)%s" % (u["scene"], u["seconds"] * 1e3, u["gb_per_s"], extra))
     lines += ["", "Largest difference between the floor's image and ours with every sample taken (the same "
               "samples): %g (8-bit units)." % data["floor_vs_ours_max_8bit_difference"], ""]
+    if "gather_vs_copy_identical" in data:
+        lines += ["Exact images from the gather texture and from the linear copy identical in every case: %s." % (
+            "yes" if data["gather_vs_copy_identical"] else "NO"), ""]
     md = os.path.splitext(path)[0] + ".md"
     with open(md, "w") as f:
         f.write("\n".join(lines))
