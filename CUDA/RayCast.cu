@@ -938,6 +938,20 @@ __global__ void __launch_bounds__(BlockX* BlockY, Skip ? VOXX_RAY_MIN_BLOCKS_SKI
   }
 }
 
+// One kernel per element type (Interp 2, 3, 4 read the volume's own elements).
+template <int C, int Mode, int Interp, bool Skip, bool Single>
+void launch_typed(const DevParams& P, dim3 grid, dim3 block, cudaStream_t s)
+{
+  if (P.type == int(SampleType::UInt8))
+    ray_cast_kernel<C, Mode, Interp, Skip, unsigned char, Single><<<grid, block, 0, s>>>(P);
+  else if (P.type == int(SampleType::UInt16))
+    ray_cast_kernel<C, Mode, Interp, Skip, unsigned short, Single><<<grid, block, 0, s>>>(P);
+  else if (P.type == int(SampleType::Int16))
+    ray_cast_kernel<C, Mode, Interp, Skip, short, Single><<<grid, block, 0, s>>>(P);
+  else
+    ray_cast_kernel<C, Mode, Interp, Skip, float, Single><<<grid, block, 0, s>>>(P);
+}
+
 template <int C, int Mode, bool Skip, bool Single>
 void launch_interp_single(const DevParams& P, int interp, dim3 grid, dim3 block, cudaStream_t s)
 {
@@ -955,46 +969,25 @@ void launch_interp_single(const DevParams& P, int interp, dim3 grid, dim3 block,
       {
         if (P.texGather)
         {
-          if (P.type == int(SampleType::UInt8))
-            ray_cast_kernel<C, Mode, 4, Skip, unsigned char, Single><<<grid, block, 0, s>>>(P);
-          else if (P.type == int(SampleType::UInt16))
-            ray_cast_kernel<C, Mode, 4, Skip, unsigned short, Single><<<grid, block, 0, s>>>(P);
-          else if (P.type == int(SampleType::Int16))
-            ray_cast_kernel<C, Mode, 4, Skip, short, Single><<<grid, block, 0, s>>>(P);
-          else
-            ray_cast_kernel<C, Mode, 4, Skip, float, Single><<<grid, block, 0, s>>>(P);
+          launch_typed<C, Mode, 4, Skip, Single>(P, grid, block, s);
           break;
         }
       }
       [[fallthrough]];
     default:
-      // Exact: from the gather texture or the linear copy, one kernel per element type; else
-      // the texture's fetches.
+      // Exact: from the gather texture or the linear copy; else the texture's fetches.
       if constexpr (C == 1)
       {
         if (P.texGather)
         {
-          if (P.type == int(SampleType::UInt8))
-            ray_cast_kernel<C, Mode, 3, Skip, unsigned char, Single><<<grid, block, 0, s>>>(P);
-          else if (P.type == int(SampleType::UInt16))
-            ray_cast_kernel<C, Mode, 3, Skip, unsigned short, Single><<<grid, block, 0, s>>>(P);
-          else if (P.type == int(SampleType::Int16))
-            ray_cast_kernel<C, Mode, 3, Skip, short, Single><<<grid, block, 0, s>>>(P);
-          else
-            ray_cast_kernel<C, Mode, 3, Skip, float, Single><<<grid, block, 0, s>>>(P);
+          launch_typed<C, Mode, 3, Skip, Single>(P, grid, block, s);
           break;
         }
       }
-      if (!P.voxels)
-        ray_cast_kernel<C, Mode, 2, Skip, void, Single><<<grid, block, 0, s>>>(P);
-      else if (P.type == int(SampleType::UInt8))
-        ray_cast_kernel<C, Mode, 2, Skip, unsigned char, Single><<<grid, block, 0, s>>>(P);
-      else if (P.type == int(SampleType::UInt16))
-        ray_cast_kernel<C, Mode, 2, Skip, unsigned short, Single><<<grid, block, 0, s>>>(P);
-      else if (P.type == int(SampleType::Int16))
-        ray_cast_kernel<C, Mode, 2, Skip, short, Single><<<grid, block, 0, s>>>(P);
+      if (P.voxels)
+        launch_typed<C, Mode, 2, Skip, Single>(P, grid, block, s);
       else
-        ray_cast_kernel<C, Mode, 2, Skip, float, Single><<<grid, block, 0, s>>>(P);
+        ray_cast_kernel<C, Mode, 2, Skip, void, Single><<<grid, block, 0, s>>>(P);
       break;
   }
 }
