@@ -964,10 +964,12 @@ void launch_interp_single(const DevParams& P, int interp, dim3 grid, dim3 block,
       ray_cast_kernel<C, Mode, 1, Skip, void, Single><<<grid, block, 0, s>>>(P);
       break;
     case 4:
-      // Float: from the gather texture; without it as Exact.
+      // Float: from the gather texture (uint8 and uint16 through its normalised twin); without
+      // them as Exact.
       if constexpr (C == 1)
       {
-        if (P.texGather)
+        const bool norm = P.type == int(SampleType::UInt8) || P.type == int(SampleType::UInt16);
+        if (P.texGather && (P.texGatherNorm || !norm))
         {
           launch_typed<C, Mode, 4, Skip, Single>(P, grid, block, s);
           break;
@@ -1403,12 +1405,12 @@ Status make_gather_texture(Context::Impl& p, const VolumeDesc& v, const cudaChan
   }
   if (v.type == SampleType::UInt8 || v.type == SampleType::UInt16)
   {
-    td.readMode = cudaReadModeNormalizedFloat; // Filtering::Float
-    e = cudaCreateTextureObject(&p.texGatherNorm, &res, &td, nullptr);
-    if (e != cudaSuccess)
+    // Filtering::Float's; without it Float renders as Exact.
+    td.readMode = cudaReadModeNormalizedFloat;
+    if (cudaCreateTextureObject(&p.texGatherNorm, &res, &td, nullptr) != cudaSuccess)
     {
       p.texGatherNorm = 0;
-      return undo(cuda_failure("cudaCreateTextureObject (normalised gather texture)", e, __FILE__, __LINE__));
+      cudaGetLastError(); // not sticky: clear it
     }
   }
   p.gatherBytes = bytes;

@@ -140,7 +140,9 @@ enum class Filtering
   Float     // one-component volumes: trilinear in float with full-precision weights and fused
             // multiply-adds, from two gathers a sample (the value within a few units in the last
             // place of the CPU's, not to the bit); other volumes, and where the gather texture
-            // did not fit, as Exact
+            // did not fit, as Exact. Written and compiled on 2026-12-25, NOT YET RUN ON A GPU:
+            // its tests (every scene of VoxxCudaRayCastTests) run on the next card; the mapper
+            // does not offer it yet
 };
 
 // One channel's table over [rangeMin, rangeMax] (as voxx::ChannelTransfer): N entries, entry
