@@ -421,8 +421,9 @@ __device__ inline float4 exact_gather(const DevParams& P, float px, float py, fl
   return trilinear8<1>(v, fx, fy, fz);
 }
 
-// Filtering::Float from the gather texture (one component): the same cell and voxels, but the
-// point clamped below n − 1 (so the cell needs no clamp), the voxels of uint8 and uint16 read as
+// Filtering::Float from the gather texture (one component): the same sample points (so cropping
+// and skipping decide as for Exact), cells and voxels, but the point clamped below n − 1 (so the
+// cell needs no clamp), the voxels of uint8 and uint16 read as
 // normalised floats (the texture converts them) and scaled once after the lerps, and lerps of one
 // fused multiply-add. The value is within a few units in the last place of the exact one.
 template <typename T>
@@ -675,10 +676,9 @@ __global__ void __launch_bounds__(BlockX* BlockY, Skip ? VOXX_RAY_MIN_BLOCKS_SKI
       if (Skip && k >= kCheck)
       {
         const float kf = float(k);
-        // Filtering::Float: one fused multiply-add (the CPU's two roundings otherwise).
-        const float px = Interp == 4 ? fmaf(kf, dp[0], base[0]) : __fadd_rn(base[0], __fmul_rn(kf, dp[0]));
-        const float py = Interp == 4 ? fmaf(kf, dp[1], base[1]) : __fadd_rn(base[1], __fmul_rn(kf, dp[1]));
-        const float pz = Interp == 4 ? fmaf(kf, dp[2], base[2]) : __fadd_rn(base[2], __fmul_rn(kf, dp[2]));
+        const float px = __fadd_rn(base[0], __fmul_rn(kf, dp[0]));
+        const float py = __fadd_rn(base[1], __fmul_rn(kf, dp[1]));
+        const float pz = __fadd_rn(base[2], __fmul_rn(kf, dp[2]));
         // RayCasterKernel.h block_at: the region around sample k that may be passed over.
         const int b0 = cell_of(px, P.xmax, P.imax) >> P.shift;
         const int b1 = cell_of(py, P.ymax, P.jmax) >> P.shift;
@@ -763,10 +763,9 @@ __global__ void __launch_bounds__(BlockX* BlockY, Skip ? VOXX_RAY_MIN_BLOCKS_SKI
         {
           // float(min(k + u, runEnd − 1)): sample indices are exact in float.
           const float kf = u == 0 ? kf0 : fminf(__fadd_rn(kf0, float(u)), kfLast);
-          // Filtering::Float: one fused multiply-add (the CPU's two roundings otherwise).
-          const float px = Interp == 4 ? fmaf(kf, dp[0], base[0]) : __fadd_rn(base[0], __fmul_rn(kf, dp[0]));
-          const float py = Interp == 4 ? fmaf(kf, dp[1], base[1]) : __fadd_rn(base[1], __fmul_rn(kf, dp[1]));
-          const float pz = Interp == 4 ? fmaf(kf, dp[2], base[2]) : __fadd_rn(base[2], __fmul_rn(kf, dp[2]));
+          const float px = __fadd_rn(base[0], __fmul_rn(kf, dp[0]));
+          const float py = __fadd_rn(base[1], __fmul_rn(kf, dp[1]));
+          const float pz = __fadd_rn(base[2], __fmul_rn(kf, dp[2]));
           use[u] = k + u < runEnd && !(P.cropping && cropped_out(P, px, py, pz));
           val[u] = fetch<C, Interp, T>(P, px, py, pz);
         }
