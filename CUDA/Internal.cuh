@@ -216,23 +216,17 @@ struct Context::Impl
         *t = 0;
       }
     }
-    if (this->array)
+    for (cudaArray_t* a : { &this->array, &this->gatherArray })
     {
-      const cudaError_t e = cudaFreeArray(this->array);
-      if (e != cudaSuccess && first.ok)
+      if (*a)
       {
-        first = detail::cuda_failure("cudaFreeArray", e, __FILE__, __LINE__);
+        const cudaError_t e = cudaFreeArray(*a);
+        if (e != cudaSuccess && first.ok)
+        {
+          first = detail::cuda_failure("cudaFreeArray", e, __FILE__, __LINE__);
+        }
+        *a = nullptr;
       }
-      this->array = nullptr;
-    }
-    if (this->gatherArray)
-    {
-      const cudaError_t e = cudaFreeArray(this->gatherArray);
-      if (e != cudaSuccess && first.ok)
-      {
-        first = detail::cuda_failure("cudaFreeArray (gather texture)", e, __FILE__, __LINE__);
-      }
-      this->gatherArray = nullptr;
     }
     this->gatherBytes = 0;
     free_into(this->voxels, first);
