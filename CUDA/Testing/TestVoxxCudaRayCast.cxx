@@ -807,12 +807,14 @@ void copy_and_texture_agree_types(double lo, double hi)
   const int nx = 41, ny = 37, nz = 29;
   const auto vol = blob_volume<T>(nx, ny, nz, lo, hi, 7, false);
   copy_and_texture_agree(vol, nx, ny, nz, 1, { ramp_above(lo, hi, 0.6) }, "one component");
-  // A volume one voxel thick on some axis has no copy: the texture clamps the neighbour there.
+  // A volume one voxel thick on some axis has no copy and no gather texture: the texture clamps
+  // the neighbour there.
   vc::Context thin;
   vc::UploadStats st;
   const auto slab = blob_volume<T>(23, 19, 1, lo, hi, 11, false);
   ASSERT_TRUE(thin.upload_volume(desc(slab, 23, 19, 1), &st).ok);
   EXPECT_FALSE(st.linearCopy);
+  EXPECT_FALSE(st.gather); // nor a gather texture (it needs two voxels on every axis too)
 }
 
 TEST(CudaRayCast, LinearCopyGivesTheTextureFetchImage)
