@@ -138,8 +138,8 @@ enum class Filtering
   Hardware, // the texture unit's trilinear filtering (fast; 8-bit fractional weights)
   Exact,    // eight point fetches, interpolated in float like the CPU core (the same value to the bit)
   Float     // one-component volumes: trilinear in float with full-precision weights and fused
-            // multiply-adds, from two gathers a sample (the value within a few units in the last
-            // place of the CPU's, not to the bit); other volumes, and where the gather texture
+            // multiply-adds, from two gathers a sample (the value meant to be within a few units
+            // in the last place of the CPU's, not to the bit); other volumes, and where the gather texture
             // did not fit, as Exact. Written and compiled on 2026-12-25, NOT YET RUN ON A GPU:
             // its tests (every scene of VoxxCudaRayCastTests) run on the next card; the mapper
             // does not offer it yet
