@@ -200,37 +200,51 @@ struct Context::Impl
     }
   }
 
-  Status free_volume()
+  static void destroy_texture(cudaTextureObject_t& t, Status& first)
+  {
+    if (t)
+    {
+      const cudaError_t e = cudaDestroyTextureObject(t);
+      if (e != cudaSuccess && first.ok)
+      {
+        first = detail::cuda_failure("cudaDestroyTextureObject", e, __FILE__, __LINE__);
+      }
+      t = 0;
+    }
+  }
+
+  static void free_array(cudaArray_t& a, Status& first)
+  {
+    if (a)
+    {
+      const cudaError_t e = cudaFreeArray(a);
+      if (e != cudaSuccess && first.ok)
+      {
+        first = detail::cuda_failure("cudaFreeArray", e, __FILE__, __LINE__);
+      }
+      a = nullptr;
+    }
+  }
+
+  // The gather texture alone (its two texture objects, its array, its origin table).
+  Status free_gather()
   {
     Status first;
-    for (cudaTextureObject_t* t : { &this->texLinear, &this->texPoint, &this->texGather,
-           &this->texGatherNorm })
-    {
-      if (*t)
-      {
-        const cudaError_t e = cudaDestroyTextureObject(*t);
-        if (e != cudaSuccess && first.ok)
-        {
-          first = detail::cuda_failure("cudaDestroyTextureObject", e, __FILE__, __LINE__);
-        }
-        *t = 0;
-      }
-    }
-    for (cudaArray_t* a : { &this->array, &this->gatherArray })
-    {
-      if (*a)
-      {
-        const cudaError_t e = cudaFreeArray(*a);
-        if (e != cudaSuccess && first.ok)
-        {
-          first = detail::cuda_failure("cudaFreeArray", e, __FILE__, __LINE__);
-        }
-        *a = nullptr;
-      }
-    }
-    this->gatherBytes = 0;
-    free_into(this->voxels, first);
+    destroy_texture(this->texGather, first);
+    destroy_texture(this->texGatherNorm, first);
+    free_array(this->gatherArray, first);
     free_into(this->gatherOrigin, first);
+    this->gatherBytes = 0;
+    return first;
+  }
+
+  Status free_volume()
+  {
+    Status first = this->free_gather();
+    destroy_texture(this->texLinear, first);
+    destroy_texture(this->texPoint, first);
+    free_array(this->array, first);
+    free_into(this->voxels, first);
     free_into(this->gridMax, first);
     free_into(this->macroMax, first);
     this->grid = BlockMinMaxResult();

@@ -224,6 +224,7 @@ struct Cell
 {
   int i, j, k;
   float fx, fy, fz;
+  float gi, gj; // i and j as floats
 };
 
 __device__ inline Cell cell_at(const DevParams& P, float px, float py, float pz)
@@ -235,8 +236,10 @@ __device__ inline Cell cell_at(const DevParams& P, float px, float py, float pz)
   c.i = min(int(c.fx), P.imax);
   c.j = min(int(c.fy), P.jmax);
   c.k = min(int(c.fz), P.kmax);
-  c.fx = __fsub_rn(c.fx, float(c.i));
-  c.fy = __fsub_rn(c.fy, float(c.j));
+  c.gi = float(c.i);
+  c.gj = float(c.j);
+  c.fx = __fsub_rn(c.fx, c.gi);
+  c.fy = __fsub_rn(c.fy, c.gj);
   c.fz = __fsub_rn(c.fz, float(c.k));
   return c;
 }
@@ -332,8 +335,10 @@ __device__ inline Cell cell_at_fast(const DevParams& P, float px, float py, floa
   c.i = min(floor_small(cx, gx), P.imax);
   c.j = min(floor_small(cy, gy), P.jmax);
   c.k = min(floor_small(cz, gz), P.kmax);
-  c.fx = __fsub_rn(cx, fminf(gx, P.fimax));
-  c.fy = __fsub_rn(cy, fminf(gy, P.fjmax));
+  c.gi = fminf(gx, P.fimax);
+  c.gj = fminf(gy, P.fjmax);
+  c.fx = __fsub_rn(cx, c.gi);
+  c.fy = __fsub_rn(cy, c.gj);
   c.fz = __fsub_rn(cz, fminf(gz, P.fkmax));
   return c;
 }
@@ -403,29 +408,23 @@ __device__ inline float4 gather4<short>(cudaTextureObject_t t, float x, float y)
 template <typename T>
 __device__ inline float4 exact_gather(const DevParams& P, float px, float py, float pz)
 {
-  const float cx = clampf_cpu(px, P.xmax), cy = clampf_cpu(py, P.ymax), cz = clampf_cpu(pz, P.zmax);
-  float gx, gy, gz;
-  floor_small(cx, gx);
-  floor_small(cy, gy);
-  const int k = min(floor_small(cz, gz), P.kmax);
-  gx = fminf(gx, P.fimax);
-  gy = fminf(gy, P.fjmax);
-  const float fx = __fsub_rn(cx, gx), fy = __fsub_rn(cy, gy), fz = __fsub_rn(cz, fminf(gz, P.fkmax));
-  const float4 o = __ldg(&P.gatherOrigin[k]);
+  const Cell c = cell_at_fast(P, px, py, pz); // its integer i and j are not needed (dropped)
+  const float4 o = __ldg(&P.gatherOrigin[c.k]);
   // Integers below 2^24: the sums are exact.
-  const float4 a = gather4<T>(P.texGather, __fadd_rn(gx, o.x), __fadd_rn(gy, o.y));
-  const float4 b = gather4<T>(P.texGather, __fadd_rn(gx, o.z), __fadd_rn(gy, o.w));
+  const float4 a = gather4<T>(P.texGather, __fadd_rn(c.gi, o.x), __fadd_rn(c.gj, o.y));
+  const float4 b = gather4<T>(P.texGather, __fadd_rn(c.gi, o.z), __fadd_rn(c.gj, o.w));
   const float4 v[8] = { make_float4(a.w, 0.f, 0.f, 0.f), make_float4(a.z, 0.f, 0.f, 0.f),
     make_float4(a.x, 0.f, 0.f, 0.f), make_float4(a.y, 0.f, 0.f, 0.f), make_float4(b.w, 0.f, 0.f, 0.f),
     make_float4(b.z, 0.f, 0.f, 0.f), make_float4(b.x, 0.f, 0.f, 0.f), make_float4(b.y, 0.f, 0.f, 0.f) };
-  return trilinear8<1>(v, fx, fy, fz);
+  return trilinear8<1>(v, c.fx, c.fy, c.fz);
 }
 
 // Filtering::Float from the gather texture (one component): the same sample points (so cropping
 // and skipping decide as for Exact), cells and voxels, but the point clamped below n − 1 (so the
 // cell needs no clamp), the voxels of uint8 and uint16 read as
 // normalised floats (the texture converts them) and scaled once after the lerps, and lerps of one
-// fused multiply-add. The value is within a few units in the last place of the exact one.
+// fused multiply-add. The value is meant to be within a few units in the last place of the
+// exact one (not yet measured on a GPU).
 template <typename T>
 __device__ inline float4 float_gather(const DevParams& P, float px, float py, float pz)
 {
@@ -1338,17 +1337,7 @@ Status make_gather_texture(Context::Impl& p, const VolumeDesc& v, const cudaChan
   if (bytes + (std::size_t(256) << 20) > room)
     return Status::success();
   auto undo = [&p](Status s) {
-    for (cudaTextureObject_t* t : { &p.texGather, &p.texGatherNorm })
-    {
-      if (*t)
-        cudaDestroyTextureObject(*t);
-      *t = 0;
-    }
-    if (p.gatherArray)
-      cudaFreeArray(p.gatherArray);
-    p.gatherArray = nullptr;
-    Status ignored;
-    Context::Impl::free_into(p.gatherOrigin, ignored);
+    p.free_gather(); // the failure being reported is the one that matters
     if (s.outOfMemory)
       return Status::success(); // the copy stays
     return s;
