@@ -87,6 +87,20 @@
           an NVIDIA H100). Default: Auto.
         </Documentation>
       </IntVectorProperty>
+      <IntVectorProperty name="VoxxCUDAFiltering" command="SetCUDAFiltering" number_of_elements="1"
+                         default_values="0" panel_visibility="advanced">
+        <EnumerationDomain name="enum">
+          <Entry value="0" text="Exact" />
+          <Entry value="1" text="Float" />
+          <Entry value="2" text="Hardware" />
+        </EnumerationDomain>
+        <Documentation>
+          How the GPU interpolates between voxels. Exact: as the CPU does, to the bit. Float:
+          full-precision weights with fused multiply-adds (one-component volumes), faster, within
+          a few units in the last place. Hardware: the texture unit's filtering, the fastest, with
+          8-bit weights (up to 17.7/255 from the CPU image in single pixels). Default: Exact.
+        </Documentation>
+      </IntVectorProperty>
       <IntVectorProperty name="VoxxChannelColoring" command="SetChannelColoring"
                          number_of_elements="1" default_values="0">
         <EnumerationDomain name="enum">

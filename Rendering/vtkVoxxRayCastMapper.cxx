@@ -167,10 +167,13 @@ bool to_cuda_type(voxx::ScalarType t, voxx::cuda::SampleType& out)
 }
 
 // The CPU core's parameters as the CUDA backend's.
-voxx::cuda::RayCastParams to_cuda_params(const voxx::RayCastParams& p, bool exact)
+voxx::cuda::RayCastParams to_cuda_params(const voxx::RayCastParams& p, int filtering)
 {
-  return voxx::cuda::from_cpu_params(
-    p, exact ? voxx::cuda::Filtering::Exact : voxx::cuda::Filtering::Hardware);
+  return voxx::cuda::from_cpu_params(p,
+    filtering == vtkVoxxRayCastMapper::CUDA_FILTERING_HARDWARE
+      ? voxx::cuda::Filtering::Hardware
+      : (filtering == vtkVoxxRayCastMapper::CUDA_FILTERING_FLOAT ? voxx::cuda::Filtering::Float
+                                                                 : voxx::cuda::Filtering::Exact));
 }
 #endif
 
@@ -293,6 +296,19 @@ int vtkVoxxRayCastMapper::GetCUDADownsampleFactor()
 }
 
 //------------------------------------------------------------------------------
+const char* vtkVoxxRayCastMapper::GetCUDAFilteringAsString()
+{
+  switch (this->CUDAFiltering)
+  {
+    case CUDA_FILTERING_FLOAT:
+      return "Float";
+    case CUDA_FILTERING_HARDWARE:
+      return "Hardware";
+    default:
+      return "Exact";
+  }
+}
+
 const char* vtkVoxxRayCastMapper::GetBackendAsString()
 {
   switch (this->Backend)
@@ -938,7 +954,7 @@ void vtkVoxxRayCastMapper::Render(vtkRenderer* ren, vtkVolume* vol)
       {
         voxx::cuda::RayCastStats cs;
         const voxx::cuda::Status s = in.Cuda->ray_cast_rgba8(
-          to_cuda_params(params, this->CUDAExactInterpolation != 0), &image8, &cs);
+          to_cuda_params(params, this->CUDAFiltering), &image8, &cs);
         if (!s.ok)
         {
           why = s.message;
@@ -1045,7 +1061,7 @@ void vtkVoxxRayCastMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "Backend: " << this->GetBackendAsString() << "\n";
   os << indent << "LastBackend: "
      << (this->LastBackend == BACKEND_CUDA ? "CUDA" : (this->LastBackend == BACKEND_CPU ? "CPU" : "(none)")) << "\n";
-  os << indent << "CUDAExactInterpolation: " << (this->CUDAExactInterpolation ? "On" : "Off") << "\n";
+  os << indent << "CUDAFiltering: " << this->GetCUDAFilteringAsString() << "\n";
   os << indent << "LastSampleCount: " << this->LastSampleCount << "\n";
   os << indent << "LastSkippedSampleCount: " << this->LastSkippedSampleCount << "\n";
   os << indent << "LastRayCount: " << this->LastRayCount << "\n";

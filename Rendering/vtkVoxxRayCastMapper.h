@@ -177,20 +177,48 @@ public:
    */
   vtkGetMacro(LastBackend, int);
 
+  enum CUDAFilteringType
+  {
+    CUDA_FILTERING_EXACT = 0,   // interpolated as the CPU core does, to the bit
+    CUDA_FILTERING_FLOAT = 1,   // full-precision weights with fused multiply-adds (not to the bit)
+    CUDA_FILTERING_HARDWARE = 2 // the texture unit's trilinear filtering (8-bit weights)
+  };
+
   ///@{
   /**
-   * CUDA backend: interpolate exactly as the CPU core does (single precision, operation for
-   * operation, from the voxel values: two gathers of a 2D texture of the slices for one
-   * component, or eight loads of a linear copy, when the card has room; else eight point
-   * fetches), so that the sample values are the CPU's to the bit and the GPU image is within
-   * 1/255 of the CPU's. Default on. Off: the texture unit's trilinear filtering (one fetch a
-   * sample; its kernel 1.2-1.5x faster on dense data on an H100), whose weights have 8
-   * fractional bits: measured up to 17.7/255 from the CPU image in single pixels (mean
-   * 0.01/255) on noisy data. Documentation/CUDA.md has the figures.
+   * CUDA backend: how samples are interpolated between voxels.
+   * - Exact (default): as the CPU core does, operation for operation in single precision, from
+   *   the voxel values (two gathers of a layered 2D texture of the slices for one component,
+   *   or eight loads of a linear copy, when the card has room; else eight point fetches), so the
+   *   sample values are the CPU's to the bit and the image is within 1/255 of it.
+   * - Float: the same trilinear interpolation with full-precision weights and fused
+   *   multiply-adds, from the same gathers (one-component volumes; others are rendered as
+   *   Exact): the values within a few units in the last place of the CPU's, faster.
+   * - Hardware: the texture unit's trilinear filtering (one fetch a sample, the fastest), whose
+   *   weights have 8 fractional bits: measured up to 17.7/255 from the CPU image in single
+   *   pixels (mean 0.01/255) on noisy data.
+   * Documentation/CUDA.md has the measured speed and accuracy of each.
    */
-  vtkSetClampMacro(CUDAExactInterpolation, vtkTypeBool, 0, 1);
-  vtkGetMacro(CUDAExactInterpolation, vtkTypeBool);
-  vtkBooleanMacro(CUDAExactInterpolation, vtkTypeBool);
+  vtkSetClampMacro(CUDAFiltering, int, CUDA_FILTERING_EXACT, CUDA_FILTERING_HARDWARE);
+  vtkGetMacro(CUDAFiltering, int);
+  void SetCUDAFilteringToExact() { this->SetCUDAFiltering(CUDA_FILTERING_EXACT); }
+  void SetCUDAFilteringToFloat() { this->SetCUDAFiltering(CUDA_FILTERING_FLOAT); }
+  void SetCUDAFilteringToHardware() { this->SetCUDAFiltering(CUDA_FILTERING_HARDWARE); }
+  const char* GetCUDAFilteringAsString();
+  ///@}
+
+  ///@{
+  /**
+   * The older switch between CUDAFiltering Exact (on) and Hardware (off); Get is true when
+   * CUDAFiltering is Exact.
+   */
+  void SetCUDAExactInterpolation(vtkTypeBool exact)
+  {
+    this->SetCUDAFiltering(exact ? CUDA_FILTERING_EXACT : CUDA_FILTERING_HARDWARE);
+  }
+  vtkTypeBool GetCUDAExactInterpolation() { return this->CUDAFiltering == CUDA_FILTERING_EXACT; }
+  void CUDAExactInterpolationOn() { this->SetCUDAExactInterpolation(1); }
+  void CUDAExactInterpolationOff() { this->SetCUDAExactInterpolation(0); }
   ///@}
 
   /**
@@ -235,7 +263,7 @@ protected:
   int NumberOfThreads = 0;
   int Backend = BACKEND_AUTO;
   int LastBackend = BACKEND_AUTO;
-  vtkTypeBool CUDAExactInterpolation = 1;
+  int CUDAFiltering = CUDA_FILTERING_EXACT;
 
   vtkTypeUInt64 LastSampleCount = 0;
   vtkTypeUInt64 LastSkippedSampleCount = 0;

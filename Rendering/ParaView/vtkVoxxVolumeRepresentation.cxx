@@ -192,6 +192,12 @@ void vtkVoxxVolumeRepresentation::SetBackend(int backend)
   this->Modified();
 }
 
+void vtkVoxxVolumeRepresentation::SetCUDAFiltering(int filtering)
+{
+  this->GetVoxxMapper()->SetCUDAFiltering(filtering);
+  this->Modified();
+}
+
 void vtkVoxxVolumeRepresentation::SetChannelColoring(int mode)
 {
   mode = std::max(static_cast<int>(CHANNELS_AUTO), std::min(static_cast<int>(CHANNELS_MAPS), mode));

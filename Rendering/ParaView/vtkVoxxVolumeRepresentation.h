@@ -84,6 +84,7 @@ public:
   void SetEmptySpaceBlockSize(int size);
   void SetNumberOfThreads(int n);
   void SetBackend(int backend);
+  void SetCUDAFiltering(int filtering); // vtkVoxxRayCastMapper::CUDAFilteringType
   ///@}
 
   enum ChannelColorings

@@ -20,7 +20,17 @@ assert m.GetBackend() == vtkVoxxRayCastMapper.BACKEND_AUTO
 assert m.GetCUDAExactInterpolation()  # exact by default: the GPU image matches the CPU's
 m.CUDAExactInterpolationOff()
 assert not m.GetCUDAExactInterpolation()
+assert m.GetCUDAFiltering() == vtkVoxxRayCastMapper.CUDA_FILTERING_HARDWARE
 m.CUDAExactInterpolationOn()
+assert m.GetCUDAFiltering() == vtkVoxxRayCastMapper.CUDA_FILTERING_EXACT
+assert m.GetCUDAFilteringAsString() == "Exact"
+m.SetCUDAFilteringToFloat()
+assert m.GetCUDAFilteringAsString() == "Float" and not m.GetCUDAExactInterpolation()
+m.SetCUDAFilteringToHardware()
+assert m.GetCUDAFilteringAsString() == "Hardware"
+m.SetCUDAFiltering(9)  # clamped
+assert m.GetCUDAFiltering() == vtkVoxxRayCastMapper.CUDA_FILTERING_HARDWARE
+m.SetCUDAFilteringToExact()
 available = vtkVoxxRayCastMapper.IsCUDAAvailable()
 description = vtkVoxxRayCastMapper.GetCUDADeviceDescription()
 assert isinstance(available, bool) and isinstance(description, str) and description, (available, description)
