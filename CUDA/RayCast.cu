@@ -667,8 +667,8 @@ __global__ void __launch_bounds__(BlockX* BlockY, Skip ? VOXX_RAY_MIN_BLOCKS_SKI
     float runMax[4] = { -INFINITY, -INFINITY, -INFINITY, -INFINITY };
     float part[4] = { 0.f, 0.f, 0.f, 0.f }; // mean: float partial sums, flushed to double
     double sum[4] = { 0.0, 0.0, 0.0, 0.0 };
-    int partCount = 0;
     int count[4] = { 0, 0, 0, 0 };
+    const bool countAll = !MayBeNaN && !P.avgRange; // the mean counts every sample
     int kCheck = 0; // the next sample at which the block grid is consulted
     int k = 0;
     bool stop = false; // early termination
@@ -752,13 +752,16 @@ __global__ void __launch_bounds__(BlockX* BlockY, Skip ? VOXX_RAY_MIN_BLOCKS_SKI
         kCheck = kn; // samples before kn lie in this block: no need to look again
       }
       // Samples k .. runEnd − 1 lie where the grid was consulted (all of them without skipping).
-      const int runEnd = Skip ? kCheck : kEnd;
+      // The mean adds its samples in float runs of at most 256 (flushed to double after each):
+      // no per-sample count of the partial sums.
+      const int runEnd0 = Skip ? kCheck : kEnd;
+      const int runEnd = Mode == int(BlendMode::Average) ? min(runEnd0, k + 256) : runEnd0;
       const float kfLast = float(runEnd - 1);
+      float kf0 = float(k); // float(k) as k advances (sample indices are exact in float)
       while (k < runEnd)
       {
         float4 val[B];
         bool use[B];
-        const float kf0 = float(k);
 #pragma unroll
         for (int u = 0; u < B; ++u)
         {
@@ -833,27 +836,30 @@ __global__ void __launch_bounds__(BlockX* BlockY, Skip ? VOXX_RAY_MIN_BLOCKS_SKI
             {
               const float v = C == 1 ? val[u].x : component(val[u], P.ch[c].comp);
               // NaN never counts, nor (with a range) a sample outside it; NaN bounds admit none.
-              if ((!MayBeNaN || v == v) && (!P.avgRange || (v >= P.avgLo && v <= P.avgHi)))
+              // Without either every sample counts: the count is nSamples.
+              if (countAll)
+                part[c] += v;
+              else if ((!MayBeNaN || v == v) && (!P.avgRange || (v >= P.avgLo && v <= P.avgHi)))
               {
                 part[c] += v;
                 ++count[c];
               }
-            }
-            if (++partCount == 256)
-            {
-#pragma unroll
-              for (int c = 0; c < 4 && c < nch; ++c)
-              {
-                sum[c] += double(part[c]);
-                part[c] = 0.f;
-              }
-              partCount = 0;
             }
           }
         }
         if (stop)
           break;
         k = k + B < runEnd ? k + B : runEnd;
+        kf0 = __fadd_rn(kf0, float(B));
+      }
+      if (Mode == int(BlendMode::Average))
+      {
+#pragma unroll
+        for (int c = 0; c < 4 && c < nch; ++c)
+        {
+          sum[c] += double(part[c]);
+          part[c] = 0.f;
+        }
       }
       if (stop)
         break;
@@ -880,9 +886,10 @@ __global__ void __launch_bounds__(BlockX* BlockY, Skip ? VOXX_RAY_MIN_BLOCKS_SKI
         }
         else
         {
-          if (count[c] == 0)
+          const int n = countAll ? int(nSamples) : count[c];
+          if (n == 0)
             continue;
-          value = (sum[c] + double(part[c])) / double(count[c]);
+          value = sum[c] / double(n);
         }
         // RayCaster.cxx table_index, in double.
         const DevChannel& ch = P.ch[c];
