@@ -71,13 +71,15 @@ struct Context::Impl
   // When the card has room: the volume again in linear memory (x fastest, the array's element
   // type and components), which exact interpolation reads with eight plain loads a sample.
   detail::DeviceBuffer voxels;
-  // One-component volumes, when the card has room and the slices fit a layered 2D texture: the
-  // slices as the layers of a 2D array made for gathers, which exact interpolation reads with two
+  // One-component volumes, when the card has room and the slices fit a 2D texture: the slices
+  // tiled side by side in a 2D array made for gathers, which exact interpolation reads with two
   // gathers (2×2 voxels each) a sample; it replaces the linear copy. texGather reads element
-  // values; texGatherNorm (uint8 and uint16 only) normalised floats, for Filtering::Float. Both
-  // clamp x and y to the slice.
+  // values; texGatherNorm (uint8 and uint16 only) normalised floats, for Filtering::Float. gatherOrigin holds, per
+  // cell layer k, the texture coordinates of slices k and k + 1 (+1: a gather there returns
+  // voxels 0 and 1 of each axis).
   cudaArray_t gatherArray = nullptr;
   cudaTextureObject_t texGather = 0, texGatherNorm = 0;
+  detail::DeviceBuffer gatherOrigin;
   std::size_t gatherBytes = 0;
   int dims[3] = { 0, 0, 0 };
   int components = 0;    // of the volume
@@ -224,13 +226,14 @@ struct Context::Impl
     }
   }
 
-  // The gather texture alone (its two texture objects, its array).
+  // The gather texture alone (its two texture objects, its array, its origin table).
   Status free_gather()
   {
     Status first;
     destroy_texture(this->texGather, first);
     destroy_texture(this->texGatherNorm, first);
     free_array(this->gatherArray, first);
+    free_into(this->gatherOrigin, first);
     this->gatherBytes = 0;
     return first;
   }

@@ -71,8 +71,8 @@ struct DevParams
   const void* voxels; // the linear copy (Context::Impl::voxels), null when there is none
   cudaTextureObject_t texGather; // the gather texture (Context::Impl::texGather), 0 when there is none
   cudaTextureObject_t texGatherNorm; // the same as normalised floats (uint8, uint16)
-  int lastLayer;       // nz − 1: the gather texture's last layer
-  float xBelow, yBelow, zBelow; // the largest floats below n − 1 (Filtering::Float's clamp of float volumes)
+  float xBelow, yBelow, zBelow;  // the largest floats below n − 1 (Filtering::Float's clamp)
+  const float4* gatherOrigin;    // per cell layer k: (x, y) of slices k and k + 1 in it, + 1
   int slice;          // nx · ny: the elements from a voxel to its z neighbour (nx to its y one)
   int type; // SampleType
   float valueScale;
@@ -360,58 +360,59 @@ __device__ inline float4 exact_linear_copy(const DevParams& P, float px, float p
   return trilinear8<C>(v, c.fx, c.fy, c.fz);
 }
 
-// The four voxels (i, j + 1), (i + 1, j + 1), (i + 1, j), (i, j) of layer l of a layered 2D
-// texture of one component: one gather (tld4, the bilinear footprint, exact element values) at
-// the unnormalised coordinate (i, j) offset by one texel on both axes, where the footprint is
-// unambiguous (the texels' corner). CUDA has no layered gather of its own, and its tex2Dgather
-// returns the element type; the values are wanted as floats. The texture clamps i + 1 and j + 1
-// to the slice. Integer values as exact floats without the conversion unit, as exact_float does.
+// The four voxels (i, j + 1), (i + 1, j + 1), (i + 1, j), (i, j) around the unnormalised
+// texture coordinate (i + 1, j + 1) of a 2D texture of one component: one gather (tld4, the
+// bilinear footprint, exact element values; CUDA has tex2Dgather for this, but it returns the
+// element type, and the values are wanted as 32-bit integers). Integer values as exact floats
+// without the conversion unit, as exact_float does.
 template <typename T>
-__device__ inline float4 gather4(cudaTextureObject_t t, int l, float x, float y);
+__device__ inline float4 gather4(cudaTextureObject_t t, float x, float y);
 template <>
-__device__ inline float4 gather4<float>(cudaTextureObject_t t, int l, float x, float y)
+__device__ inline float4 gather4<float>(cudaTextureObject_t t, float x, float y)
 {
   float4 r;
-  asm("tld4.r.a2d.v4.f32.f32 {%0, %1, %2, %3}, [%4, {%5, %6, %7, %7}], {1, 1};"
+  asm("tld4.r.2d.v4.f32.f32 {%0, %1, %2, %3}, [%4, {%5, %6}];"
       : "=f"(r.x), "=f"(r.y), "=f"(r.z), "=f"(r.w)
-      : "l"(t), "r"(l), "f"(x), "f"(y));
+      : "l"(t), "f"(x), "f"(y));
   return r;
 }
-__device__ inline float4 gather4_u32(cudaTextureObject_t t, int l, float x, float y, int bias, float fbias)
+__device__ inline float4 gather4_u32(cudaTextureObject_t t, float x, float y, int bias, float fbias)
 {
   int a, b, c, d;
-  asm("tld4.r.a2d.v4.u32.f32 {%0, %1, %2, %3}, [%4, {%5, %6, %7, %7}], {1, 1};"
+  asm("tld4.r.2d.v4.u32.f32 {%0, %1, %2, %3}, [%4, {%5, %6}];"
       : "=r"(a), "=r"(b), "=r"(c), "=r"(d)
-      : "l"(t), "r"(l), "f"(x), "f"(y));
+      : "l"(t), "f"(x), "f"(y));
   return make_float4(__fsub_rn(__int_as_float(bias + a), fbias), __fsub_rn(__int_as_float(bias + b), fbias),
     __fsub_rn(__int_as_float(bias + c), fbias), __fsub_rn(__int_as_float(bias + d), fbias));
 }
 template <>
-__device__ inline float4 gather4<unsigned char>(cudaTextureObject_t t, int l, float x, float y)
+__device__ inline float4 gather4<unsigned char>(cudaTextureObject_t t, float x, float y)
 {
-  return gather4_u32(t, l, x, y, 0x4B000000, 8388608.f); // 2^23 + v
+  return gather4_u32(t, x, y, 0x4B000000, 8388608.f); // 2^23 + v
 }
 template <>
-__device__ inline float4 gather4<unsigned short>(cudaTextureObject_t t, int l, float x, float y)
+__device__ inline float4 gather4<unsigned short>(cudaTextureObject_t t, float x, float y)
 {
-  return gather4_u32(t, l, x, y, 0x4B000000, 8388608.f);
+  return gather4_u32(t, x, y, 0x4B000000, 8388608.f);
 }
 template <>
-__device__ inline float4 gather4<short>(cudaTextureObject_t t, int l, float x, float y)
+__device__ inline float4 gather4<short>(cudaTextureObject_t t, float x, float y)
 {
   // Sign-extended v: 2^23 + 2^15 + v, in [2^23, 2^23 + 2^16).
-  return gather4_u32(t, l, x, y, 0x4B008000, 8421376.f);
+  return gather4_u32(t, x, y, 0x4B008000, 8421376.f);
 }
 
 // Exact trilinear interpolation from the gather texture (one component): the cell's 2×2 voxels
-// in layers k and k + 1, two gathers, then the same lerps as the linear copy's. The cell is
+// in slices k and k + 1, two gathers, then the same lerps as the linear copy's. The cell is
 // cell_at_fast's; the voxels are the same elements, so the value is the same to the bit.
 template <typename T>
 __device__ inline float4 exact_gather(const DevParams& P, float px, float py, float pz)
 {
   const Cell c = cell_at_fast(P, px, py, pz); // its integer i and j are not needed (dropped)
-  const float4 a = gather4<T>(P.texGather, c.k, c.gi, c.gj);
-  const float4 b = gather4<T>(P.texGather, c.k + 1, c.gi, c.gj);
+  const float4 o = __ldg(&P.gatherOrigin[c.k]);
+  // Integers below 2^24: the sums are exact.
+  const float4 a = gather4<T>(P.texGather, __fadd_rn(c.gi, o.x), __fadd_rn(c.gj, o.y));
+  const float4 b = gather4<T>(P.texGather, __fadd_rn(c.gi, o.z), __fadd_rn(c.gj, o.w));
   const float4 v[8] = { make_float4(a.w, 0.f, 0.f, 0.f), make_float4(a.z, 0.f, 0.f, 0.f),
     make_float4(a.x, 0.f, 0.f, 0.f), make_float4(a.y, 0.f, 0.f, 0.f), make_float4(b.w, 0.f, 0.f, 0.f),
     make_float4(b.z, 0.f, 0.f, 0.f), make_float4(b.x, 0.f, 0.f, 0.f), make_float4(b.y, 0.f, 0.f, 0.f) };
@@ -419,30 +420,27 @@ __device__ inline float4 exact_gather(const DevParams& P, float px, float py, fl
 }
 
 // Filtering::Float from the gather texture (one component): the same sample points (so cropping
-// and skipping decide as for Exact) and voxels, but no cell clamp at the top: the point is
-// clamped at 0 only, and beyond n − 1 the texture's clamp (x, y) and the layer's (z) make the
-// cell's two voxels of that axis both voxel n − 1, as the CPU's clamp of the point does (float
-// volumes clamp the point below n − 1 instead, so that a NaN voxel n − 2 taints the sample there
-// as it does on the CPU). The voxels of uint8 and uint16 are read as normalised floats (the texture converts them) and scaled
-// once after the lerps; each lerp is one fused multiply-add. Within a few units in the last
-// place of the exact value (measured: the same worst difference from the CPU in every test).
+// and skipping decide as for Exact), cells and voxels, but the point clamped below n − 1 (so the
+// cell needs no clamp), the voxels of uint8 and uint16 read as
+// normalised floats (the texture converts them) and scaled once after the lerps, and lerps of one
+// fused multiply-add. The value is meant to be within a few units in the last place of the
+// exact one (not yet measured on a GPU).
 template <typename T>
 __device__ inline float4 float_gather(const DevParams& P, float px, float py, float pz)
 {
-  constexpr bool Top = std::is_floating_point<T>::value;
+  const float cx = fminf(fmaxf(px, 0.f), P.xBelow), cy = fminf(fmaxf(py, 0.f), P.yBelow),
+              cz = fminf(fmaxf(pz, 0.f), P.zBelow);
   float gx, gy, gz;
-  const float cx = Top ? fminf(fmaxf(px, 0.f), P.xBelow) : fmaxf(px, 0.f);
-  const float cy = Top ? fminf(fmaxf(py, 0.f), P.yBelow) : fmaxf(py, 0.f);
-  const float cz = Top ? fminf(fmaxf(pz, 0.f), P.zBelow) : fmaxf(pz, 0.f);
   floor_small(cx, gx);
   floor_small(cy, gy);
   const int k = floor_small(cz, gz);
   const float fx = cx - gx, fy = cy - gy, fz = cz - gz;
+  const float4 o = __ldg(&P.gatherOrigin[k]);
   constexpr bool Norm = std::is_same<T, unsigned char>::value || std::is_same<T, unsigned short>::value;
   using G = typename std::conditional<Norm, float, T>::type;
   const cudaTextureObject_t t = Norm ? P.texGatherNorm : P.texGather;
-  const float4 a = gather4<G>(t, min(k, P.lastLayer), gx, gy);
-  const float4 b = gather4<G>(t, min(k + 1, P.lastLayer), gx, gy);
+  const float4 a = gather4<G>(t, gx + o.x, gy + o.y);
+  const float4 b = gather4<G>(t, gx + o.z, gy + o.w);
   auto lerp = [](float u, float w, float f) { return fmaf(f, w - u, u); };
   const float c00 = lerp(a.w, a.z, fx), c10 = lerp(a.x, a.y, fx);
   const float c01 = lerp(b.w, b.z, fx), c11 = lerp(b.x, b.y, fx);
@@ -595,7 +593,7 @@ __device__ inline unsigned char to_byte(float v)
 #endif
 constexpr int Batch = VOXX_RAY_BATCH;
 #ifndef VOXX_RAY_BATCH_FLOAT
-#define VOXX_RAY_BATCH_FLOAT 1
+#define VOXX_RAY_BATCH_FLOAT 2
 #endif
 constexpr int BatchFloat = VOXX_RAY_BATCH_FLOAT; // Filtering::Float: gathers, as the hardware's fetches
 
@@ -1325,20 +1323,24 @@ Status Context::upload_volume(const VolumeDesc& v, UploadStats* stats, const Upl
 namespace
 {
 // The gather texture of a one-component volume, from its linear copy (on the device), which it
-// then replaces: the slices as the layers of a layered 2D array made for gathers. Not made
-// (success, the copy stays) when the slices or their number exceed the card's largest layered
-// texture or there is no room for it beside `room` − 256 MiB; out of memory, or a card that
-// refuses gathers on layered arrays, likewise (not sticky). Other failures come back after the
-// partial texture is freed.
+// then replaces: the slices side by side, `across` to a row of tiles, in a 2D array made for
+// gathers. Not made (success, the copy stays) when a slice or the tiles exceed the card's
+// largest gather texture or there is no room for it beside `room` − 256 MiB; out of memory
+// likewise (not sticky). Other failures come back after the partial texture is freed.
 Status make_gather_texture(Context::Impl& p, const VolumeDesc& v, const cudaChannelFormatDesc& desc,
   const cudaDeviceProp& prop, std::size_t room)
 {
   const int nx = v.dims[0], ny = v.dims[1], nz = v.dims[2];
-  if (nx < 2 || ny < 2 || nz < 2 || nx > prop.maxTexture2DLayered[0] || ny > prop.maxTexture2DLayered[1] ||
-    nz > prop.maxTexture2DLayered[2])
+  const int maxW = prop.maxTexture2DGather[0], maxH = prop.maxTexture2DGather[1];
+  if (nx < 2 || ny < 2 || nz < 2 || nx > maxW || ny > maxH)
+    return Status::success();
+  const int across = std::min(nz, maxW / nx);
+  const int down = (nz + across - 1) / across;
+  if (static_cast<long long>(down) * ny > maxH)
     return Status::success();
   const std::size_t es = sample_size(v.type);
-  const std::size_t bytes = std::size_t(nx) * std::size_t(ny) * std::size_t(nz) * es;
+  const std::size_t W = std::size_t(across) * nx, H = std::size_t(down) * ny;
+  const std::size_t bytes = W * H * es;
   if (bytes + (std::size_t(256) << 20) > room)
     return Status::success();
   auto undo = [&p](Status s) {
@@ -1347,30 +1349,41 @@ Status make_gather_texture(Context::Impl& p, const VolumeDesc& v, const cudaChan
       return Status::success(); // the copy stays
     return s;
   };
-  const cudaExtent extent = make_cudaExtent(std::size_t(nx), std::size_t(ny), std::size_t(nz));
-  cudaError_t e = cudaMalloc3DArray(&p.gatherArray, &desc, extent, cudaArrayLayered | cudaArrayTextureGather);
+  cudaError_t e = cudaMallocArray(&p.gatherArray, &desc, W, H, cudaArrayTextureGather);
   if (e != cudaSuccess)
   {
     p.gatherArray = nullptr;
-    if (e == cudaErrorInvalidValue)
-    {
-      cudaGetLastError(); // a card or driver without layered gathers: the copy stays
-      return Status::success();
-    }
-    Status s = cuda_failure("cudaMalloc3DArray (gather texture)", e, __FILE__, __LINE__);
+    Status s = cuda_failure("cudaMallocArray (gather texture)", e, __FILE__, __LINE__);
     s.outOfMemory = s.outOfMemory || e == cudaErrorMemoryAllocation;
     return undo(s);
   }
-  cudaMemcpy3DParms cp = {};
-  cp.srcPtr = make_cudaPitchedPtr(p.voxels.ptr, std::size_t(nx) * es, std::size_t(nx), std::size_t(ny));
-  cp.dstArray = p.gatherArray;
-  cp.extent = extent;
-  cp.kind = cudaMemcpyDeviceToDevice;
-  e = cudaMemcpy3DAsync(&cp, p.stream);
-  if (e == cudaSuccess)
-    e = cudaStreamSynchronize(p.stream); // the copy is freed below
+  const std::size_t row = std::size_t(nx) * es, slice = row * std::size_t(ny);
+  const unsigned char* src = static_cast<const unsigned char*>(p.voxels.ptr);
+  for (int k = 0; k < nz && e == cudaSuccess; ++k)
+  {
+    e = cudaMemcpy2DToArrayAsync(p.gatherArray, std::size_t(k % across) * row, std::size_t(k / across) * ny,
+      src + std::size_t(k) * slice, row, row, std::size_t(ny), cudaMemcpyDeviceToDevice, p.stream);
+  }
   if (e != cudaSuccess)
-    return undo(cuda_failure("cudaMemcpy3DAsync (gather texture)", e, __FILE__, __LINE__));
+    return undo(cuda_failure("cudaMemcpy2DToArrayAsync (gather texture)", e, __FILE__, __LINE__));
+  // Per cell layer k (0 .. nz − 2): slice k's and k + 1's tile corners, + 1 (below 2^24: exact).
+  std::vector<float4> origin(std::size_t(nz - 1));
+  for (int k = 0; k + 1 < nz; ++k)
+  {
+    origin[std::size_t(k)] = make_float4(float((k % across) * nx + 1), float((k / across) * ny + 1),
+      float(((k + 1) % across) * nx + 1), float(((k + 1) / across) * ny + 1));
+  }
+  {
+    const Status r = p.reserve(p.gatherOrigin, origin.size() * sizeof(float4));
+    if (!r.ok)
+      return undo(r);
+  }
+  e = cudaMemcpyAsync(p.gatherOrigin.ptr, origin.data(), origin.size() * sizeof(float4), cudaMemcpyHostToDevice,
+    p.stream);
+  if (e == cudaSuccess)
+    e = cudaStreamSynchronize(p.stream); // origin is freed on return; the copy is freed below
+  if (e != cudaSuccess)
+    return undo(cuda_failure("cudaMemcpyAsync (gather origins)", e, __FILE__, __LINE__));
   cudaResourceDesc res = {};
   res.resType = cudaResourceTypeArray;
   res.res.array.array = p.gatherArray;
@@ -1814,10 +1827,10 @@ static Status render(Context::Impl& p, const RayCastParams& P, bool wantFloat, b
   d.voxels = p.voxels.ptr;
   d.texGather = p.texGather;
   d.texGatherNorm = p.texGatherNorm;
-  d.lastLayer = d.nz - 1;
   d.xBelow = std::nextafter(d.xmax, 0.f);
   d.yBelow = std::nextafter(d.ymax, 0.f);
   d.zBelow = std::nextafter(d.zmax, 0.f);
+  d.gatherOrigin = static_cast<const float4*>(p.gatherOrigin.ptr);
   d.slice = d.nx * d.ny;
   d.type = int(p.type);
   d.valueScale = p.valueScale;

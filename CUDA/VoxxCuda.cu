@@ -177,7 +177,6 @@ Status device_info(int device, DeviceInfo& info)
   info.computeMajor = prop.major;
   info.computeMinor = prop.minor;
   info.totalMemory = prop.totalGlobalMem;
-  info.maxLayers = prop.maxTexture2DLayered[2];
   return Status::success();
 }
 

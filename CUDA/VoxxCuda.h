@@ -76,7 +76,6 @@ struct DeviceInfo
   int computeMajor = 0;
   int computeMinor = 0;
   std::size_t totalMemory = 0; // bytes
-  int maxLayers = 0;           // of a layered 2D texture: more slices get no gather texture
 };
 Status device_info(int device, DeviceInfo& info);
 // One line for users: "NVIDIA H100 80GB HBM3, compute 9.0, 81559 MiB", or why there is no device.
@@ -139,10 +138,11 @@ enum class Filtering
   Hardware, // the texture unit's trilinear filtering (fast; 8-bit fractional weights)
   Exact,    // eight point fetches, interpolated in float like the CPU core (the same value to the bit)
   Float     // one-component volumes: trilinear in float with full-precision weights and fused
-            // multiply-adds, from two gathers a sample (meant to be within a few units in the
-            // last place of the CPU's value, not to the bit; on the H100 every test scene was as
-            // close to the CPU as Exact, Documentation/CUDA.md); other volumes, and where the
-            // gather texture did not fit, as Exact
+            // multiply-adds, from two gathers a sample (the value meant to be within a few units
+            // in the last place of the CPU's, not to the bit); other volumes, and where the gather texture
+            // did not fit, as Exact. Written and compiled on 2026-12-25, NOT YET RUN ON A GPU:
+            // its tests (every scene of VoxxCudaRayCastTests) run on the next card; the mapper
+            // does not offer it yet
 };
 
 // One channel's table over [rangeMin, rangeMax] (as voxx::ChannelTransfer): N entries, entry
@@ -200,12 +200,11 @@ struct UploadStats
 {
   double seconds = 0;          // host → 3D texture and the block grid, wall clock
   std::size_t bytes = 0;       // bytes of the volume on the device (the array, 3 components padded to
-                               // 4; and, when it fits, the linear copy or the gather texture,
-                               // each of the same size)
+                               // 4; and, when it fits, the linear copy of the same size or the
+                               // gather texture, its tiles' area)
   bool linearCopy = false;     // exact filtering reads the linear copy (plain loads; else point fetches)
   bool gather = false;         // exact filtering reads the gather texture (one component: the slices
-                               // as the layers of a 2D texture, two gathers a sample); it replaces
-                               // the copy
+                               // tiled in a 2D texture, two gathers a sample); it replaces the copy
   std::size_t blocks = 0;      // blocks of the grid
   int downsample = 1;          // the factor the volume was reduced by on every axis (1: not)
 };
@@ -217,11 +216,10 @@ struct UploadOptions
   // [f j, f j + f − 1] of each axis (NaNs ignored), centred at f j + (f − 1) / 2 of the original
   // index space. ray_cast keeps taking parameters in the original index space and maps them.
   bool downsampleToFit = false;
-  // One-component volumes: let exact interpolation read the slices as the layers of a 2D
-  // texture, two gathers of 2×2 voxels a sample, instead of the linear copy's eight loads, where
-  // the card has room and the slices fit its largest layered texture (DeviceInfo::maxLayers).
-  // The same image either way; off (tests, benchmarks) keeps the linear copy. Filtering::Float
-  // needs it.
+  // One-component volumes: let exact interpolation read the slices tiled in a 2D texture, two
+  // gathers of 2×2 voxels a sample, instead of the linear copy's eight loads, where the card
+  // has room and the tiles fit its largest gather texture. The same image either way; off
+  // (tests, benchmarks) keeps the linear copy.
   bool exactGather = true;
 };
 

@@ -768,7 +768,7 @@ void copy_and_texture_agree(const std::vector<T>& vol, int nx, int ny, int nz, i
   EXPECT_FALSE(s2.linearCopy) << label;
   EXPECT_FALSE(s2.gather) << label;
   EXPECT_EQ(s1.bytes, 2 * s2.bytes) << label;
-  EXPECT_EQ(s0.bytes, 2 * s2.bytes) << label; // the gather texture is as large as the copy
+  EXPECT_GE(s0.bytes, 2 * s2.bytes) << label; // the tiles' area may exceed the volume's
   for (voxx::BlendMode mode : { voxx::BlendMode::Composite, voxx::BlendMode::Maximum, voxx::BlendMode::Average })
     for (bool crop : { false, true })
     {
@@ -836,66 +836,54 @@ TEST(CudaRayCast, LinearCopyGivesTheTextureFetchImage)
   }
 }
 
-// The gather texture holds the slices as layers: as many bytes as the array, and the same image
-// as the linear copy, also where the samples lie on the faces (x = n − 1 and y = n − 1 read
-// through the texture's clamp in Filtering::Float), against the CPU core within the bound. More slices than the card's layered textures
-// take: no gather texture, the linear copy instead, the same image.
-TEST(CudaRayCast, GatherLayersGiveTheCopysImageAndStopAtTheCardsLimit)
+// One component read by two channels (two transfer functions on the same values): the kernels
+// for several channels on one component, which the one-channel kernels leave to this case.
+// The gather texture tiles the slices in rows of tiles (as many as the card's largest gather
+// texture takes across): with slices 4100 voxels wide, a few to a row, a cell's two slices are
+// often in different rows, and the last row is partly empty. Against the point fetches, bit for
+// bit, and against the CPU core within the bound.
+TEST(CudaRayCast, GatherTilesOverSeveralRowsGiveTheSameImage)
 {
   VOXX_REQUIRE_GPU();
-  vc::DeviceInfo info;
-  ASSERT_TRUE(vc::device_info(0, info).ok);
-  ASSERT_GT(info.maxLayers, 1);
-  for (int nz : { 17, info.maxLayers, info.maxLayers + 1 })
+  const int nx = 4100, ny = 6, nz = 17;
+  const auto vol = blob_volume<std::uint16_t>(nx, ny, nz, 0, 60000, 3, false);
+  vc::Context withGather, without;
+  vc::UploadStats s0, s2;
+  ASSERT_TRUE(withGather.upload_volume(desc(vol, nx, ny, nz), &s0).ok);
+  without.set_memory_limit(std::size_t(1) << 30);
+  ASSERT_TRUE(without.upload_volume(desc(vol, nx, ny, nz), &s2).ok);
+  ASSERT_TRUE(s0.gather);
+  ASSERT_FALSE(s2.gather || s2.linearCopy);
+  EXPECT_GT(s0.bytes, 2 * s2.bytes); // the last row of tiles is partly empty
+  const auto view = voxx::make_volume_view(vol.data(), nx, ny, nz);
+  for (voxx::BlendMode mode : { voxx::BlendMode::Composite, voxx::BlendMode::Maximum, voxx::BlendMode::Average })
   {
-    const int nx = 9, ny = 6;
-    const auto vol = blob_volume<std::uint16_t>(nx, ny, nz, 0, 60000, 3, false);
-    vc::Context withGather, copy;
-    vc::UploadStats s0, s1;
-    ASSERT_TRUE(withGather.upload_volume(desc(vol, nx, ny, nz), &s0).ok);
-    vc::UploadOptions noGather;
-    noGather.exactGather = false;
-    ASSERT_TRUE(copy.upload_volume(desc(vol, nx, ny, nz), &s1, noGather).ok);
-    EXPECT_EQ(s0.gather, nz <= info.maxLayers) << nz << " slices";
-    EXPECT_EQ(s0.linearCopy, nz > info.maxLayers) << nz << " slices";
-    ASSERT_TRUE(s1.linearCopy && !s1.gather);
-    EXPECT_EQ(s0.bytes, s1.bytes); // the gather texture replaces a copy of the same size
-    const auto view = voxx::make_volume_view(vol.data(), nx, ny, nz);
-    for (voxx::BlendMode mode : { voxx::BlendMode::Composite, voxx::BlendMode::Maximum, voxx::BlendMode::Average })
-    {
-      // Down y through the thin axis, the image spanning x and z; the first and last columns
-      // of pixels on the faces x = 0 and x = n − 1.
-      voxx::RayCastParams p;
-      p.width = 2 * nx - 1;
-      p.height = std::min(nz, 64);
-      const double sz = double(nz - 1) / std::max(p.height - 1, 1);
-      p.near0 = { -0.25, -1.0, -0.5 * sz }; // pixel centres at x = 0, 0.5, ..., n − 1
-      p.far0 = { -0.25, double(ny), -0.5 * sz };
-      p.nearDx = p.farDx = { 0.5, 0, 0 };
-      p.nearDy = p.farDy = { 0, 0, sz };
-      p.sampleDistance = 0.37;
-      p.blend = mode;
-      p.channels = { ramp_above(0, 60000, 0.6) };
-      p.emptySpaceSkipping = false;
-      const std::size_t n = std::size_t(p.width) * p.height * 4;
-      for (vc::Filtering f : { vc::Filtering::Exact, vc::Filtering::Float })
-      {
-        std::vector<float> g(n, -3.f), b(n, -2.f);
-        vc::RayCastStats sg, sb;
-        ASSERT_TRUE(withGather.ray_cast(to_cuda(p, f), g.data(), &sg).ok);
-        ASSERT_TRUE(copy.ray_cast(to_cuda(p, vc::Filtering::Exact), b.data(), &sb).ok);
-        if (f == vc::Filtering::Exact)
-          EXPECT_EQ(0, std::memcmp(g.data(), b.data(), n * sizeof(float))) << "mode " << int(mode);
-        EXPECT_EQ(sg.samples, sb.samples);
-        EXPECT_GT(sg.samples, 0u);
-        compare(withGather, view, p, f, std::to_string(nz) + " layers, mode " + std::to_string(int(mode)));
-      }
-    }
+    // Down y through the thin axis, the image spanning x (4100) and z (17).
+    voxx::RayCastParams p;
+    p.width = 410;
+    p.height = 34;
+    const double sx = double(nx - 1) / p.width, sz = double(nz - 1) / p.height;
+    p.near0 = { 0.3, -1.0, 0.2 };
+    p.far0 = { 0.3 + 2.0, double(ny), 0.2 + 0.5 };
+    p.nearDx = p.farDx = { sx, 0, 0 };
+    p.nearDy = p.farDy = { 0, 0, sz };
+    p.sampleDistance = 0.37;
+    p.blend = mode;
+    p.channels = { ramp_above(0, 60000, 0.6) };
+    p.emptySpaceSkipping = false;
+    const std::size_t n = std::size_t(p.width) * p.height * 4;
+    std::vector<float> g(n, -3.f), b(n, -2.f);
+    vc::RayCastStats sg, sb;
+    ASSERT_TRUE(withGather.ray_cast(to_cuda(p, vc::Filtering::Exact), g.data(), &sg).ok);
+    ASSERT_TRUE(without.ray_cast(to_cuda(p, vc::Filtering::Exact), b.data(), &sb).ok);
+    EXPECT_EQ(0, std::memcmp(g.data(), b.data(), n * sizeof(float))) << "mode " << int(mode);
+    EXPECT_EQ(sg.samples, sb.samples);
+    EXPECT_GT(sg.samples, 0u);
+    compare(withGather, view, p, vc::Filtering::Exact, "gather rows, mode " + std::to_string(int(mode)));
+    compare(withGather, view, p, vc::Filtering::Float, "gather rows, mode " + std::to_string(int(mode)));
   }
 }
 
-// One component read by two channels (two transfer functions on the same values): the kernels
-// for several channels on one component, which the one-channel kernels leave to this case.
 TEST(CudaRayCast, TwoChannelsOnOneComponentMatchTheCpuCore)
 {
   VOXX_REQUIRE_GPU();
