@@ -593,7 +593,7 @@ __device__ inline unsigned char to_byte(float v)
 #endif
 constexpr int Batch = VOXX_RAY_BATCH;
 #ifndef VOXX_RAY_BATCH_FLOAT
-#define VOXX_RAY_BATCH_FLOAT 2
+#define VOXX_RAY_BATCH_FLOAT 1
 #endif
 constexpr int BatchFloat = VOXX_RAY_BATCH_FLOAT; // Filtering::Float: gathers, as the hardware's fetches
 

@@ -188,7 +188,7 @@ public:
   /**
    * CUDA backend: how samples are interpolated between voxels.
    * - Exact (default): as the CPU core does, operation for operation in single precision, from
-   *   the voxel values (two gathers of a layered 2D texture of the slices for one component,
+   *   the voxel values (two gathers of a 2D texture of the slices for one component,
    *   or eight loads of a linear copy, when the card has room; else eight point fetches), so the
    *   sample values are the CPU's to the bit and the image is within 1/255 of it.
    * - Float: the same trilinear interpolation with full-precision weights and fused
