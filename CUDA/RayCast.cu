@@ -424,7 +424,7 @@ __device__ inline float4 exact_gather(const DevParams& P, float px, float py, fl
 // cell needs no clamp), the voxels of uint8 and uint16 read as
 // normalised floats (the texture converts them) and scaled once after the lerps, and lerps of one
 // fused multiply-add. The value is meant to be within a few units in the last place of the
-// exact one (not yet measured on a GPU).
+// exact one (on an H100 every test scene was as close to the CPU as Exact's).
 template <typename T>
 __device__ inline float4 float_gather(const DevParams& P, float px, float py, float pz)
 {
@@ -755,9 +755,14 @@ __global__ void __launch_bounds__(BlockX* BlockY, Skip ? VOXX_RAY_MIN_BLOCKS_SKI
       const int runEnd0 = Skip ? kCheck : kEnd;
       const int runEnd = Mode == int(BlendMode::Average) ? min(runEnd0, k + 256) : runEnd0;
       const float kfLast = float(runEnd - 1);
-      float kf0 = float(k); // float(k) as k advances (sample indices are exact in float)
+      // float(k): the mean carries it as k advances (sample indices are exact in float); the
+      // other modes convert k each time, which measured faster for the exact composite (H100,
+      // 11:45 UTC: 5.69 ms with the carried float against 5.24 without, 10:48).
+      float kf0 = float(k);
       while (k < runEnd)
       {
+        if (Mode != int(BlendMode::Average))
+          kf0 = float(k);
         float4 val[B];
         bool use[B];
 #pragma unroll
@@ -848,7 +853,8 @@ __global__ void __launch_bounds__(BlockX* BlockY, Skip ? VOXX_RAY_MIN_BLOCKS_SKI
         if (stop)
           break;
         k = k + B < runEnd ? k + B : runEnd;
-        kf0 = __fadd_rn(kf0, float(B));
+        if (Mode == int(BlendMode::Average))
+          kf0 = __fadd_rn(kf0, float(B));
       }
       if (Mode == int(BlendMode::Average))
       {

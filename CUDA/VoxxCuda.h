@@ -138,11 +138,10 @@ enum class Filtering
   Hardware, // the texture unit's trilinear filtering (fast; 8-bit fractional weights)
   Exact,    // eight point fetches, interpolated in float like the CPU core (the same value to the bit)
   Float     // one-component volumes: trilinear in float with full-precision weights and fused
-            // multiply-adds, from two gathers a sample (the value meant to be within a few units
-            // in the last place of the CPU's, not to the bit); other volumes, and where the gather texture
-            // did not fit, as Exact. Written and compiled on 2026-12-25, NOT YET RUN ON A GPU:
-            // its tests (every scene of VoxxCudaRayCastTests) run on the next card; the mapper
-            // does not offer it yet
+            // multiply-adds, from two gathers a sample (meant to be within a few units in the
+            // last place of the CPU's value, not to the bit; on an H100 every test scene was as
+            // close to the CPU as Exact, Documentation/CUDA.md); other volumes, and where the
+            // gather texture did not fit, as Exact
 };
 
 // One channel's table over [rangeMin, rangeMax] (as voxx::ChannelTransfer): N entries, entry
