@@ -1607,8 +1607,9 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
         ctx.blockMaxF = T.blockMaxF.data();
     }
 #if defined(VOXX_HAVE_AVX512_KERNEL)
-    // The AVX-512 mean marches rays in pairs without skipping; a skipping frame (an average
-    // range) goes to the AVX2 kernel, whose control flow is per ray.
+    // The AVX-512 mean and composite march rays in pairs without skipping; a skipping frame (an
+    // average range, a composite with empty blocks) goes to the AVX2 kernel, whose control flow
+    // is per ray.
     if (ctx.skip && onAvx512)
     {
       fast = detail::fast_ray_avx2(volume.type, P.blend, loads);

@@ -7,7 +7,7 @@
 //       [--size 512] [--frames 8] [--threads 1] [--block-size 4]
 //       [--no-cache] [--no-skipping] [--average-range LO,HI] [--no-avx512] [--gathers auto|instructions|loads]
 //
-// --no-avx512 keeps the mean on the AVX2 kernel where the CPU has AVX-512 (RayCastParams::avx512)
+// --no-avx512 keeps the mean and the composite on the AVX2 kernel where the CPU has AVX-512 (RayCastParams::avx512)
 // and --gathers chooses how the SIMD kernels read (RayCastParams::gathers), for side-by-side
 // comparisons; "kernel" in the output names the code that marched the rays.
 //

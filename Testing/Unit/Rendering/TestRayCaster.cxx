@@ -614,12 +614,14 @@ TEST(RayCaster, FastKernelSimdSkippingAndThreadsBitExact)
   check_fast_kernel_invariance<float>(-2, 5);
 }
 
-// The mean on AVX-512 marches two rays a register; rays of every length (none, one chunk, a
-// chunk and a bit, long), in groups of every size (images of odd widths), NaN and infinite
-// samples, with and without a range: the same image bit for bit as the AVX2 kernel and the
-// portable one. Skipped where the CPU lacks AVX-512 (the invariance test above then runs the
-// same rays on AVX2).
-TEST(RayCaster, Avx512MeanEqualsAvx2AndPortable)
+// The mean and the composite on AVX-512 march two rays a register (the composite giving a half
+// whose ray ends to the next ray); rays of every length (none, one chunk, a chunk and a bit,
+// long), in groups of every size (images of odd widths), NaN and infinite samples, with and
+// without a range (mean), with early termination at several opacities and none (composite):
+// the same image bit for bit as the AVX2 kernel and the portable one, and the same sample and
+// termination counts. Skipped where the CPU lacks AVX-512 (the invariance test above then runs
+// the same rays on AVX2).
+TEST(RayCaster, Avx512MeanAndCompositeEqualAvx2AndPortable)
 {
   RayCastParams probe;
   {
@@ -646,22 +648,29 @@ TEST(RayCaster, Avx512MeanEqualsAvx2AndPortable)
     vol[vol.size() / 2 + 5] = -std::numeric_limits<float>::infinity();
     const VolumeView view = make_volume_view(vol.data(), nx, ny, nz);
     for (int width : { 1, 3, 5, 7, 33 })
-      for (bool ranged : { false, true })
+      for (int variant = 0; variant < 5; ++variant)
         for (double sd : { 1.0, 0.23 })
         {
-          SCOPED_TRACE(std::to_string(dims) + " w " + std::to_string(width) + " range " + std::to_string(ranged) +
+          // 0, 1: the mean without and with a range; 2-4: composite, terminating at 0.99, at 0.5,
+          // never.
+          const bool composite = variant >= 2;
+          SCOPED_TRACE(std::to_string(dims) + " w " + std::to_string(width) + " variant " + std::to_string(variant) +
             " sd " + std::to_string(sd));
           RayCastParams p = oblique_perspective(nx, ny, nz, width, width + 2);
-          p.blend = BlendMode::Average;
+          p.blend = composite ? BlendMode::Composite : BlendMode::Average;
           p.sampleDistance = sd;
           p.emptySpaceSkipping = false;
-          if (ranged)
+          if (variant == 1)
             p.averageRange = { -1.0, 4.0 };
-          p.channels = { ramp_above(-3, 7, 1.0) };
+          p.earlyTerminationOpacity = variant == 3 ? 0.5 : (variant == 4 ? 1.0 : 0.99);
+          // Composite: values below 0 invisible (chunks of no opacity take the shortcuts), the
+          // rest up to 0.7 opaque, so rays end at different samples.
+          p.channels = { composite ? ramp_above(-3, 7, 0.7) : ramp_above(-3, 7, 1.0) };
           const std::size_t n = std::size_t(p.width) * p.height * 4;
           // portable; AVX2 with gathers, with loads; AVX-512 with gathers, with loads
           const char* expected[5] = { "portable", "avx2", "avx2+loads", "avx512", "avx512+loads" };
           std::vector<float> images[5];
+          RayCastStats stats[5];
           for (int path = 0; path < 5; ++path)
           {
             images[path].assign(n, -1.f);
@@ -669,12 +678,14 @@ TEST(RayCaster, Avx512MeanEqualsAvx2AndPortable)
             p.avx512 = path >= 3;
             p.gathers = path % 2 ? RayCastParams::Gathers::Instructions : RayCastParams::Gathers::Loads;
             p.threads = 1 + path % 3;
-            RayCastStats st;
+            RayCastStats& st = stats[path];
             std::string err;
             ASSERT_TRUE(ray_cast(view, p, nullptr, images[path].data(), &st, err)) << err;
             EXPECT_STREQ(st.kernel, expected[path]);
             EXPECT_EQ(std::memcmp(images[path].data(), images[0].data(), n * sizeof(float)), 0)
               << expected[path] << " against the portable kernel";
+            EXPECT_EQ(st.samples, stats[0].samples) << expected[path];
+            EXPECT_EQ(st.raysTerminatedEarly, stats[0].raysTerminatedEarly) << expected[path];
           }
         }
   }
