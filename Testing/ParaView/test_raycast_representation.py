@@ -116,6 +116,11 @@ mapper = rep.GetClientSideObject().GetActiveRepresentation().GetActor().GetMappe
 assert mapper.GetClassName() == "vtkVoxxRayCastMapper"
 assert mapper.GetLastRayCount() > 0 and mapper.GetLastSampleCount() > 0
 assert alpha.max() > 50, alpha.max()
+# The GPU's interpolation: the property reaches the mapper (it decides nothing on the CPU).
+assert rep.VoxxCUDAFiltering == "Exact" and mapper.GetCUDAFilteringAsString() == "Exact"
+rep.VoxxCUDAFiltering = "Float"
+assert mapper.GetCUDAFilteringAsString() == "Float", mapper.GetCUDAFilteringAsString()
+rep.VoxxCUDAFiltering = "Exact"
 
 # ---- 2. Alpha against ParaView's own Volume representation ------------------------------------
 rep.Representation = "Volume"
