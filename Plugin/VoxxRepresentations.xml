@@ -159,6 +159,8 @@
             <Property name="VoxxEmptySpaceSkipping" />
             <Property name="VoxxEmptySpaceBlockSize" />
             <Property name="VoxxThreads" />
+            <Property name="VoxxBackend" />
+            <Property name="VoxxCUDAFiltering" />
             <Property name="VoxxChannelColoring" />
             <Property name="VoxxChannelLookupTables" />
           </PropertyGroup>

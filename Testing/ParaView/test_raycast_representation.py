@@ -116,7 +116,12 @@ mapper = rep.GetClientSideObject().GetActiveRepresentation().GetActor().GetMappe
 assert mapper.GetClassName() == "vtkVoxxRayCastMapper"
 assert mapper.GetLastRayCount() > 0 and mapper.GetLastSampleCount() > 0
 assert alpha.max() > 50, alpha.max()
-# The GPU's interpolation: the property reaches the mapper (it decides nothing on the CPU).
+# The backend and the GPU's interpolation: the properties reach the mapper (the interpolation
+# decides nothing on the CPU).
+assert rep.VoxxBackend == "Auto" and mapper.GetBackendAsString() == "Auto", rep.VoxxBackend
+rep.VoxxBackend = "CPU"
+assert mapper.GetBackendAsString() == "CPU", mapper.GetBackendAsString()
+rep.VoxxBackend = "Auto"
 assert rep.VoxxCUDAFiltering == "Exact" and mapper.GetCUDAFilteringAsString() == "Exact"
 rep.VoxxCUDAFiltering = "Float"
 assert mapper.GetCUDAFilteringAsString() == "Float", mapper.GetCUDAFilteringAsString()
