@@ -74,9 +74,9 @@ struct Context::Impl
   // One-component volumes, when the card has room and the slices fit a 2D texture: the slices
   // tiled side by side in a 2D array made for gathers, which exact interpolation reads with two
   // gathers (2×2 voxels each) a sample; it replaces the linear copy. texGather reads element
-  // values; texGatherNorm (uint8 and uint16 only) normalised floats, for Filtering::Float. gatherOrigin holds, per
-  // cell layer k, the texture coordinates of slices k and k + 1 (+1: a gather there returns
-  // voxels 0 and 1 of each axis).
+  // values; texGatherNorm (uint8 and uint16 only) normalised floats, for Filtering::Float.
+  // gatherOrigin holds, per cell layer k, the texture coordinates of slices k and k + 1 (+1: a
+  // gather there returns voxels 0 and 1 of each axis).
   cudaArray_t gatherArray = nullptr;
   cudaTextureObject_t texGather = 0, texGatherNorm = 0;
   detail::DeviceBuffer gatherOrigin;

@@ -595,7 +595,8 @@ constexpr int Batch = VOXX_RAY_BATCH;
 #ifndef VOXX_RAY_BATCH_FLOAT
 #define VOXX_RAY_BATCH_FLOAT 1
 #endif
-constexpr int BatchFloat = VOXX_RAY_BATCH_FLOAT; // Filtering::Float: gathers, as the hardware's fetches
+// Filtering::Float: one sample at a time (two and four were slower on the H100, 2026-12-25 10:48).
+constexpr int BatchFloat = VOXX_RAY_BATCH_FLOAT;
 
 // The value at sample point p. Interp: 0 nearest, 1 hardware trilinear, 2 exact trilinear, from
 // the linear copy of element type T, or (T void) from the texture's point fetches; 3 exact

@@ -836,8 +836,6 @@ TEST(CudaRayCast, LinearCopyGivesTheTextureFetchImage)
   }
 }
 
-// One component read by two channels (two transfer functions on the same values): the kernels
-// for several channels on one component, which the one-channel kernels leave to this case.
 // The gather texture tiles the slices in rows of tiles (as many as the card's largest gather
 // texture takes across): with slices 4100 voxels wide, a few to a row, a cell's two slices are
 // often in different rows, and the last row is partly empty. Against the point fetches, bit for
@@ -884,6 +882,8 @@ TEST(CudaRayCast, GatherTilesOverSeveralRowsGiveTheSameImage)
   }
 }
 
+// One component read by two channels (two transfer functions on the same values): the kernels
+// for several channels on one component, which the one-channel kernels leave to this case.
 TEST(CudaRayCast, TwoChannelsOnOneComponentMatchTheCpuCore)
 {
   VOXX_REQUIRE_GPU();

@@ -28,6 +28,7 @@ namespace
 // on 16 lanes.
 struct Avx512Lanes
 {
+  static constexpr bool kLut4 = false; // the composite's table: gathers (lut16)
   using F = __m512;
   using I = __m512i;
   static F set1(float x) { return _mm512_set1_ps(x); }
@@ -70,6 +71,7 @@ struct Avx512Lanes
 // The same lanes reading with one plain load a lane (RayCastParams::gathers): the same values.
 struct Avx512LoadLanes : Avx512Lanes
 {
+  static constexpr bool kLut4 = true; // the composite's table: one 16-byte load a lane (lut16)
   template <int S>
   static I gather(const void* base, I idx)
   {
@@ -178,6 +180,7 @@ void march_mean(const detail::FastContext& c, const detail::FastRay* rays, detai
 }
 
 using FastRayFnPtr = detail::FastRayFn;
+
 // ---- Composite: two rays a register ----------------------------------------------------------
 // CompositeMarch of RayCasterKernel.h (without skipping) for the rays in the two halves: each
 // half does the AVX2 kernel's operations on its eight lanes in the same order (the same prefix
@@ -217,11 +220,12 @@ inline float lane_of(__m512 a, int l)
   return _mm_cvtss_f32(_mm512_castps512_ps128(_mm512_permutexvar_ps(_mm512_set1_epi32(l), a)));
 }
 
-// The table entries (opacity, r, g, b) of 16 lanes: gathers, or one 16-byte load a lane.
-template <bool Loads>
+// The table entries (opacity, r, g, b) of 16 lanes: gathers, or (L::kLut4) one 16-byte load a
+// lane.
+template <class L>
 inline void lut16(const float* lut, __m512i e, __m512& a, __m512& r, __m512& g, __m512& b)
 {
-  if constexpr (!Loads)
+  if constexpr (!L::kLut4)
   {
     a = _mm512_i32gather_ps(e, lut, 4);
     r = _mm512_i32gather_ps(e, lut + 1, 4);
@@ -260,7 +264,7 @@ struct CompositeHalf
   alignas(16) float C[4] = { 0.f, 0.f, 0.f, 0.f };
 };
 
-template <class L, typename T, bool Loads>
+template <class L, typename T>
 void march_composite(const detail::FastContext& c, const detail::FastRay* rays, detail::FastResult* res, int count,
   detail::FastCounters& n)
 {
@@ -320,7 +324,7 @@ void march_composite(const detail::FastContext& c, const detail::FastRay* rays, 
     {
       const __m512i e = _mm512_slli_epi32(_mm512_cvttps_epi32(x), 2);
       __m512 lutA, lutR, lutG, lutB;
-      lut16<Loads>(c.lut, e, lutA, lutR, lutG, lutB);
+      lut16<L>(c.lut, e, lutA, lutR, lutG, lutB);
       const __mmask16 ok = _mm512_cmp_ps_mask(v, v, _CMP_ORD_Q) & live;
       const __m512 a = _mm512_maskz_mov_ps(ok, lutA);
       const __mmask16 positive = _mm512_cmp_ps_mask(a, zero, _CMP_GT_OQ);
@@ -388,41 +392,27 @@ void march_composite(const detail::FastContext& c, const detail::FastRay* rays, 
   }
 }
 
-template <class L, bool Loads>
-FastRayFnPtr select_composite(ScalarType type)
+template <class L, typename T>
+FastRayFnPtr march_for(BlendMode mode)
 {
-  switch (type)
-  {
-    case ScalarType::UInt8:
-      return &march_composite<L, std::uint8_t, Loads>;
-    case ScalarType::Int8:
-      return &march_composite<L, std::int8_t, Loads>;
-    case ScalarType::UInt16:
-      return &march_composite<L, std::uint16_t, Loads>;
-    case ScalarType::Int16:
-      return &march_composite<L, std::int16_t, Loads>;
-    case ScalarType::Float32:
-      return &march_composite<L, float, Loads>;
-    default:
-      return nullptr;
-  }
+  return mode == BlendMode::Composite ? &march_composite<L, T> : &march_mean<L, T>;
 }
 
 template <class L>
-FastRayFnPtr select_mean(ScalarType type)
+FastRayFnPtr select(ScalarType type, BlendMode mode)
 {
   switch (type)
   {
     case ScalarType::UInt8:
-      return &march_mean<L, std::uint8_t>;
+      return march_for<L, std::uint8_t>(mode);
     case ScalarType::Int8:
-      return &march_mean<L, std::int8_t>;
+      return march_for<L, std::int8_t>(mode);
     case ScalarType::UInt16:
-      return &march_mean<L, std::uint16_t>;
+      return march_for<L, std::uint16_t>(mode);
     case ScalarType::Int16:
-      return &march_mean<L, std::int16_t>;
+      return march_for<L, std::int16_t>(mode);
     case ScalarType::Float32:
-      return &march_mean<L, float>;
+      return march_for<L, float>(mode);
     default:
       return nullptr;
   }
@@ -436,9 +426,7 @@ FastRayFn fast_ray_avx512(ScalarType type, BlendMode mode, bool loads)
 {
   if ((mode != BlendMode::Average && mode != BlendMode::Composite) || !fast_ray_avx2(type, mode, loads))
     return nullptr;
-  if (mode == BlendMode::Composite)
-    return loads ? select_composite<Avx512LoadLanes, true>(type) : select_composite<Avx512Lanes, false>(type);
-  return loads ? select_mean<Avx512LoadLanes>(type) : select_mean<Avx512Lanes>(type);
+  return loads ? select<Avx512LoadLanes>(type, mode) : select<Avx512Lanes>(type, mode);
 }
 } // namespace detail
 } // namespace voxx
