@@ -585,12 +585,31 @@ __device__ inline unsigned char to_byte(float v)
 #ifndef VOXX_RAY_BATCH
 #define VOXX_RAY_BATCH 4
 #endif
+// Blocks of 128 threads each multiprocessor is to hold (the register cap: 65536 / (128 · n)).
+// One channel without the grid: 16 (32 registers, every warp slot filled). The kernels wait on
+// their fetches, and more warps hide more of that: on an H200 (2026-12-25 13:13 UTC) the dense
+// Float composite took 4.85 ms at 8 blocks (46 registers), 4.24 at 12, 3.88 at 16, the Float mean
+// 3.88 / 3.39 / 2.86, the exact mean 4.31 / 4.20 / 3.92 (the exact composite 5.18 / 4.87 / 4.98);
+// the registers given up are spilled in the ray's set-up, not in the sample loop. Several channels
+// keep 8 (not measured at more), and the grid's kernels 6 (80 registers: the doubles of its tests).
 #ifndef VOXX_RAY_MIN_BLOCKS
-#define VOXX_RAY_MIN_BLOCKS 8
+#define VOXX_RAY_MIN_BLOCKS 16
+#endif
+#ifndef VOXX_RAY_MIN_BLOCKS_MULTI
+#define VOXX_RAY_MIN_BLOCKS_MULTI 8
 #endif
 #ifndef VOXX_RAY_MIN_BLOCKS_SKIP
 #define VOXX_RAY_MIN_BLOCKS_SKIP 6
 #endif
+#ifndef VOXX_RAY_MIN_BLOCKS_SKIP_MULTI
+#define VOXX_RAY_MIN_BLOCKS_SKIP_MULTI 6
+#endif
+template <int C, bool Skip>
+constexpr int ray_min_blocks()
+{
+  return Skip ? (C == 1 ? VOXX_RAY_MIN_BLOCKS_SKIP : VOXX_RAY_MIN_BLOCKS_SKIP_MULTI)
+              : (C == 1 ? VOXX_RAY_MIN_BLOCKS : VOXX_RAY_MIN_BLOCKS_MULTI);
+}
 constexpr int Batch = VOXX_RAY_BATCH;
 #ifndef VOXX_RAY_BATCH_FLOAT
 #define VOXX_RAY_BATCH_FLOAT 1
@@ -625,15 +644,13 @@ __device__ inline float4 fetch(const DevParams& P, float px, float py, float pz)
     return exact_linear_copy<C, T>(P, px, py, pz);
 }
 
-// Skip: the block grid is consulted. Without it at most 64 registers (8 blocks of 128 threads per
-// multiprocessor); with it 80 (6 blocks): the ray's doubles that the grid's tests need would
-// otherwise spill.
+// Skip: the block grid is consulted (the register caps: ray_min_blocks).
 // The samples between two looks at the grid are fetched Batch at a time, all of a batch's loads
 // issued before the first is blended; then they are blended one by one in order, exactly as one
 // at a time (a batch's samples past the run, past a cropped sample or past early termination
 // are fetched and dropped).
 template <int C, int Mode, int Interp, bool Skip, typename T, bool Single>
-__global__ void __launch_bounds__(BlockX* BlockY, Skip ? VOXX_RAY_MIN_BLOCKS_SKIP : VOXX_RAY_MIN_BLOCKS) ray_cast_kernel(const DevParams P)
+__global__ void __launch_bounds__(BlockX* BlockY, ray_min_blocks<C, Skip>()) ray_cast_kernel(const DevParams P)
 {
   const int x = blockIdx.x * BlockX + threadIdx.x;
   const int y = blockIdx.y * BlockY + threadIdx.y;
@@ -2102,7 +2119,8 @@ static Status render(Context::Impl& p, const RayCastParams& P, bool wantFloat, b
       return s;
     d.out8 = static_cast<uchar4*>(p.out8.ptr);
   }
-  if (stats)
+  const bool count = stats && stats->countSamples;
+  if (count)
   {
     Status s = p.reserve(p.counters, 4 * sizeof(unsigned long long));
     if (!s.ok)
@@ -2131,8 +2149,9 @@ static Status render(Context::Impl& p, const RayCastParams& P, bool wantFloat, b
   VOXX_CUDA_CHECK(cudaEventRecord(p.evStop, p.stream));
   if (stats)
   {
-    unsigned long long c[4];
-    VOXX_CUDA_CHECK(cudaMemcpyAsync(c, p.counters.ptr, sizeof(c), cudaMemcpyDeviceToHost, p.stream));
+    unsigned long long c[4] = { 0, 0, 0, 0 };
+    if (count)
+      VOXX_CUDA_CHECK(cudaMemcpyAsync(c, p.counters.ptr, sizeof(c), cudaMemcpyDeviceToHost, p.stream));
     VOXX_CUDA_CHECK(cudaStreamSynchronize(p.stream)); // kernel faults surface here
     float ms = 0;
     VOXX_CUDA_CHECK(cudaEventElapsedTime(&ms, p.evStart, p.evStop));
@@ -2161,7 +2180,11 @@ static Status finish_tuning(Context::Impl& p)
 Status Context::ray_cast(const RayCastParams& params, float* rgba, RayCastStats* stats)
 {
   if (stats)
+  {
+    const bool count = stats->countSamples; // the one input
     *stats = RayCastStats();
+    stats->countSamples = count;
+  }
   if (!rgba)
     return Status::failure("voxx::cuda::ray_cast: no output image");
   if (!this->initialized())
@@ -2182,7 +2205,11 @@ Status Context::ray_cast(const RayCastParams& params, float* rgba, RayCastStats*
 Status Context::ray_cast_rgba8(const RayCastParams& params, const unsigned char** rgba8, RayCastStats* stats)
 {
   if (stats)
+  {
+    const bool count = stats->countSamples; // the one input
     *stats = RayCastStats();
+    stats->countSamples = count;
+  }
   if (!rgba8)
     return Status::failure("voxx::cuda::ray_cast_rgba8: no output pointer");
   *rgba8 = nullptr;

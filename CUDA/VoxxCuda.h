@@ -193,6 +193,10 @@ struct RayCastStats
   std::uint64_t raysTerminatedEarly = 0;
   double kernelMilliseconds = 0; // the ray-casting kernel alone (CUDA events)
   bool blockGridUsed = false;    // the kernel consulted the block grid (skipping)
+  // In: whether the kernel counts rays and samples (one atomic per warp and counter). False:
+  // the four counts stay 0 and only the kernel time (and blockGridUsed) is filled in, so that
+  // a timed frame does the work of an untimed one.
+  bool countSamples = true;
 };
 
 struct UploadStats

@@ -534,6 +534,7 @@ int main(int argc, char** argv)
         for (int f = 0; f < frames; ++f)
         {
           vc::RayCastStats ks;
+          ks.countSamples = false; // the kernel time of an uncounted frame
           s = ctx.ray_cast_rgba8(p, &img, &ks); // kernel time (events)
           if (!s.ok)
           {

@@ -531,6 +531,13 @@ TEST(CudaRayCast, MaximumSkipTunerAlternatesAndKeepsTheImage)
         if (frame)
           EXPECT_EQ(std::memcmp(img.data(), first.data(), n * sizeof(float)), 0) << "frame " << frame;
       }
+      // Uncounted (as the benchmark times its frames): the same image, no counts, the time.
+      vc::RayCastStats quiet;
+      quiet.countSamples = false;
+      ASSERT_TRUE(ctx.ray_cast(gp, img.data(), &quiet).ok);
+      EXPECT_EQ(std::memcmp(img.data(), first.data(), n * sizeof(float)), 0) << "uncounted frame";
+      EXPECT_EQ(quiet.rays + quiet.samples + quiet.samplesSkipped + quiet.raysTerminatedEarly, 0u);
+      EXPECT_GT(quiet.kernelMilliseconds, 0.0);
       // A new key (another table) starts the probes again.
       gp.channels[0].opacity[0] = 0.25f;
       vc::RayCastStats st;
