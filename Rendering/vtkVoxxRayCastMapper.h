@@ -158,7 +158,7 @@ public:
   ///@{
   /**
    * Where the rays are cast. Default BACKEND_AUTO: the GPU when one is present (its images match
-   * the CPU core's within 1/255 with the default exact interpolation; tested on an NVIDIA H100,
+   * the CPU core's within 1/255 with the default Float interpolation, as with Exact; tested on an NVIDIA H100 and H200,
    * Documentation/CUDA.md), else the CPU, silently. Under Auto a volume that does not fit the
    * card is rendered on the CPU at full resolution (with a warning); under CUDA a reduced copy
    * is rendered on the GPU.
@@ -187,13 +187,15 @@ public:
   ///@{
   /**
    * CUDA backend: how samples are interpolated between voxels.
-   * - Exact (default): as the CPU core does, operation for operation in single precision, from
-   *   the voxel values (two gathers of a 2D texture of the slices for one component,
-   *   or eight loads of a linear copy, when the card has room; else eight point fetches), so the
-   *   sample values are the CPU's to the bit and the image is within 1/255 of it.
-   * - Float: the same trilinear interpolation with full-precision weights and fused
-   *   multiply-adds, from the same gathers (one-component volumes; others are rendered as
-   *   Exact): the values within a few units in the last place of the CPU's, faster.
+   * - Float (default): the CPU core's trilinear interpolation with full-precision weights and
+   *   fused multiply-adds, from two gathers of a 2D texture of the slices (one-component
+   *   volumes; others are rendered as Exact): the values within a few units in the last place
+   *   of the CPU's; in every test scene as close to the CPU image as Exact (0.46/255 at worst),
+   *   and 1.2-1.3x faster than Exact on dense data.
+   * - Exact: as the CPU core does, operation for operation in single precision, from the voxel
+   *   values (the same gathers for one component, or eight loads of a linear copy, when the
+   *   card has room; else eight point fetches), so the sample values are the CPU's to the bit
+   *   and the image is within 1/255 of it.
    * - Hardware: the texture unit's trilinear filtering (one fetch a sample, the fastest), whose
    *   weights have 8 fractional bits: measured up to 17.7/255 from the CPU image in single
    *   pixels (mean 0.01/255) on noisy data.
@@ -210,7 +212,7 @@ public:
   ///@{
   /**
    * The older switch between CUDAFiltering Exact (on) and Hardware (off); Get is true when
-   * CUDAFiltering is Exact.
+   * CUDAFiltering is Exact (so false by default, Float).
    */
   void SetCUDAExactInterpolation(vtkTypeBool exact)
   {
@@ -263,7 +265,7 @@ protected:
   int NumberOfThreads = 0;
   int Backend = BACKEND_AUTO;
   int LastBackend = BACKEND_AUTO;
-  int CUDAFiltering = CUDA_FILTERING_EXACT;
+  int CUDAFiltering = CUDA_FILTERING_FLOAT;
 
   vtkTypeUInt64 LastSampleCount = 0;
   vtkTypeUInt64 LastSkippedSampleCount = 0;

@@ -122,10 +122,10 @@ assert rep.VoxxBackend == "Auto" and mapper.GetBackendAsString() == "Auto", rep.
 rep.VoxxBackend = "CPU"
 assert mapper.GetBackendAsString() == "CPU", mapper.GetBackendAsString()
 rep.VoxxBackend = "Auto"
-assert rep.VoxxCUDAFiltering == "Exact" and mapper.GetCUDAFilteringAsString() == "Exact"
-rep.VoxxCUDAFiltering = "Float"
-assert mapper.GetCUDAFilteringAsString() == "Float", mapper.GetCUDAFilteringAsString()
+assert rep.VoxxCUDAFiltering == "Float" and mapper.GetCUDAFilteringAsString() == "Float"  # the defaults
 rep.VoxxCUDAFiltering = "Exact"
+assert mapper.GetCUDAFilteringAsString() == "Exact", mapper.GetCUDAFilteringAsString()
+rep.VoxxCUDAFiltering = "Float"
 
 # ---- 2. Alpha against ParaView's own Volume representation ------------------------------------
 rep.Representation = "Volume"

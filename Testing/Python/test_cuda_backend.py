@@ -17,7 +17,10 @@ m.SetBackend(7)  # clamped
 assert m.GetBackend() == vtkVoxxRayCastMapper.BACKEND_CUDA
 m.SetBackendToAuto()
 assert m.GetBackend() == vtkVoxxRayCastMapper.BACKEND_AUTO
-assert m.GetCUDAExactInterpolation()  # exact by default: the GPU image matches the CPU's
+assert m.GetCUDAFiltering() == vtkVoxxRayCastMapper.CUDA_FILTERING_FLOAT  # the default
+assert m.GetCUDAFilteringAsString() == "Float" and not m.GetCUDAExactInterpolation()
+m.CUDAExactInterpolationOn()
+assert m.GetCUDAExactInterpolation()
 m.CUDAExactInterpolationOff()
 assert not m.GetCUDAExactInterpolation()
 assert m.GetCUDAFiltering() == vtkVoxxRayCastMapper.CUDA_FILTERING_HARDWARE

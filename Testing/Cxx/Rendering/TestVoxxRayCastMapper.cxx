@@ -837,7 +837,7 @@ TEST(RayCastMapper, PrintSelfAndDefaults)
   m->Print(os);
   for (const char* key : { "SampleDistance", "ImageSampleDistance", "AutoAdjustSampleDistances",
          "EarlyTerminationOpacity", "EmptySpaceSkipping", "EmptySpaceBlockSize", "NumberOfThreads", "Backend: Auto",
-         "LastBackend", "CUDAFiltering: Exact", "LastSampleCount",
+         "LastBackend", "CUDAFiltering: Float", "LastSampleCount",
          "LastRenderTimeInSeconds", "DisplayHelper: vtkOpenGLRayCastImageDisplayHelper" })
   {
     EXPECT_NE(os.str().find(key), std::string::npos) << key;
