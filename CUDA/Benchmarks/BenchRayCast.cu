@@ -474,13 +474,14 @@ int main(int argc, char** argv)
         vc::Filtering filtering;
         bool copy; // rendered from ctxCopy (the linear copy)
       };
-      // "exact": as the mapper renders by default (exact filtering, skipping, termination);
+      // "exact": exact filtering with skipping and termination (the mapper's default until
+      // 2026-12-25; since then "float" is);
       // "exact-no-skip": the same without empty-space skipping (what skipping costs or saves);
       // "hardware": the default with the texture unit's filtering; "no-skip-no-termination":
       // hardware filtering and every sample taken (the floor's work).
       // "exact-copy": the default read from the linear copy instead of the gather texture;
       // "float": Filtering::Float (full-precision weights with fused multiply-adds; not to the
-      // bit), with and without skipping.
+      // bit), with and without skipping: as the mapper renders by default.
       const Variant variants[] = { { "exact", true, 0.99, vc::Filtering::Exact, false },
         { "exact-copy", true, 0.99, vc::Filtering::Exact, true },
         { "float", true, 0.99, vc::Filtering::Float, false },
@@ -604,6 +605,7 @@ int main(int argc, char** argv)
     o << "  \"image\": [" << W << ", " << H << "],\n  \"samples_per_ray\": " << nz << ",\n";
     o << "  \"frames_per_case\": " << frames << ",\n";
     o << "  \"floor_vs_ours_max_8bit_difference\": " << floorDiffMax << ",\n";
+    o << "  \"mapper_default_variant\": \"float\",\n"; // vtkVoxxRayCastMapper's CUDAFiltering default
     o << "  \"gather_vs_copy_identical\": " << (gatherCopyIdentical ? "true" : "false") << ",\n";
     o << "  \"uploads\": [\n";
     for (std::size_t i = 0; i < uploads.size(); ++i)

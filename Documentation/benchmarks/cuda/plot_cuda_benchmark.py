@@ -34,9 +34,11 @@ def main(path, figure=None):
     # Variant names: since 2026-12-15 (second run) "exact" is the mapper's default (exact
     # filtering, skipping, termination) and "hardware" the same with the texture unit's filtering;
     # the first run (07:59 UTC) called hardware filtering "default" and exact "default-exact-filtering".
+    # Since 2026-12-25 14:00 the JSON names the mapper's default ("mapper_default_variant": float).
     names = {r["variant"] for r in res}
+    default = data.get("mapper_default_variant", "exact")
     if "exact" in names:
-        variants = [("exact", "ours, exact filtering (default)")]
+        variants = [("exact", "ours, exact filtering" + (" (default)" if default == "exact" else ""))]
         if "exact-no-skip" in names:
             variants.append(("exact-no-skip", "ours, exact, no skipping"))
         # Since 2026-12-25 08:2x: "exact" reads the gather texture, "exact-copy" the linear
@@ -44,7 +46,7 @@ def main(path, figure=None):
         if "exact-copy" in names:
             variants.append(("exact-copy", "ours, exact, from the linear copy"))
         if "float" in names:
-            variants.append(("float", "ours, float filtering"))
+            variants.append(("float", "ours, float filtering" + (" (default)" if default == "float" else "")))
         variants += [("hardware", "ours, hardware filtering"),
                      ("no-skip-no-termination", "ours, hardware, every sample")]
     else:
