@@ -586,29 +586,36 @@ __device__ inline unsigned char to_byte(float v)
 #define VOXX_RAY_BATCH 4
 #endif
 // Blocks of 128 threads each multiprocessor is to hold (the register cap: 65536 / (128 · n)).
-// One channel without the grid: 16 (32 registers, every warp slot filled). The kernels wait on
-// their fetches, and more warps hide more of that: on an H200 (2026-12-25 13:13 UTC) the dense
-// Float composite took 4.85 ms at 8 blocks (46 registers), 4.24 at 12, 3.88 at 16, the Float mean
-// 3.88 / 3.39 / 2.86, the exact mean 4.31 / 4.20 / 3.92 (the exact composite 5.18 / 4.87 / 4.98);
-// the registers given up are spilled in the ray's set-up, not in the sample loop. Several channels
-// keep 8 (not measured at more), and the grid's kernels 6 (80 registers: the doubles of its tests).
+// The kernels wait on their fetches, and more warps hide more of that. Measured with one channel:
+// - without the grid, 16 (32 registers, every warp slot filled): on an H200 (2026-12-25 13:13
+//   UTC) the dense Float composite took 4.85 ms at 8 blocks (46 registers), 4.24 at 12, 3.88 at
+//   16, the Float mean 3.88 / 3.39 / 2.86, the exact mean 4.31 / 4.20 / 3.92 (the exact
+//   composite 5.18 / 4.87 / 4.98). The exact reads of the linear copy (Interp 2) spill most
+//   at 16 (up to 388 bytes, `-Xptxas -v`) and ran 8-10 % slower than at 8 (H100, 13:49): they
+//   keep 8;
+// - with the grid, 10 (48 registers; was 6, 80): on the H100 at 13:49 the sparse Float composite
+//   took 1.53 ms at 6, 1.41 at 8, 1.26 at 10, the sparse Float maximum 0.91 / 0.91 / 0.88.
+// Several channels keep 8 and 6 (not measured at more).
 #ifndef VOXX_RAY_MIN_BLOCKS
 #define VOXX_RAY_MIN_BLOCKS 16
+#endif
+#ifndef VOXX_RAY_MIN_BLOCKS_COPY
+#define VOXX_RAY_MIN_BLOCKS_COPY 8
 #endif
 #ifndef VOXX_RAY_MIN_BLOCKS_MULTI
 #define VOXX_RAY_MIN_BLOCKS_MULTI 8
 #endif
 #ifndef VOXX_RAY_MIN_BLOCKS_SKIP
-#define VOXX_RAY_MIN_BLOCKS_SKIP 6
+#define VOXX_RAY_MIN_BLOCKS_SKIP 10
 #endif
 #ifndef VOXX_RAY_MIN_BLOCKS_SKIP_MULTI
 #define VOXX_RAY_MIN_BLOCKS_SKIP_MULTI 6
 #endif
-template <int C, bool Skip>
+template <int C, bool Skip, int Interp>
 constexpr int ray_min_blocks()
 {
   return Skip ? (C == 1 ? VOXX_RAY_MIN_BLOCKS_SKIP : VOXX_RAY_MIN_BLOCKS_SKIP_MULTI)
-              : (C == 1 ? VOXX_RAY_MIN_BLOCKS : VOXX_RAY_MIN_BLOCKS_MULTI);
+              : (C == 1 ? (Interp == 2 ? VOXX_RAY_MIN_BLOCKS_COPY : VOXX_RAY_MIN_BLOCKS) : VOXX_RAY_MIN_BLOCKS_MULTI);
 }
 constexpr int Batch = VOXX_RAY_BATCH;
 #ifndef VOXX_RAY_BATCH_FLOAT
@@ -650,7 +657,7 @@ __device__ inline float4 fetch(const DevParams& P, float px, float py, float pz)
 // at a time (a batch's samples past the run, past a cropped sample or past early termination
 // are fetched and dropped).
 template <int C, int Mode, int Interp, bool Skip, typename T, bool Single>
-__global__ void __launch_bounds__(BlockX* BlockY, ray_min_blocks<C, Skip>()) ray_cast_kernel(const DevParams P)
+__global__ void __launch_bounds__(BlockX* BlockY, ray_min_blocks<C, Skip, Interp>()) ray_cast_kernel(const DevParams P)
 {
   const int x = blockIdx.x * BlockX + threadIdx.x;
   const int y = blockIdx.y * BlockY + threadIdx.y;
