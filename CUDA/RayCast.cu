@@ -593,8 +593,11 @@ __device__ inline unsigned char to_byte(float v)
 //   composite 5.18 / 4.87 / 4.98). The exact reads of the linear copy (Interp 2) spill most
 //   at 16 (up to 388 bytes, `-Xptxas -v`) and ran 8-10 % slower than at 8 (H100, 13:49): they
 //   keep 8;
-// - with the grid, 10 (48 registers; was 6, 80): on the H100 at 13:49 the sparse Float composite
-//   took 1.53 ms at 6, 1.41 at 8, 1.26 at 10, the sparse Float maximum 0.91 / 0.91 / 0.88.
+// - with the grid, 16 (was 6, 80 registers): on the H100 at 13:49 the sparse Float composite
+//   took 1.53 ms at 6, 1.41 at 8, 1.26 at 10, and on an H200 at 14:21 1.27 at 10, 1.23 at 12,
+//   1.21 at 16 (the sparse Float maximum 0.88 / 0.86 / 0.86, the exact composite 1.59 / 1.50 /
+//   1.47). The linear copy's exact reads were slower at 16 than at 10 (1.70 against 1.58 ms):
+//   they take 10.
 // Several channels keep 8 and 6 (not measured at more).
 #ifndef VOXX_RAY_MIN_BLOCKS
 #define VOXX_RAY_MIN_BLOCKS 16
@@ -606,7 +609,10 @@ __device__ inline unsigned char to_byte(float v)
 #define VOXX_RAY_MIN_BLOCKS_MULTI 8
 #endif
 #ifndef VOXX_RAY_MIN_BLOCKS_SKIP
-#define VOXX_RAY_MIN_BLOCKS_SKIP 10
+#define VOXX_RAY_MIN_BLOCKS_SKIP 16
+#endif
+#ifndef VOXX_RAY_MIN_BLOCKS_SKIP_COPY
+#define VOXX_RAY_MIN_BLOCKS_SKIP_COPY 10
 #endif
 #ifndef VOXX_RAY_MIN_BLOCKS_SKIP_MULTI
 #define VOXX_RAY_MIN_BLOCKS_SKIP_MULTI 6
@@ -614,8 +620,11 @@ __device__ inline unsigned char to_byte(float v)
 template <int C, bool Skip, int Interp>
 constexpr int ray_min_blocks()
 {
-  return Skip ? (C == 1 ? VOXX_RAY_MIN_BLOCKS_SKIP : VOXX_RAY_MIN_BLOCKS_SKIP_MULTI)
-              : (C == 1 ? (Interp == 2 ? VOXX_RAY_MIN_BLOCKS_COPY : VOXX_RAY_MIN_BLOCKS) : VOXX_RAY_MIN_BLOCKS_MULTI);
+  if (C != 1)
+    return Skip ? VOXX_RAY_MIN_BLOCKS_SKIP_MULTI : VOXX_RAY_MIN_BLOCKS_MULTI;
+  if (Interp == 2) // the linear copy's exact reads
+    return Skip ? VOXX_RAY_MIN_BLOCKS_SKIP_COPY : VOXX_RAY_MIN_BLOCKS_COPY;
+  return Skip ? VOXX_RAY_MIN_BLOCKS_SKIP : VOXX_RAY_MIN_BLOCKS;
 }
 constexpr int Batch = VOXX_RAY_BATCH;
 #ifndef VOXX_RAY_BATCH_FLOAT

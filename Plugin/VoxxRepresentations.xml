@@ -98,7 +98,7 @@
           How the GPU interpolates between voxels. Float (default): full-precision weights with
           fused multiply-adds (one-component volumes; others as Exact), on an NVIDIA H100 and
           H200 as close to the CPU image as Exact in every test scene (0.46/255 at worst) and
-          1.2-1.3x faster on dense data. Exact: as the CPU does, to the bit. Hardware: the
+          1.3-1.4x faster on dense data. Exact: as the CPU does, to the bit. Hardware: the
           texture unit's filtering, the fastest, with 8-bit weights (up to 17.7/255 from the CPU
           image in single pixels).
         </Documentation>

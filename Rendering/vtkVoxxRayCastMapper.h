@@ -191,7 +191,7 @@ public:
    *   fused multiply-adds, from two gathers of a 2D texture of the slices (one-component
    *   volumes; others are rendered as Exact): the values within a few units in the last place
    *   of the CPU's; in every test scene as close to the CPU image as Exact (0.46/255 at worst),
-   *   and 1.2-1.3x faster than Exact on dense data.
+   *   and 1.3-1.4x faster than Exact on dense data.
    * - Exact: as the CPU core does, operation for operation in single precision, from the voxel
    *   values (the same gathers for one component, or eight loads of a linear copy, when the
    *   card has room; else eight point fetches), so the sample values are the CPU's to the bit
