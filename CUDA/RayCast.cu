@@ -595,9 +595,9 @@ __device__ inline unsigned char to_byte(float v)
 //   keep 8;
 // - with the grid, 16 (was 6, 80 registers): on the H100 at 13:49 the sparse Float composite
 //   took 1.53 ms at 6, 1.41 at 8, 1.26 at 10, and on an H200 at 14:21 1.27 at 10, 1.23 at 12,
-//   1.21 at 16 (the sparse Float maximum 0.88 / 0.86 / 0.86, the exact composite 1.59 / 1.50 /
-//   1.47). The linear copy's exact reads were slower at 16 than at 10 (1.70 against 1.58 ms):
-//   they take 10.
+//   1.21 at 16 (the sparse Float maximum 0.88 / 0.86 / 0.86, the sparse exact composite 1.59 /
+//   1.50 / 1.47). The linear copy's exact reads were slower at 16 than at 10 (the sparse
+//   composite 1.70 against 1.58 ms): they take 10.
 // Several channels keep 8 and 6 (not measured at more).
 #ifndef VOXX_RAY_MIN_BLOCKS
 #define VOXX_RAY_MIN_BLOCKS 16
