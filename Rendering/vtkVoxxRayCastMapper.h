@@ -158,8 +158,8 @@ public:
   ///@{
   /**
    * Where the rays are cast. Default BACKEND_AUTO: the GPU when one is present (its images match
-   * the CPU core's within 1/255 with the default Float interpolation, as with Exact; tested on an NVIDIA H100 and H200,
-   * Documentation/CUDA.md), else the CPU, silently. Under Auto a volume that does not fit the
+   * the CPU core's within 1/255 with the default Float interpolation, as with Exact; tested on
+   * an NVIDIA H100 and an H200, Documentation/CUDA.md), else the CPU, silently. Under Auto a volume that does not fit the
    * card is rendered on the CPU at full resolution (with a warning); under CUDA a reduced copy
    * is rendered on the GPU.
    */
