@@ -2193,14 +2193,19 @@ static Status finish_tuning(Context::Impl& p)
   return Status::success();
 }
 
+// A frame's statistics back to zero, keeping their one input (countSamples).
+static void clear_stats(RayCastStats* stats)
+{
+  if (!stats)
+    return;
+  const bool count = stats->countSamples;
+  *stats = RayCastStats();
+  stats->countSamples = count;
+}
+
 Status Context::ray_cast(const RayCastParams& params, float* rgba, RayCastStats* stats)
 {
-  if (stats)
-  {
-    const bool count = stats->countSamples; // the one input
-    *stats = RayCastStats();
-    stats->countSamples = count;
-  }
+  clear_stats(stats);
   if (!rgba)
     return Status::failure("voxx::cuda::ray_cast: no output image");
   if (!this->initialized())
@@ -2220,12 +2225,7 @@ Status Context::ray_cast(const RayCastParams& params, float* rgba, RayCastStats*
 
 Status Context::ray_cast_rgba8(const RayCastParams& params, const unsigned char** rgba8, RayCastStats* stats)
 {
-  if (stats)
-  {
-    const bool count = stats->countSamples; // the one input
-    *stats = RayCastStats();
-    stats->countSamples = count;
-  }
+  clear_stats(stats);
   if (!rgba8)
     return Status::failure("voxx::cuda::ray_cast_rgba8: no output pointer");
   *rgba8 = nullptr;

@@ -169,11 +169,19 @@ bool to_cuda_type(voxx::ScalarType t, voxx::cuda::SampleType& out)
 // The CPU core's parameters as the CUDA backend's.
 voxx::cuda::RayCastParams to_cuda_params(const voxx::RayCastParams& p, int filtering)
 {
-  return voxx::cuda::from_cpu_params(p,
-    filtering == vtkVoxxRayCastMapper::CUDA_FILTERING_HARDWARE
-      ? voxx::cuda::Filtering::Hardware
-      : (filtering == vtkVoxxRayCastMapper::CUDA_FILTERING_FLOAT ? voxx::cuda::Filtering::Float
-                                                                 : voxx::cuda::Filtering::Exact));
+  voxx::cuda::Filtering f = voxx::cuda::Filtering::Exact;
+  switch (filtering)
+  {
+    case vtkVoxxRayCastMapper::CUDA_FILTERING_FLOAT:
+      f = voxx::cuda::Filtering::Float;
+      break;
+    case vtkVoxxRayCastMapper::CUDA_FILTERING_HARDWARE:
+      f = voxx::cuda::Filtering::Hardware;
+      break;
+    default:
+      break;
+  }
+  return voxx::cuda::from_cpu_params(p, f);
 }
 #endif
 
