@@ -74,13 +74,17 @@ struct Avx2Lanes
   static I select_i(I mask, I a, I b) { return _mm256_blendv_epi8(b, a, mask); }
   static I le(F a, F b) { return _mm256_castps_si256(_mm256_cmp_ps(a, b, _CMP_LE_OQ)); }
   static I and_not(I a, I b) { return _mm256_andnot_si256(a, b); }
-  static bool all_positive(I a, int& minimum)
+  static bool all_positive(I a, bool& deep)
   {
-    __m128i m = _mm_min_epi32(_mm256_castsi256_si128(a), _mm256_extracti128_si256(a, 1));
-    m = _mm_min_epi32(m, _mm_shuffle_epi32(m, _MM_SHUFFLE(1, 0, 3, 2)));
-    m = _mm_min_epi32(m, _mm_shuffle_epi32(m, _MM_SHUFFLE(2, 3, 0, 1)));
-    minimum = _mm_cvtsi128_si32(m);
-    return minimum > 0;
+    const int pos = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(a, _mm256_setzero_si256())));
+    const int two = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(a, _mm256_set1_epi32(1))));
+    deep = two == 0xFF;
+    return pos == 0xFF;
+  }
+  static void gather_block(const std::uint8_t* dist, const float* maxima, I idx, I& d, F& m)
+  {
+    d = andi(gather<1>(dist, idx), 0xFF);
+    m = gatherf(maxima, idx);
   }
   template <int S>
   static F shift_up(F a)
@@ -127,6 +131,15 @@ struct Avx2LoadLanes : Avx2Lanes
     alignas(32) std::int32_t o[8];
     _mm256_store_si256(reinterpret_cast<__m256i*>(o), idx);
     return _mm256_setr_ps(base[o[0]], base[o[1]], base[o[2]], base[o[3]], base[o[4]], base[o[5]], base[o[6]], base[o[7]]);
+  }
+  // One store of the indices for both arrays.
+  static void gather_block(const std::uint8_t* dist, const float* maxima, I idx, I& d, F& m)
+  {
+    alignas(32) std::int32_t o[8];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(o), idx);
+    d = _mm256_setr_epi32(dist[o[0]], dist[o[1]], dist[o[2]], dist[o[3]], dist[o[4]], dist[o[5]], dist[o[6]], dist[o[7]]);
+    m = _mm256_setr_ps(maxima[o[0]], maxima[o[1]], maxima[o[2]], maxima[o[3]], maxima[o[4]], maxima[o[5]],
+      maxima[o[6]], maxima[o[7]]);
   }
   // The table entries (opacity, r, g, b) at lut + idx: one 16-byte load a lane, transposed.
   static constexpr bool kLut4 = true;

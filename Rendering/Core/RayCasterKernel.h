@@ -135,6 +135,15 @@ namespace voxx
 namespace
 {
 
+// The per-chunk skip tests run once every eight samples: inlined into the march (GCC otherwise
+// calls them, and the call's spills and the lost overlap with the march cost 10-20 % of a
+// skipping frame).
+#if defined(__GNUC__)
+#define VOXX_KERNEL_INLINE inline __attribute__((always_inline))
+#else
+#define VOXX_KERNEL_INLINE inline
+#endif
+
 // The 8-lane interface, plain C++. min/max/truncation as the x86 instructions define them:
 // min(a, b) = a < b ? a : b, max(a, b) = a > b ? a : b (the second operand when unordered).
 struct ScalarLanes
@@ -320,13 +329,18 @@ struct ScalarLanes
     VOXX_LANES(a.v[l] = ~a.v[l] & b.v[l])
     return a;
   }
-  // Whether every lane is > 0, and the smallest lane.
-  static bool all_positive(I a, int& minimum)
+  // Whether every lane is > 0; `deep`: whether every lane is > 1.
+  static bool all_positive(I a, bool& deep)
   {
-    int m = a.v[0];
-    VOXX_LANES(m = a.v[l] < m ? a.v[l] : m)
-    minimum = m;
-    return m > 0;
+    bool pos = true, two = true;
+    VOXX_LANES(pos = pos && a.v[l] > 0; two = two && a.v[l] > 1)
+    deep = two;
+    return pos;
+  }
+  // The blocks' distances (bytes) and maxima at idx (the empty-space tests' two gathers).
+  static void gather_block(const std::uint8_t* dist, const float* maxima, I idx, I& d, F& m)
+  {
+    VOXX_LANES(d.v[l] = dist[idx.v[l]]; m.v[l] = maxima[idx.v[l]])
   }
   // Lanes moved up by S, the first S lanes 1.
   template <int S>
@@ -641,12 +655,12 @@ inline bool block_at(const detail::FastContext& c, const detail::FastRay& r, lon
 }
 
 // Whether every live lane's block is empty (dist > 0; lanes past the ray count as empty), and
-// the smallest dist among them.
+// (`deep`) whether each is 2 or more.
 template <class B>
-inline bool chunk_empty(const std::uint8_t* dist, typename B::I bidx, typename B::I live, int& minDist)
+VOXX_KERNEL_INLINE bool chunk_empty(const std::uint8_t* dist, typename B::I bidx, typename B::I live, bool& deep)
 {
   const typename B::I d = B::andi(B::template gather<1>(dist, bidx), 0xFF);
-  return B::all_positive(B::select_i(live, d, B::set1i(255)), minDist);
+  return B::all_positive(B::select_i(live, d, B::set1i(255)), deep);
 }
 
 // Each blend mode is a march: start() sets a ray up, step() takes one chunk of eight samples (or
@@ -654,14 +668,14 @@ inline bool chunk_empty(const std::uint8_t* dist, typename B::I bidx, typename B
 // and their order depend on that ray alone, so marching a few neighbouring rays in turn (see
 // march_rays) gives each the image it would have alone, while the loads and the branches of one
 // ray overlap the others' and their samples share cache lines.
-// After an empty chunk ending at kn (the next chunk's start): deep in empty space (minDist >= 2),
+// After an empty chunk ending at kn (the next chunk's start): deep in empty space (`deep`),
 // the first chunk start past the empty region, counting what it passes over as skipped; kn
 // itself otherwise. Chunks start at multiples of 8, so the lanes keep their samples.
-inline long past_empty(const detail::FastContext& c, const detail::FastRay& r, long kn, long kEnd, int minDist,
+inline long past_empty(const detail::FastContext& c, const detail::FastRay& r, long kn, long kEnd, bool deep,
   detail::FastCounters& n)
 {
   long next;
-  if (minDist >= 2 && kn < kEnd && block_at(c, r, kn, kEnd, 0.f, next) && (next & ~7L) > kn)
+  if (deep && kn < kEnd && block_at(c, r, kn, kEnd, 0.f, next) && (next & ~7L) > kn)
   {
     next &= ~7L;
     n.skipped += std::uint64_t(next - kn);
@@ -679,7 +693,7 @@ struct CompositeMarch
   float Tr = 1.f;
   alignas(16) float C[4] = { 0.f, 0.f, 0.f, 0.f };
   Cells<B> q;
-  int minDist = 0;
+  bool deep = false;
   bool empty = false;
 
   bool start(const detail::FastContext& c, const detail::FastRay& r, detail::FastCounters&)
@@ -690,7 +704,7 @@ struct CompositeMarch
     // for its loads.
     const I ks = B::addi(B::set1i(std::int32_t(k)), B::iota());
     q = cells8<B>(c, r, ks);
-    empty = c.skip && chunk_empty<B>(r.dist, block8<B>(c, q), B::lt(ks, B::set1i(std::int32_t(kEnd))), minDist);
+    empty = c.skip && chunk_empty<B>(r.dist, block8<B>(c, q), B::lt(ks, B::set1i(std::int32_t(kEnd))), deep);
     return k < kEnd;
   }
 
@@ -711,17 +725,17 @@ struct CompositeMarch
     {
       cur = q;
       const bool curEmpty = empty;
-      const int curMin = minDist;
+      const bool curDeep = deep;
       long kn = k + 8;
       if (curEmpty)
       {
         // Every sample of the chunk lies in an invisible block. Deep in empty space, jump.
         n.skipped += std::uint64_t(lanes);
-        kn = past_empty(c, r, kn, kEnd, curMin, n);
+        kn = past_empty(c, r, kn, kEnd, curDeep, n);
       }
       const I ksn = B::addi(B::set1i(std::int32_t(kn)), B::iota());
       q = cells8<B>(c, r, ksn);
-      empty = chunk_empty<B>(r.dist, block8<B>(c, q), B::lt(ksn, kEndV), minDist);
+      empty = chunk_empty<B>(r.dist, block8<B>(c, q), B::lt(ksn, kEndV), deep);
       k = kn;
       if (curEmpty)
         return k < kEnd;
@@ -803,12 +817,20 @@ struct CompositeMarch
 // Maximum: whether every live lane may be passed over: its block holds only values of zero
 // opacity (dist > 0) or none above the running maximum.
 template <class B>
-inline bool chunk_below(const detail::FastContext& c, const std::uint8_t* dist, typename B::I bidx,
-  typename B::I live, float runMax, int& minDist)
+VOXX_KERNEL_INLINE bool chunk_below(const detail::FastContext& c, const std::uint8_t* dist, typename B::I bidx,
+  typename B::I live, float runMax, bool& deep)
 {
-  const typename B::I d = c.anyEmpty ? B::andi(B::template gather<1>(dist, bidx), 0xFF) : B::set1i(0);
-  const typename B::I low = B::le(B::gatherf(c.blockMaxF, bidx), B::set1(runMax));
-  return B::all_positive(B::select_i(B::and_not(low, live), d, B::set1i(255)), minDist);
+  typename B::I d;
+  typename B::F m;
+  if (c.anyEmpty)
+    B::gather_block(dist, c.blockMaxF, bidx, d, m);
+  else
+  {
+    d = B::set1i(0);
+    m = B::gatherf(c.blockMaxF, bidx);
+  }
+  const typename B::I low = B::le(m, B::set1(runMax));
+  return B::all_positive(B::select_i(B::and_not(low, live), d, B::set1i(255)), deep);
 }
 
 template <class B, typename T>
@@ -823,7 +845,7 @@ struct MaximumMarch
   float runMax = kNegInf;
   long argChunk = -1;
   Cells<B> q;
-  int minDist = 0;
+  bool deep = false;
   bool below = false;
 
   bool start(const detail::FastContext& c, const detail::FastRay& r, detail::FastCounters& n)
@@ -843,7 +865,7 @@ struct MaximumMarch
     k = r.kFirst;
     const I ks = B::addi(B::set1i(std::int32_t(k)), B::iota());
     q = cells8<B>(c, r, ks);
-    below = c.skip && chunk_below<B>(c, r.dist, block8<B>(c, q), B::lt(ks, kEndV), runMax, minDist);
+    below = c.skip && chunk_below<B>(c, r.dist, block8<B>(c, q), B::lt(ks, kEndV), runMax, deep);
     return k < kEnd;
   }
 
@@ -855,13 +877,13 @@ struct MaximumMarch
     const Cells<B> cur = q;
     const long k0 = k;
     const bool curBelow = below;
-    const int curMin = minDist;
+    const bool curDeep = deep;
     long kn = k + 8;
     if (curBelow)
     {
       n.skipped += std::uint64_t(lanes);
       long next;
-      if (curMin >= 2 && kn < kEnd && block_at(c, r, kn, kEnd, runMax, next))
+      if (curDeep && kn < kEnd && block_at(c, r, kn, kEnd, runMax, next))
       {
         n.skipped += std::uint64_t(next - kn);
         kn = next;
@@ -869,7 +891,7 @@ struct MaximumMarch
     }
     const I ksn = B::addi(B::set1i(std::int32_t(kn)), B::iota());
     q = cells8<B>(c, r, ksn);
-    below = c.skip && chunk_below<B>(c, r.dist, block8<B>(c, q), B::lt(ksn, kEndV), runMax, minDist);
+    below = c.skip && chunk_below<B>(c, r.dist, block8<B>(c, q), B::lt(ksn, kEndV), runMax, deep);
     k = kn;
     if (curBelow)
       return k < kEnd;
@@ -938,11 +960,11 @@ struct AverageMarch
       const I live = B::lt(ks, B::set1i(std::int32_t(kEnd)));
       const Cells<B> q = cells8<B>(c, r, ks);
       const long lanes = kEnd - k < 8 ? kEnd - k : 8;
-      int minDist = 0;
-      if (chunk_empty<B>(r.dist, block8<B>(c, q), live, minDist))
+      bool deep = false;
+      if (chunk_empty<B>(r.dist, block8<B>(c, q), live, deep))
       {
         n.skipped += std::uint64_t(lanes);
-        const long next = past_empty(c, r, k + 8, kEnd, minDist, n);
+        const long next = past_empty(c, r, k + 8, kEnd, deep, n);
         if (c.averageZeros)
           zeros += (next < kEnd ? next : kEnd) - k;
         k = next;
