@@ -133,7 +133,7 @@ struct Avx2LoadLanes : Avx2Lanes
     return _mm256_setr_ps(base[o[0]], base[o[1]], base[o[2]], base[o[3]], base[o[4]], base[o[5]], base[o[6]], base[o[7]]);
   }
   // One store of the indices for both arrays.
-  static void gather_block(const std::uint8_t* dist, const float* maxima, I idx, I& d, F& m)
+  VOXX_KERNEL_INLINE static void gather_block(const std::uint8_t* dist, const float* maxima, I idx, I& d, F& m)
   {
     alignas(32) std::int32_t o[8];
     _mm256_store_si256(reinterpret_cast<__m256i*>(o), idx);
