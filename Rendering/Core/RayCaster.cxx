@@ -449,12 +449,43 @@ struct SkipTables
   std::size_t needed = 0;
   std::vector<float> blockMaxF;
   std::array<std::vector<std::uint8_t>, 8> octDist;
+  // Maximum: the levels' thresholds (ascending) and fields (FastContext::levelDist), per octant
+  // made on its first use like octDist.
+  std::vector<double> levelTheta;
+  std::array<std::array<std::vector<std::uint8_t>, detail::kMaxLevels>, 8> levelDist;
 };
 
 } // namespace
 
 namespace
 {
+// The maximum's levels (FastContext::levelDist): thresholds at fixed quantiles of the maxima of
+// the blocks that are not empty, ascending and distinct; none where fewer than 64 such blocks
+// exist (too few to pass over for the fields to pay). The quantiles were measured against
+// (0.25, 0.5, 0.75, 0.9) and (0.7, 0.85, 0.95, 0.99) on the head CT (maximum, sample distance 1,
+// 512², 2 threads, Zen 5, 2026-12-25): 37.4 and 37.7 ms a cast against 40.6 / 38.0 and 38.3 /
+// 38.5; on the dense 512³ phantom 107.5 ms against 111.5 and 109.7.
+std::vector<double> maximum_levels(const std::vector<double>& blockMax, const std::vector<std::uint8_t>& empty)
+{
+  std::vector<double> m;
+  m.reserve(blockMax.size());
+  for (std::size_t b = 0; b < blockMax.size(); ++b)
+    if (!empty[b] && std::isfinite(blockMax[b]))
+      m.push_back(blockMax[b]);
+  std::vector<double> theta;
+  if (m.size() < 64)
+    return theta;
+  std::sort(m.begin(), m.end());
+  constexpr double kQuantiles[detail::kMaxLevels] = { 0.5, 0.75, 0.9, 0.97 };
+  for (double q : kQuantiles)
+  {
+    const double t = m[std::min(m.size() - 1, std::size_t(q * double(m.size())))];
+    if (theta.empty() || t > theta.back())
+      theta.push_back(t);
+  }
+  return theta;
+}
+
 // Whether the fast kernel can march a volume of this shape under P (one component and one
 // channel aside): linear interpolation, no cropping, at least 2 voxels along each axis, and
 // sample indices that stay exact in single precision (and in 32 bits): at most 2^23 samples per
@@ -1546,6 +1577,7 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
               f = std::nextafter(f, std::numeric_limits<float>::infinity());
             T.blockMaxF[b] = f;
           }
+          T.levelTheta = maximum_levels(T.blockMax, T.empty);
         }
         T.needed = 0;
         for (std::uint8_t e : T.empty)
@@ -1593,9 +1625,40 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
         }
         ctx.octDist[o] = T.octDist[o].data();
         firstOctant = firstOctant < 0 ? o : firstOctant;
+        if (T.skipMaximum && ctx.skip == 2)
+          for (std::size_t l = 0; l < T.levelTheta.size(); ++l)
+          {
+            std::vector<std::uint8_t>& field = T.levelDist[o][l];
+            if (field.empty())
+            {
+              std::vector<std::uint8_t> low(nb);
+              for (std::size_t b = 0; b < nb; ++b)
+                low[b] = T.empty[b] || T.blockMax[b] <= T.levelTheta[l] ? 1 : 0; // NaN: not low
+              field = corner_cube_distance(low, R.bdx, R.bdy, R.bdz, o, 255);
+              field.resize(field.size() + 4, 0);
+            }
+            ctx.levelDist[o][l] = field.data();
+          }
+      }
+      if (T.skipMaximum && ctx.skip == 2)
+      {
+        ctx.levels = int(T.levelTheta.size());
+        for (int l = 0; l < ctx.levels; ++l)
+        {
+          // Rounded up: a running maximum at or above the float is at or above the threshold.
+          float f = float(T.levelTheta[std::size_t(l)]);
+          if (double(f) < T.levelTheta[std::size_t(l)])
+            f = std::nextafter(f, std::numeric_limits<float>::infinity());
+          ctx.levelTheta[l] = f;
+        }
       }
       for (int o = 0; o < 8; ++o)
+      {
         ctx.octantOf[o] = ctx.octDist[o] ? o : firstOctant;
+        for (int l = 0; l < ctx.levels; ++l)
+          if (!ctx.levelDist[o][l])
+            ctx.levelDist[o][l] = ctx.levelDist[ctx.octantOf[o]][l];
+      }
       // Rays that meet no block to sample are not cast (where few blocks must be sampled).
       if (ctx.skip && T.needed * 4 < nb)
       {

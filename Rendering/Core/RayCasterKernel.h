@@ -65,6 +65,8 @@ struct FastCounters
   std::uint64_t samples = 0, skipped = 0, terminated = 0, culled = 0;
 };
 
+constexpr int kMaxLevels = 4; // FastContext::levels at most
+
 struct FastContext
 {
   const void* data = nullptr;
@@ -102,8 +104,15 @@ struct FastContext
   // An upper bound of |float sample point − exact point| (voxels), see block_at.
   double faceSlack = 0;
   // Maximum: whether any block is empty whatever the running maximum (dist > 0 somewhere); when
-  // none is, the chunk test reads no dist (all zero).
+  // none is, the chunk test reads no dist (all zero) until the ray reaches a level below.
   bool anyEmpty = true;
+  // Maximum: `levels` thresholds, ascending (floats at or above the exact ones), and per octant
+  // in use and threshold the corner-cube field of the blocks that are empty or hold no value
+  // above the threshold. A ray whose running maximum has reached a threshold passes over such
+  // cubes whole (none of their samples can raise it); before the first, it uses `octDist`.
+  int levels = 0;
+  float levelTheta[kMaxLevels] = {};
+  const std::uint8_t* levelDist[8][kMaxLevels] = {};
   // Average: only samples in [averageLo, averageHi] count (RayCastParams::averageRange).
   bool averageRange = false;
   float averageLo = 0, averageHi = 0;
@@ -583,16 +592,17 @@ inline float hmax(typename B::F v)
 }
 
 // The empty region at the sample k: whether the ray may pass over it, and the first sample
-// past it (k + 1 at least). The ray's octant field makes empty regions cubes of `dist` blocks
-// with the sample's block at the corner the ray enters, crossed in one jump (on an axis where
+// past it (k + 1 at least). `dist` is the ray's octant field (for the maximum, that of the
+// highest level its running maximum has reached; null: all 0). It makes empty regions cubes of
+// `dist` blocks with the sample's block at the corner the ray enters, crossed in one jump (on an axis where
 // the ray moves against the cube's direction, which rounding of a near-zero direction can
 // give, it leaves through its own block's face: still inside); for the maximum, blocks (or 4³
 // macro blocks) whose maxima cannot raise the running maximum are passed over too. Every
 // sample in [k, next) lies in a cell of the region: sample k by construction, the others as
 // the region's exit faces are found in double and moved inwards by more than the float points
 // can differ from the exact ones (and the cells along a ray are monotonic).
-inline bool block_at(const detail::FastContext& c, const detail::FastRay& r, long k, long kEnd, float runMax,
-  long& next)
+inline bool block_at(const detail::FastContext& c, const detail::FastRay& r, const std::uint8_t* dist, long k,
+  long kEnd, float runMax, long& next)
 {
   const float kf = float(k);
   const int ci = cell_of(r.base[0] + kf * r.dp[0], c.xmax, c.imax);
@@ -600,7 +610,7 @@ inline bool block_at(const detail::FastContext& c, const detail::FastRay& r, lon
   const int ck = cell_of(r.base[2] + kf * r.dp[2], c.zmax, c.kmax);
   const int b[3] = { ci >> c.shift, cj >> c.shift, ck >> c.shift };
   const std::size_t block = (std::size_t(b[2]) * c.bdy + b[1]) * c.bdx + b[0];
-  const int D = r.dist[block];
+  const int D = dist ? dist[block] : 0;
   bool empty = D > 0;
   int level = c.shift;
   int lo[3] = { b[0], b[1], b[2] }, hi[3] = { b[0], b[1], b[2] };
@@ -675,7 +685,7 @@ inline long past_empty(const detail::FastContext& c, const detail::FastRay& r, l
   detail::FastCounters& n)
 {
   long next;
-  if (deep && kn < kEnd && block_at(c, r, kn, kEnd, 0.f, next) && (next & ~7L) > kn)
+  if (deep && kn < kEnd && block_at(c, r, r.dist, kn, kEnd, 0.f, next) && (next & ~7L) > kn)
   {
     next &= ~7L;
     n.skipped += std::uint64_t(next - kn);
@@ -822,7 +832,7 @@ VOXX_KERNEL_INLINE bool chunk_below(const detail::FastContext& c, const std::uin
 {
   typename B::I d;
   typename B::F m;
-  if (c.anyEmpty)
+  if (dist)
     B::gather_block(dist, c.blockMaxF, bidx, d, m);
   else
   {
@@ -847,10 +857,23 @@ struct MaximumMarch
   Cells<B> q;
   bool deep = false;
   bool below = false;
+  // The skip field in use: the ray's octant field below the first level, then that of the
+  // highest level the running maximum has reached (null: no block is empty at all and no level
+  // is reached, so every dist would be 0).
+  const std::uint8_t* dist = nullptr;
+  int level = -1;
+
+  void raise_level(const detail::FastContext& c, const detail::FastRay& r)
+  {
+    while (level + 1 < c.levels && runMax >= c.levelTheta[level + 1])
+      ++level;
+    dist = level >= 0 ? c.levelDist[r.octant][level] : (c.anyEmpty ? r.dist : nullptr);
+  }
 
   bool start(const detail::FastContext& c, const detail::FastRay& r, detail::FastCounters& n)
   {
     kEnd = r.kLast + 1;
+    level = -1;
     const I kEndV = B::set1i(std::int32_t(kEnd));
     const F ninfV = B::set1(kNegInf);
     vmax = ninfV;
@@ -862,10 +885,11 @@ struct MaximumMarch
       argChunk = r.hint;
       n.samples += std::uint64_t(kEnd - r.hint < 8 ? kEnd - r.hint : 8);
     }
+    raise_level(c, r);
     k = r.kFirst;
     const I ks = B::addi(B::set1i(std::int32_t(k)), B::iota());
     q = cells8<B>(c, r, ks);
-    below = c.skip && chunk_below<B>(c, r.dist, block8<B>(c, q), B::lt(ks, kEndV), runMax, deep);
+    below = c.skip && chunk_below<B>(c, dist, block8<B>(c, q), B::lt(ks, kEndV), runMax, deep);
     return k < kEnd;
   }
 
@@ -883,7 +907,7 @@ struct MaximumMarch
     {
       n.skipped += std::uint64_t(lanes);
       long next;
-      if (curDeep && kn < kEnd && block_at(c, r, kn, kEnd, runMax, next))
+      if (curDeep && kn < kEnd && block_at(c, r, dist, kn, kEnd, runMax, next))
       {
         n.skipped += std::uint64_t(next - kn);
         kn = next;
@@ -891,7 +915,7 @@ struct MaximumMarch
     }
     const I ksn = B::addi(B::set1i(std::int32_t(kn)), B::iota());
     q = cells8<B>(c, r, ksn);
-    below = c.skip && chunk_below<B>(c, r.dist, block8<B>(c, q), B::lt(ksn, kEndV), runMax, deep);
+    below = c.skip && chunk_below<B>(c, dist, block8<B>(c, q), B::lt(ksn, kEndV), runMax, deep);
     k = kn;
     if (curBelow)
       return k < kEnd;
@@ -902,6 +926,8 @@ struct MaximumMarch
       const float m = hmax<B>(vmax);
       argChunk = m > runMax ? k0 : argChunk;
       runMax = m;
+      if (level + 1 < c.levels && runMax >= c.levelTheta[level + 1])
+        raise_level(c, r);
     }
     n.samples += std::uint64_t(lanes);
     return k < kEnd;
