@@ -198,11 +198,11 @@ void on_threads(int n, const F& f)
 // widened by a pixel, takes the box's range of t: every ray starts on the near plane (t = 0)
 // and ends on the parallel far plane (t = 1), so t is one affine function of the point, the
 // same for all rays, and its extremes over a box lie at corners. Stored as floats rounded
-// outwards, two per pixel. Empty (cast every ray whole) where it cannot be made: neither a
-// perspective nor a parallel projection, a block across the eye plane, or more than `maxArea`
-// pixels to mark.
-std::vector<float> block_spans(const RayCastParams& P, const std::vector<std::uint8_t>& empty,
-  const int bd[3], int B, const std::array<int, 3>& dims, double slack, double maxArea, int threads)
+// outwards, two per pixel, into `span` (kept between frames: resized, not cleared). False (cast
+// every ray whole) where they cannot be made: neither a perspective nor a parallel projection, a
+// block across the eye plane, or more than `maxArea` pixels to mark.
+bool block_spans(const RayCastParams& P, const std::vector<std::uint8_t>& empty, const int bd[3], int B,
+  const std::array<int, 3>& dims, double slack, double maxArea, int threads, std::vector<float>& span)
 {
   auto dot = [](const V3& a, const V3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; };
   auto cross = [](const V3& a, const V3& b) {
@@ -213,20 +213,20 @@ std::vector<float> block_spans(const RayCastParams& P, const std::vector<std::ui
   const V3 n = cross(Nx, Ny);
   const double nx = norm(Nx), ny = norm(Ny), nn = norm(n);
   if (!(nx > 0) || !(ny > 0) || !(nn > 0) || !std::isfinite(nn))
-    return {};
+    return false;
   // Perspective: the far plane's pixel vectors are mu times the near plane's and every ray
   // passes through the eye E = (F0 - mu N0) / (1 - mu). Parallel: mu = 1 and one direction D0.
   const double mu = norm(P.farDx) / nx;
   constexpr double tol = 1e-9;
   for (int a = 0; a < 3; ++a)
     if (!(std::abs(P.farDx[a] - mu * Nx[a]) <= tol * mu * nx) || !(std::abs(P.farDy[a] - mu * Ny[a]) <= tol * mu * ny))
-      return {};
+      return false;
   const bool parallel = std::abs(mu - 1.0) < 1e-12;
   const V3 D0 = sub(P.far0, N0);
   // t of a point Q: its distance from the near plane over the far plane's (both along n).
   const double h = dot(D0, n);
   if (!(std::abs(h) > 1e-12 * norm(D0) * nn) || !std::isfinite(h))
-    return {};
+    return false;
   V3 E{};
   double side = 0;
   if (!parallel)
@@ -235,7 +235,7 @@ std::vector<float> block_spans(const RayCastParams& P, const std::vector<std::ui
       E[a] = (P.far0[a] - mu * N0[a]) / (1.0 - mu);
     side = dot(sub(N0, E), n); // the near plane's side of the eye
     if (!(std::abs(side) > 0) || !std::isfinite(side))
-      return {};
+      return false;
   }
   const V3 ux = cross(Ny, n), uy = cross(n, Nx);
   const double ux0 = dot(Nx, ux), uy0 = dot(Ny, uy);
@@ -377,12 +377,12 @@ std::vector<float> block_spans(const RayCastParams& P, const std::vector<std::ui
   for (int t = 0; t < T; ++t)
   {
     if (failures[std::size_t(t)])
-      return {};
+      return false;
     area += areas[std::size_t(t)];
   }
   if (area > maxArea)
-    return {};
-  std::vector<float> span(2 * std::size_t(W) * H);
+    return false;
+  span.resize(2 * std::size_t(W) * H); // every entry is written below
   const int TR = std::max(1, std::min(threads, H));
   auto raster = [&](int t) {
     const int r0 = H * t / TR, r1 = H * (t + 1) / TR;
@@ -408,7 +408,7 @@ std::vector<float> block_spans(const RayCastParams& P, const std::vector<std::ui
       }
   };
   on_threads(TR, raster);
-  return span;
+  return true;
 }
 
 // The 8-bit copy of a rectangle of the image (RayCastParams::rgba8): 255 v rounded, clamped to
@@ -453,6 +453,8 @@ struct SkipTables
   // made on its first use like octDist.
   std::vector<double> levelTheta;
   std::array<std::array<std::vector<std::uint8_t>, detail::kMaxLevels>, 8> levelDist;
+  // The pixels' spans of the last frame (block_spans), kept for the buffer.
+  std::vector<float> spans;
 };
 
 } // namespace
@@ -1522,7 +1524,6 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
         double(volume.dims[1]) * volume.dims[1] + double(volume.dims[2]) * volume.dims[2]);
       ctx.faceSlack = 10.0 * 6.0 * (maxDim + diag + 2.0) * std::ldexp(1.0, -24) + 1e-9;
     }
-    std::vector<float> spans;
     SkipTables& T = *R.tables;
     if (grid && (T.skipComposite || T.skipMaximum || T.skipZeros))
     {
@@ -1663,8 +1664,9 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
       if (ctx.skip && T.needed * 4 < nb)
       {
         const int bd[3] = { R.bdx, R.bdy, R.bdz };
-        spans = block_spans(P, T.empty, bd, R.B, volume.dims, ctx.faceSlack + 1e-3, 64.0 * P.width * P.height, threads);
-        ctx.span = spans.empty() ? nullptr : spans.data();
+        if (block_spans(P, T.empty, bd, R.B, volume.dims, ctx.faceSlack + 1e-3, 64.0 * P.width * P.height, threads,
+              T.spans))
+          ctx.span = T.spans.data();
       }
       if (T.skipMaximum)
         ctx.blockMaxF = T.blockMaxF.data();
