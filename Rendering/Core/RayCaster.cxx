@@ -192,16 +192,17 @@ void on_threads(int n, const F& f)
 }
 
 // Per pixel, the span [enter, exit] of ray parameters t (o + t d, see setup_ray) where the
-// pixel's ray may be inside a block that is not empty; enter > exit (+inf, -inf) where it
-// certainly meets none. Each such block's box (its cells, widened by `slack` voxels) is
+// pixel's ray may be inside a block that is not empty (`needed`: their indices, in any order);
+// enter > exit (+inf, -inf) where it certainly meets none. Each such block's box (its cells, widened by `slack` voxels) is
 // projected onto the near plane along the rays, and the bounding rectangle of its corners,
 // widened by a pixel, takes the box's range of t: every ray starts on the near plane (t = 0)
 // and ends on the parallel far plane (t = 1), so t is one affine function of the point, the
 // same for all rays, and its extremes over a box lie at corners. Stored as floats rounded
-// outwards, two per pixel, into `span` (kept between frames: resized, not cleared). False (cast
-// every ray whole) where they cannot be made: neither a perspective nor a parallel projection, a
-// block across the eye plane, or more than `maxArea` pixels to mark.
-bool block_spans(const RayCastParams& P, const std::vector<std::uint8_t>& empty, const int bd[3], int B,
+// outwards into `span` (kept between frames: resized, not cleared), every pixel's entry, then
+// every pixel's exit (row-major, the image's width). False (cast every ray whole) where they
+// cannot be made: neither a perspective nor a parallel projection, a block across the eye plane,
+// or more than `maxArea` pixels to mark.
+bool block_spans(const RayCastParams& P, const std::vector<std::uint32_t>& needed, const int bd[3], int B,
   const std::array<int, 3>& dims, double slack, double maxArea, int threads, std::vector<float>& span)
 {
   auto dot = [](const V3& a, const V3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; };
@@ -276,6 +277,7 @@ bool block_spans(const RayCastParams& P, const std::vector<std::uint8_t>& empty,
     su = side / ux0;
     sv = side / uy0;
   }
+  const double sideEps = 1e-9 * side;
   // Two phases, each split between the threads: the rectangles (and ranges of t) of the blocks
   // to sample, a slab of block layers per thread; then the pixels, a band of rows per thread.
   // Minima and maxima do not depend on the order, so the spans are the same for any split.
@@ -284,7 +286,7 @@ bool block_spans(const RayCastParams& P, const std::vector<std::uint8_t>& empty,
     int x0, x1, y0, y1;
     float te, tx;
   };
-  const int T = std::max(1, std::min(threads, bd[2]));
+  const int T = std::max(1, std::min<int>(threads, int(std::min<std::size_t>(needed.size(), 1 << 20))));
   std::vector<std::vector<Rect>> rects(static_cast<std::size_t>(T));
   std::vector<double> areas(std::size_t(T), 0.0);
   std::vector<char> failures(std::size_t(T), 0);
@@ -293,8 +295,6 @@ bool block_spans(const RayCastParams& P, const std::vector<std::uint8_t>& empty,
     double& area = areas[std::size_t(t)];
     bool failed = false;
     auto one = [&](int bi, int bj, int bk) {
-      if (empty[(std::size_t(bk) * bd[1] + bj) * bd[0] + bi])
-        return;
       const int b[3] = { bi, bj, bk };
       double lo[3], hi[3];
       for (int a = 0; a < 3; ++a)
@@ -332,14 +332,16 @@ bool block_spans(const RayCastParams& P, const std::vector<std::uint8_t>& empty,
         {
           // Where the line from the eye through Q meets the near plane; Q must be on the near
           // plane's side of the eye, clearly (no ray reaches the other side).
+          // (den / side > 1e-9, without the division.)
           const double den = val[3];
-          if (!(den / side > 1e-9))
+          if (!(side > 0 ? den > sideEps : den < sideEps))
           {
             ++behind;
             continue;
           }
-          u = u0 + su * val[1] / den;
-          v = v0 + sv * val[2] / den;
+          const double inv = 1.0 / den;
+          u = u0 + su * val[1] * inv;
+          v = v0 + sv * val[2] * inv;
         }
         umin = std::min(umin, u);
         umax = std::max(umax, u);
@@ -366,10 +368,14 @@ bool block_spans(const RayCastParams& P, const std::vector<std::uint8_t>& empty,
         tx = std::nextafter(tx, inf);
       out.push_back(Rect{ int(x0), int(x1), int(y0), int(y1), te, tx });
     };
-    for (int bk = bd[2] * t / T; bk < bd[2] * (t + 1) / T && !failed && area <= maxArea; ++bk)
-      for (int bj = 0; bj < bd[1] && !failed; ++bj)
-        for (int bi = 0; bi < bd[0] && !failed; ++bi)
-          one(bi, bj, bk);
+    const std::size_t n0 = needed.size() * std::size_t(t) / std::size_t(T);
+    const std::size_t n1 = needed.size() * std::size_t(t + 1) / std::size_t(T);
+    for (std::size_t i = n0; i < n1 && !failed && area <= maxArea; ++i)
+    {
+      const std::uint32_t b = needed[i];
+      const std::uint32_t plane = std::uint32_t(bd[0]) * std::uint32_t(bd[1]);
+      one(int(b % std::uint32_t(bd[0])), int(b / std::uint32_t(bd[0]) % std::uint32_t(bd[1])), int(b / plane));
+    }
     failures[std::size_t(t)] = failed ? 1 : 0;
   };
   on_threads(T, project);
@@ -382,27 +388,28 @@ bool block_spans(const RayCastParams& P, const std::vector<std::uint8_t>& empty,
   }
   if (area > maxArea)
     return false;
-  span.resize(2 * std::size_t(W) * H); // every entry is written below
+  const std::size_t N = std::size_t(W) * H;
+  span.resize(2 * N); // every entry is written below
+  float* const enter = span.data();
+  float* const exit = span.data() + N;
   const int TR = std::max(1, std::min(threads, H));
   auto raster = [&](int t) {
     const int r0 = H * t / TR, r1 = H * (t + 1) / TR;
-    for (std::size_t i = 2 * std::size_t(r0) * W; i < 2 * std::size_t(r1) * W; i += 2)
-    {
-      span[i] = inf;
-      span[i + 1] = -inf;
-    }
+    std::fill(enter + std::size_t(r0) * W, enter + std::size_t(r1) * W, inf);
+    std::fill(exit + std::size_t(r0) * W, exit + std::size_t(r1) * W, -inf);
     for (const std::vector<Rect>& list : rects)
       for (const Rect& r : list)
       {
         const int y0 = std::max(r.y0, r0), y1 = std::min(r.y1, r1 - 1);
+        const int count = r.x1 - r.x0 + 1;
         for (int y = y0; y <= y1; ++y)
         {
-          float* row = &span[2 * (std::size_t(y) * W + std::size_t(r.x0))];
-          const int count = r.x1 - r.x0 + 1;
+          float* e = enter + std::size_t(y) * W + std::size_t(r.x0);
+          float* x = exit + std::size_t(y) * W + std::size_t(r.x0);
           for (int i = 0; i < count; ++i)
           {
-            row[2 * i] = std::min(row[2 * i], r.te);
-            row[2 * i + 1] = std::max(row[2 * i + 1], r.tx);
+            e[i] = std::min(e[i], r.te);
+            x[i] = std::max(x[i], r.tx);
           }
         }
       }
@@ -447,6 +454,7 @@ struct SkipTables
   bool fastReady = false;
   std::vector<std::uint8_t> empty;
   std::size_t needed = 0;
+  std::vector<std::uint32_t> neededList; // the blocks that are not empty, ascending
   std::vector<float> blockMaxF;
   std::array<std::vector<std::uint8_t>, 8> octDist;
   // Maximum: the levels' thresholds (ascending) and fields (FastContext::levelDist), per octant
@@ -961,7 +969,8 @@ void Renderer::march_fast(detail::FastRayFn fn, const detail::FastContext& ctx, 
       {
         // Only the samples that may lie in a block to sample: from the last multiple of 8 at
         // or before the span's entry, one sample early, to one sample past its exit.
-        const float* sp = ctx.span + 2 * (std::size_t(y) * W + x);
+        const std::size_t pix = std::size_t(y) * W + x;
+        const float sp[2] = { ctx.span[pix], ctx.span[std::size_t(W) * H + pix] };
         const double first = std::floor((double(sp[0]) - g.r.t0) / g.step) - 1.0;
         const double last = std::ceil((double(sp[1]) - g.r.t0) / g.step) + 1.0;
         if (first > 0)
@@ -1580,9 +1589,11 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
           }
           T.levelTheta = maximum_levels(T.blockMax, T.empty);
         }
-        T.needed = 0;
-        for (std::uint8_t e : T.empty)
-          T.needed += e ? 0 : 1;
+        T.neededList.clear();
+        for (std::size_t b = 0; b < nb; ++b)
+          if (!T.empty[b])
+            T.neededList.push_back(std::uint32_t(b));
+        T.needed = T.neededList.size();
         T.fastReady = true;
       }
       // Composite with no empty block at all (dense data): nothing to skip, and the test per
@@ -1664,8 +1675,8 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
       if (ctx.skip && T.needed * 4 < nb)
       {
         const int bd[3] = { R.bdx, R.bdy, R.bdz };
-        if (block_spans(P, T.empty, bd, R.B, volume.dims, ctx.faceSlack + 1e-3, 64.0 * P.width * P.height, threads,
-              T.spans))
+        if (block_spans(P, T.neededList, bd, R.B, volume.dims, ctx.faceSlack + 1e-3, 64.0 * P.width * P.height,
+              threads, T.spans))
           ctx.span = T.spans.data();
       }
       if (T.skipMaximum)

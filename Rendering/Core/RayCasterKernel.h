@@ -93,9 +93,10 @@ struct FastContext
   int octantOf[8] = {}; // the computed octant a ray of each octant uses
   // Per pixel (row-major, the image's width), the span of ray parameters t (see setup_ray:
   // o + t d from the near plane at t = 0 to the far plane at t = 1) where the pixel's ray may
-  // meet a block that must be sampled, as the pair (enter, exit) rounded outwards: empty
-  // (enter > exit) where it meets none, so that the ray is not cast at all. Samples outside the
-  // span lie in empty blocks and are not taken. Null: every ray is cast whole.
+  // meet a block that must be sampled, (enter, exit) rounded outwards, every pixel's enter and
+  // then every pixel's exit: empty (enter > exit) where it meets none, so that the ray is not
+  // cast at all. Samples outside the span lie in empty blocks and are not taken. Null: every ray
+  // is cast whole.
   const float* span = nullptr;
   // Maximum: block and macro block (4³ blocks) maxima, for the running-maximum test.
   const double* blockMax = nullptr;
