@@ -816,7 +816,32 @@ __global__ void __launch_bounds__(BlockX* BlockY, ray_min_blocks<C, Skip, Interp
           if (!use[u])
             continue;
           ++nSamples;
-          if (Mode == int(BlendMode::Composite))
+          if (Mode == int(BlendMode::Composite) && Single)
+          {
+            // One channel: its entry as it is (the sums below would add it to zeros), and no
+            // normalisation (the table's opacities of one channel are at most 1, see render).
+            const float v = C == 1 ? val[u].x : component(val[u], P.ch[0].comp);
+            if (MayBeNaN && v != v)
+              continue; // NaN: no contribution
+            float e = __fadd_rn(__fmul_rn(__fsub_rn(v, P.ch[0].lo), P.ch[0].scale), 0.5f);
+            e = e > 0.f ? e : 0.f;
+            e = e < P.ch[0].last ? e : P.ch[0].last;
+            float unused;
+            const float4 L = __ldg(&P.lut[P.ch[0].lut + floor_small(e, unused)]); // int(e), e >= 0
+            if (L.x > 0.f)
+            {
+              Cr += Tr * L.y;
+              Cg += Tr * L.z;
+              Cb += Tr * L.w;
+              Tr *= 1.f - L.x;
+              if (Tr <= P.tStop)
+              {
+                stop = true;
+                break;
+              }
+            }
+          }
+          else if (Mode == int(BlendMode::Composite))
           {
             float a = 0.f, cr = 0.f, cg = 0.f, cb = 0.f;
 #pragma unroll
@@ -851,7 +876,6 @@ __global__ void __launch_bounds__(BlockX* BlockY, ray_min_blocks<C, Skip, Interp
               Tr *= 1.f - a;
               if (Tr <= P.tStop)
               {
-                nTerminated = 1;
                 stop = true;
                 break;
               }
@@ -902,6 +926,7 @@ __global__ void __launch_bounds__(BlockX* BlockY, ray_min_blocks<C, Skip, Interp
       if (stop)
         break;
     }
+    nTerminated = stop ? 1 : 0;
     if (Mode == int(BlendMode::Composite))
     {
       out[0] = Cr;
