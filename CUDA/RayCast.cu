@@ -49,6 +49,10 @@ struct DevChannel
   int comp;         // component of the volume (and of the texture)
   float lo, scale;  // per-sample table index = (v − lo) · scale + 0.5
   float last;       // entries − 1
+  // Filtering::Float's composite of one uint8 or uint16 channel: the index from the normalised
+  // value vn in one fused multiply-add, vn · nScale + nOffset (nScale = valueScale · scale,
+  // nOffset = 0.5 − lo · scale).
+  float nScale, nOffset;
   double dlo, dscale; // the same in double (maximum and mean: the final lookup)
   int lut;          // first entry in the LUT
 };
@@ -425,7 +429,7 @@ __device__ inline float4 exact_gather(const DevParams& P, float px, float py, fl
 // normalised floats (the texture converts them) and scaled once after the lerps, and lerps of one
 // fused multiply-add. The value is meant to be within a few units in the last place of the
 // exact one (on an H100 every test scene was as close to the CPU as Exact's).
-template <typename T>
+template <typename T, bool Scale = true>
 __device__ inline float4 float_gather(const DevParams& P, float px, float py, float pz)
 {
   const float cx = fminf(fmaxf(px, 0.f), P.xBelow), cy = fminf(fmaxf(py, 0.f), P.yBelow),
@@ -445,7 +449,7 @@ __device__ inline float4 float_gather(const DevParams& P, float px, float py, fl
   const float c00 = lerp(a.w, a.z, fx), c10 = lerp(a.x, a.y, fx);
   const float c01 = lerp(b.w, b.z, fx), c11 = lerp(b.x, b.y, fx);
   const float v = lerp(lerp(c00, c10, fy), lerp(c01, c11, fy), fz);
-  return make_float4(Norm ? v * P.valueScale : v, 0.f, 0.f, 0.f);
+  return make_float4(Norm && Scale ? v * P.valueScale : v, 0.f, 0.f, 0.f); // !Scale: normalised
 }
 
 // The CPU's nearest voxel: int(max(p, 0) + 0.5), at most n − 1.
@@ -637,7 +641,7 @@ constexpr int BatchFloat = VOXX_RAY_BATCH_FLOAT;
 // the linear copy of element type T, or (T void) from the texture's point fetches; 3 exact
 // trilinear from the gather texture (one component; T the volume's element type: whether NaNs can
 // occur); 4 Filtering::Float from the gather texture.
-template <int C, int Interp, typename T>
+template <int C, int Interp, typename T, bool Scale = true>
 __device__ inline float4 fetch(const DevParams& P, float px, float py, float pz)
 {
   if constexpr (Interp == 0)
@@ -652,7 +656,7 @@ __device__ inline float4 fetch(const DevParams& P, float px, float py, float pz)
   else if constexpr (Interp == 4)
   {
     static_assert(C == 1, "the gather texture has one component");
-    return float_gather<T>(P, px, py, pz);
+    return float_gather<T, Scale>(P, px, py, pz);
   }
   else if constexpr (std::is_void<T>::value)
     return exact_linear<C>(P, px, py, pz);
@@ -704,14 +708,35 @@ __global__ void __launch_bounds__(BlockX* BlockY, ray_min_blocks<C, Skip, Interp
     int kCheck = 0; // the next sample at which the block grid is consulted
     int k = 0;
     bool stop = false; // early termination
+    // Sample k's point. The CPU's: base + kf · dp rounded twice, a coordinate. Filtering::Float's
+    // (approximate anyway): one fused multiply-add, within an ulp of it; the grid is consulted at
+    // the same points as sampled (the region's exits are moved inwards by faceSlack, far more),
+    // and cropping still decides on the CPU's points, computed only when cropping is on.
+    constexpr bool FmaPoints = Interp == 4;
+    auto point = [&](float kf, float& px, float& py, float& pz, bool exact) {
+      if (FmaPoints && !exact)
+      {
+        px = __fmaf_rn(kf, dp[0], base[0]);
+        py = __fmaf_rn(kf, dp[1], base[1]);
+        pz = __fmaf_rn(kf, dp[2], base[2]);
+      }
+      else
+      {
+        px = __fadd_rn(base[0], __fmul_rn(kf, dp[0]));
+        py = __fadd_rn(base[1], __fmul_rn(kf, dp[1]));
+        pz = __fadd_rn(base[2], __fmul_rn(kf, dp[2]));
+      }
+    };
+    // Filtering::Float's composite of one uint8 or uint16 channel takes the normalised value and
+    // makes its table index in one fused multiply-add (DevChannel::nScale).
+    constexpr bool FusedIndex = Interp == 4 && Mode == int(BlendMode::Composite) && Single &&
+      (std::is_same<T, unsigned char>::value || std::is_same<T, unsigned short>::value);
     while (k < kEnd)
     {
       if (Skip && k >= kCheck)
       {
-        const float kf = float(k);
-        const float px = __fadd_rn(base[0], __fmul_rn(kf, dp[0]));
-        const float py = __fadd_rn(base[1], __fmul_rn(kf, dp[1]));
-        const float pz = __fadd_rn(base[2], __fmul_rn(kf, dp[2]));
+        float px, py, pz;
+        point(float(k), px, py, pz, false);
         // RayCasterKernel.h block_at: the region around sample k that may be passed over.
         const int b0 = cell_of(px, P.xmax, P.imax) >> P.shift;
         const int b1 = cell_of(py, P.ymax, P.jmax) >> P.shift;
@@ -804,11 +829,17 @@ __global__ void __launch_bounds__(BlockX* BlockY, ray_min_blocks<C, Skip, Interp
         {
           // float(min(k + u, runEnd − 1)): sample indices are exact in float.
           const float kf = u == 0 ? kf0 : fminf(__fadd_rn(kf0, float(u)), kfLast);
-          const float px = __fadd_rn(base[0], __fmul_rn(kf, dp[0]));
-          const float py = __fadd_rn(base[1], __fmul_rn(kf, dp[1]));
-          const float pz = __fadd_rn(base[2], __fmul_rn(kf, dp[2]));
-          use[u] = k + u < runEnd && !(P.cropping && cropped_out(P, px, py, pz));
-          val[u] = fetch<C, Interp, T>(P, px, py, pz);
+          float px, py, pz;
+          point(kf, px, py, pz, false);
+          auto cropped = [&]() {
+            if (!FmaPoints)
+              return cropped_out(P, px, py, pz);
+            float cx, cy, cz;
+            point(kf, cx, cy, cz, true);
+            return cropped_out(P, cx, cy, cz);
+          };
+          use[u] = k + u < runEnd && !(P.cropping && cropped());
+          val[u] = fetch<C, Interp, T, !FusedIndex>(P, px, py, pz);
         }
 #pragma unroll
         for (int u = 0; u < B; ++u)
@@ -823,7 +854,8 @@ __global__ void __launch_bounds__(BlockX* BlockY, ray_min_blocks<C, Skip, Interp
             const float v = C == 1 ? val[u].x : component(val[u], P.ch[0].comp);
             if (MayBeNaN && v != v)
               continue; // NaN: no contribution
-            float e = __fadd_rn(__fmul_rn(__fsub_rn(v, P.ch[0].lo), P.ch[0].scale), 0.5f);
+            float e = FusedIndex ? __fmaf_rn(v, P.ch[0].nScale, P.ch[0].nOffset)
+                                 : __fadd_rn(__fmul_rn(__fsub_rn(v, P.ch[0].lo), P.ch[0].scale), 0.5f);
             e = e > 0.f ? e : 0.f;
             e = e < P.ch[0].last ? e : P.ch[0].last;
             float unused;
@@ -2100,6 +2132,8 @@ static Status render(Context::Impl& p, const RayCastParams& P, bool wantFloat, b
     d.ch[c].lo = float(ch.rangeMin);
     d.ch[c].scale = float(scale);
     d.ch[c].last = float(n - 1);
+    d.ch[c].nScale = float(double(p.valueScale) * scale);
+    d.ch[c].nOffset = float(0.5 - ch.rangeMin * scale);
     d.ch[c].dlo = ch.rangeMin;
     d.ch[c].dscale = scale;
     d.ch[c].lut = lutOffset[c];
