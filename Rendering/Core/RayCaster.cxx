@@ -1587,7 +1587,10 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
               f = std::nextafter(f, std::numeric_limits<float>::infinity());
             T.blockMaxF[b] = f;
           }
-          T.levelTheta = maximum_levels(T.blockMax, T.empty);
+          // The level fields take up to 4 bytes a block per octant in use (4 MiB a level and
+          // octant at the limit); above it the maximum does without them.
+          if (nb <= (std::size_t(1) << 22))
+            T.levelTheta = maximum_levels(T.blockMax, T.empty);
         }
         T.neededList.clear();
         for (std::size_t b = 0; b < nb; ++b)
