@@ -193,11 +193,11 @@ void on_threads(int n, const F& f)
 
 // Per pixel, the span [enter, exit] of ray parameters t (o + t d, see setup_ray) where the
 // pixel's ray may be inside a block that is not empty (`needed`: their indices, in any order);
-// enter > exit (+inf, -inf) where it certainly meets none. Each such block's box (its cells, widened by `slack` voxels) is
-// projected onto the near plane along the rays, and the bounding rectangle of its corners,
-// widened by a pixel, takes the box's range of t: every ray starts on the near plane (t = 0)
-// and ends on the parallel far plane (t = 1), so t is one affine function of the point, the
-// same for all rays, and its extremes over a box lie at corners. Stored as floats rounded
+// enter > exit (+inf, -inf) where it certainly meets none. Each such block's box (its cells,
+// widened by `slack` voxels) is projected onto the near plane along the rays, and the bounding
+// rectangle of its corners, widened by a pixel, takes the box's range of t: every ray starts on
+// the near plane (t = 0) and ends on the parallel far plane (t = 1), so t is one affine function
+// of the point, the same for all rays, and its extremes over a box lie at corners. Stored as floats rounded
 // outwards into `span` (kept between frames: resized, not cleared), every pixel's entry, then
 // every pixel's exit (row-major, the image's width). False (cast every ray whole) where they
 // cannot be made: neither a perspective nor a parallel projection, a block across the eye plane,
