@@ -713,19 +713,20 @@ __global__ void __launch_bounds__(BlockX* BlockY, ray_min_blocks<C, Skip, Interp
     // the same points as sampled (the region's exits are moved inwards by faceSlack, far more),
     // and cropping still decides on the CPU's points, computed only when cropping is on.
     constexpr bool FmaPoints = Interp == 4;
-    auto point = [&](float kf, float& px, float& py, float& pz, bool exact) {
-      if (FmaPoints && !exact)
+    auto cpu_point = [&](float kf, float& px, float& py, float& pz) {
+      px = __fadd_rn(base[0], __fmul_rn(kf, dp[0]));
+      py = __fadd_rn(base[1], __fmul_rn(kf, dp[1]));
+      pz = __fadd_rn(base[2], __fmul_rn(kf, dp[2]));
+    };
+    auto point = [&](float kf, float& px, float& py, float& pz) {
+      if (FmaPoints)
       {
         px = __fmaf_rn(kf, dp[0], base[0]);
         py = __fmaf_rn(kf, dp[1], base[1]);
         pz = __fmaf_rn(kf, dp[2], base[2]);
       }
       else
-      {
-        px = __fadd_rn(base[0], __fmul_rn(kf, dp[0]));
-        py = __fadd_rn(base[1], __fmul_rn(kf, dp[1]));
-        pz = __fadd_rn(base[2], __fmul_rn(kf, dp[2]));
-      }
+        cpu_point(kf, px, py, pz);
     };
     // Filtering::Float's composite of one uint8 or uint16 channel takes the normalised value and
     // makes its table index in one fused multiply-add (DevChannel::nScale).
@@ -736,7 +737,7 @@ __global__ void __launch_bounds__(BlockX* BlockY, ray_min_blocks<C, Skip, Interp
       if (Skip && k >= kCheck)
       {
         float px, py, pz;
-        point(float(k), px, py, pz, false);
+        point(float(k), px, py, pz);
         // RayCasterKernel.h block_at: the region around sample k that may be passed over.
         const int b0 = cell_of(px, P.xmax, P.imax) >> P.shift;
         const int b1 = cell_of(py, P.ymax, P.jmax) >> P.shift;
@@ -830,12 +831,12 @@ __global__ void __launch_bounds__(BlockX* BlockY, ray_min_blocks<C, Skip, Interp
           // float(min(k + u, runEnd − 1)): sample indices are exact in float.
           const float kf = u == 0 ? kf0 : fminf(__fadd_rn(kf0, float(u)), kfLast);
           float px, py, pz;
-          point(kf, px, py, pz, false);
+          point(kf, px, py, pz);
           auto cropped = [&]() {
             if (!FmaPoints)
               return cropped_out(P, px, py, pz);
             float cx, cy, cz;
-            point(kf, cx, cy, cz, true);
+            cpu_point(kf, cx, cy, cz);
             return cropped_out(P, cx, cy, cz);
           };
           use[u] = k + u < runEnd && !(P.cropping && cropped());

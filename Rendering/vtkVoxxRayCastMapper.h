@@ -159,9 +159,9 @@ public:
   /**
    * Where the rays are cast. Default BACKEND_AUTO: the GPU when one is present (its images match
    * the CPU core's within 1/255 with the default Float interpolation, as with Exact; tested on
-   * an NVIDIA H100 and an H200, Documentation/CUDA.md), else the CPU, silently. Under Auto a volume that does not fit the
-   * card is rendered on the CPU at full resolution (with a warning); under CUDA a reduced copy
-   * is rendered on the GPU.
+   * an NVIDIA H100 and an H200, Documentation/CUDA.md), else the CPU, silently. Under Auto a
+   * volume that does not fit the card is rendered on the CPU at full resolution (with a
+   * warning); under CUDA a reduced copy is rendered on the GPU.
    */
   vtkSetClampMacro(Backend, int, BACKEND_AUTO, BACKEND_CUDA);
   vtkGetMacro(Backend, int);

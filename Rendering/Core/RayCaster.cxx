@@ -191,6 +191,19 @@ void on_threads(int n, const F& f)
     th.join();
 }
 
+// x as a float at or above it (at or below it): rounded to nearest, then moved one float out if
+// that fell on the wrong side. NaN stays NaN.
+float float_at_least(double x)
+{
+  const float f = float(x);
+  return double(f) < x ? std::nextafter(f, std::numeric_limits<float>::infinity()) : f;
+}
+float float_at_most(double x)
+{
+  const float f = float(x);
+  return double(f) > x ? std::nextafter(f, -std::numeric_limits<float>::infinity()) : f;
+}
+
 // Per pixel, the span [enter, exit] of ray parameters t (o + t d, see setup_ray) where the
 // pixel's ray may be inside a block that is not empty (`needed`: their indices, in any order);
 // enter > exit (+inf, -inf) where it certainly meets none. Each such block's box (its cells,
@@ -361,12 +374,7 @@ bool block_spans(const RayCastParams& P, const std::vector<std::uint32_t>& neede
       if (x0 > x1 || y0 > y1)
         return;
       area += (x1 - x0 + 1) * (y1 - y0 + 1);
-      float te = float(tmin), tx = float(tmax);
-      if (double(te) > tmin)
-        te = std::nextafter(te, -inf);
-      if (double(tx) < tmax)
-        tx = std::nextafter(tx, inf);
-      out.push_back(Rect{ int(x0), int(x1), int(y0), int(y1), te, tx });
+      out.push_back(Rect{ int(x0), int(x1), int(y0), int(y1), float_at_most(tmin), float_at_least(tmax) });
     };
     const std::size_t n0 = needed.size() * std::size_t(t) / std::size_t(T);
     const std::size_t n1 = needed.size() * std::size_t(t + 1) / std::size_t(T);
@@ -453,7 +461,6 @@ struct SkipTables
   // maxima rounded up to float, and the distance field of each octant of ray directions in use.
   bool fastReady = false;
   std::vector<std::uint8_t> empty;
-  std::size_t needed = 0;
   std::vector<std::uint32_t> neededList; // the blocks that are not empty, ascending
   std::vector<float> blockMaxF;
   std::array<std::vector<std::uint8_t>, 8> octDist;
@@ -1580,13 +1587,7 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
             T.empty[b] = T.blockMax[b] < floor ? 1 : 0; // NaN: not empty
           T.blockMaxF.resize(nb);
           for (std::size_t b = 0; b < nb; ++b)
-          {
-            const double m = T.blockMax[b];
-            float f = float(m);
-            if (double(f) < m)
-              f = std::nextafter(f, std::numeric_limits<float>::infinity());
-            T.blockMaxF[b] = f;
-          }
+            T.blockMaxF[b] = float_at_least(T.blockMax[b]);
           // The level fields take up to 4 bytes a block per octant in use (4 MiB a level and
           // octant at the limit); above it the maximum does without them.
           if (nb <= (std::size_t(1) << 22))
@@ -1596,7 +1597,6 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
         for (std::size_t b = 0; b < nb; ++b)
           if (!T.empty[b])
             T.neededList.push_back(std::uint32_t(b));
-        T.needed = T.neededList.size();
         T.fastReady = true;
       }
       // Composite with no empty block at all (dense data): nothing to skip, and the test per
@@ -1608,12 +1608,13 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
       // 57 ms against 52 on AVX-512 and 79 on AVX2, 2 threads on a Zen 5). So: at most 1/8 of
       // the blocks to sample on an AVX-512 CPU, at most half elsewhere.
       const std::size_t zeroLimit = onAvx512 ? nb / 8 : nb / 2;
-      if ((T.skipComposite && T.needed == nb) || (T.skipZeros && T.needed > zeroLimit))
+      const std::size_t needed = T.neededList.size();
+      if ((T.skipComposite && needed == nb) || (T.skipZeros && needed > zeroLimit))
       {
         ctx.skip = 0;
         ctx.averageZeros = false;
       }
-      ctx.anyEmpty = T.needed < nb;
+      ctx.anyEmpty = needed < nb;
       // The octants of the ray directions: d is affine in the pixel coordinates, so each of its
       // components takes its extreme values at the image's corners. Rounding may still give a
       // ray of a near-zero component another sign: it takes a computed octant instead (any
@@ -1640,31 +1641,33 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
         }
         ctx.octDist[o] = T.octDist[o].data();
         firstOctant = firstOctant < 0 ? o : firstOctant;
-        if (T.skipMaximum && ctx.skip == 2)
-          for (std::size_t l = 0; l < T.levelTheta.size(); ++l)
-          {
-            std::vector<std::uint8_t>& field = T.levelDist[o][l];
-            if (field.empty())
-            {
-              std::vector<std::uint8_t> low(nb);
-              for (std::size_t b = 0; b < nb; ++b)
-                low[b] = T.empty[b] || T.blockMax[b] <= T.levelTheta[l] ? 1 : 0; // NaN: not low
-              field = corner_cube_distance(low, R.bdx, R.bdy, R.bdz, o, 255);
-              field.resize(field.size() + 4, 0);
-            }
-            ctx.levelDist[o][l] = field.data();
-          }
       }
-      if (T.skipMaximum && ctx.skip == 2)
+      if (T.skipMaximum)
       {
         ctx.levels = int(T.levelTheta.size());
         for (int l = 0; l < ctx.levels; ++l)
         {
           // Rounded up: a running maximum at or above the float is at or above the threshold.
-          float f = float(T.levelTheta[std::size_t(l)]);
-          if (double(f) < T.levelTheta[std::size_t(l)])
-            f = std::nextafter(f, std::numeric_limits<float>::infinity());
-          ctx.levelTheta[l] = f;
+          ctx.levelTheta[l] = float_at_least(T.levelTheta[std::size_t(l)]);
+          std::vector<std::uint8_t> low; // the level's blocks to pass over, made once for its octants
+          for (int o = 0; o < 8; ++o)
+          {
+            if (!ctx.octDist[o])
+              continue;
+            std::vector<std::uint8_t>& field = T.levelDist[o][std::size_t(l)];
+            if (field.empty())
+            {
+              if (low.empty())
+              {
+                low.resize(nb);
+                for (std::size_t b = 0; b < nb; ++b) // NaN maxima: not low
+                  low[b] = T.empty[b] || T.blockMax[b] <= T.levelTheta[std::size_t(l)] ? 1 : 0;
+              }
+              field = corner_cube_distance(low, R.bdx, R.bdy, R.bdz, o, 255);
+              field.resize(field.size() + 4, 0);
+            }
+            ctx.levelDist[o][l] = field.data();
+          }
         }
       }
       for (int o = 0; o < 8; ++o)
@@ -1675,7 +1678,7 @@ bool ray_cast(const VolumeView& volume, const RayCastParams& P, const BlockMinMa
             ctx.levelDist[o][l] = ctx.levelDist[ctx.octantOf[o]][l];
       }
       // Rays that meet no block to sample are not cast (where few blocks must be sampled).
-      if (ctx.skip && T.needed * 4 < nb)
+      if (ctx.skip && needed * 4 < nb)
       {
         const int bd[3] = { R.bdx, R.bdy, R.bdz };
         if (block_spans(P, T.neededList, bd, R.B, volume.dims, ctx.faceSlack + 1e-3, 64.0 * P.width * P.height,
